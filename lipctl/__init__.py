@@ -1,0 +1,4 @@
+"""The paper's linear inverted pendulum (LIP), its MDP, a Q(lambda) learner and the learned policy tables.
+
+Pure numerics: nothing in this package imports MuJoCo. Units follow the paper: mm, mm/s, ms.
+"""

@@ -1,0 +1,61 @@
+"""LIP constants and robot presets: the one place for the pendulum's numbers.
+
+Units follow the paper (Hengst, Lange & White 2011, sections II-III): lengths in mm, velocities in mm/s,
+times in ms. MuJoCo-side code converts at its own boundary (sim3d), never here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+G_MM_S2 = 9810.0  # gravitational acceleration, mm/s^2
+
+
+@dataclass(frozen=True)
+class LipParams:
+    """Constants of the paper's linear inverted pendulum with a discretised pivot."""
+
+    h_mm: float  # CoM height above the pivot (constant: a *linear* inverted pendulum)
+    foot_mm: float  # support-foot length; pivots at -1/2, 0, +1/2 of it (heel, centre, toe)
+    period_ms: float = 480.0  # walk cycle T; support/swing feet exchange at T/2 and T
+    physics_dt_ms: float = 1.0  # integration step of eqs 1-2
+    physics_steps_per_action: int = 10  # the learner acts at 100 Hz
+    swing_step_mm: float = 5.0  # |d|: change of w per action (eq 4)
+    g_mm_s2: float = G_MM_S2
+
+    @property
+    def action_dt_ms(self) -> float:
+        """Time between learner actions (10 ms at the defaults)."""
+        return self.physics_dt_ms * self.physics_steps_per_action
+
+    @property
+    def pivot_mm(self) -> tuple[float, float, float]:
+        """Pivot offset from the support-foot centre for c = -1 (heel), 0 (centre), +1 (toe)."""
+        half = 0.5 * self.foot_mm
+        return (-half, 0.0, half)
+
+    def with_foot(self, foot_mm: float) -> LipParams:
+        """The same pendulum with another foot length (the paper uses 40 mm in Figs 3, 5; sweeps it in Fig 6)."""
+        if not foot_mm > 0:
+            raise ValueError(f"foot length must be positive, got {foot_mm} mm")
+        return replace(self, foot_mm=float(foot_mm))
+
+
+# Robot presets. ../shared/reference/robot-parameters.md: the rUNSWift 2014 release hard-codes h = 300 mm for
+# the Nao and its CoP lever arms span 120 mm (+75/-45 mm); the Cycloid gets h = 260 mm and the 106 mm foot by
+# elimination from the paper's two pairs (no direct source).
+ROBOT_PRESETS: dict[str, LipParams] = {
+    "nao_like": LipParams(h_mm=300.0, foot_mm=120.0),
+    "cycloid_like": LipParams(h_mm=260.0, foot_mm=106.0),
+}
+
+DEFAULT_ROBOT = "nao_like"
+
+
+def robot_preset(name: str) -> LipParams:
+    """The preset for `name`; the error lists the valid names."""
+    try:
+        return ROBOT_PRESETS[name]
+    except KeyError:
+        valid = ", ".join(sorted(ROBOT_PRESETS))
+        raise KeyError(f"unknown robot {name!r}; valid robots: {valid}") from None
