@@ -1,0 +1,262 @@
+"""Rerun logging for sim3d: the one module that owns entity paths, the blueprint and the model's static geometry.
+
+A run is logged as follows:
+- the robot's and the scene's geometry once, static: one entity per MuJoCo body under ``/world/robot/<body>``
+  (the world body's geoms - floor, obstacles - under ``/world/scene``), each geom a child with its local pose;
+- every control tick, each body's world pose (``Transform3D``) and the 3-D markers (CoM, CoP, support foot);
+- time series under ``/plots/...`` (true and estimated x and x-dot, FSR forces, IMU, the policy action c and the
+  ankle change delta-f as step-style lines, the gait phase t).
+
+Per-tick values are buffered in numpy arrays and written with ``send_columns`` every ``flush_every`` ticks, so a
+tick costs a few array copies; ``NullLog`` has the same methods and does nothing (logging off costs nothing).
+Quaternions: MuJoCo stores (w, x, y, z), rerun wants (x, y, z, w); the conversion happens here only.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Mapping
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+TIMELINE = "sim_time"  # seconds of simulated time (rerun duration timeline)
+
+WORLD = "/world"
+ROBOT = "/world/robot"
+SCENE = "/world/scene"
+COM = "/world/markers/com"  # ground truth CoM, m
+COM_GROUND = "/world/markers/com_ground"  # CoM projected on the floor, m
+COP = "/world/markers/cop"  # measured CoP of the support foot (from the FSRs), m
+SUPPORT_FOOT = "/world/markers/support_foot"  # sole centre of the current support foot, m
+
+X_TRUE = "/plots/x/true"  # mm, CoM relative to the support-foot centre (MuJoCo ground truth)
+X_EST = "/plots/x/estimate"  # mm, Kalman estimate
+XDOT_TRUE = "/plots/xdot/true"  # mm/s
+XDOT_EST = "/plots/xdot/estimate"  # mm/s
+FSR_LEFT = "/plots/fsr/left"  # N, order fl, fr, rl, rr
+FSR_RIGHT = "/plots/fsr/right"  # N
+IMU_ACC = "/plots/imu/acc"  # m/s^2, x y z in the IMU frame
+IMU_GYRO = "/plots/imu/gyro"  # rad/s
+ACTION_C = "/plots/control/c"  # policy ankle action, -1 heel / 0 centre / +1 toe
+DELTA_F = "/plots/control/delta_f"  # ankle-pitch change this tick, rad
+PHASE_T = "/plots/phase/t"  # gait time t in the walk cycle, ms
+TORSO_TILT = "/plots/torso/tilt"  # deg, ground truth
+
+# Static series styling: names per component and whether the series is piecewise constant.
+_SERIES: dict[str, tuple[tuple[str, ...], bool]] = {
+    X_TRUE: (("x true",), False),
+    X_EST: (("x estimate",), False),
+    XDOT_TRUE: (("xdot true",), False),
+    XDOT_EST: (("xdot estimate",), False),
+    FSR_LEFT: (("L fl", "L fr", "L rl", "L rr"), False),
+    FSR_RIGHT: (("R fl", "R fr", "R rl", "R rr"), False),
+    IMU_ACC: (("acc x", "acc y", "acc z"), False),
+    IMU_GYRO: (("gyro x", "gyro y", "gyro z"), False),
+    ACTION_C: (("c",), True),
+    DELTA_F: (("delta f",), True),
+    PHASE_T: (("t",), False),
+    TORSO_TILT: (("tilt",), False),
+}
+_MARKER_COLOURS = {
+    COM: (230, 60, 60),
+    COM_GROUND: (230, 60, 60),
+    COP: (60, 120, 230),
+    SUPPORT_FOOT: (60, 200, 90),
+}
+
+
+def body_path(name: str) -> str:
+    """Entity path of a MuJoCo body of the robot."""
+    return f"{ROBOT}/{name}"
+
+
+def blueprint() -> rrb.Blueprint:
+    """The default layout: the 3-D scene on the left, the time series in three columns on the right."""
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(name="scene", origin=WORLD),
+            rrb.Vertical(
+                rrb.TimeSeriesView(name="x (mm)", origin="/plots/x"),
+                rrb.TimeSeriesView(name="x-dot (mm/s)", origin="/plots/xdot"),
+                rrb.TimeSeriesView(name="torso tilt (deg)", origin="/plots/torso"),
+            ),
+            rrb.Vertical(
+                rrb.TimeSeriesView(name="FSR (N)", origin="/plots/fsr"),
+                rrb.TimeSeriesView(name="IMU", origin="/plots/imu"),
+            ),
+            rrb.Vertical(
+                rrb.TimeSeriesView(name="control: c, delta-f (rad)", origin="/plots/control"),
+                rrb.TimeSeriesView(name="gait phase t (ms)", origin="/plots/phase"),
+            ),
+            column_shares=[3, 2, 2, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+def _xyzw(wxyz: np.ndarray) -> np.ndarray:
+    return np.asarray(wxyz)[..., [1, 2, 3, 0]]
+
+
+def _geom_archetype(model: mujoco.MjModel, g: int):
+    """A rerun archetype for geom g in its own frame, or None for types not drawn."""
+    size = model.geom_size[g]
+    rgba = (np.clip(model.geom_rgba[g], 0, 1) * 255).astype(np.uint8)
+    kind = model.geom_type[g]
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        return rr.Boxes3D(half_sizes=[size], colors=[rgba], fill_mode="solid")
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[rgba], fill_mode="solid")
+    if kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+        return rr.Ellipsoids3D(half_sizes=[size], colors=[rgba], fill_mode="solid")
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:  # rerun's capsule runs from its origin along +z
+        return rr.Capsules3D(
+            lengths=[2 * size[1]], radii=[size[0]], translations=[[0, 0, -size[1]]], colors=[rgba]
+        )
+    if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[rgba], fill_mode="solid")
+    if kind == mujoco.mjtGeom.mjGEOM_PLANE:  # draw a finite floor patch
+        half = [size[0] or 2.0, size[1] or 2.0, 1e-4]
+        return rr.Boxes3D(half_sizes=[half], colors=[rgba], fill_mode="solid")
+    if kind == mujoco.mjtGeom.mjGEOM_MESH:
+        mesh = model.geom_dataid[g]
+        v0, nv = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
+        f0, nf = model.mesh_faceadr[mesh], model.mesh_facenum[mesh]
+        return rr.Mesh3D(
+            vertex_positions=model.mesh_vert[v0 : v0 + nv],
+            triangle_indices=model.mesh_face[f0 : f0 + nf],
+            albedo_factor=rgba,
+        )
+    return None
+
+
+class RunLog:
+    """Logs one run to a rerun recording (a file, a spawned viewer, or both)."""
+
+    def __init__(self, rec: rr.RecordingStream, flush_every: int = 500):
+        self._rec = rec
+        self._flush_every = int(flush_every)
+        self._times: list[float] = []
+        self._columns: dict[str, list[np.ndarray]] = defaultdict(list)
+        self._body_names: list[str] = []
+        self._xpos: list[np.ndarray] = []
+        self._xquat: list[np.ndarray] = []
+        for path, (names, step) in _SERIES.items():
+            style = rr.SeriesLines(names=list(names), interpolation_mode="StepAfter" if step else None)
+            rec.log(path, style, static=True)
+
+    @classmethod
+    def open(
+        cls,
+        rrd: str | Path | None = None,
+        spawn: bool = False,
+        application_id: str = "biped_feet",
+        recording_id: str | None = None,
+    ) -> RunLog | NullLog:
+        """A RunLog writing to `rrd` and/or a spawned viewer; a NullLog when neither is asked for."""
+        if rrd is None and not spawn:
+            return NullLog()
+        rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        if rrd is not None:
+            rec.save(str(rrd), default_blueprint=blueprint())
+        if spawn:
+            rec.spawn(default_blueprint=blueprint(), connect=True)
+        return cls(rec)
+
+    @property
+    def enabled(self) -> bool:
+        return True
+
+    def log_model(self, model: mujoco.MjModel) -> None:
+        """Log every geom once, static; bodies then move by their per-tick transforms."""
+        rec = self._rec
+        rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self._body_names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
+                            for b in range(model.nbody)]
+        for g in range(model.ngeom):
+            arch = _geom_archetype(model, g)
+            if arch is None:
+                continue
+            b = model.geom_bodyid[g]
+            gname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}"
+            parent = SCENE if b == 0 else body_path(self._body_names[b])
+            path = f"{parent}/{gname}"
+            rec.log(path, rr.Transform3D(translation=model.geom_pos[g], quaternion=_xyzw(model.geom_quat[g])),
+                    static=True)
+            rec.log(path, arch, static=True)
+        for path, colour in _MARKER_COLOURS.items():
+            rec.log(path, rr.Points3D([[0.0, 0.0, 0.0]], radii=[0.008], colors=[colour]), static=True)
+
+    def tick(
+        self,
+        time_s: float,
+        data: mujoco.MjData,
+        series: Mapping[str, float | np.ndarray] | None = None,
+        markers: Mapping[str, np.ndarray] | None = None,
+    ) -> None:
+        """Buffer one control tick: body poses from `data`, scalar `series` and 3-D `markers` by entity path."""
+        self._times.append(float(time_s))
+        self._xpos.append(data.xpos.copy())
+        self._xquat.append(data.xquat.copy())
+        for path, value in (series or {}).items():
+            self._columns[path].append(np.atleast_1d(np.asarray(value, dtype=np.float64)))
+        for path, value in (markers or {}).items():
+            self._columns[path].append(np.asarray(value, dtype=np.float64).reshape(3))
+        if len(self._times) >= self._flush_every:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the buffered ticks as columns."""
+        if not self._times:
+            return
+        rec = self._rec
+        index = [rr.TimeColumn(TIMELINE, duration=np.asarray(self._times))]
+        n = len(self._times)
+        xpos, xquat = np.stack(self._xpos), _xyzw(np.stack(self._xquat))
+        for b in range(1, xpos.shape[1]):
+            rec.send_columns(
+                body_path(self._body_names[b] if self._body_names else f"body{b}"),
+                indexes=index,
+                columns=rr.Transform3D.columns(translation=xpos[:, b], quaternion=xquat[:, b]),
+            )
+        for path, values in self._columns.items():
+            if len(values) != n:
+                raise ValueError(f"{path}: {len(values)} values for {n} ticks (log it every tick)")
+            arr = np.stack(values)
+            if path in _MARKER_COLOURS:
+                rec.send_columns(path, indexes=index, columns=rr.Points3D.columns(positions=arr))
+            else:
+                rec.send_columns(path, indexes=index, columns=rr.Scalars.columns(scalars=arr))
+        self._times.clear()
+        self._xpos.clear()
+        self._xquat.clear()
+        self._columns.clear()
+
+    def close(self) -> None:
+        """Flush and write the file footer (needed before the recording can be read back)."""
+        self.flush()
+        self._rec.disconnect()
+
+
+class NullLog:
+    """Logging switched off: the same methods as RunLog, doing nothing."""
+
+    @property
+    def enabled(self) -> bool:
+        return False
+
+    def log_model(self, model: mujoco.MjModel) -> None:
+        pass
+
+    def tick(self, time_s, data, series=None, markers=None) -> None:
+        pass
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        pass

@@ -1,0 +1,74 @@
+"""sim3d.log: a headless .rrd recording is written and read back with the expected entities."""
+
+import mujoco
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from sim3d import log as slog
+
+_XML = """
+<mujoco>
+  <worldbody>
+    <geom name="floor" type="plane" size="1 1 0.1"/>
+    <geom name="step" type="box" pos="0.3 0 0.01" size="0.05 0.2 0.01"/>
+    <body name="torso" pos="0 0 0.3">
+      <freejoint name="root"/>
+      <geom name="torso_geom" type="box" size="0.04 0.06 0.08" mass="1"/>
+      <body name="leg" pos="0 0 -0.1">
+        <joint name="hip" type="hinge" axis="0 1 0"/>
+        <geom name="leg_geom" type="capsule" fromto="0 0 0 0 0 -0.1" size="0.01" mass="0.2"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def _entities(path):
+    chunks = {}
+    for c in RrdReader(str(path)).stream().to_chunks():
+        chunks.setdefault(c.entity_path, []).append(c)
+    return chunks
+
+
+def test_rrd_round_trip(tmp_path):
+    model = mujoco.MjModel.from_xml_string(_XML)
+    data = mujoco.MjData(model)
+    rrd = tmp_path / "run.rrd"
+    log = slog.RunLog.open(rrd=rrd, recording_id="test")
+    log.log_model(model)
+    n = 30
+    for k in range(n):
+        mujoco.mj_step(model, data)
+        log.tick(data.time, data, series={slog.X_TRUE: 1.0 * k, slog.FSR_LEFT: np.arange(4.0)},
+                 markers={slog.COM: data.subtree_com[1]})
+    log.close()
+    chunks = _entities(rrd)
+    paths = set(chunks)
+    for expected in (slog.body_path("torso"), slog.body_path("leg"), f"{slog.SCENE}/step",
+                     f"{slog.body_path('torso')}/torso_geom", slog.X_TRUE, slog.FSR_LEFT, slog.COM):
+        assert expected in paths, expected
+    moving = [c for c in chunks[slog.body_path("torso")] if not c.is_static]
+    assert sum(c.to_record_batch().num_rows for c in moving) == n
+    xs = [c for c in chunks[slog.X_TRUE] if not c.is_static]
+    values = np.concatenate([np.asarray(c.to_record_batch().column("Scalars:scalars").to_pylist()).ravel()
+                             for c in xs])
+    assert values.tolist() == pytest.approx(list(range(n)))
+
+
+def test_null_log_is_inert():
+    log = slog.RunLog.open(rrd=None, spawn=False)
+    assert not log.enabled
+    log.tick(0.0, None, series={slog.X_TRUE: 1.0})
+    log.close()
+
+
+def test_series_must_be_logged_every_tick(tmp_path):
+    model = mujoco.MjModel.from_xml_string(_XML)
+    data = mujoco.MjData(model)
+    log = slog.RunLog.open(rrd=tmp_path / "bad.rrd")
+    log.tick(0.0, data, series={slog.X_TRUE: 1.0})
+    log.tick(0.01, data)
+    with pytest.raises(ValueError, match="every tick"):
+        log.flush()
