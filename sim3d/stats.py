@@ -1,0 +1,91 @@
+"""Statistics for falling-probability curves: binomial intervals, the height at P(fall) = 0.5, bootstrap.
+
+Pure numpy/scipy; no simulation here. Heights are in mm (the paper's unit for step heights).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import isotonic_regression
+from scipy.stats import binomtest
+
+
+@dataclass(frozen=True)
+class Rate:
+    """Falls out of trials at one setting, with a 95 % Wilson score interval."""
+
+    falls: int
+    trials: int
+    low: float
+    high: float
+
+    @property
+    def p(self) -> float:
+        return self.falls / self.trials if self.trials else float("nan")
+
+
+def wilson(falls: int, trials: int, confidence: float = 0.95) -> Rate:
+    """P(fall) with its Wilson score interval (scipy's binomtest)."""
+    if trials <= 0:
+        return Rate(falls, trials, float("nan"), float("nan"))
+    ci = binomtest(int(falls), int(trials)).proportion_ci(confidence_level=confidence, method="wilson")
+    return Rate(int(falls), int(trials), float(ci.low), float(ci.high))
+
+
+def height_at_half(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray) -> float:
+    """Height at which P(fall) first reaches 0.5, by linear interpolation of the monotone (isotonic) fit.
+
+    The isotonic fit (weights = trials) removes the sampling wiggles that would otherwise give several crossings.
+    Returns -inf if P(fall) >= 0.5 already at the lowest height, +inf if it stays below 0.5 at the highest
+    (censored: the testbed did not reach the crossing in the swept range).
+    """
+    order = np.argsort(heights_mm)
+    h = np.asarray(heights_mm, dtype=float)[order]
+    n = np.asarray(trials, dtype=float)[order]
+    k = np.asarray(falls, dtype=float)[order]
+    keep = n > 0
+    h, n, k = h[keep], n[keep], k[keep]
+    if h.size == 0:
+        return float("nan")
+    p = isotonic_regression(k / n, weights=n, increasing=True).x
+    if p[0] >= 0.5:
+        return float("-inf")
+    above = np.nonzero(p >= 0.5)[0]
+    if above.size == 0:
+        return float("inf")
+    i = above[0]
+    h0, h1, p0, p1 = h[i - 1], h[i], p[i - 1], p[i]
+    return float(h0 + (0.5 - p0) * (h1 - h0) / (p1 - p0))
+
+
+def bootstrap_height_at_half(
+    heights_mm: np.ndarray,
+    falls: np.ndarray,
+    trials: np.ndarray,
+    rng: np.random.Generator,
+    n_boot: int = 2000,
+    confidence: float = 0.95,
+) -> tuple[float, float, float]:
+    """(estimate, low, high) of `height_at_half` with a parametric bootstrap percentile interval.
+
+    Each replicate redraws the falls at every height from Binomial(trials, observed rate). Censored replicates
+    (+-inf) take part in the percentiles, so an interval may be open-ended (inf) - report it as such.
+    """
+    heights_mm, falls, trials = (np.asarray(a) for a in (heights_mm, falls, trials))
+    est = height_at_half(heights_mm, falls, trials)
+    rates = np.where(trials > 0, falls / np.maximum(trials, 1), 0.0)
+    reps = np.empty(n_boot)
+    for b in range(n_boot):
+        reps[b] = height_at_half(heights_mm, rng.binomial(trials, rates), trials)
+    alpha = (1.0 - confidence) / 2
+    low, high = np.quantile(reps, [alpha, 1 - alpha], method="inverted_cdf")
+    return est, float(low), float(high)
+
+
+def gain_percent(h50_with_mm: float, h50_without_mm: float) -> float:
+    """Relative increase of the P(fall) = 0.5 height with the controller, in % (the paper reports +72 %)."""
+    if not np.isfinite(h50_with_mm) or not np.isfinite(h50_without_mm) or h50_without_mm <= 0:
+        return float("nan")
+    return 100.0 * (h50_with_mm / h50_without_mm - 1.0)
