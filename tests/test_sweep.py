@@ -1,0 +1,54 @@
+"""sim3d.sweep: results land trial by trial, a rerun resumes, parallel and serial runs agree."""
+
+import numpy as np
+
+from sim3d import sweep
+
+
+def square_worker(spec):
+    rng = np.random.default_rng(spec["seed"])
+    return {"value": spec["x"] ** 2, "noise": float(rng.random())}
+
+
+class Interrupt(Exception):
+    pass
+
+
+def test_resume_skips_finished_trials(tmp_path):
+    out = tmp_path / "trials.csv"
+    specs = [{"trial_id": f"t{i}", "x": i, "seed": i} for i in range(6)]
+    calls = []
+
+    def flaky(spec):
+        calls.append(spec["trial_id"])
+        if len(calls) == 4:
+            raise Interrupt
+        return square_worker(spec)
+
+    try:
+        sweep.run_sweep(specs, flaky, out, workers=1, progress=False)
+    except Interrupt:
+        pass
+    assert [r["trial_id"] for r in sweep.read_rows(out)] == ["t0", "t1", "t2"]
+    calls.clear()
+    rows = sweep.run_sweep(specs, flaky, out, workers=1, progress=False)
+    assert calls == ["t3", "t4", "t5"]
+    assert sorted(int(r["value"]) for r in rows) == [i * i for i in range(6)]
+
+
+def test_torn_last_line_is_dropped(tmp_path):
+    out = tmp_path / "trials.csv"
+    specs = [{"trial_id": f"t{i}", "x": i, "seed": i} for i in range(3)]
+    sweep.run_sweep(specs[:2], square_worker, out, workers=1, progress=False)
+    with out.open("a") as f:
+        f.write("t2,2")  # a row cut off mid-write
+    rows = sweep.run_sweep(specs, square_worker, out, workers=1, progress=False)
+    assert [r["trial_id"] for r in rows] == ["t0", "t1", "t2"]
+
+
+def test_parallel_equals_serial(tmp_path):
+    specs = [{"trial_id": f"t{i}", "x": i, "seed": i} for i in range(8)]
+    serial = sweep.run_sweep(specs, square_worker, tmp_path / "a.csv", workers=1, progress=False)
+    parallel = sweep.run_sweep(specs, square_worker, tmp_path / "b.csv", workers=2, progress=False)
+    key = lambda rows: sorted((r["trial_id"], r["value"], r["noise"]) for r in rows)  # noqa: E731
+    assert key(serial) == key(parallel)
