@@ -1,0 +1,124 @@
+"""Closed-form leg kinematics for the walk (Walk2014 report section 5.3, eqs 1-3), for both robots.
+
+Each leg is hip roll (about +x) -> hip pitch (+y) -> knee (+y, positive = flexion) -> ankle pitch (+y) ->
+ankle roll (+x), with the hip yaw held at 0 (no turning). The hip pitch, knee and ankle pitch axes are parallel, so
+the leg moves in one plane that the hip roll tilts; the closed form therefore needs only the thigh and tibia lengths
+(and an optional offset between the hip roll and hip pitch axes, 0 on the Nao, whose three hip axes meet).
+
+Frames and units: metres and radians. The ankle position is given relative to the leg's hip joint (the point where
+the hip axes meet) in the torso frame, x forward, y left, z up; with the torso upright that is the world's
+orientation, so `z` is minus the vertical distance from the hip joint down to the ankle joint. The solution keeps
+the foot parallel to the torso (so flat on the ground while the torso is upright):
+    ankle_pitch = -(hip_pitch + knee), ankle_roll = -hip_roll.
+
+`forward` is the exact inverse (used by the tests; they also check both against Pinocchio's forward kinematics of
+the real models, see tests/test_leg_ik_pinocchio.py).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+LEG_JOINTS: tuple[str, ...] = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+
+
+@dataclass(frozen=True)
+class LegGeometry:
+    """The link lengths the closed form needs (m)."""
+
+    thigh_m: float  # hip pitch axis to knee axis
+    tibia_m: float  # knee axis to ankle pitch axis
+    hip_roll_to_pitch_m: float = 0.0  # hip pitch axis below the hip roll axis (0 when the hip axes meet)
+
+    def __post_init__(self) -> None:
+        if not (self.thigh_m > 0 and self.tibia_m > 0):
+            raise ValueError(f"thigh and tibia must be positive, got {self.thigh_m}, {self.tibia_m} m")
+        if not self.hip_roll_to_pitch_m >= 0:
+            raise ValueError(f"hip roll-to-pitch offset must be >= 0, got {self.hip_roll_to_pitch_m} m")
+
+    @property
+    def max_reach_m(self) -> float:
+        """Longest hip-pitch-to-ankle distance (straight knee)."""
+        return self.thigh_m + self.tibia_m
+
+
+@dataclass(frozen=True)
+class LegAngles:
+    """One leg's joint angles (rad), in the models' sign conventions."""
+
+    hip_yaw: float
+    hip_roll: float
+    hip_pitch: float
+    knee: float
+    ankle_pitch: float
+    ankle_roll: float
+
+    def as_array(self) -> np.ndarray:
+        """The angles in LEG_JOINTS order."""
+        return np.array([getattr(self, n) for n in LEG_JOINTS])
+
+
+class UnreachableError(ValueError):
+    """The asked ankle position is out of the leg's reach."""
+
+
+def _rx(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _ry(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def solve(geom: LegGeometry, x_m: float, y_m: float, z_m: float) -> LegAngles:
+    """Joint angles that put the ankle joint at (x, y, z) from the hip joint with the foot parallel to the torso.
+
+    Raises UnreachableError if the point is farther than the straight leg or the knee would have to bend backwards
+    (the solution always has the knee in front, knee >= 0). z must be negative (ankle below the hip).
+    """
+    if not z_m < 0:
+        raise UnreachableError(f"ankle must be below the hip joint, got z = {z_m} m")
+    # Hip roll tilts the leg plane; in that plane the ankle is |(y, z)| below the roll axis.
+    hip_roll = math.atan2(y_m, -z_m)
+    below_pitch = math.hypot(y_m, z_m) - geom.hip_roll_to_pitch_m
+    # Walk2014 eq 1: the leg extension from hip pitch to ankle in the leg plane.
+    leg = math.hypot(x_m, below_pitch)
+    a, b = geom.thigh_m, geom.tibia_m
+    if leg > a + b or leg < abs(a - b) or below_pitch <= 0:
+        raise UnreachableError(
+            f"ankle at ({x_m:.4f}, {y_m:.4f}, {z_m:.4f}) m is out of reach (leg extension {leg:.4f} m, "
+            f"thigh {a} + tibia {b} m)"
+        )
+    # Walk2014 eqs 2-3: the cosine rule for the thigh (beta1) and tibia (beta2) angles to the hip-ankle line.
+    beta1 = math.acos(min(1.0, max(-1.0, (a * a + leg * leg - b * b) / (2.0 * a * leg))))
+    beta2 = math.acos(min(1.0, max(-1.0, (b * b + leg * leg - a * a) / (2.0 * b * leg))))
+    # Direction of the hip-ankle line: positive pitch swings the leg backwards (-x).
+    psi = math.atan2(-x_m, below_pitch)
+    hip_pitch = psi - beta1
+    knee = beta1 + beta2
+    ankle_pitch = -(hip_pitch + knee)
+    return LegAngles(0.0, hip_roll, hip_pitch, knee, ankle_pitch, -hip_roll)
+
+
+def forward(geom: LegGeometry, angles: LegAngles) -> tuple[np.ndarray, np.ndarray]:
+    """Ankle joint position (3,) relative to the hip joint and the foot's rotation matrix (3, 3), torso frame.
+
+    Hip yaw is applied first (about +z), so this is the full forward kinematics of the modelled chain when the yaw
+    axis passes through the hip joint; the solver itself always returns yaw 0.
+    """
+    r = np.array([[math.cos(angles.hip_yaw), -math.sin(angles.hip_yaw), 0.0],
+                  [math.sin(angles.hip_yaw), math.cos(angles.hip_yaw), 0.0],
+                  [0.0, 0.0, 1.0]])
+    r = r @ _rx(angles.hip_roll)
+    p = r @ np.array([0.0, 0.0, -geom.hip_roll_to_pitch_m])
+    r = r @ _ry(angles.hip_pitch)
+    p = p + r @ np.array([0.0, 0.0, -geom.thigh_m])
+    r = r @ _ry(angles.knee)
+    p = p + r @ np.array([0.0, 0.0, -geom.tibia_m])
+    r = r @ _ry(angles.ankle_pitch) @ _rx(angles.ankle_roll)
+    return p, r

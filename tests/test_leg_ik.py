@@ -1,0 +1,63 @@
+"""Closed-form leg IK (sim3d.leg_ik): self-consistency with its own forward kinematics (no MuJoCo needed)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim3d.leg_ik import LegGeometry, UnreachableError, forward, solve
+
+NAO = LegGeometry(thigh_m=0.100, tibia_m=0.1029)
+OFFSET = LegGeometry(thigh_m=0.075, tibia_m=0.075, hip_roll_to_pitch_m=0.01)
+
+
+@pytest.mark.parametrize("geom", [NAO, OFFSET], ids=["nao", "offset"])
+def test_ik_then_fk_round_trip_over_the_walking_range(geom: LegGeometry) -> None:
+    rng = np.random.default_rng(0)
+    reach = geom.max_reach_m + geom.hip_roll_to_pitch_m
+    worst_pos, worst_rot = 0.0, 0.0
+    for _ in range(2000):
+        # the gait's range: 70-97 % leg extension, +-35 % of the reach forward/back, +-20 % sideways
+        z = -rng.uniform(0.70, 0.97) * reach
+        x = rng.uniform(-0.35, 0.35) * reach
+        y = rng.uniform(-0.2, 0.2) * reach
+        try:
+            ang = solve(geom, x, y, z)
+        except UnreachableError:
+            continue
+        p, r = forward(geom, ang)
+        worst_pos = max(worst_pos, float(np.abs(p - [x, y, z]).max()))
+        worst_rot = max(worst_rot, float(np.abs(r - np.eye(3)).max()))
+        assert ang.knee >= 0.0
+        assert ang.hip_yaw == 0.0
+    assert worst_pos < 1e-12
+    assert worst_rot < 1e-12
+
+
+def test_straight_leg_below_the_hip_gives_zero_angles() -> None:
+    ang = solve(NAO, 0.0, 0.0, -NAO.max_reach_m + 1e-12)
+    assert np.allclose(ang.as_array(), 0.0, atol=1e-5)
+
+
+def test_signs_follow_the_model_conventions() -> None:
+    z = -0.18
+    ahead = solve(NAO, 0.03, 0.0, z)  # foot forward: hip flexes (negative pitch, as the Nao's HipPitch)
+    behind = solve(NAO, -0.03, 0.0, z)
+    assert ahead.hip_pitch < behind.hip_pitch
+    assert ahead.hip_pitch < 0
+    left = solve(NAO, 0.0, 0.02, z)  # foot to the left: positive roll about +x
+    assert left.hip_roll > 0 and math.isclose(left.ankle_roll, -left.hip_roll)
+    bent = solve(NAO, 0.0, 0.0, -0.17)
+    straighter = solve(NAO, 0.0, 0.0, -0.19)
+    assert bent.knee > straighter.knee > 0
+
+
+def test_unreachable_points_raise() -> None:
+    with pytest.raises(UnreachableError):
+        solve(NAO, 0.0, 0.0, -0.25)
+    with pytest.raises(UnreachableError):
+        solve(NAO, 0.0, 0.0, 0.05)
+    with pytest.raises(ValueError):
+        LegGeometry(thigh_m=0.0, tibia_m=0.1)
