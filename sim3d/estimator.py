@@ -1,0 +1,260 @@
+"""Steady-state Kalman filter over the paper's state (x, xdot, xddot, w, t), section V.
+
+State (paper units): x_mm (CoM relative to the support-foot centre, forward), xdot_mm_s, xddot_mm_s2, w_mm (CoM to
+swing-foot centre), t_ms (time in the walk cycle, wraps at T). One tick = lip.action_dt_ms (10 ms).
+
+Prediction (filterpy `predict_steadystate`, x <- F x + B u) with the LIP equations of the simulator:
+  eqs 1-2  x' = x + xdot dt + xddot dt^2/2,  xdot' = xdot + xddot dt
+  eq 3     xddot' = g (x' - p) / h   -- the linear-inverted-pendulum form of g sin(theta) cos(theta) with
+           theta = atan((x - p)/h); it is linear in the state, as filterpy's F needs (at |x - p| = 110 mm and
+           h = 300 mm it is 13 % larger than the exact eq 3; usual single-support values are far smaller)
+  eq 4     w' = w + d,   eq 5  t' = t + dt (wrapped at T)
+  with u = (p_mm, d_mm, 1): p the measured CoP pivot (eq 9, relative to the foot centre), d the swing-foot step.
+Support exchange (eqs 6-7, x <- -w, w <- -x) is NOT triggered by t: the gait calls `exchange_support(foot)` when
+the coronal CoP switches the support foot, which also re-synchronises t to 0 (right support starts) or T/2 (left),
+as section V-A describes.
+
+Correction (filterpy `update_steadystate`, x <- x + K (z - H x)) with H = I (5x5) and
+  z = (x from kinematics, xdot by differencing that x, xddot from the accelerometer, w from kinematics, t).
+The DEFAULT gain is the paper's constant gain [0.5 0.5 0.5 0 0], read as the diagonal K = diag(0.5, 0.5, 0.5, 0, 0)
+on H = I: x, xdot, xddot move halfway to their observations each tick; w and t are never corrected (pure
+prediction). It is the default because it is what the paper ran on both robots. `dare_gain` gives the optimal
+steady-state gain for stated noise levels (`DareNoise`) instead, on the (x, xdot, xddot) block only: w and t have
+no process noise and no observation in the paper's filter, so their rows stay 0 either way.
+
+Faults: an observation that is None or not finite gets zero innovation for that tick (equivalent to gain 0 in that
+column), a missing/NaN pivot is replaced by the last valid one, and `degraded` / `degraded_reasons` say so for the
+tick. The estimate itself can never become NaN through a bad reading.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import scipy.linalg
+from filterpy.kalman import KalmanFilter
+
+from lipctl.params import LipParams
+
+STATE_NAMES: tuple[str, ...] = ("x_mm", "xdot_mm_s", "xddot_mm_s2", "w_mm", "t_ms")
+PAPER_GAIN: tuple[float, ...] = (0.5, 0.5, 0.5, 0.0, 0.0)  # section V, diagonal on H = I
+
+Foot = Literal["l", "r"]
+
+
+def lip_matrices(lip: LipParams, dt_ms: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """F (5x5) and B (5x3) of the linear prediction x' = F x + B u, u = (p_mm, d_mm, 1); units as STATE_NAMES."""
+    dt_ms = lip.action_dt_ms if dt_ms is None else float(dt_ms)
+    dt = dt_ms / 1000.0  # s: velocities are per second, accelerations per second^2
+    w2 = lip.g_mm_s2 / lip.h_mm  # omega^2 (1/s^2)
+    F = np.zeros((5, 5))
+    F[0, :3] = (1.0, dt, 0.5 * dt * dt)
+    F[1, :3] = (0.0, 1.0, dt)
+    F[2, :3] = w2 * F[0, :3]  # xddot' = w2 (x' - p), x' from the first row
+    F[3, 3] = 1.0
+    F[4, 4] = 1.0
+    B = np.zeros((5, 3))
+    B[2, 0] = -w2  # pivot
+    B[3, 1] = 1.0  # eq 4: w' = w + d
+    B[4, 2] = dt_ms  # eq 5: t' = t + dt
+    return F, B
+
+
+@dataclass(frozen=True)
+class DareNoise:
+    """Noise levels (standard deviations per 10 ms tick) for the optional DARE gain; stated assumptions, not fits.
+
+    process_*: how far the full robot departs from the LIP prediction per tick (pushes, double support, servo
+    compliance): x 0.05 mm, xdot 2 mm/s, xddot 300 mm/s^2.
+    meas_*: x from encoders + IMU tilt through kinematics 1 mm (about 3 mrad of tilt or encoder error over a
+    300 mm lever), xdot by differencing that x 1.41 mm / 10 ms = 141 mm/s, xddot from the torso accelerometer
+    500 mm/s^2 (it sees the torso, not the CoM, plus tilt errors that leak g into x).
+    """
+
+    process_x_mm: float = 0.05
+    process_xdot_mm_s: float = 2.0
+    process_xddot_mm_s2: float = 300.0
+    meas_x_mm: float = 1.0
+    meas_xdot_mm_s: float = 141.0
+    meas_xddot_mm_s2: float = 500.0
+
+    def q(self) -> np.ndarray:
+        return np.diag([self.process_x_mm, self.process_xdot_mm_s, self.process_xddot_mm_s2]) ** 2
+
+    def r(self) -> np.ndarray:
+        return np.diag([self.meas_x_mm, self.meas_xdot_mm_s, self.meas_xddot_mm_s2]) ** 2
+
+
+def dare_gain(lip: LipParams, noise: DareNoise | None = None, dt_ms: float | None = None) -> np.ndarray:
+    """Steady-state Kalman gain (5x5, on H = I) from scipy.linalg.solve_discrete_are on the (x, xdot, xddot) block.
+
+    P = DARE(F^T, H^T, Q, R) is the a-priori covariance, K = P H^T (H P H^T + R)^-1 (library-notes.md section 5).
+    Rows and columns of w and t are 0, as in the paper's gain.
+    """
+    noise = DareNoise() if noise is None else noise
+    F, _ = lip_matrices(lip, dt_ms)
+    F3, H3 = F[:3, :3], np.eye(3)
+    P = scipy.linalg.solve_discrete_are(F3.T, H3.T, noise.q(), noise.r())
+    K3 = P @ H3.T @ np.linalg.inv(H3 @ P @ H3.T + noise.r())
+    K = np.zeros((5, 5))
+    K[:3, :3] = K3
+    return K
+
+
+def gain_matrix(gain: str | np.ndarray | tuple[float, ...], lip: LipParams, dt_ms: float | None = None) -> np.ndarray:
+    """'paper' (the default diag(0.5, 0.5, 0.5, 0, 0)), 'dare' (`dare_gain` with `DareNoise()`), a 5-vector
+    (diagonal) or a 5x5 matrix."""
+    if isinstance(gain, str):
+        if gain == "paper":
+            return np.diag(PAPER_GAIN)
+        if gain == "dare":
+            return dare_gain(lip, dt_ms=dt_ms)
+        raise ValueError(f"unknown gain {gain!r}; valid: 'paper', 'dare', a 5-vector or a 5x5 matrix")
+    K = np.asarray(gain, dtype=float)
+    if K.shape == (5,):
+        K = np.diag(K)
+    if K.shape != (5, 5) or not np.all(np.isfinite(K)):
+        raise ValueError(f"gain must be a finite 5-vector or 5x5 matrix, got shape {K.shape}")
+    return K
+
+
+class LipStateEstimator:
+    """The paper's steady-state Kalman filter on a filterpy `KalmanFilter` (state as STATE_NAMES, mm / ms units).
+
+    Per control tick: `predict(pivot_mm, d_mm)` then `update(x_kin_mm=..., xddot_imu_mm_s2=...)` (or `step`), and
+    `exchange_support(foot)` whenever the gait switches the support foot.
+
+    w_ratio: with the paper's gain w is never corrected, so it is set by the gait's rule: w = x / w_ratio after every
+    update (section V-B, w = x / 1.2, the default). None: w follows eq 4 from the d passed to `predict` (foot
+    placement from the policy), corrected by w_kin only if the gain's w entry is non-zero.
+    """
+
+    def __init__(
+        self,
+        lip: LipParams,
+        gain: str | np.ndarray | tuple[float, ...] = "paper",
+        dt_ms: float | None = None,
+        x0: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0),
+        w_ratio: float | None = 1.2,
+    ) -> None:
+        self.lip = lip
+        self.dt_ms = lip.action_dt_ms if dt_ms is None else float(dt_ms)
+        F, B = lip_matrices(lip, self.dt_ms)
+        kf = KalmanFilter(dim_x=5, dim_z=5, dim_u=3)
+        kf.F, kf.B, kf.H = F, B, np.eye(5)
+        kf.K = gain_matrix(gain, lip, self.dt_ms)  # filterpy's K defaults to zeros: always set it
+        kf.x = np.asarray(x0, dtype=float).reshape(5, 1)
+        self.kf = kf
+        if w_ratio is not None and not (math.isfinite(w_ratio) and w_ratio > 0):
+            raise ValueError(f"w_ratio must be positive or None, got {w_ratio}")
+        self.w_ratio = w_ratio
+        self.support: Foot = "r"  # eq 9: the right foot supports in the first half of the cycle
+        self._last_pivot_mm = 0.0
+        self._last_x_kin_mm: float | None = None
+        self.degraded = False
+        self.degraded_reasons: tuple[str, ...] = ()
+        self._reasons: list[str] = []
+        self.degraded_ticks = 0
+
+    # ---- state access
+    @property
+    def state(self) -> np.ndarray:
+        """(x_mm, xdot_mm_s, xddot_mm_s2, w_mm, t_ms) as a flat copy."""
+        return self.kf.x[:, 0].copy()
+
+    x_mm = property(lambda self: float(self.kf.x[0, 0]))
+    xdot_mm_s = property(lambda self: float(self.kf.x[1, 0]))
+    xddot_mm_s2 = property(lambda self: float(self.kf.x[2, 0]))
+    w_mm = property(lambda self: float(self.kf.x[3, 0]))
+    t_ms = property(lambda self: float(self.kf.x[4, 0]))
+
+    @property
+    def gain(self) -> np.ndarray:
+        return self.kf.K.copy()
+
+    def reset(self, x0: tuple[float, float, float, float, float], support: Foot = "r") -> None:
+        self.kf.x = np.asarray(x0, dtype=float).reshape(5, 1)
+        self.support = support
+        self._last_x_kin_mm = None
+
+    def note_degraded(self, reason: str) -> None:
+        """Record a fault found outside the filter (e.g. a dead FSR) for this tick."""
+        self._reasons.append(reason)
+
+    # ---- filter steps
+    def predict(self, pivot_mm: float | None, d_mm: float = 0.0) -> None:
+        """Eqs 1-5 with the measured CoP pivot (mm from the support-foot centre); starts a new tick."""
+        if pivot_mm is None or not math.isfinite(pivot_mm):
+            self._reasons.append(f"pivot {pivot_mm!r}: held last valid {self._last_pivot_mm:.1f} mm")
+            pivot_mm = self._last_pivot_mm
+        else:
+            self._last_pivot_mm = float(pivot_mm)
+        if not math.isfinite(d_mm):
+            self._reasons.append(f"d {d_mm!r}: used 0")
+            d_mm = 0.0
+        self.kf.predict_steadystate(u=np.array([[pivot_mm], [d_mm], [1.0]]))
+        T = self.lip.period_ms
+        self.kf.x[4, 0] = self.kf.x[4, 0] % T  # eq 5 wrap: if t >= T then t -= T
+
+    def update(
+        self,
+        x_kin_mm: float | None = None,
+        xddot_imu_mm_s2: float | None = None,
+        w_kin_mm: float | None = None,
+        xdot_kin_mm_s: float | None = None,
+    ) -> None:
+        """Correction from the observations that are available this tick; missing or non-finite ones are skipped.
+
+        xdot_kin_mm_s defaults to the difference of successive finite x_kin (reset at every support exchange).
+        """
+        prior = self.kf.x[:, 0].copy()
+        z = prior.copy()  # a skipped component has zero innovation
+        good_x = x_kin_mm is not None and math.isfinite(x_kin_mm)
+        if xdot_kin_mm_s is None and good_x and self._last_x_kin_mm is not None:
+            xdot_kin_mm_s = (x_kin_mm - self._last_x_kin_mm) / (self.dt_ms / 1000.0)
+        self._last_x_kin_mm = float(x_kin_mm) if good_x else None
+        obs = {0: ("x_kin", x_kin_mm), 1: ("xdot_kin", xdot_kin_mm_s), 2: ("xddot_imu", xddot_imu_mm_s2),
+               3: ("w_kin", w_kin_mm)}
+        for i, (name, v) in obs.items():
+            if v is None or not math.isfinite(v):
+                if self.kf.K[:, i].any() and not (name == "xdot_kin" and x_kin_mm is not None and good_x):
+                    self._reasons.append(f"{name} {'missing' if v is None else v}: skipped")
+                continue
+            z[i] = float(v)
+        self.kf.update_steadystate(z.reshape(5, 1))
+        self.kf.x[4, 0] = self.kf.x[4, 0] % self.lip.period_ms
+        if self.w_ratio is not None:  # the gait's hard-coded swing-foot rule w = x / 1.2 (section V-B)
+            self.kf.x[3, 0] = self.kf.x[0, 0] / self.w_ratio
+        if not np.all(np.isfinite(self.kf.x)):  # cannot happen with finite inputs and gain; last line of defence
+            self._reasons.append("non-finite estimate: kept the prior")
+            self.kf.x = prior.reshape(5, 1)
+        self.degraded_reasons = tuple(self._reasons)
+        self.degraded = bool(self._reasons)
+        self.degraded_ticks += int(self.degraded)
+        self._reasons = []
+
+    def step(
+        self,
+        pivot_mm: float | None,
+        x_kin_mm: float | None = None,
+        xddot_imu_mm_s2: float | None = None,
+        w_kin_mm: float | None = None,
+        d_mm: float = 0.0,
+    ) -> np.ndarray:
+        """predict + update; returns the new state."""
+        self.predict(pivot_mm, d_mm)
+        self.update(x_kin_mm, xddot_imu_mm_s2, w_kin_mm)
+        return self.state
+
+    def exchange_support(self, new_support: Foot) -> None:
+        """Eqs 6-7 when the support foot switches to `new_support` ('l' or 'r'); t <- 0 (right) or T/2 (left)."""
+        if new_support not in ("l", "r"):
+            raise ValueError(f"support foot must be 'l' or 'r', got {new_support!r}")
+        x = self.kf.x
+        x[0, 0], x[3, 0] = -x[3, 0], -x[0, 0]
+        x[4, 0] = 0.0 if new_support == "r" else 0.5 * self.lip.period_ms
+        self.support = new_support
+        self._last_x_kin_mm = None  # x_kin jumps with the support foot: no differencing across it
