@@ -1,0 +1,264 @@
+"""Learned policy tables: one object (`Policy`), one file format (.npz), and the 2011 `.rl` import.
+
+File format (version 1): a NumPy .npz (zip, compressed) holding
+  - `c`, `d`: int8 arrays of shape grid.shape = (n_x, n_xdot, n_w, n_t) (n_w = 1 without a w axis), the greedy
+    action per state, values in {-1, 0, 1};
+  - `meta`: a 0-d unicode array with a JSON object: format_version, robot, goal, velocity_mm_s, h_mm,
+    period_ms, foot_mm, ankle_only, grid (the bins, see `lipctl.mdp.Grid.to_dict`), trials, seed, learner
+    (gamma, alpha, lambda, epsilon, steps per trial), learning_curve {trials, avg_reward_per_step},
+    final_reward_per_step, outside ("clip" or "zero"), source;
+  - optionally `q`: float16 Q table (n_states, n_actions).
+`load_policy` checks all of it and raises `PolicyError` (a ValueError) naming the file.
+
+Lookup (`Policy.action`): t wraps at the period, each value maps to the nearest grid value (lipctl.mdp). Off the
+grid, a policy with outside="clip" uses the nearest edge cell (the tables we learn); outside="zero" returns (0, 0)
+(what the 2011 loader did).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import zipfile
+import zlib
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lipctl.mdp import GOALS, Grid, RewardSpec, action_tables, check_goal
+from lipctl.params import LipParams, robot_preset
+
+FORMAT_VERSION = 1
+POLICY_DIR = Path(__file__).resolve().parent / "policies"
+
+
+class PolicyError(ValueError):
+    """A policy file that cannot be used; the message starts with the file name."""
+
+
+@dataclass(frozen=True)
+class PolicyMeta:
+    robot: str
+    goal: str
+    velocity_mm_s: float | None  # desired x-dot (0 for balance; None if unknown, e.g. the 2011 table)
+    h_mm: float
+    period_ms: float  # T
+    foot_mm: float | None
+    ankle_only: bool
+    grid: Grid
+    trials: int | None = None
+    seed: int | None = None
+    learner: dict | None = None
+    curve_trials: tuple[int, ...] = ()
+    curve_reward_per_step: tuple[float, ...] = ()
+    final_reward_per_step: float | None = None
+    outside: str = "clip"
+    source: str = "lipctl.train"
+    format_version: int = FORMAT_VERSION
+
+    # short aliases
+    @property
+    def velocity(self) -> float | None:
+        return self.velocity_mm_s
+
+    @property
+    def h(self) -> float:
+        return self.h_mm
+
+    @property
+    def T(self) -> float:  # noqa: N802 - the paper's symbol
+        return self.period_ms
+
+    @property
+    def foot(self) -> float | None:
+        return self.foot_mm
+
+    @property
+    def bins(self) -> Grid:
+        return self.grid
+
+    def to_json(self) -> str:
+        d = asdict(self)
+        d["grid"] = self.grid.to_dict()
+        d["learning_curve"] = {"trials": list(d.pop("curve_trials")),
+                               "avg_reward_per_step": list(d.pop("curve_reward_per_step"))}
+        return json.dumps(d)
+
+    @staticmethod
+    def from_json(text: str) -> PolicyMeta:
+        d = json.loads(text)
+        curve = d.pop("learning_curve", {"trials": [], "avg_reward_per_step": []})
+        return PolicyMeta(
+            robot=str(d["robot"]),
+            goal=str(d["goal"]),
+            velocity_mm_s=None if d["velocity_mm_s"] is None else float(d["velocity_mm_s"]),
+            h_mm=float(d["h_mm"]),
+            period_ms=float(d["period_ms"]),
+            foot_mm=None if d["foot_mm"] is None else float(d["foot_mm"]),
+            ankle_only=bool(d["ankle_only"]),
+            grid=Grid.from_dict(d["grid"]),
+            trials=d.get("trials"),
+            seed=d.get("seed"),
+            learner=d.get("learner"),
+            curve_trials=tuple(int(v) for v in curve["trials"]),
+            curve_reward_per_step=tuple(float(v) for v in curve["avg_reward_per_step"]),
+            final_reward_per_step=d.get("final_reward_per_step"),
+            outside=str(d.get("outside", "clip")),
+            source=str(d.get("source", "")),
+            format_version=int(d["format_version"]),
+        )
+
+
+class Policy:
+    """A greedy policy table pi(x, x-dot, w, t) = (c, d) with its metadata."""
+
+    def __init__(self, c: np.ndarray, d: np.ndarray, meta: PolicyMeta, q: np.ndarray | None = None):
+        self.c = np.ascontiguousarray(c, dtype=np.int8)
+        self.d = np.ascontiguousarray(d, dtype=np.int8)
+        self.meta = meta
+        self.q = q
+        _check_tables(self.c, self.d, meta, q, "<in memory>")
+        g = meta.grid
+        axes = [g.x_mm, g.xdot_mm_s, g.w_mm, g.t_ms]
+        self._ax = [(a.start, a.step, a.n) if a is not None else None for a in axes]
+        self._zero_outside = meta.outside == "zero"
+
+    @property
+    def ankle_only(self) -> bool:
+        return self.meta.ankle_only
+
+    def _index(self, k: int, v: float) -> int | None:
+        start, step, n = self._ax[k]
+        i = math.floor((v - start) / step + 0.5)
+        if 0 <= i < n:
+            return i
+        if self._zero_outside:
+            return None
+        return 0 if i < 0 else n - 1
+
+    def action(self, x_mm: float, xdot_mm_s: float, w_mm: float, t_ms: float) -> tuple[int, int]:
+        """(c, d): c in {-1, 0, 1} (heel, centre, toe), d in {-1, 0, 1} (w change -5 / 0 / +5 mm).
+
+        w is ignored by ankle-only tables (d is then always 0); t wraps at the period."""
+        t = math.fmod(t_ms, self.meta.period_ms)
+        if t < 0:
+            t += self.meta.period_ms
+        ix = self._index(0, x_mm)
+        ixd = self._index(1, xdot_mm_s)
+        it = self._index(3, t)
+        iw = 0 if self._ax[2] is None else self._index(2, w_mm)
+        if ix is None or ixd is None or it is None or iw is None:
+            return 0, 0
+        return int(self.c[ix, ixd, iw, it]), int(self.d[ix, ixd, iw, it])
+
+    def save(self, path: str | os.PathLike, include_q: bool = False) -> None:
+        """Write the .npz file (see the module docstring). OSError if it cannot be written."""
+        arrays = {"c": self.c, "d": self.d, "meta": np.array(self.meta.to_json())}
+        if include_q and self.q is not None:
+            arrays["q"] = self.q.astype(np.float16)
+        with open(path, "wb") as f:
+            np.savez_compressed(f, **arrays)
+
+    @staticmethod
+    def from_training(result, robot: str, spec: RewardSpec, params: LipParams) -> Policy:
+        """Policy from a `lipctl.qlearning.TrainResult`."""
+        c, d = result.greedy_tables()
+        cfg = result.config
+        meta = PolicyMeta(
+            robot=robot,
+            goal=spec.goal,
+            velocity_mm_s=float(spec.velocity_mm_s),
+            h_mm=params.h_mm,
+            period_ms=params.period_ms,
+            foot_mm=params.foot_mm,
+            ankle_only=result.ankle_only,
+            grid=result.grid,
+            trials=result.trials,
+            seed=result.seed,
+            learner={"method": "Watkins Q(lambda), replacing traces", "gamma": cfg.gamma, "alpha": cfg.alpha,
+                     "lambda": cfg.lam, "epsilon": cfg.epsilon, "steps_per_trial": cfg.steps_per_trial},
+            curve_trials=tuple(int(v) for v in result.curve_trials),
+            curve_reward_per_step=tuple(float(v) for v in result.curve_reward_per_step),
+            final_reward_per_step=result.final_reward_per_step,
+        )
+        return Policy(c, d, meta, result.q)
+
+
+def _check_tables(c, d, meta: PolicyMeta, q, name: str) -> None:
+    if meta.format_version != FORMAT_VERSION:
+        raise PolicyError(f"{name}: format version {meta.format_version}, this code reads {FORMAT_VERSION}")
+    if meta.goal not in GOALS:
+        raise PolicyError(f"{name}: unknown goal {meta.goal!r}; valid goals: {', '.join(GOALS)}")
+    if meta.outside not in ("clip", "zero"):
+        raise PolicyError(f"{name}: 'outside' must be 'clip' or 'zero', got {meta.outside!r}")
+    shape = meta.grid.shape
+    for key, arr in (("c", c), ("d", d)):
+        if arr.shape != shape:
+            raise PolicyError(f"{name}: table {key} has shape {arr.shape}, the bins give {shape}")
+        if arr.size and (arr.min() < -1 or arr.max() > 1):
+            raise PolicyError(f"{name}: table {key} has values outside {{-1, 0, 1}}")
+    if meta.ankle_only == meta.grid.has_w:
+        raise PolicyError(f"{name}: ankle_only={meta.ankle_only} but the bins {'have' if meta.grid.has_w else 'lack'}"
+                          " a w axis")
+    if meta.ankle_only and np.any(d != 0):
+        raise PolicyError(f"{name}: ankle-only table with non-zero d")
+    if q is not None:
+        n_a = len(action_tables(meta.ankle_only)[0])
+        if q.shape != (meta.grid.n_states, n_a):
+            raise PolicyError(f"{name}: Q has shape {q.shape}, expected {(meta.grid.n_states, n_a)}")
+
+
+def _load_npz(path: Path) -> Policy:
+    name = str(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            keys = set(z.files)
+            missing = {"c", "d", "meta"} - keys
+            if missing:
+                raise PolicyError(f"{name}: not a policy file (missing {', '.join(sorted(missing))})")
+            c = z["c"]
+            d = z["d"]
+            meta_text = str(z["meta"][()])
+            q = z["q"] if "q" in keys else None
+    except PolicyError:
+        raise
+    except FileNotFoundError:
+        raise PolicyError(f"{name}: no such file") from None
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as e:
+        raise PolicyError(f"{name}: truncated or corrupt policy file ({type(e).__name__}: {e})") from None
+    try:
+        meta = PolicyMeta.from_json(meta_text)
+    except (ValueError, KeyError, TypeError) as e:
+        raise PolicyError(f"{name}: bad metadata ({type(e).__name__}: {e})") from None
+    if not (np.issubdtype(c.dtype, np.integer) and np.issubdtype(d.dtype, np.integer)):
+        raise PolicyError(f"{name}: tables must be integer, got {c.dtype}, {d.dtype}")
+    _check_tables(c, d, meta, q, name)
+    return Policy(c, d, meta, q)
+
+
+def load_policy(path: str | os.PathLike, goal: str | None = None) -> Policy:
+    """Load a .npz policy, or the 2011 `.rl` table (then `goal` picks one of its three goals; default balance).
+
+    For a .npz, a given `goal` must match the file's. Raises PolicyError naming the file."""
+    path = Path(path)
+    if path.suffix == ".rl":
+        from lipctl.rl2011 import load_rl
+
+        return load_rl(path, goal or "balance")
+    pol = _load_npz(path)
+    if goal is not None and goal != pol.meta.goal:
+        raise PolicyError(f"{path}: policy is for goal {pol.meta.goal!r}, asked for {goal!r}")
+    return pol
+
+
+def shipped_name(robot: str, goal: str, ankle_only: bool) -> str:
+    return f"{robot}_{goal}_{'ankle' if ankle_only else 'ankle_foot'}.npz"
+
+
+def shipped_policy(robot: str, goal: str, ankle_only: bool = True) -> Policy:
+    """A policy shipped in lipctl/policies (made by tools/train_all.py)."""
+    robot_preset(robot)  # KeyError listing the valid robots
+    check_goal(goal)
+    return load_policy(POLICY_DIR / shipped_name(robot, goal, ankle_only), goal)

@@ -1,0 +1,217 @@
+"""Watkins's Q(lambda) with replacing traces on the paper's LIP MDP (section III), compiled with numba.
+
+Variant (Sutton & Barto 1998, 7.6, with replacing traces, 7.8):
+  - each trial starts at a uniformly random state (x, x-dot, w within Table I's ranges; w = x in ankle-only mode;
+    t a uniformly random whole millisecond in [0, T)) and runs `steps_per_trial` = 100 transitions, or ends on a
+    failure (leaving the range: terminal, no bootstrap);
+  - epsilon-greedy behaviour: the current greedy action with probability 0.8, otherwise a uniformly random action
+    (which may happen to be the greedy one);
+  - delta = r + gamma * max_a' Q(s', a') - Q(s, a); replacing traces: e(s, .) <- 0 then e(s, a) <- 1;
+    every traced pair: Q += alpha * delta * e; then e <- gamma * lambda * e if the next action is greedy,
+    else all traces are cut (Watkins);
+  - gamma = 0.9, alpha = 0.05 (the paper), lambda = 0.9 (our choice: the paper does not give it);
+  - traces live only within a trial, so a list of the (at most 100) traced pairs replaces a full-table trace.
+Q is float32, initialised to 0; greedy ties go to the lowest action index, index 0 being the no-op.
+
+Randomness: every random number comes from the caller's `numpy.random.Generator` (PCG64), drawn as one float32
+row of 4 + steps_per_trial + 1 numbers per trial (4 for the start state, one per action choice) and passed into
+the compiled kernel; so the same seed gives bit-identical tables, independent of the chunk size used for the
+progress bar. A uniform u picks greedy if u < 1 - epsilon, else action floor((u - (1 - epsilon)) / epsilon * n_a).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from lipctl.lip import advance, lip_array
+from lipctl.mdp import Grid, RewardSpec, action_tables, reward, state_index, training_grid
+from lipctl.params import LipParams
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    gamma: float = 0.9  # discount (paper)
+    alpha: float = 0.05  # learning rate (paper)
+    lam: float = 0.9  # trace decay lambda (our choice)
+    epsilon: float = 0.2  # exploration: greedy 80 % of the time (paper)
+    steps_per_trial: int = 100  # transitions per trial (paper)
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.gamma, self.alpha, self.lam, self.epsilon, float(self.steps_per_trial)])
+
+
+@njit(cache=True)
+def _greedy(Q, s, n_a):
+    best = 0
+    bq = Q[s, 0]
+    for a in range(1, n_a):
+        if Q[s, a] > bq:
+            bq = Q[s, a]
+            best = a
+    return best
+
+
+@njit(cache=True)
+def _choose(Q, s, n_a, u, eps):
+    if u < 1.0 - eps:
+        return _greedy(Q, s, n_a)
+    a = int((u - (1.0 - eps)) / eps * n_a)
+    if a > n_a - 1:
+        a = n_a - 1
+    return a
+
+
+@njit(cache=True)
+def train_kernel(Q, rnd, lip, ankle_only, grid, spec, act_c, act_d, cfg, out_reward, out_steps):
+    """Run len(rnd) trials, updating Q in place. rnd: (n_trials, 4 + steps + 1) float32 uniforms.
+
+    out_reward[i], out_steps[i]: summed reward and number of transitions of trial i."""
+    gamma = np.float32(cfg[0])
+    alpha = np.float32(cfg[1])
+    gl = np.float32(cfg[0] * cfg[2])
+    eps = cfg[3]
+    n_steps = int(cfg[4])
+    n_a = Q.shape[1]
+    tr_s = np.empty(n_steps, dtype=np.int64)
+    tr_a = np.empty(n_steps, dtype=np.int64)
+    tr_e = np.empty(n_steps, dtype=np.float32)
+    x_lo = grid[0, 0]
+    x_span = (grid[0, 2] - 1.0) * grid[0, 1]
+    xd_lo = grid[1, 0]
+    xd_span = (grid[1, 2] - 1.0) * grid[1, 1]
+    period = lip[2]
+    for i in range(rnd.shape[0]):
+        x = x_lo + float(rnd[i, 0]) * x_span
+        xd = xd_lo + float(rnd[i, 1]) * xd_span
+        if ankle_only:
+            w = x
+        else:
+            w = grid[2, 0] + float(rnd[i, 2]) * (grid[2, 2] - 1.0) * grid[2, 1]
+        t = math.floor(float(rnd[i, 3]) * period)
+        s = state_index(x, xd, w, t, grid)
+        a = _choose(Q, s, n_a, rnd[i, 4], eps)
+        n_tr = 0
+        total = 0.0
+        k = 0
+        while k < n_steps:
+            c = act_c[a]
+            d = act_d[a]
+            x, xd, w, t = advance(x, xd, w, t, c, d, lip, ankle_only)
+            r, failed = reward(x, xd, w, t, c, d, grid, spec)
+            total += r
+            k += 1
+            if failed:
+                delta = np.float32(r) - Q[s, a]
+                s2 = 0
+                a2 = 0
+                cut = True
+            else:
+                s2 = state_index(x, xd, w, t, grid)
+                a_star = _greedy(Q, s2, n_a)
+                a2 = _choose(Q, s2, n_a, rnd[i, 4 + k], eps)
+                delta = np.float32(r) + gamma * Q[s2, a_star] - Q[s, a]
+                cut = Q[s2, a2] < Q[s2, a_star]
+            # replacing trace for (s, a): clear s's other entries, then add (s, a) with e = 1
+            for j in range(n_tr):
+                if tr_s[j] == s:
+                    tr_e[j] = 0.0
+            tr_s[n_tr] = s
+            tr_a[n_tr] = a
+            tr_e[n_tr] = 1.0
+            n_tr += 1
+            ad = alpha * delta
+            for j in range(n_tr):
+                if tr_e[j] != 0.0:
+                    Q[tr_s[j], tr_a[j]] += ad * tr_e[j]
+            if failed:
+                break
+            if cut:
+                n_tr = 0
+            else:
+                for j in range(n_tr):
+                    tr_e[j] *= gl
+            s = s2
+            a = a2
+        out_reward[i] = total
+        out_steps[i] = k
+
+
+@dataclass
+class TrainResult:
+    """A learned Q table and its learning curve (average reward per step per block of trials, Fig. 3)."""
+
+    q: np.ndarray  # (n_states, n_actions) float32, states in C order over grid.shape
+    grid: Grid
+    ankle_only: bool
+    trials: int
+    seed: int
+    curve_trials: np.ndarray  # trials done at the end of each block
+    curve_reward_per_step: np.ndarray  # average reward per step within each block
+    config: LearnerConfig = field(default_factory=LearnerConfig)
+    total_steps: int = 0  # learner transitions over all trials
+
+    @property
+    def final_reward_per_step(self) -> float:
+        """Average reward per step over the last 10 % of the curve's blocks (at least one)."""
+        n = max(1, len(self.curve_reward_per_step) // 10)
+        return float(np.mean(self.curve_reward_per_step[-n:]))
+
+    def greedy_tables(self) -> tuple[np.ndarray, np.ndarray]:
+        """(c, d) int8 tables of shape grid.shape: the greedy action per state (ties: no-op first)."""
+        act_c, act_d = action_tables(self.ankle_only)
+        best = np.argmax(self.q, axis=1)  # first maximum, index 0 = no-op
+        c = act_c[best].astype(np.int8).reshape(self.grid.shape)
+        d = act_d[best].astype(np.int8).reshape(self.grid.shape)
+        return c, d
+
+
+def train(
+    params: LipParams,
+    spec: RewardSpec,
+    ankle_only: bool,
+    trials: int,
+    seed: int,
+    config: LearnerConfig | None = None,
+    chunk_trials: int = 5000,
+    curve_block: int | None = None,
+    progress: Callable[[int], None] | None = None,
+    grid: Grid | None = None,
+) -> TrainResult:
+    """Train Q(lambda) for `trials` trials; `progress(n)` is called after each chunk of n trials."""
+    if trials < 1:
+        raise ValueError(f"trials must be >= 1, got {trials}")
+    config = config or LearnerConfig()
+    grid = grid or training_grid(ankle_only)
+    if ankle_only and grid.has_w:
+        raise ValueError("ankle-only mode has no w axis in its grid")
+    if curve_block is None:
+        curve_block = max(1, trials // 100)
+    act_c, act_d = action_tables(ankle_only)
+    q = np.zeros((grid.n_states, len(act_c)), dtype=np.float32)
+    rng = np.random.default_rng(seed)
+    width = 4 + config.steps_per_trial + 1
+    rewards = np.empty(trials)
+    steps = np.empty(trials, dtype=np.int64)
+    g_arr, s_arr, l_arr, c_arr = grid.as_array(), spec.as_array(), lip_array(params), config.as_array()
+    done = 0
+    while done < trials:
+        n = min(chunk_trials, trials - done)
+        rnd = rng.random((n, width), dtype=np.float32)
+        train_kernel(q, rnd, l_arr, bool(ankle_only), g_arr, s_arr, act_c, act_d, c_arr,
+                     rewards[done:done + n], steps[done:done + n])
+        done += n
+        if progress is not None:
+            progress(n)
+    n_blocks = math.ceil(trials / curve_block)
+    ends = np.minimum(np.arange(1, n_blocks + 1) * curve_block, trials)
+    starts = np.concatenate([[0], ends[:-1]])
+    r_cum = np.concatenate([[0.0], np.cumsum(rewards)])
+    s_cum = np.concatenate([[0], np.cumsum(steps)])
+    curve = (r_cum[ends] - r_cum[starts]) / np.maximum(1, s_cum[ends] - s_cum[starts])
+    return TrainResult(q, grid, bool(ankle_only), int(trials), int(seed), ends.astype(np.int64), curve, config,
+                       int(steps.sum()))
