@@ -1,0 +1,384 @@
+"""A Walk2014-style walk generator (seed section V; Walk2014 report sections 5.1-5.4), run at 100 Hz.
+
+What it does each control tick (`Gait.step(readings, command) -> joint targets`):
+
+1. Coronal rock by bang-bang switching of the support foot (section V-A; Walk2014 5.4 item 6). The coronal CoP over
+   both feet (origin midway between the ankles; negative on the right foot, positive on the left) is computed from
+   the 8 force sensors and the feet positions given by the encoders. The support foot changes when the CoP has moved
+   to the other foot and the step is at least `switch_frac` (3/4) through its nominal length Ts = T/2, or when the
+   step has lasted `timeout_steps` (3) times Ts without a crossing. The gait time t is re-synchronised at each switch:
+   t = 0 when the right foot becomes the support foot, t = T/2 for the left (eq 9's windows).
+2. A lateral sway of the hips over the support foot: the linear-inverted-pendulum trajectory whose CoP sits at the
+   support-foot centre (scaled by `sway_gain`), y(t) = b (1 - cosh((t - Ts/2)/tau) / cosh(Ts/(2 tau))), tau = sqrt(h/g),
+   b = the lateral distance from the midline to the foot centre. It crosses the midline at t = 0 and t = Ts with the
+   velocity that the pendulum needs to come back, so the robot rocks at the step period without fighting its own
+   dynamics; the foot lift then starts and keeps the rock (Walk2014 5.1).
+3. Swing phases from movFrac = 0.4: per step, D/4 of double support after the switch, the swing, D/4 before the next
+   (D = T (1 - 2 movFrac)). The swing foot lifts by `foot_lift_m` along two parabolic steps (constant acceleration,
+   Walk2014 5.1) and moves sagittally along a parabolic step towards its target.
+4. Sagittal: the hips move at the commanded speed over the support foot (Walk2014 5.3.1: constant velocity); the
+   commanded speed is slew-limited (`max_accel_m_s2`) and may change at any tick, even mid-stride. The swing-foot
+   target follows the paper's default rule w = x / 1.2 (section V-B), where x (CoM minus support-foot centre) is the
+   estimator's value if the command carries one and otherwise the kinematic value from the encoders; with foot
+   placement on (command.placement_d in {-1, 0, 1}) w moves instead by d * 5 mm per tick (eq 4), starting each step
+   from the foot's actual place (eq 7).
+5. Closed-form IK (sim3d.leg_ik) for both legs, torso upright, feet parallel to the ground, hip yaw 0; the ankle-pitch
+   offset of the command (the controller's delta-f, rad) is added to the support foot's ankle pitch.
+
+Only sensed quantities enter: encoders (feet positions), the FSRs (CoP) and, if given, the estimator's x. Never
+ground truth. Units: the gait works in m, s, rad internally; the command and the exposed phase are in the paper's
+mm, mm/s, ms (converted here, at the boundary).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from sim3d.leg_ik import LEG_JOINTS, LegAngles, LegGeometry, forward, solve
+from sim3d.sensors import FSR_ORDER, MIN_CONTACT_FORCE_N, SensorReadings, coronal_cop_mm
+
+G_M_S2 = 9.81
+DT_S = 0.01  # control tick (100 Hz)
+SWING_STEP_M = 0.005  # |d| of eq 4: 5 mm per tick
+
+SIDES = ("l", "r")
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Profiles
+
+
+def parabolic_step(u: float) -> float:
+    """0 -> 1 over u in [0, 1] at constant acceleration then constant deceleration (Walk2014 parabolicStep)."""
+    u = min(1.0, max(0.0, u))
+    return 2.0 * u * u if u < 0.5 else 1.0 - 2.0 * (1.0 - u) ** 2
+
+
+def parabolic_return(u: float) -> float:
+    """0 -> 1 -> 0 over u in [0, 1]: two parabolic steps, up then down (the swing foot's lift)."""
+    u = min(1.0, max(0.0, u))
+    return parabolic_step(2.0 * u) if u < 0.5 else parabolic_step(2.0 * (1.0 - u))
+
+
+def lip_sway_m(tp_s: float, step_s: float, tau_s: float, half_width_m: float) -> float:
+    """Lateral CoM offset towards the support foot (m, >= 0) at time tp_s of a step of length step_s.
+
+    The LIP with its pivot at the support-foot centre, half_width_m from the midline, that crosses the midline at
+    tp = 0 and tp = step_s: y = b (1 - cosh((tp - Ts/2)/tau) / cosh(Ts/(2 tau))).
+    """
+    tp = min(max(tp_s, 0.0), step_s)
+    return half_width_m * (1.0 - math.cosh((tp - 0.5 * step_s) / tau_s) / math.cosh(0.5 * step_s / tau_s))
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Parameters, robot description, command
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """Walk parameters of one robot (m, s). See GAIT_PRESETS for the chosen values and why."""
+
+    cycle_s: float  # T: one walk cycle = two steps (the paper's 480 ms); a step lasts Ts = T/2 nominally
+    hip_height_m: float  # hip joint above the sole while walking (constant: see the module README / report)
+    foot_lift_m: float  # peak swing-foot lift
+    com_height_m: float  # h of the coronal LIP that shapes the sway (the model's CoM height in the walk posture)
+    sway_gain: float = 1.0  # 1 = the LIP sway whose CoP is at the foot centre, 0 = no sway (foot lift only)
+    stance_y_m: float = 0.0  # extra lateral foot offset outwards from below the hip joint
+    mov_frac: float = 0.4  # section V-A
+    switch_frac: float = 0.75  # Walk2014 5.4 item 6: a CoP sign change counts after 3/4 of the step
+    timeout_steps: float = 3.0  # ... or the switch is forced after 3 nominal steps
+    w_ratio: float = 1.2  # section V-B: w = x / 1.2
+    max_accel_m_s2: float = 0.5  # slew limit of the commanded forward speed
+    start_ramp_s: float = 1.0  # sway and lift ramp up from 0 over this time after the start
+    blend_s: float = 0.05  # a target jump at a support switch is blended out over this time
+    com_x_rel_hip_m: float = 0.0  # CoM minus hip joint, forward, in the walk posture (calibrated, kinematics.py)
+    max_x_m: float = 0.06  # |x| and |w| are kept below this (foot placement limit)
+
+    def __post_init__(self) -> None:
+        for name in ("cycle_s", "hip_height_m", "com_height_m"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if not 0 < self.mov_frac <= 0.5:
+            raise ValueError(f"mov_frac must be in (0, 0.5], got {self.mov_frac}")
+        if not self.foot_lift_m >= 0:
+            raise ValueError(f"foot_lift_m must be >= 0, got {self.foot_lift_m}")
+
+    @property
+    def step_s(self) -> float:
+        """Ts = T/2, the nominal length of one step."""
+        return 0.5 * self.cycle_s
+
+    @property
+    def double_support_s(self) -> float:
+        """D = T (1 - 2 movFrac), the total double support per cycle (D/2 per step)."""
+        return self.cycle_s * (1.0 - 2.0 * self.mov_frac)
+
+
+@dataclass(frozen=True)
+class GaitRobot:
+    """What the gait needs to know about a robot (m), built from a RobotSpec by `from_spec`."""
+
+    actuator_names: tuple[str, ...]
+    leg: LegGeometry
+    hip_offset_y_m: float  # hip joint from the torso's mid-plane, lateral (left leg +, right leg -)
+    ankle_to_sole_m: float
+    foot_centre_x_m: float  # foot centre forward of the ankle joint (the LIP's "centre of the support foot")
+    fsr_xy_m: dict[str, np.ndarray]  # per side: (4, 2) FSR (x, y) relative to the ankle, FSR_ORDER
+    home_ctrl: np.ndarray  # actuator targets of the home posture (arms, head hold these)
+
+    def leg_index(self, side: str) -> np.ndarray:
+        return np.array([self.actuator_names.index(f"{side}_{j}") for j in LEG_JOINTS])
+
+    @classmethod
+    def from_spec(cls, spec, home_ctrl: np.ndarray) -> GaitRobot:  # noqa: ANN001 (sim3d.robots.RobotSpec)
+        return cls(
+            actuator_names=tuple(spec.actuator_names),
+            leg=LegGeometry(thigh_m=spec.thigh_m, tibia_m=spec.tibia_m),
+            hip_offset_y_m=spec.hip_offset_y_m,
+            ankle_to_sole_m=spec.ankle_to_sole_m,
+            foot_centre_x_m=float(spec.foot_centre_rel_ankle_m[0]),
+            fsr_xy_m={s: np.asarray(spec.fsr_pos_rel_ankle_m[s], dtype=float)[:, :2] for s in SIDES},
+            home_ctrl=np.asarray(home_ctrl, dtype=float).copy(),
+        )
+
+
+@dataclass(frozen=True)
+class WalkCommand:
+    """One tick's command. forward_mm_s: walk speed (0 = mark time, < 0 backwards), mm/s.
+
+    ankle_offset_rad: added to the support foot's ankle pitch (the controller's delta-f; + = toes down).
+    x_mm: the estimator's x (CoM minus support-foot centre, mm) for the w = x/1.2 rule; None = use kinematics.
+    placement_d: the policy's d in {-1, 0, 1} (w changes by d * 5 mm per tick, eq 4); None = the w = x/1.2 rule.
+    """
+
+    forward_mm_s: float = 0.0
+    ankle_offset_rad: float = 0.0
+    x_mm: float | None = None
+    placement_d: int | None = None
+
+    def __post_init__(self) -> None:
+        if not math.isfinite(self.forward_mm_s):
+            raise ValueError(f"forward speed must be finite, got {self.forward_mm_s} mm/s")
+        if self.placement_d is not None and self.placement_d not in (-1, 0, 1):
+            raise ValueError(f"placement_d must be -1, 0 or 1, got {self.placement_d}")
+
+    @classmethod
+    def mark_time(cls) -> WalkCommand:
+        return cls(0.0)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The generator
+
+
+@dataclass
+class GaitState:
+    """The gait's internal state, exposed for logging and for the estimator (m, s)."""
+
+    support: str = "l"  # support foot 'l' / 'r'
+    tp_s: float = 0.0  # time since the last support switch
+    elapsed_s: float = 0.0
+    speed_m_s: float = 0.0  # slew-limited forward speed actually used
+    x_m: float = 0.0  # CoM minus support-foot centre (kinematic)
+    w_m: float = 0.0  # swing-foot centre minus CoM (the swing foot's commanded place)
+    w_target_m: float = 0.0  # where the swing foot is going
+    switches: int = 0
+    last_step_s: float = float("nan")  # duration of the last completed step
+    cop_y_mm: float | None = None  # coronal CoP of the last tick
+    timeouts: int = 0
+    blend: dict[str, np.ndarray] = field(default_factory=lambda: {s: np.zeros(3) for s in SIDES})
+    blend_left_s: float = 0.0
+
+
+class Gait:
+    """The walk generator. Call `step(readings, command)` once per 10 ms control tick; it returns actuator targets.
+
+    Public read-outs: `support` ('l'/'r'), `t_ms` (gait time in the paper's cycle, 0 at right-support start, T/2 at
+    left-support start), `x_mm`, `w_mm` (swing-foot centre minus CoM), `w_target_mm`, `state` (all internals),
+    `last_foot_targets` (ankle positions relative to each hip joint, m).
+    """
+
+    def __init__(self, robot: GaitRobot, params: GaitParams, first_support: str = "l") -> None:
+        if first_support not in SIDES:
+            raise ValueError(f"first_support must be 'l' or 'r', got {first_support!r}")
+        self.robot = robot
+        self.p = params
+        self.state = GaitState(support=first_support)
+        self._idx = {s: robot.leg_index(s) for s in SIDES}
+        self._tau = math.sqrt(params.com_height_m / G_M_S2)
+        self._sign = {"l": 1.0, "r": -1.0}
+        self.last_foot_targets: dict[str, np.ndarray] = {}
+        self.last_targets = robot.home_ctrl.copy()
+
+    # -- read-outs ------------------------------------------------------------------------------------------
+    @property
+    def support(self) -> str:
+        return self.state.support
+
+    @property
+    def swing(self) -> str:
+        return "r" if self.state.support == "l" else "l"
+
+    @property
+    def t_ms(self) -> float:
+        """Gait time in the paper's cycle (ms): [0, T/2) on the right foot, [T/2, T) on the left (clamped)."""
+        ts = self.p.step_s
+        tp = min(self.state.tp_s, ts - 1e-3)
+        return 1000.0 * (tp + (0.0 if self.state.support == "r" else ts))
+
+    @property
+    def x_mm(self) -> float:
+        return 1000.0 * self.state.x_m
+
+    @property
+    def w_mm(self) -> float:
+        return 1000.0 * self.state.w_m
+
+    @property
+    def w_target_mm(self) -> float:
+        return 1000.0 * self.state.w_target_m
+
+    def swing_fraction(self, tp_s: float | None = None) -> float:
+        """Progress of the swing in [0, 1] (0 before, 1 after the swing window of this step)."""
+        tp = self.state.tp_s if tp_s is None else tp_s
+        q = 0.25 * self.p.double_support_s
+        return min(1.0, max(0.0, (tp - q) / (self.p.step_s - 2.0 * q)))
+
+    # -- sensing --------------------------------------------------------------------------------------------
+    def sensed_ankles(self, encoders_rad: np.ndarray) -> dict[str, np.ndarray]:
+        """Each ankle joint relative to its hip joint (m, torso frame) from the encoders (hip yaw taken as 0)."""
+        out = {}
+        for s in SIDES:
+            q = np.asarray(encoders_rad, dtype=float)[self._idx[s]]
+            ang = LegAngles(0.0, *q[1:])
+            out[s] = forward(self.robot.leg, ang)[0]
+        return out
+
+    def coronal_cop_mm(self, readings: SensorReadings) -> float | None:
+        """Coronal CoP over both feet (mm, origin midway between the ankles), from the FSRs and the encoders."""
+        ank = self.sensed_ankles(readings.encoders_rad)
+        y = {s: self._sign[s] * self.robot.hip_offset_y_m + ank[s][1] for s in SIDES}
+        mid = 0.5 * (y["l"] + y["r"])
+        ys = np.concatenate([y[s] - mid + self.robot.fsr_xy_m[s][:, 1] for s in SIDES])
+        return coronal_cop_mm(readings.fsr_n, 1000.0 * ys, MIN_CONTACT_FORCE_N)
+
+    # -- one tick -------------------------------------------------------------------------------------------
+    def step(self, readings: SensorReadings, command: WalkCommand) -> np.ndarray:
+        st, p = self.state, self.p
+        ts = p.step_s
+        st.tp_s += DT_S
+        st.elapsed_s += DT_S
+
+        # 1. support switch at the coronal CoP zero-crossing (or timeout)
+        cop = self.coronal_cop_mm(readings)
+        st.cop_y_mm = cop
+        on_other_foot = cop is not None and (cop < 0.0 if st.support == "l" else cop > 0.0)
+        if (on_other_foot and st.tp_s >= p.switch_frac * ts) or st.tp_s >= p.timeout_steps * ts:
+            if not on_other_foot:
+                st.timeouts += 1
+            self._switch()
+
+        # 2. commanded speed, slew-limited
+        v_cmd = 1e-3 * command.forward_mm_s
+        dv = p.max_accel_m_s2 * DT_S
+        st.speed_m_s += min(dv, max(-dv, v_cmd - st.speed_m_s))
+
+        # 3. sagittal: hips at constant speed over the support foot; swing foot to its target
+        s_prev = self.swing_fraction(st.tp_s - DT_S)
+        s_now = self.swing_fraction()
+        st.x_m += st.speed_m_s * DT_S
+        in_air = s_prev < 1.0 and s_now > 0.0
+        if command.placement_d is not None:
+            st.w_target_m += command.placement_d * SWING_STEP_M
+        else:
+            x_for_w = st.x_m if command.x_mm is None else 1e-3 * command.x_mm
+            st.w_target_m = x_for_w / p.w_ratio
+        st.w_target_m = min(p.max_x_m, max(-p.max_x_m, st.w_target_m))
+        if in_air:
+            a0, a1 = parabolic_step(s_prev), parabolic_step(s_now)
+            st.w_m += (st.w_target_m - st.w_m) * (a1 - a0) / max(1e-9, 1.0 - a0)
+        else:  # foot on the ground: it stays where it is on the floor while the hips move on
+            st.w_m -= st.speed_m_s * DT_S
+        st.x_m = min(p.max_x_m, max(-p.max_x_m, st.x_m))
+        st.w_m = min(p.max_x_m, max(-p.max_x_m, st.w_m))
+
+        # 4. lateral sway and foot lift, ramped in at the start
+        ramp = min(1.0, st.elapsed_s / p.start_ramp_s) if p.start_ramp_s > 0 else 1.0
+        b = self.robot.hip_offset_y_m + p.stance_y_m
+        if st.tp_s <= ts:
+            sway = self._sign[st.support] * lip_sway_m(st.tp_s, ts, self._tau, b)
+        else:  # late crossing: carry on towards the other foot as if the step had ended on time
+            sway = -self._sign[st.support] * lip_sway_m(min(st.tp_s - ts, 0.5 * ts), ts, self._tau, b)
+        sway *= p.sway_gain * ramp
+        lift = p.foot_lift_m * ramp * parabolic_return(s_now) if 0.0 < s_now < 1.0 else 0.0
+
+        # 5. feet relative to the hip joints, then IK
+        feet = self._feet(sway, lift)
+        if st.blend_left_s > 0.0:
+            k = st.blend_left_s / p.blend_s
+            for s in SIDES:
+                feet[s] = feet[s] + k * st.blend[s]
+            st.blend_left_s = max(0.0, st.blend_left_s - DT_S)
+        self.last_foot_targets = feet
+        targets = self.robot.home_ctrl.copy()
+        for s in SIDES:
+            ang = solve(self.robot.leg, *feet[s]).as_array()
+            if s == st.support:
+                ang[4] += command.ankle_offset_rad
+            targets[self._idx[s]] = ang
+        self.last_targets = targets
+        return targets
+
+    # -- internals ------------------------------------------------------------------------------------------
+    def _feet(self, sway_m: float, lift_m: float) -> dict[str, np.ndarray]:
+        st, p, r = self.state, self.p, self.robot
+        z = -(p.hip_height_m - r.ankle_to_sole_m)
+        x_sup = p.com_x_rel_hip_m - st.x_m - r.foot_centre_x_m
+        x_sw = p.com_x_rel_hip_m + st.w_m - r.foot_centre_x_m
+        out = {}
+        for s in SIDES:
+            y = self._sign[s] * p.stance_y_m - sway_m
+            if s == st.support:
+                out[s] = np.array([x_sup, y, z])
+            else:
+                out[s] = np.array([x_sw, y, z + lift_m])
+        return out
+
+    def _switch(self) -> None:
+        """Exchange support and swing feet (eqs 6-7) and re-synchronise the gait time."""
+        st = self.state
+        before = self.last_foot_targets
+        x_old, w_old = st.x_m, st.w_m
+        st.last_step_s = st.tp_s
+        st.support = self.swing
+        st.tp_s = 0.0
+        st.x_m, st.w_m = -w_old, -x_old  # eqs 6-7: the feet stay where they are on the floor
+        st.w_target_m = st.w_m
+        st.switches += 1
+        if before:
+            after = self._feet(0.0, 0.0)
+            st.blend = {s: before[s] - after[s] for s in SIDES}
+            st.blend_left_s = self.p.blend_s
+
+
+def with_params(params: GaitParams, **changes) -> GaitParams:  # noqa: ANN003
+    """A copy of `params` with some fields changed (a thin wrapper over dataclasses.replace)."""
+    return replace(params, **changes)
+
+
+__all__ = [
+    "DT_S",
+    "FSR_ORDER",
+    "Gait",
+    "GaitParams",
+    "GaitRobot",
+    "GaitState",
+    "WalkCommand",
+    "lip_sway_m",
+    "parabolic_return",
+    "parabolic_step",
+    "with_params",
+]

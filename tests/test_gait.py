@@ -1,0 +1,161 @@
+"""Walk generator logic (sim3d.gait) on synthetic sensor readings: no MuJoCo needed."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim3d.gait import (
+    DT_S,
+    Gait,
+    GaitParams,
+    GaitRobot,
+    WalkCommand,
+    lip_sway_m,
+    parabolic_return,
+    parabolic_step,
+)
+from sim3d.leg_ik import LEG_JOINTS, LegGeometry
+from sim3d.sensors import SensorReadings
+
+NAMES = tuple(f"{s}_{j}" for s in ("l", "r") for j in LEG_JOINTS) + ("head_pitch",)
+FSR = np.array([[0.07025, 0.0299], [0.07025, -0.0231], [-0.03025, 0.0299], [-0.02965, -0.0191]])
+ROBOT = GaitRobot(
+    actuator_names=NAMES,
+    leg=LegGeometry(thigh_m=0.100, tibia_m=0.1029),
+    hip_offset_y_m=0.050,
+    ankle_to_sole_m=0.04519,
+    foot_centre_x_m=0.02,
+    fsr_xy_m={"l": FSR, "r": FSR * [1, -1]},
+    home_ctrl=np.zeros(len(NAMES)),
+)
+PARAMS = GaitParams(cycle_s=0.48, hip_height_m=0.23, foot_lift_m=0.012, com_height_m=0.26, start_ramp_s=0.2)
+
+
+def readings(gait: Gait, on: str) -> SensorReadings:
+    """All weight on foot `on` ('l', 'r' or 'both'); encoders = the last targets (perfect servos)."""
+    w = {"l": 1.0 if on in ("l", "both") else 0.0, "r": 1.0 if on in ("r", "both") else 0.0}
+    return SensorReadings(
+        fsr_l_n=np.full(4, 13.0 * w["l"]),
+        fsr_r_n=np.full(4, 13.0 * w["r"]),
+        imu_acc_m_s2=np.array([0, 0, 9.81]),
+        imu_gyro_rad_s=np.zeros(3),
+        encoders_rad=gait.last_targets,
+    )
+
+
+def test_profiles_start_and_end_at_rest() -> None:
+    assert parabolic_step(0.0) == 0.0 and parabolic_step(1.0) == 1.0 and parabolic_step(0.5) == 0.5
+    assert parabolic_return(0.0) == 0.0 and parabolic_return(1.0) == 0.0 and parabolic_return(0.5) == 1.0
+    u = np.linspace(0, 1, 1001)
+    assert np.all(np.diff([parabolic_step(v) for v in u]) >= 0)
+    ts, tau, b = 0.24, math.sqrt(0.26 / 9.81), 0.05
+    assert lip_sway_m(0.0, ts, tau, b) == pytest.approx(0.0, abs=1e-15)
+    assert lip_sway_m(ts, ts, tau, b) == pytest.approx(0.0, abs=1e-15)
+    peak = lip_sway_m(ts / 2, ts, tau, b)
+    assert peak == pytest.approx(b * (1 - 1 / math.cosh(ts / (2 * tau))))
+    # the LIP with its pivot at the foot centre: p = y - tau^2 y'' stays at b over the whole step
+    t = np.linspace(0.01, ts - 0.01, 50)
+    y = np.array([lip_sway_m(v, ts, tau, b) for v in t])
+    h = 1e-5
+    ydd = np.array([(lip_sway_m(v + h, ts, tau, b) - 2 * lip_sway_m(v, ts, tau, b) + lip_sway_m(v - h, ts, tau, b))
+                    / h**2 for v in t])
+    assert np.allclose(y - tau**2 * ydd, b, atol=1e-4)
+
+
+def test_coronal_cop_sign_follows_the_loaded_foot() -> None:
+    g = Gait(ROBOT, PARAMS)
+    g.step(readings(g, "both"), WalkCommand())
+    assert g.coronal_cop_mm(readings(g, "l")) > 40
+    assert g.coronal_cop_mm(readings(g, "r")) < -40
+    assert g.coronal_cop_mm(readings(g, "none")) is None
+
+
+def test_switch_waits_for_three_quarters_then_follows_the_cop() -> None:
+    g = Gait(ROBOT, PARAMS, first_support="l")
+    ts = PARAMS.step_s
+    # the CoP is on the right foot from the first tick: the switch must wait for 3/4 of the step
+    n = 0
+    while g.support == "l":
+        g.step(readings(g, "r"), WalkCommand())
+        n += 1
+    assert n * DT_S == pytest.approx(math.ceil(0.75 * ts / DT_S - 1e-9) * DT_S)
+    assert g.t_ms == pytest.approx(0.0)  # right support starts the cycle: t re-synchronised to 0
+    # a late crossing: support lasts until the CoP moves, t clamps below T/2
+    for _ in range(int(1.5 * ts / DT_S)):
+        g.step(readings(g, "r"), WalkCommand())
+    assert g.support == "r" and g.t_ms < 0.5 * PARAMS.cycle_s * 1000
+    g.step(readings(g, "l"), WalkCommand())
+    assert g.support == "l" and g.t_ms == pytest.approx(1000 * ts)
+    assert g.state.last_step_s == pytest.approx(1.5 * ts + DT_S, abs=DT_S / 2)
+
+
+def test_timeout_forces_a_switch_when_stuck_on_one_foot() -> None:
+    g = Gait(ROBOT, PARAMS, first_support="l")
+    n = 0
+    while g.support == "l":
+        g.step(readings(g, "l"), WalkCommand())
+        n += 1
+    assert n * DT_S == pytest.approx(PARAMS.timeout_steps * PARAMS.step_s, abs=DT_S * 1.01)
+    assert g.state.timeouts == 1
+
+
+def run_rock(g: Gait, cmd_at, seconds: float) -> list[np.ndarray]:
+    """Alternate the CoP at the nominal step period; return the targets of every tick."""
+    out = []
+    for k in range(int(round(seconds / DT_S))):
+        t = k * DT_S
+        on = "l" if int(t / PARAMS.step_s + 0.5) % 2 == 0 else "r"
+        out.append(g.step(readings(g, on), cmd_at(t)).copy())
+    return out
+
+
+def test_forward_walk_moves_the_hips_over_the_feet_and_reverses_smoothly() -> None:
+    g = Gait(ROBOT, PARAMS)
+    xs = []
+
+    def cmd(t: float) -> WalkCommand:
+        xs.append(g.state.speed_m_s)
+        return WalkCommand(forward_mm_s=100.0 if t < 2.03 else -100.0)
+
+    tg = np.array(run_rock(g, cmd, 4.0))
+    assert max(xs) == pytest.approx(0.1) and min(xs) == pytest.approx(-0.1)
+    # no jump in any joint target between two ticks (servos could not follow one): < 0.06 rad per 10 ms
+    assert np.abs(np.diff(tg[5:], axis=0)).max() < 0.06
+    assert g.state.switches >= 14
+
+
+def test_mark_time_keeps_the_feet_under_the_hips_and_lifts_the_swing_foot() -> None:
+    g = Gait(ROBOT, PARAMS)
+    lifts, xs = [], []
+    for k in range(200):
+        on = "l" if int(k * DT_S / PARAMS.step_s + 0.5) % 2 == 0 else "r"
+        g.step(readings(g, on), WalkCommand.mark_time())
+        f = g.last_foot_targets
+        lifts.append(f[g.swing][2] - f[g.support][2])
+        xs.append(abs(g.state.x_m) + abs(g.state.w_m))
+    assert max(lifts) == pytest.approx(PARAMS.foot_lift_m, rel=0.05)
+    assert max(xs) < 1e-12
+
+
+def test_ankle_offset_goes_to_the_support_ankle_only() -> None:
+    g0, g1 = Gait(ROBOT, PARAMS), Gait(ROBOT, PARAMS)
+    a = g0.step(readings(g0, "both"), WalkCommand())
+    b = g1.step(readings(g1, "both"), WalkCommand(ankle_offset_rad=0.05))
+    diff = b - a
+    sup = NAMES.index(f"{g1.support}_ankle_pitch")
+    assert diff[sup] == pytest.approx(0.05)
+    assert np.count_nonzero(np.abs(diff) > 1e-12) == 1
+
+
+def test_policy_d_moves_the_swing_target_by_5_mm_per_tick() -> None:
+    g = Gait(ROBOT, PARAMS)
+    g.step(readings(g, "l"), WalkCommand(placement_d=0))
+    w0 = g.w_target_mm
+    for _ in range(3):
+        g.step(readings(g, "l"), WalkCommand(placement_d=1))
+    assert g.w_target_mm - w0 == pytest.approx(15.0)
+    with pytest.raises(ValueError):
+        WalkCommand(placement_d=2)
