@@ -34,6 +34,12 @@ from numba import njit
 
 GOALS = ("balance", "forward", "backward")
 
+# Default walking speed for the forward / backward goals, mm/s. Our choice (the paper gives none): a moderate
+# speed on the x-dot grid (4 steps of 25 mm/s), well inside Table I's +-300 mm/s and below the Nao's full walking
+# speed (22 cm/s in 2010, 30-34 cm/s in 2014, Walk2014 report); at 100 mm/s the CoM travels ~12 mm each quarter
+# cycle (v * T/4), so the walk's x swing stays well inside the +-50 mm grid.
+DEFAULT_WALK_SPEED_MM_S = 100.0
+
 REWARD_FAIL = -1000.0  # leaving the range of x, x-dot or w (trial ends)
 REWARD_GOAL = 1000.0  # goal states, see module docstring
 COST_PIVOT = -1.0  # c != 0: toe or heel pressure
@@ -181,7 +187,7 @@ def training_grid(ankle_only: bool) -> Grid:
 
 @dataclass(frozen=True)
 class RewardSpec:
-    """The goal's reward parameters (see the module docstring)."""
+    """The goal's reward parameters (see the module docstring). Use `for_goal` for the signed velocity."""
 
     goal: str
     velocity_mm_s: float  # desired x-dot (0 for balance)
@@ -189,6 +195,13 @@ class RewardSpec:
 
     def __post_init__(self):
         check_goal(self.goal)
+
+    @staticmethod
+    def for_goal(goal: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S, period_ms: float = 480.0) -> RewardSpec:
+        """balance -> velocity 0; forward -> +speed; backward -> -speed."""
+        check_goal(goal)
+        v = {"balance": 0.0, "forward": abs(speed_mm_s), "backward": -abs(speed_mm_s)}[goal]
+        return RewardSpec(goal, v, period_ms)
 
     def as_array(self) -> np.ndarray:
         """[walk (0/1), x-dot target mm/s, t target 1 ms, t target 2 ms] for numba."""

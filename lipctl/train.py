@@ -1,0 +1,98 @@
+"""Train a LIP policy table with Q(lambda) and write it as a .npz policy file.
+
+Example: python -m lipctl.train --robot nao_like --goal forward --velocity 100 --trials 100000 --out fwd.npz
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, TABLE_I_GRID, RewardSpec
+from lipctl.params import DEFAULT_ROBOT, ROBOT_PRESETS, robot_preset
+from lipctl.policy import Policy
+from lipctl.qlearning import LearnerConfig, train
+
+PAPER_TRIALS = 100_000
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="python -m lipctl.train",
+        description="Learn the paper's LIP ankle (and optionally swing-foot) policy with Watkins's Q(lambda) "
+        "(gamma 0.9, alpha 0.05, lambda 0.9, 80%% greedy, 100-transition trials from random states) and write "
+        "the greedy table as a .npz policy file.",
+    )
+    p.add_argument("--robot", default=DEFAULT_ROBOT, help=f"robot preset: {', '.join(sorted(ROBOT_PRESETS))} "
+                   f"(default {DEFAULT_ROBOT}); sets h and the foot length")
+    p.add_argument("--goal", required=True, help=f"one of {', '.join(GOALS)}")
+    p.add_argument("--velocity", type=float, default=None, metavar="MM_PER_S",
+                   help=f"walking speed for forward/backward, mm/s > 0 (the goal sets the sign; default "
+                   f"{DEFAULT_WALK_SPEED_MM_S:g})")
+    p.add_argument("--ankle-only", action="store_true",
+                   help="ankle (pivot) control only; the swing foot mirrors the support foot (w = x)")
+    p.add_argument("--foot-mm", type=float, default=None, help="foot length, mm (default: the robot's)")
+    p.add_argument("--trials", type=int, default=PAPER_TRIALS, help=f"trials (default {PAPER_TRIALS:,})")
+    p.add_argument("--seed", type=int, default=0, help="seed of the numpy Generator (default 0)")
+    p.add_argument("--save-q", action="store_true", help="also store Q (float16) in the file")
+    p.add_argument("--out", required=True, help="output .npz file")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def _fail(msg: str):
+    print(f"python -m lipctl.train: error: {msg}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.robot not in ROBOT_PRESETS:
+        _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOT_PRESETS))}")
+    if args.goal not in GOALS:
+        _fail(f"unknown goal {args.goal!r}; valid goals: {', '.join(GOALS)}")
+    if args.trials < 1:
+        _fail(f"--trials must be a positive integer, got {args.trials}")
+    if args.goal == "balance" and args.velocity is not None:
+        _fail("--velocity applies to the forward/backward goals only")
+    speed = DEFAULT_WALK_SPEED_MM_S if args.velocity is None else args.velocity
+    vmax = TABLE_I_GRID.xdot_mm_s.last
+    if not 0 < speed <= vmax:
+        _fail(f"--velocity must be in (0, {vmax:g}] mm/s (the x-dot grid), got {speed:g}")
+    params = robot_preset(args.robot)
+    if args.foot_mm is not None:
+        if not args.foot_mm > 0:
+            _fail(f"--foot-mm must be positive, got {args.foot_mm:g}")
+        params = params.with_foot(args.foot_mm)
+    out = Path(args.out)
+    parent = out.parent if str(out.parent) else Path(".")
+    if out.is_dir() or not parent.is_dir() or not os.access(parent, os.W_OK) or (
+            out.exists() and not os.access(out, os.W_OK)):
+        _fail(f"cannot write output file {out}")
+    spec = RewardSpec.for_goal(args.goal, speed, params.period_ms)
+
+    from tqdm import tqdm
+
+    with tqdm(total=args.trials, unit="trial", file=sys.stderr, disable=args.quiet,
+              desc=f"{args.robot} {args.goal}{' ankle-only' if args.ankle_only else ''}") as bar:
+        result = train(params, spec, args.ankle_only, args.trials, args.seed, LearnerConfig(),
+                       chunk_trials=2000, progress=bar.update)
+    policy = Policy.from_training(result, args.robot, spec, params)
+    try:
+        policy.save(out, include_q=args.save_q)
+    except OSError as e:
+        _fail(f"cannot write output file {out}: {e.strerror or e}")
+    print(f"final average reward per step: {result.final_reward_per_step:.1f} (last 10% of {args.trials} trials, "
+          f"{result.total_steps} learner steps); wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
