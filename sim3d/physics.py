@@ -1,0 +1,267 @@
+"""MuJoCo wrapper: what the robot senses, kept apart from the ground truth; 100 Hz control through the servos.
+
+    phys = Physics("nao_like", obstacles=[Box("step", pos_m=(0.2, 0, 0.004), half_size_m=(0.05, 0.3, 0.004))])
+    phys.reset("home", rng=np.random.default_rng(0), perturb_qpos_rad=0.01)
+    phys.set_targets_rad(targets)          # (nu,), actuator order = spec.actuator_names
+    phys.tick()                             # one control tick = spec.control_steps (10) physics steps of 1 ms
+    phys.fsr_n("l"), phys.imu_acc_m_s2(), phys.imu_gyro_rad_s(), phys.encoders_rad()   # sensed
+    phys.truth.com_m(), phys.truth.torso_tilt_rad(), phys.truth.non_foot_floor_contact()   # ground truth
+
+Servo speed: with `servo_speed_limit=True` (default) the position targets handed to MuJoCo move towards the commanded
+ones at most at each servo's no-load speed (spec.actuator_speed_rad_s), ramped per physics step. This emulates a
+servo that cannot follow a faster setpoint; the position actuator (kp, kv, forcerange from the motor facts) does the
+rest. Obstacles are boxes added to the scene through MjSpec at build time, never in the robot file.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from sim3d.robots import SIDES, RobotSpec, get_robot
+
+
+@dataclass(frozen=True)
+class Box:
+    """A static box obstacle in the world (m). pos_m is its centre; half_size_m its half extents."""
+
+    name: str
+    pos_m: tuple[float, float, float]
+    half_size_m: tuple[float, float, float]
+    friction: float = 0.7
+    rgba: tuple[float, float, float, float] = (0.6, 0.45, 0.3, 1.0)
+
+
+def build_spec(robot: str | RobotSpec, obstacles: Sequence[Box] = ()) -> mujoco.MjSpec:
+    """The scene's MjSpec with the obstacles added (static bodies with one box geom each)."""
+    spec_r = get_robot(robot)
+    spec = mujoco.MjSpec.from_file(str(spec_r.scene_xml))
+    for ob in obstacles:
+        if any(h <= 0 for h in ob.half_size_m):
+            raise ValueError(f"obstacle {ob.name!r}: half sizes must be positive, got {ob.half_size_m}")
+        body = spec.worldbody.add_body(name=ob.name, pos=list(ob.pos_m))
+        body.add_geom(
+            name=f"{ob.name}_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(ob.half_size_m),
+            contype=1, conaffinity=1, condim=3, friction=[ob.friction, 0.005, 0.0001], rgba=list(ob.rgba),
+        )
+    return spec
+
+
+def build_model(robot: str | RobotSpec, obstacles: Sequence[Box] = ()) -> mujoco.MjModel:
+    """Compiled scene model (robot + floor + obstacles)."""
+    return build_spec(robot, obstacles).compile()
+
+
+class Truth:
+    """Ground truth from the simulator: NOT available to a controller on a real robot."""
+
+    def __init__(self, phys: Physics):
+        self._p = phys
+        m = phys.model
+        self._torso = m.body(phys.spec.torso_body).id
+        self._feet = {s: m.body(phys.spec.foot_body(s)).id for s in SIDES}
+        self._soles = {s: m.site(phys.spec.sole_site(s)).id for s in SIDES}
+        self._floor = m.geom("floor").id
+        foot_bodies = set(self._feet.values())
+        robot_bodies = {b for b in range(m.nbody) if m.body_rootid[b] == self._torso}
+        self._robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in robot_bodies}
+        self._foot_geoms = {g for g in self._robot_geoms if m.geom_bodyid[g] in foot_bodies}
+        self._world_geoms = set(range(m.ngeom)) - self._robot_geoms  # floor and obstacles
+
+    def com_m(self) -> np.ndarray:
+        """Whole-robot CoM in the world (m)."""
+        return self._p.data.subtree_com[self._torso].copy()
+
+    def com_vel_m_s(self) -> np.ndarray:
+        """Whole-robot CoM velocity in the world (m/s)."""
+        m, d = self._p.model, self._p.data
+        jac = np.zeros((3, m.nv))
+        mujoco.mj_jacSubtreeCom(m, d, jac, self._torso)
+        return jac @ d.qvel
+
+    def torso_pos_m(self) -> np.ndarray:
+        return self._p.data.xpos[self._torso].copy()
+
+    def torso_quat_wxyz(self) -> np.ndarray:
+        return self._p.data.xquat[self._torso].copy()
+
+    def torso_rot(self) -> np.ndarray:
+        return self._p.data.xmat[self._torso].reshape(3, 3).copy()
+
+    def torso_tilt_rad(self) -> float:
+        """Angle between the torso's z axis and the world vertical."""
+        return float(np.arccos(np.clip(self._p.data.xmat[self._torso][8], -1.0, 1.0)))
+
+    def torso_rpy_rad(self) -> np.ndarray:
+        """Roll, pitch, yaw (x-y-z extrinsic = z-y-x intrinsic) of the torso."""
+        r = self.torso_rot()
+        roll = np.arctan2(r[2, 1], r[2, 2])
+        pitch = -np.arcsin(np.clip(r[2, 0], -1.0, 1.0))
+        return np.array([roll, pitch, np.arctan2(r[1, 0], r[0, 0])])
+
+    def foot_pos_m(self, side: str) -> np.ndarray:
+        """Ankle point (foot body origin) in the world."""
+        return self._p.data.xpos[self._feet[side]].copy()
+
+    def foot_rot(self, side: str) -> np.ndarray:
+        return self._p.data.xmat[self._feet[side]].reshape(3, 3).copy()
+
+    def sole_pos_m(self, side: str) -> np.ndarray:
+        return self._p.data.site_xpos[self._soles[side]].copy()
+
+    def contacts(self) -> list[tuple[str, str]]:
+        """(geom1 name or id, geom2 name or id) of every active contact."""
+        m, d = self._p.model, self._p.data
+        out = []
+        for i in range(d.ncon):
+            c = d.contact[i]
+            out.append(tuple(m.geom(int(g)).name or str(int(g)) for g in (c.geom1, c.geom2)))
+        return out
+
+    def non_foot_floor_contact(self) -> bool:
+        """True if any robot geom other than a foot touches the floor or an obstacle (a fall)."""
+        d = self._p.data
+        for i in range(d.ncon):
+            g1, g2 = int(d.contact.geom1[i]), int(d.contact.geom2[i])
+            for a, b in ((g1, g2), (g2, g1)):
+                if a in self._robot_geoms and a not in self._foot_geoms and b in self._world_geoms:
+                    return True
+        return False
+
+    def foot_contact_force_n(self, side: str) -> np.ndarray:
+        """Total contact force (world frame, N) the environment exerts on one foot."""
+        m, d = self._p.model, self._p.data
+        fb = self._feet[side]
+        total = np.zeros(3)
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+            if fb not in (b1, b2):
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            fw = c.frame.reshape(3, 3).T @ f6[:3]  # force on geom2 from geom1, world frame
+            total += fw if b2 == fb else -fw
+        return total
+
+
+class Physics:
+    """MjModel/MjData of one robot's scene with named readings, 100 Hz servo control and ground truth."""
+
+    def __init__(self, robot: str | RobotSpec = "nao_like", obstacles: Sequence[Box] = (),
+                 servo_speed_limit: bool = True):
+        self.spec: RobotSpec = get_robot(robot)
+        self.obstacles = tuple(obstacles)
+        self.mjspec = build_spec(self.spec, self.obstacles)
+        self.model = self.mjspec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.servo_speed_limit = servo_speed_limit
+        m = self.model
+        names = [m.actuator(i).name for i in range(m.nu)]
+        if tuple(names) != self.spec.actuator_names:
+            raise RuntimeError(f"{self.spec.name}: model actuators {names} differ from the spec")
+        self._fsr_adr = {s: np.array([m.sensor(n).adr[0] for n in self.spec.fsr_sensors(s)]) for s in SIDES}
+        self._acc_adr = m.sensor(self.spec.imu_acc_sensor).adr[0]
+        self._gyro_adr = m.sensor(self.spec.imu_gyro_sensor).adr[0]
+        self._enc_adr = np.array([m.sensor(n).adr[0] for n in self.spec.encoder_sensors])
+        self._max_step_rad = np.asarray(self.spec.actuator_speed_rad_s) * m.opt.timestep
+        self._ctrl_lo = m.actuator_ctrlrange[:, 0].copy()
+        self._ctrl_hi = m.actuator_ctrlrange[:, 1].copy()
+        self._target = np.zeros(m.nu)
+        self.truth = Truth(self)
+        self.reset()
+
+    # -- set-up ---------------------------------------------------------------------------------------------
+    def reset(self, keyframe: str | None = "home", rng: np.random.Generator | None = None,
+              perturb_qpos_rad: float = 0.0, perturb_qvel: float = 0.0) -> None:
+        """Reset to a keyframe (None = the model's qpos0), optionally perturbing the joint angles (uniform
+        +-perturb_qpos_rad on every hinge) and velocities (uniform +-perturb_qvel on every dof, m/s or rad/s)."""
+        m, d = self.model, self.data
+        if keyframe is None:
+            mujoco.mj_resetData(m, d)
+        else:
+            try:
+                key = m.key(keyframe).id
+            except KeyError:
+                valid = ", ".join(m.key(i).name for i in range(m.nkey))
+                raise KeyError(f"unknown keyframe {keyframe!r}; valid keyframes: {valid}") from None
+            mujoco.mj_resetDataKeyframe(m, d, key)
+        if perturb_qpos_rad or perturb_qvel:
+            if rng is None:
+                raise ValueError("a perturbed reset needs an explicit rng (numpy.random.Generator)")
+            d.qpos[7:] += rng.uniform(-perturb_qpos_rad, perturb_qpos_rad, m.nq - 7)
+            d.qvel[:] += rng.uniform(-perturb_qvel, perturb_qvel, m.nv)
+        mujoco.mj_forward(m, d)
+        self._target = d.ctrl.copy() if keyframe is not None else self.encoders_rad()
+        d.ctrl[:] = self._target
+
+    # -- control --------------------------------------------------------------------------------------------
+    def set_targets_rad(self, targets: np.ndarray) -> None:
+        """Commanded joint angles (rad), actuator order; clipped to each joint's range."""
+        t = np.asarray(targets, dtype=float)
+        if t.shape != (self.model.nu,):
+            raise ValueError(f"expected {self.model.nu} targets (spec.actuator_names), got shape {t.shape}")
+        self._target = np.clip(t, self._ctrl_lo, self._ctrl_hi)
+
+    def set_target_rad(self, actuator: str, value: float) -> None:
+        i = self.spec.actuator_names.index(actuator)
+        t = self._target.copy()
+        t[i] = value
+        self.set_targets_rad(t)
+
+    @property
+    def targets_rad(self) -> np.ndarray:
+        return self._target.copy()
+
+    def step(self, n: int = 1) -> None:
+        """n physics steps (1 ms each) towards the current targets."""
+        d = self.data
+        for _ in range(n):
+            if self.servo_speed_limit:
+                d.ctrl[:] += np.clip(self._target - d.ctrl, -self._max_step_rad, self._max_step_rad)
+            else:
+                d.ctrl[:] = self._target
+            mujoco.mj_step(self.model, d)
+
+    def tick(self) -> None:
+        """One control tick (spec.control_steps physics steps = 10 ms)."""
+        self.step(self.spec.control_steps)
+
+    @property
+    def time_s(self) -> float:
+        return float(self.data.time)
+
+    # -- what the robot senses ------------------------------------------------------------------------------
+    def fsr_n(self, side: str) -> np.ndarray:
+        """The 4 normal forces (N) of one foot in FSR order fl, fr, rl, rr."""
+        return self.data.sensordata[self._fsr_adr[side]].copy()
+
+    def fsr_all_n(self) -> np.ndarray:
+        """All 8: left (fl, fr, rl, rr) then right."""
+        return np.concatenate([self.fsr_n("l"), self.fsr_n("r")])
+
+    def imu_acc_m_s2(self) -> np.ndarray:
+        """Accelerometer (IMU site frame): +g along z when upright and still."""
+        return self.data.sensordata[self._acc_adr:self._acc_adr + 3].copy()
+
+    def imu_gyro_rad_s(self) -> np.ndarray:
+        return self.data.sensordata[self._gyro_adr:self._gyro_adr + 3].copy()
+
+    def encoders_rad(self) -> np.ndarray:
+        """Joint angles (rad) in actuator order."""
+        return self.data.sensordata[self._enc_adr].copy()
+
+    def encoder_rad(self, joint: str) -> float:
+        return float(self.data.sensor(f"{joint}_pos").data[0])
+
+    # -- health ---------------------------------------------------------------------------------------------
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo warnings raised so far (name -> count), only the non-zero ones."""
+        out = {}
+        for i, w in enumerate(self.data.warning):
+            if w.number:
+                out[mujoco.mjtWarning(i).name] = int(w.number)
+        return out

@@ -1,0 +1,249 @@
+"""One frozen spec per robot: everything other code needs to know about a model, in one place.
+
+Units are in the names (SI at this boundary: m, kg, rad, s); the LIP's own constants (mm, ms) stay in
+`lipctl.params` and are carried here as `lip`. The numbers below are the ones the MJCF was written with
+(models/generate.py); tests/test_models.py checks that the compiled models agree with them.
+
+Frames: x forward, y left, z up. "In the ankle frame" = the foot body's frame (origin on the ankle pitch/roll axes,
+axes aligned with the torso at zero joint angles). Per-side values are given for the left side and mirrored in y
+for the right side by the `*(side)` methods.
+
+This module never imports MuJoCo.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from lipctl.params import LipParams, robot_preset
+
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+SIDES: tuple[str, str] = ("l", "r")
+FSR_ORDER: tuple[str, ...] = ("fl", "fr", "rl", "rr")  # front-left, front-right, rear-left, rear-right
+LEG_JOINTS: tuple[str, ...] = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+G_M_S2 = 9.81  # gravity of the models (MuJoCo default)
+
+
+def _check_side(side: str) -> str:
+    if side not in SIDES:
+        raise KeyError(f"unknown side {side!r}; valid sides: l, r")
+    return side
+
+
+def _mirror(p: tuple[float, ...], side: str) -> tuple[float, ...]:
+    return p if _check_side(side) == "l" else (p[0], -p[1], *p[2:])
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    name: str
+    robot_xml: Path  # the robot alone (Pinocchio loads this file)
+    scene_xml: Path  # robot + floor + light (MuJoCo loads this, obstacles are added to it)
+    # actuators, named as their joints, in actuator (= ctrl) order; encoders `<joint>_pos` in the same order
+    actuator_names: tuple[str, ...]
+    actuator_speed_rad_s: tuple[float, ...]  # servo no-load speed per actuator (target rate limit in physics.py)
+    actuator_torque_nm: tuple[float, ...]  # servo torque limit per actuator (= MJCF forcerange)
+    # HipYawPitch coupling (Nao): both joints exist, each with an actuator, tied by an equality constraint
+    hip_yaw_coupled: bool
+    hip_yaw_axis_left: tuple[float, float, float]  # left hip-yaw axis in the torso frame (right: y mirrored)
+    # bodies, sites, sensors
+    root_joint: str
+    torso_body: str
+    imu_site: str
+    imu_acc_sensor: str
+    imu_gyro_sensor: str
+    imu_pos_in_torso_m: tuple[float, float, float]
+    home_keyframe: str
+    # kinematics for the closed-form leg IK (m); hip yaw, roll and pitch axes meet in one point per side, and
+    # ankle pitch and roll axes meet in the ankle point
+    hip_offset_y_m: float  # lateral distance of the hip point from the torso origin
+    hip_offset_z_m: float  # hip point below the torso origin (positive number)
+    hip_offset_x_m: float  # hip point ahead of the torso origin
+    thigh_m: float  # hip point to knee axis
+    tibia_m: float  # knee axis to ankle point
+    ankle_to_sole_m: float  # ankle point to the sole plane (the `s_sole` site lies straight below the ankle)
+    # feet: collision box = the rectangle whose 4 bottom corners are the force-sensing points
+    fsr_pos_left_m: tuple[tuple[float, float, float], ...]  # ankle frame, FSR_ORDER, left foot
+    foot_centre_left_m: tuple[float, float, float]  # centre of the sensing rectangle on the sole, ankle frame
+    foot_length_m: float  # support (collision/sensing) length, x
+    foot_width_m: float  # support width, y
+    sole_length_m: float  # visual sole length (on the Nao longer than the sensing span; see models README)
+    mass_kg: float  # total mass
+    home_hip_height_m: float  # hip point above the ground in `home`
+    home_com_height_m: float  # CoM above the ground in `home` (measured from the model, see README)
+    physics_dt_s: float
+    control_steps: int  # physics steps per control tick (10 -> 100 Hz)
+    lip: LipParams
+
+    # -- per-side helpers -----------------------------------------------------------------------------------
+    def joint(self, side: str, leg_joint: str) -> str:
+        """Full joint (= actuator) name, e.g. joint('l', 'knee') -> 'l_knee'."""
+        if leg_joint not in LEG_JOINTS:
+            raise KeyError(f"unknown leg joint {leg_joint!r}; valid: {', '.join(LEG_JOINTS)}")
+        return f"{_check_side(side)}_{leg_joint}"
+
+    def leg_joints(self, side: str) -> tuple[str, ...]:
+        """The 6 leg joints of one side, hip to ankle."""
+        return tuple(self.joint(side, j) for j in LEG_JOINTS)
+
+    def foot_body(self, side: str) -> str:
+        return f"{_check_side(side)}_foot"
+
+    def sole_site(self, side: str) -> str:
+        return f"{_check_side(side)}_sole"
+
+    def fsr_sensors(self, side: str) -> tuple[str, ...]:
+        """Touch-sensor names of one foot in FSR_ORDER (sites have the same names)."""
+        return tuple(f"{_check_side(side)}_fsr_{k}" for k in FSR_ORDER)
+
+    def fsr_pos_m(self, side: str) -> tuple[tuple[float, float, float], ...]:
+        """FSR sensing points in that foot's ankle frame (m), FSR_ORDER. Right foot: left mirrored in y, which
+        also swaps fl/fr and rl/rr so that 'l' stays the +y column."""
+        if _check_side(side) == "l":
+            return self.fsr_pos_left_m
+        fl, fr, rl, rr = (_mirror(p, "r") for p in self.fsr_pos_left_m)
+        return (fr, fl, rr, rl)
+
+    def foot_centre_m(self, side: str) -> tuple[float, float, float]:
+        """The LIP's 'centre of the support foot' in that foot's ankle frame (m)."""
+        return _mirror(self.foot_centre_left_m, side)
+
+    def hip_pos_in_torso_m(self, side: str) -> tuple[float, float, float]:
+        return _mirror((self.hip_offset_x_m, self.hip_offset_y_m, -self.hip_offset_z_m), side)
+
+    def hip_yaw_axis(self, side: str) -> tuple[float, float, float]:
+        return _mirror(self.hip_yaw_axis_left, side)
+
+    @property
+    def encoder_sensors(self) -> tuple[str, ...]:
+        return tuple(f"{a}_pos" for a in self.actuator_names)
+
+    @property
+    def control_dt_s(self) -> float:
+        return self.physics_dt_s * self.control_steps
+
+    @property
+    def leg_length_m(self) -> float:
+        return self.thigh_m + self.tibia_m
+
+
+# -- Nao-like ---------------------------------------------------------------------------------------------------
+# Numbers: ../shared/reference/robot-parameters.md (Nao) and models/nao_like/README.md.
+_NAO_ARM = ("shoulder_pitch", "shoulder_roll", "elbow_yaw", "elbow_roll", "wrist_yaw")
+_NAO_ACT = (
+    ("head_yaw", "head_pitch")
+    + tuple(f"l_{j}" for j in _NAO_ARM)
+    + tuple(f"r_{j}" for j in _NAO_ARM)
+    + tuple(f"l_{j}" for j in LEG_JOINTS)
+    + tuple(f"r_{j}" for j in LEG_JOINTS)
+)
+_NAO_LEG_SPEED = {"hip_yaw": 4.2, "hip_roll": 4.2, "ankle_roll": 4.2, "hip_pitch": 6.4, "knee": 6.4, "ankle_pitch": 6.4}
+_NAO_LEG_TORQUE = {"hip_yaw": 6.0, "hip_roll": 12.0, "ankle_roll": 12.0, "hip_pitch": 7.8, "knee": 7.8,
+                   "ankle_pitch": 7.8}  # hip_yaw: half of one motor per joint (one motor drives both)
+
+
+def _per_actuator(names: tuple[str, ...], leg: dict[str, float], other: float) -> tuple[float, ...]:
+    out = []
+    for n in names:
+        key = n[2:] if n[:2] in ("l_", "r_") else n
+        out.append(leg.get(key, other))
+    return tuple(out)
+
+
+NAO_LIKE = RobotSpec(
+    name="nao_like",
+    robot_xml=MODELS_DIR / "nao_like" / "nao_like.xml",
+    scene_xml=MODELS_DIR / "nao_like" / "scene.xml",
+    actuator_names=_NAO_ACT,
+    actuator_speed_rad_s=_per_actuator(_NAO_ACT, _NAO_LEG_SPEED, 7.0),
+    actuator_torque_nm=_per_actuator(_NAO_ACT, _NAO_LEG_TORQUE, 2.0),
+    hip_yaw_coupled=True,
+    hip_yaw_axis_left=(0.0, 0.70710678118654757, -0.70710678118654757),
+    root_joint="root",
+    torso_body="torso",
+    imu_site="imu",
+    imu_acc_sensor="imu_acc",
+    imu_gyro_sensor="imu_gyro",
+    imu_pos_in_torso_m=(-0.008, 0.006, 0.027),
+    home_keyframe="home",
+    hip_offset_y_m=0.050,
+    hip_offset_z_m=0.085,
+    hip_offset_x_m=0.0,
+    thigh_m=0.100,
+    tibia_m=0.1029,
+    ankle_to_sole_m=0.04519,
+    fsr_pos_left_m=((0.07025, 0.0299, -0.04519), (0.07025, -0.0211, -0.04519),
+                    (-0.02995, 0.0299, -0.04519), (-0.02995, -0.0211, -0.04519)),
+    foot_centre_left_m=(0.0201, 0.0044, -0.04519),
+    foot_length_m=0.1002,
+    foot_width_m=0.0510,
+    sole_length_m=0.162,
+    mass_kg=5.30535,
+    home_hip_height_m=0.230,
+    home_com_height_m=0.2637,
+    physics_dt_s=0.001,
+    control_steps=10,
+    lip=robot_preset("nao_like"),
+)
+
+# -- Cycloid-like -----------------------------------------------------------------------------------------------
+# Numbers: robot-parameters.md (Cycloid + relatives) and models/cycloid_like/README.md (many are guesses).
+_CYC_ARM = ("shoulder_pitch", "shoulder_roll", "elbow_yaw", "elbow_roll")
+_CYC_ACT = (
+    ("waist_yaw", "waist_pitch", "head_pitch")
+    + tuple(f"l_{j}" for j in _CYC_ARM)
+    + tuple(f"r_{j}" for j in _CYC_ARM)
+    + tuple(f"l_{j}" for j in LEG_JOINTS)
+    + tuple(f"r_{j}" for j in LEG_JOINTS)
+)
+_DX117_RAD_S = 85 * 2 * 3.141592653589793 / 60  # 85 rpm no-load
+_AX12_RAD_S = 59 * 2 * 3.141592653589793 / 60  # 59 rpm no-load
+
+CYCLOID_LIKE = RobotSpec(
+    name="cycloid_like",
+    robot_xml=MODELS_DIR / "cycloid_like" / "cycloid_like.xml",
+    scene_xml=MODELS_DIR / "cycloid_like" / "scene.xml",
+    actuator_names=_CYC_ACT,
+    actuator_speed_rad_s=_per_actuator(_CYC_ACT, dict.fromkeys(LEG_JOINTS, _DX117_RAD_S), _AX12_RAD_S),
+    actuator_torque_nm=_per_actuator(_CYC_ACT, dict.fromkeys(LEG_JOINTS, 3.7), 1.5),
+    hip_yaw_coupled=False,
+    hip_yaw_axis_left=(0.0, 0.0, 1.0),
+    root_joint="root",
+    torso_body="torso",
+    imu_site="imu",
+    imu_acc_sensor="imu_acc",
+    imu_gyro_sensor="imu_gyro",
+    imu_pos_in_torso_m=(0.0, 0.0, 0.0),
+    home_keyframe="home",
+    hip_offset_y_m=0.037,
+    hip_offset_z_m=0.040,
+    hip_offset_x_m=0.0,
+    thigh_m=0.075,
+    tibia_m=0.075,
+    ankle_to_sole_m=0.032,
+    fsr_pos_left_m=((0.053, 0.036, -0.032), (0.053, -0.028, -0.032), (-0.053, 0.036, -0.032),
+                    (-0.053, -0.028, -0.032)),
+    foot_centre_left_m=(0.0, 0.004, -0.032),
+    foot_length_m=0.106,
+    foot_width_m=0.064,
+    sole_length_m=0.106,
+    mass_kg=2.53,
+    home_hip_height_m=0.16926,
+    home_com_height_m=0.1875,
+    physics_dt_s=0.001,
+    control_steps=10,
+    lip=robot_preset("cycloid_like"),
+)
+
+ROBOTS: dict[str, RobotSpec] = {s.name: s for s in (NAO_LIKE, CYCLOID_LIKE)}
+
+
+def get_robot(name: str | RobotSpec) -> RobotSpec:
+    """The spec for `name` (a spec passes through); KeyError lists the valid names."""
+    if isinstance(name, RobotSpec):
+        return name
+    try:
+        return ROBOTS[name]
+    except KeyError:
+        raise KeyError(f"unknown robot {name!r}; valid robots: {', '.join(sorted(ROBOTS))}") from None
