@@ -1,0 +1,214 @@
+"""The learned policy in the loop: section V-B of the paper.
+
+Per control tick (100 Hz):
+1. the policy table pi(x, xdot, w, t) = (c, d) is looked up on the ESTIMATED state (sim3d.estimator);
+2. the measured CoP of the support foot (eq 9) is discretised to p in {-1, 0, 1} (close to the back / between /
+   close to the front), relative to the foot centre, with thresholds at +-`cop_threshold_frac` of the foot length;
+3. inside the single-support windows of eq 9 only, the ankle action is the section V-B table (`ANKLE_TABLE`):
+   no change when the CoP already is where c wants it, delta_f one bin away, 2 delta_f at the other end;
+   outside the windows the action is 0;
+4. the action is accumulated into the support ankle's pitch offset (clipped to +-`max_offset_rad`), which the gait
+   adds to that ankle's pitch target;
+5. the swing-foot target is w = x / 1.2 (section V-B) or, with foot placement on, the policy's d steps of 5 mm.
+
+Sign convention. The paper's table gives a in units of delta_f with a > 0 moving the CoP toward the heel (c = -1,
+p = 0 -> a = +delta_f). The models' ankle pitch rotates about +y (y left), so a positive angle turns the foot's +x
+(toe) toward -z: toe DOWN relative to the shank; with the foot flat on the ground that presses the toe and moves the
+CoP forward. Hence the joint offset changes by -a * delta_f (`ANKLE_JOINT_SIGN` = -1): a CoP to the front (c = +1)
+drives the ankle pitch positive. The table is equivalently a = p - c.
+
+Choices (stated, not tuned to an outcome):
+- delta_f = 0.5 deg (8.7 mrad) per 10 ms tick. With servo stiffness kp ~ 20 N m/rad (Nao-like position actuators)
+  one delta_f changes the ankle torque by ~0.17 N m, i.e. moves the CoP of a 5.3 kg robot by ~3.4 mm; 2 delta_f per
+  tick sweeps half the 120 mm foot in ~9 ticks, well inside the 192 ms single-support window.
+- max_offset = 8 deg (0.14 rad): ~2.8 N m at kp 20, about the torque that puts the CoP of a 5.3 kg robot at the toe
+  or heel pivot (60 mm); beyond it the foot would only tip.
+- cop_threshold_frac = 0.25: p is the nearest of the three pivot positions (-L/2, 0, +L/2) the policy was trained
+  with, i.e. thresholds midway at +-L/4 (+-30 mm for the 120 mm Nao foot).
+- A foot outside its own single-support window returns its offset to 0 at 2 delta_f per tick, so the swing foot is
+  parallel to the ground again (section V: "the swing foot is kept parallel to the ground").
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Protocol
+
+from lipctl.params import LipParams
+from sim3d.sensors import Foot, SupportWindows
+
+GOALS: tuple[str, ...] = ("balance", "forward", "backward")
+ANKLE_JOINT_SIGN = -1.0  # joint offset change = ANKLE_JOINT_SIGN * a * delta_f (see the module docstring)
+
+# Section V-B, a in units of delta_f (positive = CoP toward the heel), keyed by (c, p)
+ANKLE_TABLE: dict[tuple[int, int], int] = {
+    (-1, -1): 0, (-1, 0): 1, (-1, 1): 2,
+    (0, -1): -1, (0, 0): 0, (0, 1): 1,
+    (1, -1): -2, (1, 0): -1, (1, 1): 0,
+}
+
+
+class PolicyLike(Protocol):
+    def action(self, x_mm: float, xdot_mm_s: float, w_mm: float, t_ms: float) -> tuple[int, int]: ...
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Ankle / swing-foot control parameters (units in the names)."""
+
+    delta_f_rad: float = math.radians(0.5)  # ankle-pitch step per control tick
+    max_offset_rad: float = math.radians(8.0)  # bound of the accumulated ankle offset
+    cop_threshold_frac: float = 0.25  # |p| > frac * foot length (from the foot centre) -> back / front
+    mov_frac: float = 0.4  # eq 9 windows
+    swing_ratio: float = 1.2  # w = x / swing_ratio (section V-B)
+    foot_placement: bool = False  # True: w from the policy's d instead
+    swing_step_mm: float = 5.0  # |d| in mm per tick (eq 4)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.delta_f_rad) and self.delta_f_rad >= 0):
+            raise ValueError(f"delta_f_rad must be finite and >= 0, got {self.delta_f_rad}")
+        if not self.max_offset_rad > 0:
+            raise ValueError(f"max_offset_rad must be positive, got {self.max_offset_rad}")
+        if not 0 < self.cop_threshold_frac < 0.5:
+            raise ValueError(f"cop_threshold_frac must be in (0, 0.5), got {self.cop_threshold_frac}")
+        if not self.swing_ratio > 0:
+            raise ValueError(f"swing_ratio must be positive, got {self.swing_ratio}")
+
+
+def discretise_cop(p_centre_mm: float | None, foot_mm: float, threshold_frac: float = 0.25) -> int | None:
+    """p relative to the foot centre -> -1 (close to the back), 0 (between), 1 (close to the front); None if unknown."""
+    if p_centre_mm is None or not math.isfinite(p_centre_mm):
+        return None
+    thr = threshold_frac * foot_mm
+    return 1 if p_centre_mm > thr else -1 if p_centre_mm < -thr else 0
+
+
+def ankle_action(c: int, p: int, t_ms: float, windows: SupportWindows) -> int:
+    """Section V-B: a in units of delta_f (paper sign, + = toward the heel); 0 outside the single-support windows."""
+    if not windows.in_single_support(t_ms):
+        return 0
+    return ANKLE_TABLE[(int(c), int(p))]
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """What the controller decided this tick."""
+
+    c: int  # policy CoP action (-1 heel, 0 centre, 1 toe)
+    d: int  # policy swing-foot action (-1, 0, 1) x swing_step_mm
+    p: int | None  # discretised measured CoP of the support foot (None: no contact / unknown)
+    a: int  # section V-B action in units of delta_f (paper sign)
+    support: Foot | None  # foot in its single-support window (eq 9), else None
+    ankle_offset_l_rad: float  # add to l_ankle_pitch target (joint sign: + = toe down)
+    ankle_offset_r_rad: float  # add to r_ankle_pitch target
+    w_target_mm: float  # swing-foot centre relative to the CoM, forward
+    goal: str
+    degraded_reasons: tuple[str, ...] = ()
+
+    def ankle_offset_rad(self, foot: Foot) -> float:
+        return self.ankle_offset_l_rad if foot == "l" else self.ankle_offset_r_rad
+
+
+class SagittalController:
+    """Policy lookup + the c x p ankle table, with policies switchable at run time (balance / forward / backward).
+
+    policies: one policy (used for every goal) or a mapping goal -> policy, e.g. from
+    `lipctl.policy.shipped_policy(robot, goal)` or the 2011 table `lipctl.policy.load_policy(path, goal=goal)`.
+    """
+
+    def __init__(
+        self,
+        policies: PolicyLike | Mapping[str, PolicyLike],
+        lip: LipParams,
+        config: ControllerConfig | None = None,
+        goal: str = "balance",
+    ) -> None:
+        self.lip = lip
+        self.config = ControllerConfig() if config is None else config
+        self.windows = SupportWindows(lip.period_ms, self.config.mov_frac)
+        if isinstance(policies, Mapping):
+            self.policies = dict(policies)
+        else:
+            self.policies = {g: policies for g in GOALS}
+        for g in self.policies:
+            if g not in GOALS:
+                raise KeyError(f"unknown goal {g!r}; valid goals: {', '.join(GOALS)}")
+        self.goal = ""
+        self.set_goal(goal)
+        self.offset_rad: dict[str, float] = {"l": 0.0, "r": 0.0}
+        self.w_target_mm = 0.0
+
+    def set_goal(self, goal: str) -> None:
+        """Switch the policy immediately, even mid-stride (section IV: 'by switching controllers')."""
+        if goal not in self.policies:
+            have = ", ".join(sorted(self.policies)) or "none"
+            raise KeyError(f"no policy for goal {goal!r}; goals available: {have}")
+        self.goal = goal
+
+    def set_policy(self, goal: str, policy: PolicyLike) -> None:
+        if goal not in GOALS:
+            raise KeyError(f"unknown goal {goal!r}; valid goals: {', '.join(GOALS)}")
+        self.policies[goal] = policy
+
+    @property
+    def policy(self) -> PolicyLike:
+        return self.policies[self.goal]
+
+    def reset(self) -> None:
+        self.offset_rad = {"l": 0.0, "r": 0.0}
+        self.w_target_mm = 0.0
+
+    def step(
+        self,
+        x_mm: float,
+        xdot_mm_s: float,
+        w_mm: float,
+        t_ms: float,
+        cop_l_centre_mm: float | None,
+        cop_r_centre_mm: float | None,
+    ) -> ControlOutput:
+        """One control tick on the estimated state (x, xdot, w, t) and the feet's eq-8 CoPs (mm from the foot centre,
+        None = no contact). Never returns NaN: a non-finite state gives c = d = 0; an unknown p gives a = 0."""
+        cfg = self.config
+        reasons: list[str] = []
+        state = (x_mm, xdot_mm_s, w_mm, t_ms)
+        if all(math.isfinite(v) for v in state):
+            c, d = self.policy.action(x_mm, xdot_mm_s, w_mm, t_ms)
+        else:
+            reasons.append(f"non-finite estimate {state}: c = d = 0")
+            c, d = 0, 0
+        support = self.windows.support_foot(t_ms)
+        p = None
+        a = 0
+        if support is not None:
+            cop = cop_l_centre_mm if support == "l" else cop_r_centre_mm
+            p = discretise_cop(cop, self.lip.foot_mm, cfg.cop_threshold_frac)
+            if p is None:
+                reasons.append(f"support foot {support}: no CoP ({cop!r}), ankle unchanged")
+            else:
+                a = ANKLE_TABLE[(int(c), p)]
+        step = 2.0 * cfg.delta_f_rad
+        for foot in ("l", "r"):
+            off = self.offset_rad[foot]
+            if foot == support:
+                off += ANKLE_JOINT_SIGN * a * cfg.delta_f_rad
+            else:  # back toward flat (parallel to the ground) once the foot leaves its window
+                off -= math.copysign(min(abs(off), step), off)
+            self.offset_rad[foot] = max(-cfg.max_offset_rad, min(cfg.max_offset_rad, off))
+        if cfg.foot_placement:
+            self.w_target_mm += d * cfg.swing_step_mm
+        elif math.isfinite(x_mm):
+            self.w_target_mm = x_mm / cfg.swing_ratio
+        return ControlOutput(
+            c=int(c), d=int(d), p=p, a=int(a), support=support,
+            ankle_offset_l_rad=self.offset_rad["l"], ankle_offset_r_rad=self.offset_rad["r"],
+            w_target_mm=self.w_target_mm, goal=self.goal, degraded_reasons=tuple(reasons),
+        )
+
+    def exchange_support(self, w_mm: float) -> None:
+        """When the support foot switches, the foot-placement target restarts from the new swing foot's w (eq 7:
+        w = -x of the old support foot; pass the estimator's w after its own exchange)."""
+        if self.config.foot_placement and math.isfinite(w_mm):
+            self.w_target_mm = float(w_mm)

@@ -1,0 +1,134 @@
+"""Section V-B: the c x p -> delta_f table, the windows, offsets, run-time policy switching (no MuJoCo)."""
+
+import math
+
+import pytest
+
+from lipctl.params import robot_preset
+from sim3d.controller import (
+    ANKLE_JOINT_SIGN,
+    ANKLE_TABLE,
+    ControllerConfig,
+    SagittalController,
+    ankle_action,
+    discretise_cop,
+)
+from sim3d.sensors import SupportWindows
+
+LIP = robot_preset("nao_like")  # T = 480 ms: right window [24, 216), left [264, 456)
+T_RIGHT, T_LEFT, T_DOUBLE = 100.0, 300.0, 240.0
+
+
+class FakePolicy:
+    def __init__(self, c, d=0):
+        self.c, self.d = c, d
+        self.calls = []
+
+    def action(self, x_mm, xdot_mm_s, w_mm, t_ms):
+        self.calls.append((x_mm, xdot_mm_s, w_mm, t_ms))
+        return self.c, self.d
+
+
+def test_table_all_nine_cells():
+    expect = {(-1, -1): 0, (-1, 0): 1, (-1, 1): 2, (0, -1): -1, (0, 0): 0, (0, 1): 1,
+              (1, -1): -2, (1, 0): -1, (1, 1): 0}
+    w = SupportWindows(480.0, 0.4)
+    for (c, p), a in expect.items():
+        assert ANKLE_TABLE[(c, p)] == a == p - c
+        assert ankle_action(c, p, T_RIGHT, w) == a
+        assert ankle_action(c, p, T_LEFT, w) == a
+        for t in (0.0, 23.9, 216.0, T_DOUBLE, 263.9, 456.0, 479.0):
+            assert ankle_action(c, p, t, w) == 0
+
+
+def test_discretise_cop_thresholds():
+    # 120 mm foot, thresholds +-30 mm from the foot centre
+    assert discretise_cop(0.0, 120.0) == 0
+    assert discretise_cop(29.9, 120.0) == 0 and discretise_cop(30.1, 120.0) == 1
+    assert discretise_cop(-30.1, 120.0) == -1
+    assert discretise_cop(None, 120.0) is None and discretise_cop(math.nan, 120.0) is None
+
+
+@pytest.mark.parametrize("c,cop_mm,joint_steps", [(1, -50.0, 2), (1, 0.0, 1), (1, 50.0, 0), (-1, 50.0, -2),
+                                                   (0, 50.0, -1), (0, -50.0, 1)])
+def test_offset_accumulates_on_the_support_ankle_with_the_joint_sign(c, cop_mm, joint_steps):
+    cfg = ControllerConfig()
+    ctl = SagittalController(FakePolicy(c), LIP, cfg)
+    out = ctl.step(0.0, 0.0, 0.0, T_RIGHT, cop_l_centre_mm=None, cop_r_centre_mm=cop_mm)
+    assert out.support == "r"
+    assert out.a == ANKLE_TABLE[(c, out.p)]
+    # a CoP wanted to the front (c = +1) -> the ankle pitch goes positive (toe down)
+    assert out.ankle_offset_r_rad == pytest.approx(ANKLE_JOINT_SIGN * out.a * cfg.delta_f_rad)
+    assert out.ankle_offset_r_rad == pytest.approx(joint_steps * cfg.delta_f_rad)
+    assert out.ankle_offset_l_rad == 0.0
+
+
+def test_no_action_outside_windows_and_offset_returns_to_flat():
+    cfg = ControllerConfig()
+    ctl = SagittalController(FakePolicy(1), LIP, cfg)
+    for k in range(5):
+        ctl.step(0.0, 0.0, 0.0, 30.0 + 10 * k, None, -50.0)
+    assert ctl.offset_rad["r"] == pytest.approx(10 * cfg.delta_f_rad)
+    out = ctl.step(0.0, 0.0, 0.0, T_DOUBLE, -50.0, -50.0)
+    assert out.a == 0 and out.support is None
+    assert out.ankle_offset_r_rad == pytest.approx(8 * cfg.delta_f_rad)  # ramps back at 2 delta_f per tick
+    for _ in range(10):
+        out = ctl.step(0.0, 0.0, 0.0, T_DOUBLE, -50.0, -50.0)
+    assert out.ankle_offset_r_rad == 0.0
+
+
+def test_offset_is_clipped():
+    cfg = ControllerConfig()
+    ctl = SagittalController(FakePolicy(1), LIP, cfg)
+    for _ in range(100):
+        out = ctl.step(0.0, 0.0, 0.0, T_LEFT, -50.0, None)
+    assert out.ankle_offset_l_rad == pytest.approx(cfg.max_offset_rad)
+
+
+def test_policy_on_estimate_and_goal_switch():
+    pols = {"balance": FakePolicy(0), "forward": FakePolicy(1), "backward": FakePolicy(-1)}
+    ctl = SagittalController(pols, LIP, goal="balance")
+    assert ctl.step(1.0, 2.0, 3.0, T_RIGHT, None, 0.0).c == 0
+    assert pols["balance"].calls == [(1.0, 2.0, 3.0, T_RIGHT)]
+    ctl.set_goal("forward")
+    assert ctl.step(1.0, 2.0, 3.0, T_RIGHT, None, 0.0).c == 1
+    ctl.set_goal("backward")
+    out = ctl.step(1.0, 2.0, 3.0, T_RIGHT, None, 0.0)
+    assert out.c == -1 and out.goal == "backward"
+    with pytest.raises(KeyError, match="balance"):
+        ctl.set_goal("sideways")
+
+
+def test_swing_target_rule_and_foot_placement():
+    ctl = SagittalController(FakePolicy(0, d=1), LIP)
+    assert ctl.step(12.0, 0.0, 0.0, T_RIGHT, None, 0.0).w_target_mm == pytest.approx(10.0)
+    ctl = SagittalController(FakePolicy(0, d=1), LIP, ControllerConfig(foot_placement=True))
+    ctl.exchange_support(-8.0)
+    for _ in range(3):
+        out = ctl.step(12.0, 0.0, 0.0, T_RIGHT, None, 0.0)
+    assert out.w_target_mm == pytest.approx(-8.0 + 15.0)
+
+
+def test_bad_inputs_never_nan():
+    ctl = SagittalController(FakePolicy(1), LIP)
+    out = ctl.step(math.nan, 0.0, 0.0, T_RIGHT, None, math.nan)
+    assert out.c == 0 and out.a == 0 and out.p is None and out.degraded_reasons
+    assert all(math.isfinite(v) for v in (out.ankle_offset_l_rad, out.ankle_offset_r_rad, out.w_target_mm))
+
+
+def test_the_2011_table_runs_through_the_same_path():
+    from lipctl.policy import load_policy
+    from lipctl.rl2011 import RL_PATH as rl
+
+    if not rl.exists():
+        pytest.skip("reference controller.rl not present")
+    pols = {g: load_policy(rl, goal=g) for g in ("balance", "forward", "backward")}
+    ctl = SagittalController(pols, LIP)
+    seen = set()
+    for goal in pols:
+        ctl.set_goal(goal)
+        for x in (-40.0, 0.0, 40.0):
+            for xd in (-200.0, 0.0, 200.0):
+                out = ctl.step(x, xd, 0.0, T_RIGHT, None, 0.0)
+                seen.add(out.c)
+    assert seen <= {-1, 0, 1} and len(seen) >= 2
