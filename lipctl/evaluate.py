@@ -1,0 +1,111 @@
+"""Closed-loop runs of a policy table in the LIP (numba), e.g. the impulse-recovery experiment of section IV.
+
+Impulse trial: start upright (x = 0, w = 0) at a uniformly random phase t (whole ms in [0, T)) and add
+delta-x-dot = +-dv (random sign) at once; the policy then acts greedily at 100 Hz for `duration_ms`. A trial
+survives when x, x-dot and w stay within Table I's ranges (|x|, |w| <= 50 mm, |x-dot| <= 300 mm/s) at every
+learner step, whatever the policy's own grid (the 2011 table's x-dot grid ends at 250 mm/s; off its grid it
+returns 0, as its loader did).
+
+The table lookup below repeats `Policy.action`'s rule (nearest grid value, t wraps at T, clip or zero off the
+grid) in compiled form; tests check that the two agree.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from lipctl.lip import advance, lip_array
+from lipctl.mdp import TABLE_I_GRID, out_of_range
+from lipctl.params import LipParams
+from lipctl.policy import Policy
+
+NO_CONTROL = None  # pass as the policy for c = 0, d = 0 always (ankle-only: w = x)
+
+
+@njit(cache=True)
+def _raw(v, start, step):
+    return int(math.floor((v - start) / step + 0.5))
+
+
+@njit(cache=True)
+def lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t):
+    """(c, d) from flat tables over pgrid (Grid.as_array()); see `Policy.action`."""
+    t = t % period
+    idx = np.empty(4, dtype=np.int64)
+    vals = (x, xd, w, t)
+    for k in range(4):
+        n = int(pgrid[k, 2])
+        if k == 2 and n == 1:
+            idx[k] = 0
+            continue
+        i = _raw(vals[k], pgrid[k, 0], pgrid[k, 1])
+        if i < 0 or i >= n:
+            if zero_outside:
+                return 0, 0
+            i = 0 if i < 0 else n - 1
+        idx[k] = i
+    s = ((idx[0] * int(pgrid[1, 2]) + idx[1]) * int(pgrid[2, 2]) + idx[2]) * int(pgrid[3, 2]) + idx[3]
+    return int(c_flat[s]), int(d_flat[s])
+
+
+@njit(cache=True)
+def _survive_kernel(c_flat, d_flat, pgrid, zero_outside, has_policy, lip, ankle_only, starts, n_steps,
+                    range_grid, out_steps):
+    period = lip[2]
+    for i in range(starts.shape[0]):
+        x, xd, w, t = starts[i, 0], starts[i, 1], starts[i, 2], starts[i, 3]
+        if ankle_only:
+            w = x
+        k = 0
+        while k < n_steps:
+            if has_policy:
+                c, d = lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t)
+            else:
+                c, d = 0, 0
+            x, xd, w, t = advance(x, xd, w, t, c, d, lip, ankle_only)
+            if out_of_range(x, xd, w, range_grid):
+                break
+            k += 1
+        out_steps[i] = k
+
+
+def impulse_starts(dv_mm_s: float, n: int, rng: np.random.Generator, period_ms: float = 480.0) -> np.ndarray:
+    """(n, 4) start states (x, x-dot, w, t): upright, +-dv, random whole-ms phase."""
+    sign = np.where(rng.random(n) < 0.5, -1.0, 1.0)
+    t = np.floor(rng.random(n) * period_ms)
+    return np.column_stack([np.zeros(n), sign * dv_mm_s, np.zeros(n), t])
+
+
+def survival_steps(policy: Policy | None, params: LipParams, starts: np.ndarray, duration_ms: float = 3000.0,
+                   ankle_only: bool | None = None) -> np.ndarray:
+    """Learner steps survived (== duration / 10 ms when the trial survives) from each start state.
+
+    policy None = no control (c = 0, d = 0, ankle-only). ankle_only defaults to the policy's mode."""
+    if ankle_only is None:
+        ankle_only = True if policy is None else policy.ankle_only
+    n_steps = int(round(duration_ms / params.action_dt_ms))
+    out = np.zeros(len(starts), dtype=np.int64)
+    if policy is None:
+        c = d = np.zeros(1, dtype=np.int8)
+        pgrid = TABLE_I_GRID.as_array()
+        zero, has = False, False
+    else:
+        c, d = policy.c.ravel(), policy.d.ravel()
+        pgrid = policy.meta.grid.as_array()
+        zero, has = policy.meta.outside == "zero", True
+        if policy.meta.period_ms != params.period_ms:
+            raise ValueError(f"policy period {policy.meta.period_ms} ms != LIP period {params.period_ms} ms")
+    _survive_kernel(c, d, pgrid, zero, has, lip_array(params), bool(ankle_only),
+                    np.ascontiguousarray(starts, dtype=float), n_steps, TABLE_I_GRID.as_array(), out)
+    return out
+
+
+def impulse_survival_fraction(policy: Policy | None, params: LipParams, dv_mm_s: float, n: int,
+                              rng: np.random.Generator, duration_ms: float = 3000.0) -> float:
+    """Fraction of n impulse trials (see the module docstring) that stay in range for duration_ms."""
+    starts = impulse_starts(dv_mm_s, n, rng, params.period_ms)
+    steps = survival_steps(policy, params, starts, duration_ms)
+    return float(np.mean(steps >= int(round(duration_ms / params.action_dt_ms))))
