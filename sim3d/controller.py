@@ -17,12 +17,15 @@ p = 0 -> a = +delta_f). The models' ankle pitch rotates about +y (y left), so a 
 CoP forward. Hence the joint offset changes by -a * delta_f (`ANKLE_JOINT_SIGN` = -1): a CoP to the front (c = +1)
 drives the ankle pitch positive. The table is equivalently a = p - c.
 
-Choices (stated, not tuned to an outcome):
-- delta_f = 0.5 deg (8.7 mrad) per 10 ms tick. With servo stiffness kp ~ 20 N m/rad (Nao-like position actuators)
-  one delta_f changes the ankle torque by ~0.17 N m, i.e. moves the CoP of a 5.3 kg robot by ~3.4 mm; 2 delta_f per
-  tick sweeps half the 120 mm foot in ~9 ticks, well inside the 192 ms single-support window.
-- max_offset = 8 deg (0.14 rad): ~2.8 N m at kp 20, about the torque that puts the CoP of a 5.3 kg robot at the toe
-  or heel pivot (60 mm); beyond it the foot would only tip.
+Choices (stated, not tuned to an outcome). Measured on both models standing in `home` (both ankles +0.02 rad):
+the CoP jumps forward at once (Nao-like 20.7 -> 47 mm from the ankle within 2 ms, Cycloid-like -1.5 -> 16 mm),
+the CoM then accelerates backward and the CoP follows it back within ~200 ms -- the sign above is confirmed.
+- delta_f = 0.5 deg (8.7 mrad) per 10 ms tick. With the ankle servo stiffness (kp 48.75 N m/rad Nao-like, 23.1
+  Cycloid-like) one delta_f changes the ankle torque by 0.42 / 0.20 N m, moving the CoP of the whole weight on one
+  foot (52 / 25 N) by ~8 mm; 2 delta_f per tick sweeps half the foot in ~3-4 ticks, inside the 192 ms window.
+- max_offset = 6 deg (0.105 rad): the offset whose torque kp * theta puts the whole weight's CoP at the foot edge
+  is ~3 deg on both robots (Nao-like 52 N x 50 mm / 48.75; Cycloid-like 25 N x 53 mm / 23.1); twice that allows
+  for the servo and contact compliance (0.02 rad gave 26 mm where a rigid foot would give 37 mm).
 - cop_threshold_frac = 0.25: p is the nearest of the three pivot positions (-L/2, 0, +L/2) the policy was trained
   with, i.e. thresholds midway at +-L/4 (+-30 mm for the 120 mm Nao foot).
 - A foot outside its own single-support window returns its offset to 0 at 2 delta_f per tick, so the swing foot is
@@ -59,7 +62,7 @@ class ControllerConfig:
     """Ankle / swing-foot control parameters (units in the names)."""
 
     delta_f_rad: float = math.radians(0.5)  # ankle-pitch step per control tick
-    max_offset_rad: float = math.radians(8.0)  # bound of the accumulated ankle offset
+    max_offset_rad: float = math.radians(6.0)  # bound of the accumulated ankle offset
     cop_threshold_frac: float = 0.25  # |p| > frac * foot length (from the foot centre) -> back / front
     mov_frac: float = 0.4  # eq 9 windows
     swing_ratio: float = 1.2  # w = x / swing_ratio (section V-B)
@@ -124,8 +127,11 @@ class SagittalController:
         lip: LipParams,
         config: ControllerConfig | None = None,
         goal: str = "balance",
+        foot_length_mm: float | None = None,
     ) -> None:
         self.lip = lip
+        # length the CoP thresholds refer to: the robot's sensing span (RobotSpec.foot_length_m) or the LIP's foot
+        self.foot_length_mm = lip.foot_mm if foot_length_mm is None else float(foot_length_mm)
         self.config = ControllerConfig() if config is None else config
         self.windows = SupportWindows(lip.period_ms, self.config.mov_frac)
         if isinstance(policies, Mapping):
@@ -184,7 +190,7 @@ class SagittalController:
         a = 0
         if support is not None:
             cop = cop_l_centre_mm if support == "l" else cop_r_centre_mm
-            p = discretise_cop(cop, self.lip.foot_mm, cfg.cop_threshold_frac)
+            p = discretise_cop(cop, self.foot_length_mm, cfg.cop_threshold_frac)
             if p is None:
                 reasons.append(f"support foot {support}: no CoP ({cop!r}), ankle unchanged")
             else:

@@ -157,6 +157,14 @@ class SensorReadings:
         return np.concatenate([self.fsr_l_n, self.fsr_r_n])
 
 
+def read_sensors(phys) -> SensorReadings:
+    """The readings of a `sim3d.physics.Physics` (duck-typed: this module does not import MuJoCo)."""
+    return SensorReadings(
+        fsr_l_n=phys.fsr_n("l"), fsr_r_n=phys.fsr_n("r"), imu_acc_m_s2=phys.imu_acc_m_s2(),
+        imu_gyro_rad_s=phys.imu_gyro_rad_s(), encoders_rad=phys.encoders_rad(), time_s=phys.time_s,
+    )
+
+
 @dataclass(frozen=True)
 class SensorRealism:
     """Sensor imperfections, all OFF by default (then `SensorModel.apply` returns its input unchanged).
