@@ -463,12 +463,12 @@ def solve_home(r: dict, xml: str) -> str:
         else:
             hi = mid
     set_pose(0.5 * (lo + hi))
-    q = " ".join(f"{v:.6f}" for v in d.qpos)
+    q = " ".join(f"{v:.9f}" for v in d.qpos)
     ctrl = []
     for i in range(m.nu):
         jid = m.actuator_trnid[i, 0]
         ctrl.append(d.qpos[m.jnt_qposadr[jid]])
-    c = " ".join(f"{v:.6f}" for v in ctrl)
+    c = " ".join(f"{v:.9f}" for v in ctrl)
     return (f'  <!-- home: walking posture, hip {hip_h * 1000:.1f} mm above the ground, CoM over the foot centre -->\n'
             f'  <keyframe>\n    <key name="home" qpos="{q}"\n         ctrl="{c}"/>\n  </keyframe>')
 

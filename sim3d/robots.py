@@ -46,7 +46,8 @@ class RobotSpec:
     actuator_torque_nm: tuple[float, ...]  # servo torque limit per actuator (= MJCF forcerange)
     # HipYawPitch coupling (Nao): both joints exist, each with an actuator, tied by an equality constraint
     hip_yaw_coupled: bool
-    hip_yaw_axis_left: tuple[float, float, float]  # left hip-yaw axis in the torso frame (right: y mirrored)
+    hip_yaw_axis_left: tuple[float, float, float]  # hip-yaw axis in the torso frame (Nao: the 45 deg HipYawPitch)
+    hip_yaw_axis_right: tuple[float, float, float]
     # bodies, sites, sensors
     root_joint: str
     torso_body: str
@@ -113,7 +114,7 @@ class RobotSpec:
         return _mirror((self.hip_offset_x_m, self.hip_offset_y_m, -self.hip_offset_z_m), side)
 
     def hip_yaw_axis(self, side: str) -> tuple[float, float, float]:
-        return _mirror(self.hip_yaw_axis_left, side)
+        return self.hip_yaw_axis_left if _check_side(side) == "l" else self.hip_yaw_axis_right
 
     @property
     def encoder_sensors(self) -> tuple[str, ...]:
@@ -160,6 +161,7 @@ NAO_LIKE = RobotSpec(
     actuator_torque_nm=_per_actuator(_NAO_ACT, _NAO_LEG_TORQUE, 2.0),
     hip_yaw_coupled=True,
     hip_yaw_axis_left=(0.0, 0.70710678118654757, -0.70710678118654757),
+    hip_yaw_axis_right=(0.0, 0.70710678118654757, 0.70710678118654757),  # mirror image: one motor drives both
     root_joint="root",
     torso_body="torso",
     imu_site="imu",
@@ -175,7 +177,7 @@ NAO_LIKE = RobotSpec(
     ankle_to_sole_m=0.04519,
     fsr_pos_left_m=((0.07025, 0.0299, -0.04519), (0.07025, -0.0211, -0.04519),
                     (-0.02995, 0.0299, -0.04519), (-0.02995, -0.0211, -0.04519)),
-    foot_centre_left_m=(0.0201, 0.0044, -0.04519),
+    foot_centre_left_m=(0.02015, 0.0044, -0.04519),
     foot_length_m=0.1002,
     foot_width_m=0.0510,
     sole_length_m=0.162,
@@ -209,6 +211,7 @@ CYCLOID_LIKE = RobotSpec(
     actuator_torque_nm=_per_actuator(_CYC_ACT, dict.fromkeys(LEG_JOINTS, 3.7), 1.5),
     hip_yaw_coupled=False,
     hip_yaw_axis_left=(0.0, 0.0, 1.0),
+    hip_yaw_axis_right=(0.0, 0.0, 1.0),
     root_joint="root",
     torso_body="torso",
     imu_site="imu",

@@ -1,0 +1,156 @@
+"""Both MuJoCo models: compile, survive random control, stand in `home`, weigh themselves, match their spec."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from sim3d.physics import Physics, build_model
+from sim3d.robots import FSR_ORDER, ROBOTS, SIDES, get_robot
+
+ROBOT_NAMES = sorted(ROBOTS)
+G = 9.81
+
+
+@pytest.fixture(scope="module", params=ROBOT_NAMES)
+def standing(request):
+    """Each robot after 10 s standing in `home` (targets = home), with the max torso tilt over those 10 s."""
+    phys = Physics(request.param)
+    phys.reset("home")
+    max_tilt = 0.0
+    for _ in range(1000):
+        phys.tick()
+        max_tilt = max(max_tilt, phys.truth.torso_tilt_rad())
+    return phys, max_tilt
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_scene_compiles_with_the_contract_names(name):
+    spec = get_robot(name)
+    m = build_model(name)
+    assert m.opt.timestep == pytest.approx(0.001)
+    assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    assert tuple(m.actuator(i).name for i in range(m.nu)) == spec.actuator_names
+    for a in spec.actuator_names:
+        assert m.actuator(a).trntype == mujoco.mjtTrn.mjTRN_JOINT
+        assert m.joint(m.actuator(a).trnid[0]).name == a  # actuators are named as their joints
+        assert m.sensor(f"{a}_pos").type == mujoco.mjtSensor.mjSENS_JOINTPOS
+    for s in SIDES:
+        for j in spec.leg_joints(s):
+            m.joint(j)
+        m.body(spec.foot_body(s))
+        m.site(spec.sole_site(s))
+        for n in spec.fsr_sensors(s):
+            assert m.sensor(n).type == mujoco.mjtSensor.mjSENS_TOUCH
+    assert m.sensor("imu_acc").type == mujoco.mjtSensor.mjSENS_ACCELEROMETER
+    assert m.sensor("imu_gyro").type == mujoco.mjtSensor.mjSENS_GYRO
+    assert m.joint("root").type == mujoco.mjtJoint.mjJNT_FREE
+    assert m.body(m.joint("root").bodyid[0]).name == "torso"
+    m.key("home")
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_random_control_across_the_ranges_two_seconds_no_warning(name):
+    phys = Physics(name, servo_speed_limit=False)
+    phys.reset("home")
+    rng = np.random.default_rng(3)
+    lo, hi = phys.model.actuator_ctrlrange.T
+    for _ in range(200):  # 2 s of 100 Hz ticks, a new uniform target anywhere in each control range each tick
+        phys.set_targets_rad(rng.uniform(lo, hi))
+        phys.tick()
+    assert phys.warnings() == {}
+    assert np.all(np.isfinite(phys.data.qpos)) and np.all(np.isfinite(phys.data.qvel))
+    assert phys.time_s == pytest.approx(2.0)
+
+
+def test_standing_ten_seconds_torso_tilt_below_two_degrees(standing):
+    phys, max_tilt = standing
+    assert np.degrees(max_tilt) < 2.0
+    assert not phys.truth.non_foot_floor_contact()
+    assert phys.warnings() == {}
+
+
+def test_standing_fsr_sum_is_the_weight_and_cop_is_under_the_com(standing):
+    phys, _ = standing
+    weight = phys.spec.mass_kg * G
+    f = phys.fsr_all_n()
+    assert np.all(f > 0)  # all 8 sensing points carry load
+    assert abs(f.sum() - weight) / weight < 0.01
+    d, m = phys.data, phys.model
+    pts = np.array([d.site_xpos[m.site(n).id] for s in SIDES for n in phys.spec.fsr_sensors(s)])
+    cop = (f[:, None] * pts).sum(axis=0) / f.sum()
+    com = phys.truth.com_m()
+    assert np.hypot(*(cop[:2] - com[:2])) < 0.002
+
+
+def test_accelerometer_reads_plus_g_upright(standing):
+    phys, _ = standing
+    acc = phys.imu_acc_m_s2()
+    assert acc[2] == pytest.approx(G, rel=1e-3)
+    assert np.hypot(acc[0], acc[1]) < 0.05 * G
+    assert np.linalg.norm(phys.imu_gyro_rad_s()) < 1e-3
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_mass_and_link_lengths_match_the_spec(name):
+    spec = get_robot(name)
+    m = build_model(name)
+    d = mujoco.MjData(m)
+    torso = m.body("torso").id
+    assert m.body_subtreemass[torso] == pytest.approx(spec.mass_kg, abs=1e-6)
+    for s in SIDES:
+        sg = 1 if s == "l" else -1
+        pelvis = m.body(f"{s}_pelvis")
+        assert pelvis.parentid[0] == torso
+        np.testing.assert_allclose(pelvis.pos, spec.hip_pos_in_torso_m(s), atol=1e-9)
+        # hip yaw, roll, pitch meet in one point; ankle pitch and roll in another
+        for b in (f"{s}_hip", f"{s}_thigh", f"{s}_foot"):
+            np.testing.assert_allclose(m.body(b).pos, 0.0, atol=1e-12)
+        np.testing.assert_allclose(m.body(f"{s}_tibia").pos, (0, 0, -spec.thigh_m), atol=1e-9)
+        np.testing.assert_allclose(m.body(f"{s}_ankle").pos, (0, 0, -spec.tibia_m), atol=1e-9)
+        np.testing.assert_allclose(m.site(spec.sole_site(s)).pos, (0, 0, -spec.ankle_to_sole_m), atol=1e-9)
+        np.testing.assert_allclose(m.jnt_axis[m.joint(f"{s}_hip_yaw").id], spec.hip_yaw_axis(s), atol=1e-9)
+        for n, p in zip(spec.fsr_sensors(s), spec.fsr_pos_m(s), strict=True):
+            np.testing.assert_allclose(m.site(n).pos, p, atol=1e-9)
+        # the FSR points are the 4 bottom vertices of the foot's collision box
+        g = m.geom(f"{s}_foot_collision")
+        assert g.type == mujoco.mjtGeom.mjGEOM_BOX
+        hx, hy, hz = g.size
+        assert 2 * hx == pytest.approx(spec.foot_length_m, abs=1e-9)
+        assert 2 * hy == pytest.approx(spec.foot_width_m, abs=1e-9)
+        corners = {(g.pos[0] + a * hx, g.pos[1] + b * hy, g.pos[2] - hz) for a in (1, -1) for b in (1, -1)}
+        fsr = {tuple(p) for p in spec.fsr_pos_m(s)}
+        assert all(min(np.linalg.norm(np.subtract(c, p)) for p in fsr) < 1e-9 for c in corners)
+        np.testing.assert_allclose(np.r_[g.pos[:2], g.pos[2] - hz], spec.foot_centre_m(s), atol=1e-9)
+        # FSR order fl, fr, rl, rr: front pair ahead, left column at +y
+        fl, fr, rl, rr = spec.fsr_pos_m(s)
+        assert fl[0] > rl[0] and fr[0] > rr[0] and fl[1] > fr[1] and rl[1] > rr[1]
+        assert sg * spec.foot_centre_m(s)[1] >= 0
+    assert FSR_ORDER == ("fl", "fr", "rl", "rr")
+    # home posture: hip height and CoM height as the spec states, CoM over the middle between the foot centres
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    mujoco.mj_forward(m, d)
+    assert d.xpos[m.body("l_pelvis").id][2] == pytest.approx(spec.home_hip_height_m, abs=1e-4)
+    assert d.subtree_com[torso][2] == pytest.approx(spec.home_com_height_m, abs=1e-3)
+    centre_x = d.geom_xpos[m.geom("l_foot_collision").id][0]
+    assert d.subtree_com[torso][0] == pytest.approx(centre_x, abs=1e-4)
+    for s in SIDES:
+        assert d.site_xpos[m.site(spec.sole_site(s)).id][2] == pytest.approx(0.0, abs=1e-6)
+        np.testing.assert_allclose(d.xmat[m.body(spec.foot_body(s)).id].reshape(3, 3), np.eye(3), atol=1e-9)
+
+
+def test_nao_hip_yaw_pitch_is_coupled():
+    phys = Physics("nao_like")
+    phys.reset("home")
+    t = phys.targets_rad
+    i = phys.spec.actuator_names.index("l_hip_yaw")
+    j = phys.spec.actuator_names.index("r_hip_yaw")
+    t[i] = t[j] = -0.3
+    phys.set_targets_rad(t)
+    for _ in range(50):
+        phys.tick()
+    ql, qr = phys.encoder_rad("l_hip_yaw"), phys.encoder_rad("r_hip_yaw")
+    assert ql == pytest.approx(qr, abs=1e-3)
+    assert ql == pytest.approx(-0.3, abs=0.05)

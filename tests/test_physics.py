@@ -1,0 +1,106 @@
+"""sim3d.physics: named readings, control ticks, servo speed limit, obstacles, ground truth, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim3d.physics import Box, Physics, build_model
+from sim3d.robots import get_robot
+
+
+def test_get_robot_lists_valid_names():
+    with pytest.raises(KeyError, match="cycloid_like, nao_like"):
+        get_robot("asimo")
+    assert get_robot("nao_like").lip.h_mm == 300.0
+    assert get_robot("cycloid_like").lip.foot_mm == 106.0
+
+
+def test_readings_shapes_and_tick_length():
+    phys = Physics("nao_like")
+    n = len(phys.spec.actuator_names)
+    assert phys.fsr_n("l").shape == (4,) and phys.fsr_n("r").shape == (4,) and phys.fsr_all_n().shape == (8,)
+    assert phys.imu_acc_m_s2().shape == (3,) and phys.imu_gyro_rad_s().shape == (3,)
+    assert phys.encoders_rad().shape == (n,)
+    np.testing.assert_allclose(phys.encoders_rad(), phys.targets_rad, atol=1e-9)  # home: targets = posture
+    phys.tick()
+    assert phys.time_s == pytest.approx(0.010)
+    with pytest.raises(ValueError, match="targets"):
+        phys.set_targets_rad(np.zeros(n + 1))
+    with pytest.raises(KeyError):
+        phys.fsr_n("x")
+    with pytest.raises(KeyError, match="valid keyframes: home"):
+        phys.reset("crouch")
+
+
+def test_perturbed_reset_needs_an_rng_and_is_reproducible():
+    phys = Physics("cycloid_like")
+    with pytest.raises(ValueError, match="rng"):
+        phys.reset("home", perturb_qpos_rad=0.01)
+    phys.reset("home", rng=np.random.default_rng(7), perturb_qpos_rad=0.01)
+    a = phys.data.qpos.copy()
+    phys.reset("home", rng=np.random.default_rng(7), perturb_qpos_rad=0.01)
+    np.testing.assert_array_equal(a, phys.data.qpos)
+    phys.reset("home")
+    assert 0 < np.abs(a - phys.data.qpos).max() <= 0.01
+
+
+def test_servo_speed_limit_ramps_the_target():
+    phys = Physics("nao_like")
+    i = phys.spec.actuator_names.index("l_knee")
+    t = phys.targets_rad
+    t[i] += 1.0
+    phys.set_targets_rad(t)
+    k0 = phys.data.ctrl[i]
+    phys.tick()
+    speed = phys.spec.actuator_speed_rad_s[i]
+    assert phys.data.ctrl[i] - k0 == pytest.approx(speed * 0.010, rel=1e-9)
+    fast = Physics("nao_like", servo_speed_limit=False)
+    fast.set_targets_rad(t)
+    fast.tick()
+    assert fast.data.ctrl[i] == pytest.approx(t[i])
+
+
+def test_obstacle_box_is_added_to_the_scene_not_the_robot():
+    box = Box("step", pos_m=(0.0, 0.0, 0.01), half_size_m=(0.2, 0.3, 0.01))
+    m = build_model("nao_like", obstacles=[box])
+    assert m.geom("step_geom").size[2] == pytest.approx(0.01)
+    assert m.body("step").parentid[0] == 0
+    with pytest.raises(ValueError, match="half sizes"):
+        build_model("nao_like", obstacles=[Box("bad", (0, 0, 0), (0.1, 0.0, 0.1))])
+    # the robot stands on a 2 cm slab: the soles rest on its top and the FSRs carry the weight
+    phys = Physics("nao_like", obstacles=[box])
+    phys.reset("home")
+    phys.data.qpos[2] += 0.02
+    for _ in range(100):
+        phys.tick()
+    assert phys.truth.sole_pos_m("l")[2] == pytest.approx(0.02, abs=2e-4)
+    assert any("step_geom" in c for c in phys.truth.contacts())
+    assert phys.fsr_all_n().sum() == pytest.approx(phys.spec.mass_kg * 9.81, rel=0.01)
+
+
+def test_truth_knocked_over_robot_touches_the_floor_with_a_non_foot_geom():
+    phys = Physics("nao_like")
+    phys.reset("home")
+    assert not phys.truth.non_foot_floor_contact()
+    phys.data.qvel[0] = 1.5  # shove the torso forward at 1.5 m/s
+    for _ in range(200):
+        phys.tick()
+    assert phys.truth.non_foot_floor_contact()
+    assert phys.truth.torso_tilt_rad() > np.radians(45)
+    assert phys.warnings() == {}
+
+
+def test_truth_com_and_feet_at_home():
+    phys = Physics("nao_like")
+    phys.reset("home")
+    com = phys.truth.com_m()
+    assert com[2] == pytest.approx(phys.spec.home_com_height_m, abs=1e-3)
+    assert phys.truth.foot_pos_m("l")[1] > 0 > phys.truth.foot_pos_m("r")[1]
+    assert phys.truth.torso_tilt_rad() < 1e-6
+    np.testing.assert_allclose(phys.truth.torso_quat_wxyz(), (1, 0, 0, 0), atol=1e-9)
+    f = sum(phys.truth.foot_contact_force_n(s) for s in "lr")
+    for _ in range(50):
+        phys.tick()
+    f = sum(phys.truth.foot_contact_force_n(s) for s in "lr")
+    assert f[2] == pytest.approx(phys.spec.mass_kg * 9.81, rel=1e-3)
