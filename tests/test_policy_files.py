@@ -1,0 +1,176 @@
+"""Policy files: round trip, each corruption error, the 2011 .rl import, the shipped tables."""
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lipctl.evaluate import impulse_starts, lookup, survival_steps
+from lipctl.mdp import GOALS, RewardSpec
+from lipctl.params import ROBOT_PRESETS, robot_preset
+from lipctl.policy import Policy, PolicyError, load_policy, shipped_policy
+from lipctl.qlearning import train
+from lipctl.rl2011 import RL_PATH, load_rl
+
+NAO = robot_preset("nao_like")
+RL = Path(__file__).resolve().parents[2] / "shared" / "reference" / "runswift2014-controller.rl"
+if not RL.exists():
+    RL = RL_PATH
+
+
+@pytest.fixture(scope="module")
+def small_policy():
+    spec = RewardSpec.for_goal("forward", 150.0)
+    res = train(NAO, spec, False, 300, seed=2)
+    return Policy.from_training(res, "nao_like", spec, NAO)
+
+
+def test_round_trip(tmp_path, small_policy):
+    f = tmp_path / "p.npz"
+    small_policy.save(f, include_q=True)
+    p = load_policy(f)
+    assert np.array_equal(p.c, small_policy.c) and np.array_equal(p.d, small_policy.d)
+    assert p.meta == small_policy.meta
+    assert p.meta.velocity == 150.0 and p.meta.goal == "forward" and not p.meta.ankle_only
+    assert p.meta.trials == 300 and p.meta.seed == 2 and len(p.meta.curve_trials) == 100
+    assert p.q.dtype == np.float16 and p.q.shape == small_policy.q.shape
+    x, xd, w, t = 12.0, -40.0, 3.0, 130.0
+    assert p.action(x, xd, w, t) == small_policy.action(x, xd, w, t)
+    small_policy.save(f)
+    assert load_policy(f).q is None
+
+
+def _resave(src: Path, dst: Path, **changes):
+    with np.load(src) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["meta"][()]))
+    for k, v in changes.items():
+        if k in ("c", "d"):
+            arrays[k] = v
+        else:
+            meta[k] = v
+    arrays["meta"] = np.array(json.dumps(meta))
+    np.savez(dst, **arrays)
+
+
+def test_corruptions_raise_policy_error_naming_file(tmp_path, small_policy):
+    good = tmp_path / "good.npz"
+    small_policy.save(good)
+    data = good.read_bytes()
+    cases = {}
+    (tmp_path / "trunc.npz").write_bytes(data[: len(data) // 2])
+    cases["trunc.npz"] = "truncated or corrupt"
+    (tmp_path / "noise.npz").write_bytes(bytes(range(256)) * 10)
+    cases["noise.npz"] = "truncated or corrupt"
+    flipped = bytearray(data)
+    flipped[len(data) // 3] ^= 0xFF
+    (tmp_path / "flip.npz").write_bytes(bytes(flipped))
+    cases["flip.npz"] = "flip.npz"
+    _resave(good, tmp_path / "version.npz", format_version=99)
+    cases["version.npz"] = "format version 99"
+    g = small_policy.meta.grid.to_dict()
+    g["xdot_mm_s"]["n"] = 21
+    _resave(good, tmp_path / "bins.npz", grid=g)
+    cases["bins.npz"] = "the bins give"
+    _resave(good, tmp_path / "values.npz", c=np.full(small_policy.c.shape, 3, np.int8))
+    cases["values.npz"] = "outside"
+    _resave(good, tmp_path / "mode.npz", ankle_only=True)
+    cases["mode.npz"] = "ankle_only"
+    np.savez(tmp_path / "other.npz", a=np.zeros(3))
+    cases["other.npz"] = "missing"
+    cases["absent.npz"] = "no such file"
+    for name, msg in cases.items():
+        with pytest.raises(PolicyError, match=msg) as e:
+            load_policy(tmp_path / name)
+        assert name in str(e.value)
+    with pytest.raises(PolicyError, match="asked for 'balance'"):
+        load_policy(good, goal="balance")
+
+
+# hand-read from runswift2014-controller.rl: goal x xdot t action
+HAND_LINES = [
+    ("backward", -50, -250, 0, 0),
+    ("backward", -50, -250, 60, -1),
+    ("backward", -50, -250, 220, 1),
+    ("balance", 0, 0, 0, 0),
+    ("balance", 0, 25, 40, 1),
+    ("balance", 0, 25, 240, 0),
+    ("balance", 0, 25, 460, 1),
+    ("balance", -50, 250, 480, 0),
+    ("forward", 0, 100, 60, -1),
+    ("forward", 0, 100, 120, 0),
+]
+
+
+def test_rl_import_matches_hand_read_lines():
+    pols = {g: load_policy(RL, goal=g) for g in GOALS}
+    for goal, x, xd, t, c in HAND_LINES:
+        p = pols[goal]
+        assert p.c[(x + 50) // 5, (xd + 250) // 25, 0, t // 20] == c, (goal, x, xd, t)
+        if t < 480:
+            assert p.action(x + 1.0, xd - 5.0, 99.0, t + 4.0) == (c, 0)  # nearest cell, w ignored
+    bal = pols["balance"]
+    assert bal.meta.ankle_only and bal.meta.grid.shape == (21, 21, 1, 25) and bal.meta.outside == "zero"
+    assert bal.action(0.0, 25.0, 0.0, 475.0) == (int(bal.c[10, 11, 0, 24]), 0)  # nearest t value 480
+    assert bal.action(0.0, 280.0, 0.0, 40.0) == (0, 0)  # off the grid (x-dot > 262.5): action 0
+    assert bal.action(0.0, 25.0, 0.0, 40.0 + 480.0) == (1, 0)  # t wraps
+
+
+def test_rl_import_errors(tmp_path):
+    lines = RL.read_text().splitlines()
+    (tmp_path / "short.rl").write_text("\n".join(lines[:5000]) + "\n")
+    with pytest.raises(PolicyError, match="short.rl.*missing"):
+        load_rl(tmp_path / "short.rl")
+    bad = list(lines)
+    bad[20] = "1 3 0 0 0"  # x not on the 5 mm grid
+    (tmp_path / "bad.rl").write_text("\n".join(bad))
+    with pytest.raises(PolicyError, match=r"bad.rl:21: value off the grid"):
+        load_rl(tmp_path / "bad.rl")
+    shutil.copy(RL, tmp_path / "ok.rl")
+    with pytest.raises(ValueError, match="valid goals"):
+        load_policy(tmp_path / "ok.rl", goal="sideways")
+
+
+def test_compiled_lookup_agrees_with_policy_action(small_policy):
+    rng = np.random.default_rng(0)
+    for pol in (small_policy, load_policy(RL, goal="balance")):
+        c, d, g = pol.c.ravel(), pol.d.ravel(), pol.meta.grid.as_array()
+        zero = pol.meta.outside == "zero"
+        for _ in range(500):
+            x, xd, w, t = rng.uniform(-60, 60), rng.uniform(-320, 320), rng.uniform(-60, 60), rng.uniform(0, 480)
+            assert lookup(c, d, g, zero, 480.0, x, xd, w, t) == pol.action(x, xd, w, t)
+
+
+@pytest.mark.parametrize("robot", sorted(ROBOT_PRESETS))
+def test_shipped_policies_load(robot):
+    for goal in GOALS:
+        for ankle_only in (True, False):
+            p = shipped_policy(robot, goal, ankle_only)
+            assert p.meta.robot == robot and p.meta.goal == goal and p.meta.ankle_only == ankle_only
+            assert p.meta.foot_mm == ROBOT_PRESETS[robot].foot_mm and p.meta.h_mm == ROBOT_PRESETS[robot].h_mm
+            assert p.meta.trials == 100_000
+            assert p.meta.velocity_mm_s == {"balance": 0.0, "forward": 100.0, "backward": -100.0}[goal]
+
+
+@pytest.mark.parametrize("robot", sorted(ROBOT_PRESETS))
+def test_shipped_balance_recovers_from_pushes_far_more_often_than_no_control(robot):
+    params = robot_preset(robot)
+    policy = shipped_policy(robot, "balance", True)
+    rate = {}
+    for dv in (150.0, 200.0):
+        starts = impulse_starts(dv, 200, np.random.default_rng(5))
+        rate[dv] = ((survival_steps(policy, params, starts) >= 300).mean(),
+                    (survival_steps(None, params, starts) >= 300).mean())
+    # c = 0 with the mirrored swing foot (w = x) survives many 150 mm/s pushes (the LIP walks off);
+    # the policy must survive at least as often there, and far more often at 200 mm/s
+    assert rate[150.0][0] >= 0.95 and rate[150.0][0] >= rate[150.0][1], rate
+    assert rate[200.0][0] >= 0.9 and rate[200.0][1] <= 0.6, rate
+
+
+def test_shipped_policy_bad_names():
+    with pytest.raises(KeyError, match="valid robots"):
+        shipped_policy("asimo", "balance")
+    with pytest.raises(ValueError, match="valid goals"):
+        shipped_policy("nao_like", "dance")
