@@ -1,0 +1,190 @@
+"""The estimator's observations from what the robot senses, and the matching ground truth for evaluation.
+
+Sensed (what the filter may use):
+- torso roll/pitch from the IMU alone: a complementary filter (`ImuTiltFilter`) that integrates the gyro and pulls
+  slowly toward the gravity direction seen by the accelerometer (yaw is unobservable without a compass and is not
+  needed: x is measured along the walking direction, the torso's heading);
+- x_kin (mm): CoM minus support-foot centre along the walking direction, from the encoders plus that tilt through
+  Pinocchio (sim3d.kinematics): the base is put at the origin with the IMU's roll/pitch and zero yaw, the joints at
+  the encoder angles; the CoM and the support foot's centre (RobotSpec.foot_centre_m) are then compared;
+- w_kin (mm): swing-foot centre minus CoM, the same way;
+- xddot_imu (mm/s^2): the accelerometer rotated into the gravity-aligned frame by the estimated tilt, minus g, forward
+  component (the torso's acceleration, taken as the CoM's).
+
+Ground truth (evaluation only, `true_x_mm`, `true_w_mm`): MuJoCo's whole-body CoM minus the true support-foot
+centre, along that foot's heading.
+
+Units: SI inside (m, rad), the paper's mm at the outputs (names say so).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim3d.robots import RobotSpec, get_robot
+from sim3d.sensors import SensorReadings
+
+
+def rot_rp(roll: float, pitch: float) -> np.ndarray:
+    """R = Ry(pitch) Rx(roll): body -> gravity-aligned frame with zero yaw."""
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    return np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
+
+
+def tilt_from_acc(acc_m_s2: np.ndarray) -> tuple[float, float]:
+    """(roll, pitch) of the gravity direction seen by an accelerometer at rest (+g along the body z upright)."""
+    ax, ay, az = (float(v) for v in acc_m_s2)
+    return math.atan2(ay, az), math.atan2(-ax, math.hypot(ay, az))
+
+
+@dataclass
+class ImuTiltFilter:
+    """Complementary filter for torso roll and pitch (rad) at the control rate.
+
+    Each tick: integrate the gyro through the Euler-angle kinematics, then move `acc_gain` of the way toward the
+    accelerometer's tilt (acc_gain 0.02 at 100 Hz: a 0.5 s time constant, long against the walk's 0.24 s steps,
+    so the sway accelerations average out while gyro bias cannot accumulate). For the first `startup_ticks`
+    (20 = 0.2 s) the gain is `startup_gain` (0.2), so that a first reading taken while the robot settles does not
+    linger. Readings that are not finite are skipped (the filter holds / integrates what it has) and counted in
+    `bad_ticks`.
+    """
+
+    dt_s: float = 0.01
+    acc_gain: float = 0.02
+    startup_gain: float = 0.2
+    startup_ticks: int = 20
+    ticks: int = 0
+    roll: float = 0.0
+    pitch: float = 0.0
+    initialised: bool = False
+    bad_ticks: int = 0
+
+    def reset(self) -> None:
+        self.roll = self.pitch = 0.0
+        self.initialised = False
+        self.bad_ticks = 0
+        self.ticks = 0
+
+    def update(self, acc_m_s2: np.ndarray, gyro_rad_s: np.ndarray) -> tuple[float, float]:
+        acc = np.asarray(acc_m_s2, dtype=float)
+        gyr = np.asarray(gyro_rad_s, dtype=float)
+        acc_ok = bool(np.all(np.isfinite(acc))) and float(np.linalg.norm(acc)) > 1.0
+        gyr_ok = bool(np.all(np.isfinite(gyr)))
+        if not (acc_ok and gyr_ok):
+            self.bad_ticks += 1
+        if not self.initialised:
+            if acc_ok:
+                self.roll, self.pitch = tilt_from_acc(acc)
+                self.initialised = True
+            return self.roll, self.pitch
+        if gyr_ok:
+            p, q, r = gyr
+            cr, sr = math.cos(self.roll), math.sin(self.roll)
+            tp = math.tan(self.pitch)
+            self.roll += self.dt_s * (p + sr * tp * q + cr * tp * r)
+            self.pitch += self.dt_s * (cr * q - sr * r)
+        if acc_ok:
+            ar, ap = tilt_from_acc(acc)
+            k = self.startup_gain if self.ticks < self.startup_ticks else self.acc_gain
+            self.roll += k * (ar - self.roll)
+            self.pitch += k * (ap - self.pitch)
+        self.ticks += 1
+        return self.roll, self.pitch
+
+
+@dataclass(frozen=True)
+class KinematicObservation:
+    """One tick's observations for sim3d.estimator (mm, mm/s^2); None where a reading was unusable."""
+
+    x_kin_mm: float | None
+    w_kin_mm: float | None
+    xddot_imu_mm_s2: float | None
+    roll_rad: float
+    pitch_rad: float
+    support: str
+
+
+class KinematicObserver:
+    """x, w and xddot observations from encoders + IMU through Pinocchio (never from ground truth)."""
+
+    def __init__(self, robot: str | RobotSpec = "nao_like", tilt: ImuTiltFilter | None = None):
+        from sim3d.kinematics import Kinematics  # Pinocchio is only needed here
+
+        self.spec = get_robot(robot)
+        self.kin = Kinematics(self.spec)
+        self.tilt = ImuTiltFilter(dt_s=self.spec.control_dt_s) if tilt is None else tilt
+        self._foot_fid = {s: self.kin.frame_id(self.spec.foot_body(s)) for s in ("l", "r")}
+        self._centre = {s: np.asarray(self.spec.foot_centre_m(s), dtype=float) for s in ("l", "r")}
+
+    def reset(self) -> None:
+        self.tilt.reset()
+
+    def foot_centres_and_com_m(self, encoders_rad: np.ndarray, roll: float, pitch: float):
+        """(centres {side: (3,)}, com (3,)) in the gravity-aligned, zero-yaw frame of the torso (base at origin)."""
+        quat = _quat_wxyz_from_rp(roll, pitch)
+        q = self.kin.q_from_angles(np.asarray(encoders_rad, dtype=float), base_quat_wxyz=quat)
+        self.kin.forward(q)
+        data = self.kin.data
+        centres = {s: data.oMf[f].act(self._centre[s]) for s, f in self._foot_fid.items()}
+        return centres, data.com[0].copy()
+
+    def observe(self, readings: SensorReadings, support: str) -> KinematicObservation:
+        """Observations for this tick; `support` is the gait's current support foot ('l' or 'r')."""
+        roll, pitch = self.tilt.update(readings.imu_acc_m_s2, readings.imu_gyro_rad_s)
+        swing = "r" if support == "l" else "l"
+        enc = np.asarray(readings.encoders_rad, dtype=float)
+        x_kin = w_kin = None
+        if np.all(np.isfinite(enc)):
+            centres, com = self.foot_centres_and_com_m(enc, roll, pitch)
+            heading = _heading(self.kin.data.oMf[self._foot_fid[support]].rotation)
+            x_kin = 1000.0 * float(np.dot(com[:2] - centres[support][:2], heading))
+            w_kin = 1000.0 * float(np.dot(centres[swing][:2] - com[:2], heading))
+        acc = np.asarray(readings.imu_acc_m_s2, dtype=float)
+        xddot = None
+        if np.all(np.isfinite(acc)):
+            a_world = rot_rp(roll, pitch) @ acc  # specific force; + g on z
+            xddot = 1000.0 * float(a_world[0])  # forward (zero-yaw torso heading)
+        return KinematicObservation(x_kin, w_kin, xddot, roll, pitch, support)
+
+
+def _quat_wxyz_from_rp(roll: float, pitch: float) -> tuple[float, float, float, float]:
+    """Quaternion (w, x, y, z) of Ry(pitch) Rx(roll)."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    return (cp * cr, cp * sr, sp * cr, -sp * sr)
+
+
+def _heading(rot: np.ndarray) -> np.ndarray:
+    """Unit horizontal direction of a frame's x axis (the walking direction of a foot)."""
+    h = np.asarray(rot)[:2, 0]
+    n = float(np.linalg.norm(h))
+    return h / n if n > 1e-9 else np.array([1.0, 0.0])
+
+
+# ---- ground truth (MuJoCo) -------------------------------------------------------------------------------------
+
+
+def true_foot_centre_m(phys, side: str) -> np.ndarray:  # noqa: ANN001 (sim3d.physics.Physics)
+    """World position of the support-foot centre (RobotSpec.foot_centre_m in the true foot pose)."""
+    return phys.truth.foot_pos_m(side) + phys.truth.foot_rot(side) @ np.asarray(phys.spec.foot_centre_m(side))
+
+
+def true_x_mm(phys, support: str) -> float:  # noqa: ANN001
+    """Ground-truth x: MuJoCo CoM minus the support-foot centre along that foot's heading (mm)."""
+    d = phys.truth.com_m() - true_foot_centre_m(phys, support)
+    return 1000.0 * float(np.dot(d[:2], _heading(phys.truth.foot_rot(support))))
+
+
+def true_w_mm(phys, support: str) -> float:  # noqa: ANN001
+    """Ground-truth w: swing-foot centre minus CoM along the support foot's heading (mm)."""
+    swing = "r" if support == "l" else "l"
+    d = true_foot_centre_m(phys, swing) - phys.truth.com_m()
+    return 1000.0 * float(np.dot(d[:2], _heading(phys.truth.foot_rot(support))))
+
+
+def true_xdot_mm_s(phys, support: str) -> float:  # noqa: ANN001
+    """Ground-truth CoM velocity along the support foot's heading (mm/s)."""
+    return 1000.0 * float(np.dot(phys.truth.com_vel_m_s()[:2], _heading(phys.truth.foot_rot(support))))
