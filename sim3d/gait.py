@@ -38,6 +38,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from sim3d.leg_ik import LEG_JOINTS, LegAngles, LegGeometry, forward, solve
+from sim3d.robots import RobotSpec
 from sim3d.sensors import FSR_ORDER, MIN_CONTACT_FORCE_N, SensorReadings, coronal_cop_mm
 
 G_M_S2 = 9.81
@@ -126,6 +127,7 @@ class GaitRobot:
     hip_offset_y_m: float  # hip joint from the torso's mid-plane, lateral (left leg +, right leg -)
     ankle_to_sole_m: float
     foot_centre_x_m: float  # foot centre forward of the ankle joint (the LIP's "centre of the support foot")
+    foot_centre_y_m: float  # foot centre outwards of the ankle joint (left foot: +y)
     fsr_xy_m: dict[str, np.ndarray]  # per side: (4, 2) FSR (x, y) relative to the ankle, FSR_ORDER
     home_ctrl: np.ndarray  # actuator targets of the home posture (arms, head hold these)
 
@@ -133,14 +135,18 @@ class GaitRobot:
         return np.array([self.actuator_names.index(f"{side}_{j}") for j in LEG_JOINTS])
 
     @classmethod
-    def from_spec(cls, spec, home_ctrl: np.ndarray) -> GaitRobot:  # noqa: ANN001 (sim3d.robots.RobotSpec)
+    def from_spec(cls, spec: RobotSpec, home_ctrl: np.ndarray) -> GaitRobot:
+        """From a sim3d.robots.RobotSpec; home_ctrl = the actuator targets of its home keyframe."""
+        if spec.hip_offset_x_m != 0.0:
+            raise ValueError(f"{spec.name}: the gait assumes the hip points level with the torso origin in x")
         return cls(
             actuator_names=tuple(spec.actuator_names),
             leg=LegGeometry(thigh_m=spec.thigh_m, tibia_m=spec.tibia_m),
             hip_offset_y_m=spec.hip_offset_y_m,
             ankle_to_sole_m=spec.ankle_to_sole_m,
-            foot_centre_x_m=float(spec.foot_centre_rel_ankle_m[0]),
-            fsr_xy_m={s: np.asarray(spec.fsr_pos_rel_ankle_m[s], dtype=float)[:, :2] for s in SIDES},
+            foot_centre_x_m=float(spec.foot_centre_m("l")[0]),
+            foot_centre_y_m=float(spec.foot_centre_m("l")[1]),
+            fsr_xy_m={s: np.asarray(spec.fsr_pos_m(s), dtype=float)[:, :2] for s in SIDES},
             home_ctrl=np.asarray(home_ctrl, dtype=float).copy(),
         )
 
@@ -307,7 +313,7 @@ class Gait:
 
         # 4. lateral sway and foot lift, ramped in at the start
         ramp = min(1.0, st.elapsed_s / p.start_ramp_s) if p.start_ramp_s > 0 else 1.0
-        b = self.robot.hip_offset_y_m + p.stance_y_m
+        b = self.robot.hip_offset_y_m + p.stance_y_m + self.robot.foot_centre_y_m
         if st.tp_s <= ts:
             sway = self._sign[st.support] * lip_sway_m(st.tp_s, ts, self._tau, b)
         else:  # late crossing: carry on towards the other foot as if the step had ended on time

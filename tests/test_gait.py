@@ -28,6 +28,7 @@ ROBOT = GaitRobot(
     hip_offset_y_m=0.050,
     ankle_to_sole_m=0.04519,
     foot_centre_x_m=0.02,
+    foot_centre_y_m=0.0044,
     fsr_xy_m={"l": FSR, "r": FSR * [1, -1]},
     home_ctrl=np.zeros(len(NAMES)),
 )
