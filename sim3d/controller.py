@@ -218,3 +218,112 @@ class SagittalController:
         w = -x of the old support foot; pass the estimator's w after its own exchange)."""
         if self.config.foot_placement and math.isfinite(w_mm):
             self.w_target_mm = float(w_mm)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The closed loop on the simulated robot: sensors -> observations -> estimator -> controller -> gait -> servos
+
+
+@dataclass(frozen=True)
+class TickRecord:
+    """One control tick of the loop (paper units). x_true_mm / xdot_true_mm_s are MuJoCo truth, for evaluation only."""
+
+    time_s: float
+    support: str  # the gait's support foot at the start of the tick
+    t_ms: float  # estimator's walk-cycle time
+    x_est_mm: float
+    xdot_est_mm_s: float
+    xddot_est_mm_s2: float
+    w_est_mm: float
+    x_kin_mm: float | None
+    xddot_imu_mm_s2: float | None
+    pivot_mm: float  # eq 9 pivot used for the prediction, from the support-foot centre
+    control: ControlOutput | None
+    ankle_offset_rad: float  # what went to the gait
+    degraded: tuple[str, ...]
+    x_true_mm: float | None = None
+    xdot_true_mm_s: float | None = None
+
+
+class ControlLoop:
+    """Runs the paper's section V pipeline at 100 Hz on a `sim3d.physics.Physics` with a `sim3d.gait.Gait`.
+
+    Per tick: readings (through the optional SensorModel) -> `KinematicObserver` (x, w, xddot from encoders + IMU)
+    -> `LipStateEstimator` predict (eq 9 pivot) + update -> `SagittalController` (None = open loop, ankle offset 0)
+    -> the gait's WalkCommand (ankle offset of the support foot, the estimated x for w = x / 1.2) -> servo targets.
+    When the gait switches the support foot, the estimator and controller are told (eqs 6-7).
+    Ground truth is only read when `record_truth` is True, into the record, never into the loop.
+    """
+
+    def __init__(self, phys, gait, estimator, observer, controller: SagittalController | None = None,  # noqa: ANN001
+                 sensor_model=None, record_truth: bool = True) -> None:  # noqa: ANN001
+        from sim3d.sensors import SensorModel
+
+        self.phys, self.gait, self.est, self.obs, self.ctl = phys, gait, estimator, observer, controller
+        self.sensors = SensorModel() if sensor_model is None else sensor_model
+        self.record_truth = record_truth
+        spec = phys.spec
+        self._fsr_x_mm = {s: [1000.0 * p[0] for p in spec.fsr_pos_m(s)] for s in ("l", "r")}
+        self._centre_x_mm = {s: 1000.0 * spec.foot_centre_m(s)[0] for s in ("l", "r")}
+        self.windows = SupportWindows(estimator.lip.period_ms, (controller.config.mov_frac if controller else 0.4))
+        self.estimator_synced = False
+
+    def foot_cops_centre_mm(self, readings) -> dict[str, float | None]:  # noqa: ANN001
+        """Eq 8 per foot, moved from the ankle origin to the foot centre (mm); None = no contact."""
+        from sim3d.sensors import foot_cop_mm
+
+        out: dict[str, float | None] = {}
+        for s, f in (("l", readings.fsr_l_n), ("r", readings.fsr_r_n)):
+            p = foot_cop_mm(f, self._fsr_x_mm[s])
+            out[s] = None if p is None else p - self._centre_x_mm[s]
+        return out
+
+    def tick(self, forward_mm_s: float = 0.0) -> TickRecord:
+        from sim3d.gait import WalkCommand
+        from sim3d.sensors import read_sensors
+
+        est, gait = self.est, self.gait
+        r = self.sensors.apply(read_sensors(self.phys))
+        support = gait.support
+        if not self.estimator_synced:  # first tick: the estimator starts on the gait's support foot and time
+            est.reset((0.0, 0.0, 0.0, 0.0, gait.t_ms), support=support)
+            self.estimator_synced = True
+        o = self.obs.observe(r, support)
+        cops = self.foot_cops_centre_mm(r)
+        # eq 9: the support foot's CoP inside its window, else 0 (at the ankle, i.e. -centre from the foot centre)
+        foot = self.windows.support_foot(est.t_ms + est.dt_ms)
+        if foot is None:
+            pivot = -self._centre_x_mm[support]
+        else:
+            pivot = cops[foot] if cops[foot] is not None else None  # None: the estimator holds the last pivot
+        est.predict(pivot)
+        est.update(x_kin_mm=o.x_kin_mm, xddot_imu_mm_s2=o.xddot_imu_mm_s2, w_kin_mm=o.w_kin_mm)
+        x_e, xd_e, xdd_e, w_e, t_e = est.state  # this tick's estimate, on `support` (before any exchange)
+        degraded = est.degraded_reasons
+        out = None
+        offset = 0.0
+        if self.ctl is not None:
+            out = self.ctl.step(est.x_mm, est.xdot_mm_s, est.w_mm, est.t_ms, cops["l"], cops["r"])
+            offset = out.ankle_offset_rad(support)
+        cmd = WalkCommand(forward_mm_s=forward_mm_s, ankle_offset_rad=offset, x_mm=est.x_mm)
+        targets = gait.step(r, cmd)
+        if gait.support != support:
+            est.exchange_support(gait.support)
+            if self.ctl is not None:
+                self.ctl.exchange_support(est.w_mm)
+        x_true = xdot_true = None
+        if self.record_truth:
+            from sim3d.observe import true_x_mm, true_xdot_mm_s
+
+            x_true, xdot_true = true_x_mm(self.phys, support), true_xdot_mm_s(self.phys, support)
+        rec = TickRecord(
+            time_s=self.phys.time_s, support=support, t_ms=float(t_e), x_est_mm=float(x_e),
+            xdot_est_mm_s=float(xd_e), xddot_est_mm_s2=float(xdd_e), w_est_mm=float(w_e), x_kin_mm=o.x_kin_mm,
+            xddot_imu_mm_s2=o.xddot_imu_mm_s2, pivot_mm=float(pivot) if pivot is not None else math.nan,
+            control=out, ankle_offset_rad=offset,
+            degraded=degraded + (out.degraded_reasons if out is not None else ()),
+            x_true_mm=x_true, xdot_true_mm_s=xdot_true,
+        )
+        self.phys.set_targets_rad(targets)
+        self.phys.tick()
+        return rec
