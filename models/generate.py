@@ -17,8 +17,6 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 HERE = Path(__file__).resolve().parent
 S2 = 0.70710678118654757
 
@@ -183,10 +181,9 @@ def nao_like() -> dict:
         front, rear, outer, inner = 0.07025, -0.02995, 0.0299, -0.0211
         cx, cy = 0.5 * (front + rear), sg * 0.5 * (outer + inner)
         hx, hy, hz = 0.5 * (front - rear), 0.5 * (outer - inner), 0.01
-        fsr = {"fl": (front, outer if lft else -inner), "fr": (front, inner if lft else -outer),
-               "rl": (rear, outer if lft else -inner), "rr": (rear, inner if lft else -outer)}
-        # on the right foot: outer is -y, so FL = inner side (+y) and FR = outer (-y)
-        if not lft:
+        if lft:
+            fsr = {"fl": (front, outer), "fr": (front, inner), "rl": (rear, outer), "rr": (rear, inner)}
+        else:  # right foot: the outer side is -y, so fl/rl are the inner (+y) column and fr/rr the outer one
             fsr = {"fl": (front, -inner), "fr": (front, -outer), "rl": (rear, -inner), "rr": (rear, -outer)}
         foot = Body(
             f"{s}_foot", (0, 0, 0), 0.17184, (0.02542, sg * 0.0033, -0.03239), (0.16, 0.088, 0.04),
@@ -395,7 +392,6 @@ def robot_xml(r: dict, keyframe: str = "") -> str:
         lines += ['  <!-- Nao HipYawPitch: one motor, both joints: l_hip_yaw == r_hip_yaw -->',
                   '  <equality>', f'    <joint name="hip_yaw_coupling" joint1="{a}" joint2="{b}" polycoef="0 1 0 0 0"'
                   ' solref="0.002 1"/>', '  </equality>']
-    lines += ['  <contact>', '    <exclude body1="l_foot" body2="r_foot"/>', '  </contact>'] if False else []
     lines.append('  <actuator>')
     for j in joints:
         lines.append(f'    <position name="{j.name}" joint="{j.name}" class="{j.cls}"/>')
@@ -450,7 +446,6 @@ def solve_home(r: dict, xml: str) -> str:
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
 
-    fc = d.geom("l_foot_collision")  # noqa: F841 (id lookup check)
     lo, hi = -0.06, 0.06
     for _ in range(60):
         mid = 0.5 * (lo + hi)
@@ -463,12 +458,12 @@ def solve_home(r: dict, xml: str) -> str:
         else:
             hi = mid
     set_pose(0.5 * (lo + hi))
-    q = " ".join(f"{v:.9f}" for v in d.qpos)
+    q = fmt(d.qpos, 10)
     ctrl = []
     for i in range(m.nu):
         jid = m.actuator_trnid[i, 0]
         ctrl.append(d.qpos[m.jnt_qposadr[jid]])
-    c = " ".join(f"{v:.9f}" for v in ctrl)
+    c = fmt(ctrl, 10)
     return (f'  <!-- home: walking posture, hip {hip_h * 1000:.1f} mm above the ground, CoM over the foot centre -->\n'
             f'  <keyframe>\n    <key name="home" qpos="{q}"\n         ctrl="{c}"/>\n  </keyframe>')
 
@@ -490,4 +485,3 @@ if __name__ == "__main__":
     for make in (nao_like, cycloid_like):
         p = write(make())
         print("wrote", p, "mass", round(total_mass(make()["root"]), 5))
-    _ = np  # numpy kept for interactive use

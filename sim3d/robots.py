@@ -13,6 +13,7 @@ This module never imports MuJoCo.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -76,6 +77,10 @@ class RobotSpec:
     physics_dt_s: float
     control_steps: int  # physics steps per control tick (10 -> 100 Hz)
     lip: LipParams
+    # published sensor ranges, NOT applied in the MJCF (the readings are ideal; sim3d.sensors adds realism)
+    fsr_max_n: float = math.inf  # per force sensor
+    imu_acc_max_m_s2: float = math.inf  # per axis
+    imu_gyro_max_rad_s: float = math.inf  # per axis
 
     # -- per-side helpers -----------------------------------------------------------------------------------
     def joint(self, side: str, leg_joint: str) -> str:
@@ -187,6 +192,9 @@ NAO_LIKE = RobotSpec(
     physics_dt_s=0.001,
     control_steps=10,
     lip=robot_preset("nao_like"),
+    fsr_max_n=25.0,  # FSR range 0-25 N
+    imu_acc_max_m_s2=2 * G_M_S2,  # +-2 g
+    imu_gyro_max_rad_s=math.radians(500.0),  # +-500 deg/s
 )
 
 # -- Cycloid-like -----------------------------------------------------------------------------------------------
