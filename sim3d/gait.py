@@ -329,14 +329,27 @@ class Gait:
                 feet[s] = feet[s] + k * st.blend[s]
             st.blend_left_s = max(0.0, st.blend_left_s - DT_S)
         self.last_foot_targets = feet
+        targets = self.targets_for(feet, command.ankle_offset_rad)
+        self.last_targets = targets
+        return targets
+
+    def targets_for(self, feet: dict[str, np.ndarray], ankle_offset_rad: float = 0.0) -> np.ndarray:
+        """Actuator targets (rad) that put each ankle at feet[side] (m from its hip joint), feet flat."""
         targets = self.robot.home_ctrl.copy()
         for s in SIDES:
             ang = solve(self.robot.leg, *feet[s]).as_array()
-            if s == st.support:
-                ang[4] += command.ankle_offset_rad
+            if s == self.state.support:
+                ang[4] += ankle_offset_rad
             targets[self._idx[s]] = ang
-        self.last_targets = targets
         return targets
+
+    def neutral_targets(self) -> np.ndarray:
+        """The walk posture: both feet centred under the CoM at the walking hip height, no sway, no lift."""
+        saved = (self.state.x_m, self.state.w_m)
+        self.state.x_m = self.state.w_m = 0.0
+        feet = self._feet(0.0, 0.0)
+        self.state.x_m, self.state.w_m = saved
+        return self.targets_for(feet)
 
     # -- internals ------------------------------------------------------------------------------------------
     def _feet(self, sway_m: float, lift_m: float) -> dict[str, np.ndarray]:
@@ -388,3 +401,70 @@ __all__ = [
     "parabolic_step",
     "with_params",
 ]
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Per-robot parameters
+
+
+# cycle_s: T = 2 kappa sqrt(h/g) with kappa = 0.240 s / sqrt(0.26 m / g) = 1.474 from the real Nao (Walk2014: a
+#   phase of 0.23-0.25 s at a 0.26 m CoM; the paper's T = 480 ms), i.e. the coronal LIP time constant sqrt(h/g) of
+#   each model scaled alike (Froude scaling); h = the model's CoM height in the walk posture. See `lip_cycle_s`.
+# hip_height_m: Walk2014's 0.23 m for the Nao (= the model's home posture); the Cycloid's home posture (the same
+#   knee bend relative to its leg length).
+# foot_lift_m: Walk2014's 12 mm for the Nao; scaled by leg length (150 / 203 mm) for the Cycloid.
+# sway_gain: measured, see the gait report (tools/walk_table.py --help).
+WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
+
+GAIT_PRESETS: dict[str, dict[str, float]] = {
+    "nao_like": {"hip_height_m": 0.230, "foot_lift_m": 0.012, "sway_gain": 0.0},
+    "cycloid_like": {"hip_height_m": 0.16926, "foot_lift_m": 0.009, "sway_gain": 0.0},
+}
+
+
+def lip_cycle_s(com_height_m: float) -> float:
+    """T = 2 kappa sqrt(h/g): the Nao's walk cycle (480 ms at h = 0.26 m) scaled with the coronal LIP time constant."""
+    return 2.0 * WALK2014_KAPPA * math.sqrt(com_height_m / G_M_S2)
+
+
+def calibrate_com(spec: RobotSpec, params: GaitParams, home_ctrl: np.ndarray, iterations: int = 4) -> GaitParams:
+    """Set com_x_rel_hip_m and com_height_m from Pinocchio's CoM of the walk posture (torso upright, feet flat).
+
+    The feet are placed so that the CoM is above the foot centre; as that moves the legs, a few fixed-point
+    iterations settle it (to < 1e-6 m). Returns a copy of params with both fields set.
+    """
+    from sim3d.kinematics import Kinematics  # Pinocchio; imported here so the pure gait logic does not need it
+
+    kin = Kinematics(spec)
+    robot = GaitRobot.from_spec(spec, home_ctrl)
+    for _ in range(iterations):
+        g = Gait(robot, params)
+        q = kin.q_from_angles(g.neutral_targets())
+        com = kin.com_m(q)
+        sole_z = float(kin.sole_pose(q, "l").translation[2])
+        params = replace(params, com_x_rel_hip_m=float(com[0]) - spec.hip_offset_x_m,
+                         com_height_m=float(com[2]) - sole_z)
+    return params
+
+
+def gait_params(spec: RobotSpec, home_ctrl: np.ndarray, **overrides: float) -> GaitParams:
+    """The chosen walk parameters of a robot: GAIT_PRESETS, CoM calibrated with Pinocchio, T from lip_cycle_s.
+
+    overrides replace any GaitParams field (cycle_s too; otherwise it follows the calibrated CoM height)."""
+    try:
+        preset = GAIT_PRESETS[spec.name]
+    except KeyError:
+        raise KeyError(f"no gait preset for {spec.name!r}; valid robots: {', '.join(sorted(GAIT_PRESETS))}") from None
+    base = {**preset, **overrides}
+    p = GaitParams(cycle_s=base.pop("cycle_s", 0.48), com_height_m=spec.home_com_height_m, **base)
+    p = calibrate_com(spec, p, home_ctrl)
+    if "cycle_s" not in overrides:
+        p = replace(p, cycle_s=lip_cycle_s(p.com_height_m))
+    return p
+
+
+def make_gait(phys, **overrides: float) -> Gait:  # noqa: ANN001 (sim3d.physics.Physics; not imported: no MuJoCo here)
+    """The gait for a Physics wrapper's robot with the chosen parameters (see gait_params)."""
+    home = phys.model.key(phys.spec.home_keyframe).ctrl.copy()
+    first = overrides.pop("first_support", "l")
+    return Gait(GaitRobot.from_spec(phys.spec, home), gait_params(phys.spec, home, **overrides), first_support=first)

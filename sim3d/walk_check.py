@@ -1,0 +1,118 @@
+"""Open-loop walk episodes for the gait's acceptance (issue 4): mark time, forward, backward, mid-stride reversal.
+
+`run_walk(robot, mode, seconds, seed)` resets the robot to `home` with a small seeded random perturbation, runs the
+gait (no ankle control) through the physics wrapper at 100 Hz, referees it with sim3d.fall, and returns a
+`WalkResult`: the fall (if any), torso-height variation, step period, forward speed reached, torso tilt, real-time
+factor. The gait reads only the sensors (sim3d.sensors.read_sensors); the metrics read the ground truth.
+
+Modes (speed = `speed_mm_s`, default lipctl.mdp.DEFAULT_WALK_SPEED_MM_S = 100 mm/s):
+  mark      0 mm/s for the whole run
+  forward   +speed;  backward  -speed
+  reverse   +speed for the first half, then -speed, commanded at the first tick after half-time at which the swing
+            foot is half-way through its swing (mid-stride); the speed is then measured after the reversal.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
+from sim3d.fall import Fall, FallDetector
+from sim3d.gait import WalkCommand, make_gait
+from sim3d.physics import Box, Physics
+from sim3d.sensors import read_sensors
+
+MODES: tuple[str, ...] = ("mark", "forward", "backward", "reverse")
+PERTURB_QPOS_RAD = 0.01  # uniform +- on every hinge angle of `home`
+PERTURB_QVEL = 0.05  # uniform +- on every velocity (m/s, rad/s)
+SETTLE_S = 1.0  # metrics start after the gait's start ramp
+
+
+@dataclass(frozen=True)
+class WalkResult:
+    robot: str
+    mode: str
+    seed: int
+    seconds: float  # simulated (less than asked if it fell)
+    fall: Fall | None
+    torso_z_range_mm: float  # max - min of the torso height after SETTLE_S
+    torso_z_std_mm: float
+    step_period_s: float  # mean time between support switches after SETTLE_S
+    step_period_sd_s: float
+    speed_mm_s: float  # mean forward speed of the CoM over the measuring window (see mode)
+    max_tilt_deg: float
+    timeouts: int  # support switches forced by the timeout (no CoP crossing)
+    reversal_s: float  # when the reversal was commanded (nan unless mode == 'reverse')
+    rtf: float  # simulated seconds per wall-clock second
+
+    @property
+    def fell(self) -> bool:
+        return self.fall is not None
+
+
+def run_walk(robot: str, mode: str, seconds: float, seed: int, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
+             obstacles: Sequence[Box] = (), perturb: bool = True, on_tick=None,  # noqa: ANN001
+             **gait_overrides: float) -> WalkResult:
+    """One open-loop walk episode; on_tick(phys, gait) is called after every control tick if given."""
+    if mode not in MODES:
+        raise ValueError(f"unknown mode {mode!r}; valid modes: {', '.join(MODES)}")
+    if not seconds > SETTLE_S:
+        raise ValueError(f"seconds must exceed the {SETTLE_S} s settling time, got {seconds}")
+    phys = Physics(robot, obstacles=obstacles)
+    rng = np.random.default_rng(seed)
+    if perturb:
+        phys.reset("home", rng=rng, perturb_qpos_rad=PERTURB_QPOS_RAD, perturb_qvel=PERTURB_QVEL)
+    else:
+        phys.reset("home")
+    gait = make_gait(phys, **gait_overrides)
+    det = FallDetector(phys)
+    truth = phys.truth
+    speed = {"mark": 0.0, "forward": speed_mm_s, "backward": -speed_mm_s, "reverse": speed_mm_s}[mode]
+    n = int(round(seconds * 100))
+    z, tilt, com_x, t_s, switch_t = [], [], [], [], []
+    reversal_s = math.nan
+    last_switches = 0
+    t0 = time.perf_counter()
+    for _ in range(n):
+        if (mode == "reverse" and math.isnan(reversal_s) and phys.time_s >= 0.5 * seconds
+                and 0.45 <= gait.swing_fraction() <= 0.6):
+            speed, reversal_s = -speed_mm_s, phys.time_s
+        targets = gait.step(read_sensors(phys), WalkCommand(forward_mm_s=speed))
+        phys.set_targets_rad(targets)
+        phys.tick()
+        if on_tick is not None:
+            on_tick(phys, gait)
+        if gait.state.switches != last_switches:
+            switch_t.append(phys.time_s)
+            last_switches = gait.state.switches
+        t_s.append(phys.time_s)
+        z.append(float(truth.torso_pos_m()[2]))
+        tilt.append(math.degrees(truth.torso_tilt_rad()))
+        com_x.append(float(truth.com_m()[0]))
+        if det.update():
+            break
+    wall = time.perf_counter() - t0
+    t_arr, z_arr, cx = np.array(t_s), np.array(z), np.array(com_x)
+    ok = t_arr >= SETTLE_S
+    steps = np.diff([t for t in switch_t if t >= SETTLE_S])
+    # speed window: the second half of the run, or from 1 s after the reversal
+    start = reversal_s + 1.0 if mode == "reverse" else 0.5 * seconds
+    win = t_arr >= start
+    if win.sum() >= 2:
+        speed_meas = 1000.0 * (cx[win][-1] - cx[win][0]) / (t_arr[win][-1] - t_arr[win][0])
+    else:
+        speed_meas = math.nan
+    return WalkResult(
+        robot=robot, mode=mode, seed=seed, seconds=phys.time_s, fall=det.fall,
+        torso_z_range_mm=1000.0 * float(np.ptp(z_arr[ok])) if ok.any() else math.nan,
+        torso_z_std_mm=1000.0 * float(np.std(z_arr[ok])) if ok.any() else math.nan,
+        step_period_s=float(np.mean(steps)) if len(steps) else math.nan,
+        step_period_sd_s=float(np.std(steps)) if len(steps) else math.nan,
+        speed_mm_s=float(speed_meas), max_tilt_deg=float(max(tilt)), timeouts=gait.state.timeouts,
+        reversal_s=reversal_s, rtf=phys.time_s / wall if wall > 0 else math.nan,
+    )
