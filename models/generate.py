@@ -468,20 +468,30 @@ def solve_home(r: dict, xml: str) -> str:
             f'  <keyframe>\n    <key name="home" qpos="{q}"\n         ctrl="{c}"/>\n  </keyframe>')
 
 
-def write(r: dict) -> Path:
-    xml0 = robot_xml(r)
-    key = solve_home(r, xml0)
-    xml = robot_xml(r, key)
+def render(r: dict) -> str:
+    """The complete robot MJCF text (with the solved `home` keyframe)."""
+    key = solve_home(r, robot_xml(r))
     header = (f'<!-- {r["name"]}: written by models/generate.py from the parameter tables there (sources: the\n'
               f'     README in this folder and ../shared/reference/robot-parameters.md). Total mass '
               f'{total_mass(r["root"]):.4f} kg. -->\n')
-    out = HERE / r["name"] / f'{r["name"]}.xml'
+    return header + robot_xml(r, key)
+
+
+def output_path(r: dict) -> Path:
+    return HERE / r["name"] / f'{r["name"]}.xml'
+
+
+def write(r: dict) -> Path:
+    out = output_path(r)
     out.parent.mkdir(exist_ok=True)
-    out.write_text(header + xml)
+    out.write_text(render(r))
     return out
 
 
+ROBOT_TABLES = {"nao_like": nao_like, "cycloid_like": cycloid_like}
+
+
 if __name__ == "__main__":
-    for make in (nao_like, cycloid_like):
+    for make in ROBOT_TABLES.values():
         p = write(make())
         print("wrote", p, "mass", round(total_mass(make()["root"]), 5))

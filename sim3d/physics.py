@@ -70,6 +70,7 @@ class Truth:
         self._robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in robot_bodies}
         self._foot_geoms = {g for g in self._robot_geoms if m.geom_bodyid[g] in foot_bodies}
         self._world_geoms = set(range(m.ngeom)) - self._robot_geoms  # floor and obstacles
+        self._floor_geoms = {self._floor}
 
     def com_m(self) -> np.ndarray:
         """Whole-robot CoM in the world (m)."""
@@ -121,13 +122,15 @@ class Truth:
             out.append(tuple(m.geom(int(g)).name or str(int(g)) for g in (c.geom1, c.geom2)))
         return out
 
-    def non_foot_floor_contact(self) -> bool:
-        """True if any robot geom other than a foot touches the floor or an obstacle (a fall)."""
+    def non_foot_floor_contact(self, include_obstacles: bool = True) -> bool:
+        """True if any robot geom other than a foot touches the floor (or, by default, an obstacle): a fall.
+        Non-foot robot geoms: torso, head, arms, thighs, shins (rough primitives, see the model READMEs)."""
         d = self._p.data
+        env = self._world_geoms if include_obstacles else self._floor_geoms
         for i in range(d.ncon):
             g1, g2 = int(d.contact.geom1[i]), int(d.contact.geom2[i])
             for a, b in ((g1, g2), (g2, g1)):
-                if a in self._robot_geoms and a not in self._foot_geoms and b in self._world_geoms:
+                if a in self._robot_geoms and a not in self._foot_geoms and b in env:
                     return True
         return False
 

@@ -154,3 +154,42 @@ def test_nao_hip_yaw_pitch_is_coupled():
     ql, qr = phys.encoder_rad("l_hip_yaw"), phys.encoder_rad("r_hip_yaw")
     assert ql == pytest.approx(qr, abs=1e-3)
     assert ql == pytest.approx(-0.3, abs=0.05)
+
+
+def _load_generator():
+    import importlib.util
+    import sys
+
+    from sim3d.robots import MODELS_DIR
+
+    spec = importlib.util.spec_from_file_location("models_generate", MODELS_DIR / "generate.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["models_generate"] = mod  # dataclasses look their module up here
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_committed_mjcf_is_what_the_generator_writes(name):
+    gen = _load_generator()
+    r = gen.ROBOT_TABLES[name]()
+    assert gen.output_path(r) == get_robot(name).robot_xml
+    assert gen.render(r) == get_robot(name).robot_xml.read_text(), "run `python models/generate.py`"
+    assert gen.total_mass(r["root"]) == pytest.approx(get_robot(name).mass_kg, abs=1e-9)
+
+
+def test_view_cli_help_and_no_display_exit_2():
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    out = subprocess.run([sys.executable, "-m", "sim3d.view", "--help"], capture_output=True, text=True, env=env)
+    assert out.returncode == 0 and "--robot" in out.stdout
+    out = subprocess.run([sys.executable, "-m", "sim3d.view", "--robot", "nao_like"], capture_output=True, text=True,
+                         env=env)
+    assert out.returncode == 2
+    assert len(out.stderr.strip().splitlines()) == 1 and "display" in out.stderr
+    out = subprocess.run([sys.executable, "-m", "sim3d.view", "--robot", "asimo"], capture_output=True, text=True,
+                         env=env)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
