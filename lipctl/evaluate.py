@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from lipctl.lip import advance, lip_array
-from lipctl.mdp import TABLE_I_GRID, out_of_range
+from lipctl.mdp import TABLE_I_GRID, RewardSpec, out_of_range, reward
 from lipctl.params import LipParams
 from lipctl.policy import Policy
 
@@ -53,13 +53,14 @@ def lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t):
 
 @njit(cache=True)
 def _survive_kernel(c_flat, d_flat, pgrid, zero_outside, has_policy, lip, ankle_only, starts, n_steps,
-                    range_grid, out_steps):
+                    range_grid, balance_spec, out_steps, out_settle):
     period = lip[2]
     for i in range(starts.shape[0]):
         x, xd, w, t = starts[i, 0], starts[i, 1], starts[i, 2], starts[i, 3]
         if ankle_only:
             w = x
         k = 0
+        out_settle[i] = -1
         while k < n_steps:
             if has_policy:
                 c, d = lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t)
@@ -69,6 +70,10 @@ def _survive_kernel(c_flat, d_flat, pgrid, zero_outside, has_policy, lip, ankle_
             if out_of_range(x, xd, w, range_grid):
                 break
             k += 1
+            if out_settle[i] < 0:
+                r, _ = reward(x, xd, w, t, 0, 0, range_grid, balance_spec)
+                if r > 0.0:
+                    out_settle[i] = k
         out_steps[i] = k
 
 
@@ -80,14 +85,17 @@ def impulse_starts(dv_mm_s: float, n: int, rng: np.random.Generator, period_ms: 
 
 
 def survival_steps(policy: Policy | None, params: LipParams, starts: np.ndarray, duration_ms: float = 3000.0,
-                   ankle_only: bool | None = None) -> np.ndarray:
+                   ankle_only: bool | None = None, settle: bool = False):
     """Learner steps survived (== duration / 10 ms when the trial survives) from each start state.
 
-    policy None = no control (c = 0, d = 0, ankle-only). ankle_only defaults to the policy's mode."""
+    policy None = no control (c = 0, d = 0, ankle-only). ankle_only defaults to the policy's mode.
+    settle=True also returns, per trial, the first learner step at which x, x-dot and w are all "close to 0"
+    (the balance goal's bins, lipctl.mdp; w = x in ankle-only mode), or -1 if never."""
     if ankle_only is None:
         ankle_only = True if policy is None else policy.ankle_only
     n_steps = int(round(duration_ms / params.action_dt_ms))
     out = np.zeros(len(starts), dtype=np.int64)
+    out_settle = np.zeros(len(starts), dtype=np.int64)
     if policy is None:
         c = d = np.zeros(1, dtype=np.int8)
         pgrid = TABLE_I_GRID.as_array()
@@ -99,8 +107,9 @@ def survival_steps(policy: Policy | None, params: LipParams, starts: np.ndarray,
         if policy.meta.period_ms != params.period_ms:
             raise ValueError(f"policy period {policy.meta.period_ms} ms != LIP period {params.period_ms} ms")
     _survive_kernel(c, d, pgrid, zero, has, lip_array(params), bool(ankle_only),
-                    np.ascontiguousarray(starts, dtype=float), n_steps, TABLE_I_GRID.as_array(), out)
-    return out
+                    np.ascontiguousarray(starts, dtype=float), n_steps, TABLE_I_GRID.as_array(),
+                    RewardSpec.for_goal("balance").as_array(), out, out_settle)
+    return (out, out_settle) if settle else out
 
 
 def impulse_survival_fraction(policy: Policy | None, params: LipParams, dv_mm_s: float, n: int,

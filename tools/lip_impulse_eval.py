@@ -1,0 +1,86 @@
+"""Impulse recovery in the LIP (section IV, Figs 4-5): which controllers keep the pendulum up after a push.
+
+    python tools/lip_impulse_eval.py [--n 200] [--seed 0] [--big-trials 1000000]
+
+For each robot's LIP (its h) at foot 40 mm and at the robot's own foot, each push dv in 100, 150, 200, 250 mm/s,
+`--n` trials start upright at a random phase with x-dot = +-dv (lipctl.evaluate) and count those that stay in
+Table I's range for 3 s. Controllers, all on the same start states per cell:
+  none      c = 0 always, swing foot mirrors the support foot (w = x)
+  2011      rUNSWift 2014 controller.rl, balance goal (ankle-only, w = x, its own grid, action 0 off it)
+  ankle     our balance table, ankle-only   (robot's foot: the shipped table; 40 mm: trained here)
+  foot      our balance table, ankle + foot placement (same)
+  foot-big  ankle + foot trained with --big-trials trials (here; 0 skips it)
+Tables trained here use the paper's 100,000 trials and seed --seed. Also printed: the median time (ms) from the
+push until x, x-dot (and w) are first all in the balance goal's bins, over the trials that survive (Fig 5).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from lipctl.evaluate import impulse_starts, survival_steps
+from lipctl.mdp import RewardSpec
+from lipctl.params import ROBOT_PRESETS, robot_preset
+from lipctl.policy import Policy, shipped_policy
+from lipctl.qlearning import train
+from lipctl.rl2011 import RL_PATH, load_rl
+
+PUSHES_MM_S = (100.0, 150.0, 200.0, 250.0)
+
+
+def trained(robot: str, foot_mm: float, ankle_only: bool, trials: int, seed: int) -> Policy:
+    params = robot_preset(robot).with_foot(foot_mm)
+    spec = RewardSpec.for_goal("balance")
+    res = train(params, spec, ankle_only, trials, seed)
+    return Policy.from_training(res, robot, spec, params)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, default=200, help="trials per cell (default 200)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--trials", type=int, default=100_000, help="training trials for the 40 mm tables")
+    ap.add_argument("--big-trials", type=int, default=1_000_000, help="trials of the foot-big column (0: skip)")
+    args = ap.parse_args()
+    t_start = time.perf_counter()
+    rl = load_rl(RL_PATH, "balance")
+    print(f"# impulse recovery: fraction of {args.n} trials in range for 3 s (seed {args.seed}); "
+          "median settle time ms in brackets")
+    for robot in sorted(ROBOT_PRESETS):
+        base = robot_preset(robot)
+        for foot in (40.0, base.foot_mm):
+            params = base.with_foot(foot)
+            ctrls: dict[str, Policy | None] = {"none": None, "2011": rl}
+            if foot == base.foot_mm:
+                ctrls["ankle"] = shipped_policy(robot, "balance", True)
+                ctrls["foot"] = shipped_policy(robot, "balance", False)
+            else:
+                ctrls["ankle"] = trained(robot, foot, True, args.trials, args.seed)
+                ctrls["foot"] = trained(robot, foot, False, args.trials, args.seed)
+            if args.big_trials > 0:
+                ctrls["foot-big"] = trained(robot, foot, False, args.big_trials, args.seed)
+            print(f"\n## {robot}: h {params.h_mm:g} mm, foot {foot:g} mm")
+            print("| push mm/s | " + " | ".join(ctrls) + " |")
+            print("|---" * (len(ctrls) + 1) + "|")
+            for j, dv in enumerate(PUSHES_MM_S):
+                rng = np.random.default_rng([args.seed, int(foot), j, len(robot)])
+                starts = impulse_starts(dv, args.n, rng, params.period_ms)
+                cells = []
+                for pol in ctrls.values():
+                    steps, settle = survival_steps(pol, params, starts, 3000.0, settle=True)
+                    ok = steps >= 300
+                    st = settle[ok & (settle >= 0)]
+                    med = f"{10 * np.median(st):.0f}" if len(st) else "-"
+                    cells.append(f"{ok.mean():.2f} ({med})")
+                print(f"| {dv:g} | " + " | ".join(cells) + " |")
+            sys.stdout.flush()
+    print(f"\n# total {time.perf_counter() - t_start:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
