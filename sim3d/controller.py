@@ -162,6 +162,15 @@ class SagittalController:
     def policy(self) -> PolicyLike:
         return self.policies[self.goal]
 
+    def policy_time_ms(self, t_ms: float) -> float:
+        """The walk-cycle time in the policy's own period: t * T_policy / T (the same phase), when the policy's
+        meta states a period that differs from this controller's T (e.g. a gait cycle tuned to the robot)."""
+        meta = getattr(self.policy, "meta", None)
+        t_pol = getattr(meta, "period_ms", None)
+        if t_pol is None or t_pol == self.lip.period_ms:
+            return t_ms
+        return t_ms * float(t_pol) / self.lip.period_ms
+
     def reset(self) -> None:
         self.offset_rad = {"l": 0.0, "r": 0.0}
         self.w_target_mm = 0.0
@@ -181,7 +190,7 @@ class SagittalController:
         reasons: list[str] = []
         state = (x_mm, xdot_mm_s, w_mm, t_ms)
         if all(math.isfinite(v) for v in state):
-            c, d = self.policy.action(x_mm, xdot_mm_s, w_mm, t_ms)
+            c, d = self.policy.action(x_mm, xdot_mm_s, w_mm, self.policy_time_ms(t_ms))
         else:
             reasons.append(f"non-finite estimate {state}: c = d = 0")
             c, d = 0, 0

@@ -41,6 +41,7 @@ from lipctl.params import LipParams
 
 STATE_NAMES: tuple[str, ...] = ("x_mm", "xdot_mm_s", "xddot_mm_s2", "w_mm", "t_ms")
 PAPER_GAIN: tuple[float, ...] = (0.5, 0.5, 0.5, 0.0, 0.0)  # section V, diagonal on H = I
+W_SOURCES: tuple[str, ...] = ("rule", "kinematic", "model")
 
 Foot = Literal["l", "r"]
 
@@ -127,9 +128,12 @@ class LipStateEstimator:
     Per control tick: `predict(pivot_mm, d_mm)` then `update(x_kin_mm=..., xddot_imu_mm_s2=...)` (or `step`), and
     `exchange_support(foot)` whenever the gait switches the support foot.
 
-    w_ratio: with the paper's gain w is never corrected, so it is set by the gait's rule: w = x / w_ratio after every
-    update (section V-B, w = x / 1.2, the default). None: w follows eq 4 from the d passed to `predict` (foot
-    placement from the policy), corrected by w_kin only if the gain's w entry is non-zero.
+    w_source: the paper's gain never corrects w, so where does it come from?
+      'rule' (default): the gait's hard-coded swing-foot rule, w = x / w_ratio after every update (section V-B,
+        w = x / 1.2). Exact only if the gait puts the swing foot there and it stays there until the exchange.
+      'kinematic': w = w_kin, the swing-foot centre measured from the encoders + IMU tilt (the same observation
+        chain as x_kin), whenever it is finite; otherwise the prediction. Equivalent to gain 1 on w.
+      'model': eq 4 only (w + d from `predict`, foot placement by the policy), corrected by w_kin with K[3, 3].
     """
 
     def __init__(
@@ -138,7 +142,8 @@ class LipStateEstimator:
         gain: str | np.ndarray | tuple[float, ...] = "paper",
         dt_ms: float | None = None,
         x0: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0),
-        w_ratio: float | None = 1.2,
+        w_source: str = "rule",
+        w_ratio: float = 1.2,
     ) -> None:
         self.lip = lip
         self.dt_ms = lip.action_dt_ms if dt_ms is None else float(dt_ms)
@@ -148,8 +153,11 @@ class LipStateEstimator:
         kf.K = gain_matrix(gain, lip, self.dt_ms)  # filterpy's K defaults to zeros: always set it
         kf.x = np.asarray(x0, dtype=float).reshape(5, 1)
         self.kf = kf
-        if w_ratio is not None and not (math.isfinite(w_ratio) and w_ratio > 0):
-            raise ValueError(f"w_ratio must be positive or None, got {w_ratio}")
+        if w_source not in W_SOURCES:
+            raise ValueError(f"unknown w_source {w_source!r}; valid: {', '.join(W_SOURCES)}")
+        if not (math.isfinite(w_ratio) and w_ratio > 0):
+            raise ValueError(f"w_ratio must be positive, got {w_ratio}")
+        self.w_source = w_source
         self.w_ratio = w_ratio
         self.support: Foot = "r"  # eq 9: the right foot supports in the first half of the cycle
         self._last_pivot_mm = 0.0
@@ -226,8 +234,10 @@ class LipStateEstimator:
             z[i] = float(v)
         self.kf.update_steadystate(z.reshape(5, 1))
         self.kf.x[4, 0] = self.kf.x[4, 0] % self.lip.period_ms
-        if self.w_ratio is not None:  # the gait's hard-coded swing-foot rule w = x / 1.2 (section V-B)
+        if self.w_source == "rule":  # the gait's hard-coded swing-foot rule w = x / 1.2 (section V-B)
             self.kf.x[3, 0] = self.kf.x[0, 0] / self.w_ratio
+        elif self.w_source == "kinematic" and w_kin_mm is not None and math.isfinite(w_kin_mm):
+            self.kf.x[3, 0] = float(w_kin_mm)
         if not np.all(np.isfinite(self.kf.x)):  # cannot happen with finite inputs and gain; last line of defence
             self._reasons.append("non-finite estimate: kept the prior")
             self.kf.x = prior.reshape(5, 1)

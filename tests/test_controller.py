@@ -132,3 +132,16 @@ def test_the_2011_table_runs_through_the_same_path():
                 out = ctl.step(x, xd, 0.0, T_RIGHT, None, 0.0)
                 seen.add(out.c)
     assert seen <= {-1, 0, 1} and len(seen) >= 2
+
+
+def test_policy_time_is_rescaled_to_the_policy_period():
+    from dataclasses import replace
+
+    class Meta:
+        period_ms = 480.0
+
+    pol = FakePolicy(0)
+    pol.meta = Meta()
+    ctl = SagittalController(pol, replace(LIP, period_ms=400.0))
+    ctl.step(0.0, 0.0, 0.0, 100.0, None, 0.0)
+    assert pol.calls[-1][3] == pytest.approx(120.0)  # same phase (1/4 cycle)

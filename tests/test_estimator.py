@@ -83,6 +83,19 @@ def test_dare_gain_finite_stable_and_better_on_velocity():
     assert rms_dare[0] < 1.5 and rms_dare[1] < rms_paper[1]
 
 
+def test_w_sources():
+    est = LipStateEstimator(LIP, w_source="kinematic")
+    est.step(0.0, x_kin_mm=10.0, xddot_imu_mm_s2=0.0, w_kin_mm=-7.0)
+    assert est.w_mm == -7.0
+    est.step(0.0, x_kin_mm=10.0, xddot_imu_mm_s2=0.0, w_kin_mm=math.nan)  # keeps the prediction
+    assert est.w_mm == -7.0
+    est = LipStateEstimator(LIP)  # rule
+    est.step(0.0, x_kin_mm=12.0, xddot_imu_mm_s2=0.0, w_kin_mm=-7.0)
+    assert est.w_mm == pytest.approx(est.x_mm / 1.2)
+    with pytest.raises(ValueError, match="valid"):
+        LipStateEstimator(LIP, w_source="guess")
+
+
 def test_bad_gain_names_are_listed():
     with pytest.raises(ValueError, match="valid"):
         LipStateEstimator(LIP, gain="optimal")
@@ -91,7 +104,7 @@ def test_bad_gain_names_are_listed():
 
 
 def test_support_exchange_and_time_wrap():
-    est = LipStateEstimator(LIP, x0=(10.0, 0.0, 0.0, -20.0, 470.0), w_ratio=None)
+    est = LipStateEstimator(LIP, x0=(10.0, 0.0, 0.0, -20.0, 470.0), w_source="model")
     est.predict(0.0)
     assert est.t_ms == pytest.approx(0.0)  # 480 wraps to 0
     est.exchange_support("l")

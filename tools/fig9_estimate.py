@@ -1,0 +1,153 @@
+"""Fig. 9 equivalent: the estimated x against the true x while the robot marks time and is prodded now and then.
+
+The paper (section V-A) compares the on-board estimate of x with markers tracked visually; here the "markers" are
+MuJoCo's ground truth: whole-body CoM minus the support-foot centre along that foot's heading (sim3d.observe).
+The estimate comes only from what the robot senses (encoders, IMU, FSRs) through sim3d.controller.ControlLoop.
+
+    python tools/fig9_estimate.py --robot cycloid_like --seconds 12 --out fig9_cycloid.png
+
+Prods: a horizontal force on the torso of --push-n newtons for --push-ms, every --push-every-s seconds, alternating
+forward / backward. Prints the RMS errors (estimate - truth, kinematic x - truth) and writes a PNG.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+
+def _fail(msg: str) -> None:
+    print(f"fig9_estimate: error: {msg}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def make_gait(phys):  # noqa: ANN001, ANN201
+    """The gait helper's chosen walk for this robot (sim3d.gait.make_gait) and its parameters."""
+    from sim3d.gait import make_gait as gait_for
+
+    gait = gait_for(phys)
+    return gait, gait.p
+
+
+def run(robot: str, seconds: float, push_n: float, push_ms: float, push_every_s: float, gain: str,
+        controller: bool, seed: int, w_source: str = "rule", progress: bool = True):  # noqa: ANN201
+    """Simulate; returns (records, push start times, fell_at or None)."""
+    from tqdm import tqdm
+
+    from sim3d.controller import ControlLoop, SagittalController
+    from sim3d.estimator import LipStateEstimator
+    from sim3d.fall import FallDetector
+    from sim3d.observe import KinematicObserver
+    from sim3d.physics import Physics
+
+    rng = np.random.default_rng(seed)
+    phys = Physics(robot)
+    phys.reset("home", rng=rng, perturb_qpos_rad=0.005)
+    gait, params = make_gait(phys)
+    lip = replace(phys.spec.lip, period_ms=1000.0 * params.cycle_s)
+    est = LipStateEstimator(lip, gain=gain, w_source=w_source)
+    ctl = None
+    if controller:
+        from lipctl.policy import shipped_policy
+
+        pols = {gl: shipped_policy(robot, gl) for gl in ("balance", "forward", "backward")}
+        ctl = SagittalController(pols, lip, foot_length_mm=1000.0 * phys.spec.foot_length_m)
+    loop = ControlLoop(phys, gait, est, KinematicObserver(robot), ctl)
+    fall = FallDetector(phys)
+    torso = phys.model.body(phys.spec.torso_body).id
+    n_ticks = int(round(seconds * 100))
+    every = int(round(push_every_s * 100))
+    dur = max(1, int(round(push_ms / 10)))
+    pushes, recs, fell_at = [], [], None
+    sign = 1.0
+    for k in tqdm(range(n_ticks), desc=f"{robot} fig9", disable=not progress, file=sys.stderr):
+        phase = k % every if every > 0 else -1
+        if k >= every and phase == 0:
+            pushes.append(k / 100.0)
+        if k >= every and 0 <= phase < dur:
+            phys.data.xfrc_applied[torso, 0] = sign * push_n
+        else:
+            if phase == dur:
+                sign = -sign
+            phys.data.xfrc_applied[torso, 0] = 0.0
+        recs.append(loop.tick(0.0))
+        if fall.update():
+            fell_at = phys.time_s
+            break
+    return recs, pushes, fell_at
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--robot", default="nao_like", help="nao_like (default) or cycloid_like")
+    ap.add_argument("--seconds", type=float, default=12.0, help="simulated time (s), default 12")
+    ap.add_argument("--push-n", type=float, default=4.0, help="prod force on the torso (N), default 4")
+    ap.add_argument("--push-ms", type=float, default=100.0, help="prod duration (ms), default 100")
+    ap.add_argument("--push-every-s", type=float, default=3.0, help="time between prods (s), default 3")
+    ap.add_argument("--gain", default="paper", help="estimator gain: paper (default) or dare")
+    ap.add_argument("--w-source", default="rule", help="estimator's w: rule (x/1.2, default), kinematic, model")
+    ap.add_argument("--controller", action="store_true", help="close the loop with the shipped balance policy")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the initial perturbation, default 0")
+    ap.add_argument("--skip-s", type=float, default=1.0, help="start-up time left out of the RMS (s), default 1")
+    ap.add_argument("--out", default="fig9_estimate.png", help="PNG to write")
+    args = ap.parse_args(argv)
+    from sim3d.robots import ROBOTS
+
+    if args.robot not in ROBOTS:
+        _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
+    if args.gain not in ("paper", "dare"):
+        _fail(f"unknown gain {args.gain!r}; valid: paper, dare")
+    if args.w_source not in ("rule", "kinematic", "model"):
+        _fail(f"unknown --w-source {args.w_source!r}; valid: rule, kinematic, model")
+    if not args.seconds > args.skip_s >= 0:
+        _fail(f"--seconds must exceed --skip-s >= 0, got {args.seconds} and {args.skip_s}")
+    if not (args.push_n >= 0 and args.push_ms > 0 and args.push_every_s > 0):
+        _fail("--push-n must be >= 0, --push-ms and --push-every-s > 0")
+    out = Path(args.out)
+    if not out.parent.exists():
+        _fail(f"output directory {out.parent} does not exist")
+
+    recs, pushes, fell_at = run(args.robot, args.seconds, args.push_n, args.push_ms, args.push_every_s, args.gain,
+                                args.controller, args.seed, args.w_source)
+    t = np.array([r.time_s for r in recs])
+    x_est = np.array([r.x_est_mm for r in recs])
+    x_true = np.array([r.x_true_mm for r in recs])
+    x_kin = np.array([np.nan if r.x_kin_mm is None else r.x_kin_mm for r in recs])
+    m = t >= args.skip_s
+    rms_est = float(np.sqrt(np.nanmean((x_est[m] - x_true[m]) ** 2)))
+    rms_kin = float(np.sqrt(np.nanmean((x_kin[m] - x_true[m]) ** 2)))
+    status = f"fell at {fell_at:.2f} s" if fell_at is not None else "stayed up"
+    ctl = "on" if args.controller else "off"
+    print(f"{args.robot} gain={args.gain} w={args.w_source} controller={ctl}: {len(recs)} ticks, "
+          f"{len(pushes)} prods of {args.push_n} N x {args.push_ms:.0f} ms, {status}; "
+          f"RMS(x_est - x_true) = {rms_est:.2f} mm, RMS(x_kin - x_true) = {rms_kin:.2f} mm (t >= {args.skip_s} s)")
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(10, 4))
+    ax.plot(t, x_true, color="k", lw=1.6, label="true x (MuJoCo CoM - support-foot centre)")
+    ax.plot(t, x_est, color="tab:red", lw=1.0, label=f"estimated x (RMS error {rms_est:.1f} mm)")
+    ax.plot(t, x_kin, color="tab:blue", lw=0.6, alpha=0.6, label=f"kinematic x observation (RMS {rms_kin:.1f} mm)")
+    for p in pushes:
+        ax.axvspan(p, p + args.push_ms / 1000.0, color="orange", alpha=0.3)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("x (mm)")
+    ax.set_title(f"{args.robot}: estimated vs true x, prodded every {args.push_every_s:g} s ({args.push_n:g} N, "
+                 f"{args.push_ms:.0f} ms, orange); gain {args.gain}, w {args.w_source}; {status}", fontsize=10)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
