@@ -116,3 +116,27 @@ def run_walk(robot: str, mode: str, seconds: float, seed: int, speed_mm_s: float
         speed_mm_s=float(speed_meas), max_tilt_deg=float(max(tilt)), timeouts=gait.state.timeouts,
         reversal_s=reversal_s, rtf=phys.time_s / wall if wall > 0 else math.nan,
     )
+
+
+def com_height_profile(robot: str, speed_mm_s: float, cycles: float = 3.0, **gait_overrides: float) -> np.ndarray:
+    """CoM height above the support sole (m) at every tick of the gait's own targets (kinematics only).
+
+    The gait is driven with ideal sensing (encoders = its targets, the CoP on the support foot until 0.95 of each
+    step, then on the other foot), the torso upright and the support sole flat: what the closed-form kinematics
+    with a constant hip height do to the CoM height, measured with Pinocchio's whole-body CoM.
+    """
+    from sim3d.kinematics import Kinematics
+    from sim3d.sensors import SensorReadings
+
+    phys = Physics(robot)
+    gait = make_gait(phys, **gait_overrides)
+    kin = Kinematics(robot)
+    out = []
+    for _ in range(int(round(cycles * gait.p.cycle_s * 100))):
+        on = gait.support if gait.state.tp_s < 0.95 * gait.p.step_s else gait.swing
+        f = {s: np.full(4, 10.0 if s == on else 0.0) for s in ("l", "r")}
+        r = SensorReadings(f["l"], f["r"], np.array([0.0, 0.0, 9.81]), np.zeros(3), gait.last_targets)
+        targets = gait.step(r, WalkCommand(forward_mm_s=speed_mm_s))
+        q = kin.q_from_angles(targets)
+        out.append(float(kin.com_m(q)[2] - kin.sole_pose(q, gait.support).translation[2]))
+    return np.array(out)

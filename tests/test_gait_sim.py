@@ -1,0 +1,58 @@
+"""Open-loop walking in MuJoCo (issue 4 acceptance, CI-sized: 3 seeds x 10 s per robot and mode).
+
+The full 20-seed table (60 s mark time, 30 s walks) is printed by tools/walk_table.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim3d.physics import Physics
+from sim3d.walk_check import run_walk
+
+SEEDS = (0, 1, 2)
+SECONDS = 10.0
+
+
+@pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])
+@pytest.mark.parametrize("mode", ["mark", "forward", "backward", "reverse"])
+def test_open_loop_walk_stays_up(robot: str, mode: str) -> None:
+    res = [run_walk(robot, mode, SECONDS, seed) for seed in SEEDS]
+    assert not any(r.fell for r in res), [r.fall for r in res]
+    for r in res:
+        assert r.seconds == pytest.approx(SECONDS)
+        assert r.timeouts == 0  # every support switch came from a coronal CoP crossing
+        assert r.max_tilt_deg < 10.0
+        assert r.torso_z_range_mm < 15.0
+    speed = np.mean([r.speed_mm_s for r in res])
+    if mode == "mark":
+        assert abs(speed) < 25.0
+    elif mode == "forward":
+        assert speed > 30.0
+    else:  # backward, and forward-then-backward measured after the reversal
+        assert speed < -20.0
+    if mode == "reverse":
+        assert all(r.reversal_s >= 0.5 * SECONDS for r in res)
+
+
+@pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])
+def test_step_period_follows_the_cop_crossings_near_the_nominal_step(robot: str) -> None:
+    from sim3d.gait import make_gait
+
+    r = run_walk(robot, "mark", 6.0, 0)
+    ts = make_gait(Physics(robot)).p.step_s
+    assert 0.75 * ts <= r.step_period_s <= 1.05 * ts
+    assert r.step_period_sd_s < 0.1 * ts
+
+
+def test_the_gait_never_reads_ground_truth() -> None:
+    """Structural check: the gait module touches no simulator state (ground truth, MuJoCo data)."""
+    import re
+
+    import sim3d.gait as gait_mod
+
+    with open(gait_mod.__file__) as f:
+        src = f.read()
+    for pattern in (r"\.truth\b", r"\bxpos\b", r"\bsubtree_com\b", r"\.data\.", r"\bimport mujoco\b"):
+        assert re.search(pattern, src) is None, pattern
