@@ -175,6 +175,8 @@ class SensorRealism:
     dead_fsr: one sensor that reads 0 N from then on, named '<foot>_<pos>' e.g. 'l_fl', 'r_rr' (None = all working).
     imu_acc_bias_m_s2, imu_gyro_bias_rad_s: constant offsets (IMU frame) added to every reading.
     latency_ticks: 0 or 1; with 1 every reading is delivered one control tick (10 ms) late.
+    dropout_prob: per tick and per channel group (FSRs of one foot, accelerometer, gyro, encoders), the chance
+      that the whole group reads NaN for that tick (a lost packet), to exercise the NaN paths.
     """
 
     fsr_noise_n: float = 0.0
@@ -185,6 +187,7 @@ class SensorRealism:
     imu_acc_bias_m_s2: tuple[float, float, float] = (0.0, 0.0, 0.0)
     imu_gyro_bias_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     latency_ticks: int = 0
+    dropout_prob: float = 0.0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -194,6 +197,8 @@ class SensorRealism:
                 raise ValueError(f"{name} must be a finite non-negative number, got {v}")
         if self.dead_fsr is not None and self.dead_fsr not in DEAD_FSR_NAMES:
             raise ValueError(f"unknown dead_fsr {self.dead_fsr!r}; valid names: {', '.join(DEAD_FSR_NAMES)}")
+        if not 0.0 <= self.dropout_prob <= 1.0:
+            raise ValueError(f"dropout_prob must be in [0, 1], got {self.dropout_prob}")
         if self.latency_ticks not in (0, 1):
             raise ValueError(f"latency_ticks must be 0 or 1, got {self.latency_ticks}")
         if len(self.imu_acc_bias_m_s2) != 3 or len(self.imu_gyro_bias_rad_s) != 3:
@@ -244,9 +249,55 @@ class SensorModel:
         if cfg.dead_fsr is not None:
             foot, pos = cfg.dead_fsr.split("_")
             (fl if foot == "l" else fr)[FSR_ORDER.index(pos)] = 0.0
+        if cfg.dropout_prob > 0:
+            lost = self.rng.random(5) < cfg.dropout_prob
+            for arr, gone in zip((fl, fr, acc, gyr, enc), lost, strict=True):
+                if gone:
+                    arr[:] = np.nan
         out = SensorReadings(fl, fr, acc, gyr, enc, r.time_s)
         if cfg.latency_ticks == 1:
             held = self._held if self._held is not None else out
             self._held = out
             return held
         return out
+
+
+class FsrMonitor:
+    """Finds force sensors that are not working, from the readings alone.
+
+    - a NaN / inf reading is reported on the tick it happens;
+    - a sensor is declared dead after it read exactly <= 0 N on `dead_after_loaded_ticks` ticks in a row on which
+      the other three sensors of its foot carried more than `loaded_n` (a positive reading resets the count; ticks
+      with the foot unloaded do not count). 150 loaded ticks (~3 s of walking): the longest legitimate zero run
+      measured in closed-loop walking on both models was 51 loaded ticks (edges lift during the coronal rock).
+    `update(readings)` returns this tick's problems as strings naming the sensor ('l_fl', ...), [] when all is well.
+    """
+
+    def __init__(self, loaded_n: float = 5.0, dead_after_loaded_ticks: int = 150) -> None:
+        self.loaded_n = float(loaded_n)
+        self.dead_after = int(dead_after_loaded_ticks)
+        self.zero_run = np.zeros(8, dtype=int)
+        self.dead: set[str] = set()
+
+    def update(self, r: SensorReadings) -> list[str]:
+        problems = []
+        f = r.fsr_n
+        for foot_i, side in enumerate(("l", "r")):
+            foot = f[4 * foot_i:4 * foot_i + 4]
+            finite = np.isfinite(foot)
+            for j, pos in enumerate(FSR_ORDER):
+                i = 4 * foot_i + j
+                name = f"{side}_{pos}"
+                if not finite[j]:
+                    problems.append(f"sensor: {name} reads {foot[j]}")
+                    continue
+                others = float(np.sum(np.where(finite, foot, 0.0))) - float(foot[j])
+                if foot[j] > 0.0:
+                    self.zero_run[i] = 0
+                    self.dead.discard(name)
+                elif others > self.loaded_n:
+                    self.zero_run[i] += 1
+                    if self.zero_run[i] >= self.dead_after:
+                        self.dead.add(name)
+        problems.extend(f"sensor: {name} dead (0 N while its foot is loaded)" for name in sorted(self.dead))
+        return problems

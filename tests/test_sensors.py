@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from sim3d.sensors import (
+    FsrMonitor,
     SensorModel,
     SensorReadings,
     SensorRealism,
@@ -108,3 +109,26 @@ def test_one_tick_latency():
     m = SensorModel(SensorRealism(latency_ticks=1))
     outs = [m.apply(_readings(k)) for k in range(4)]
     assert [o.time_s for o in outs] == pytest.approx([0.0, 0.0, 0.01, 0.02])
+
+
+def test_dropout_gives_nan_groups():
+    m = SensorModel(SensorRealism(dropout_prob=0.5, seed=1))
+    outs = [m.apply(_readings()) for _ in range(200)]
+    frac = np.mean([np.isnan(o.encoders_rad).all() for o in outs])
+    assert 0.35 < frac < 0.65
+    assert all(np.isnan(o.fsr_l_n).all() or np.isfinite(o.fsr_l_n).all() for o in outs)
+
+
+def test_fsr_monitor_flags_nan_at_once_and_dead_after_loaded_ticks():
+    mon = FsrMonitor(dead_after_loaded_ticks=10)
+    r = _readings()
+    assert mon.update(r) == []
+    bad = SensorReadings(np.array([np.nan, 5, 5, 5.0]), r.fsr_r_n, r.imu_acc_m_s2, r.imu_gyro_rad_s, r.encoders_rad)
+    assert any("l_fl" in p for p in mon.update(bad))
+    dead = SensorReadings(r.fsr_l_n, np.array([6, 6, 0.0, 6]), r.imu_acc_m_s2, r.imu_gyro_rad_s, r.encoders_rad)
+    unloaded = SensorReadings(r.fsr_l_n, np.zeros(4), r.imu_acc_m_s2, r.imu_gyro_rad_s, r.encoders_rad)
+    for k in range(9):
+        assert mon.update(dead) == [], k
+        assert mon.update(unloaded) == []  # unloaded ticks do not count
+    assert any("r_rl dead" in p for p in mon.update(dead))
+    assert mon.update(r) == []  # a positive reading revives it
