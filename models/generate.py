@@ -7,8 +7,8 @@ rewrites both robot files and solves each `home` keyframe (see `solve_home`).
 Conventions (team naming contract, GUIDE.md): x forward, y left, z up; body frames sit on their joint axes (no joint
 `pos` anywhere, no joint attribute other than dynamics in default classes: Pinocchio 4.1 ignores a joint `pos` or
 `axis` inherited from a default class, library-notes.md section 4). Inertias are about the link CoM
-(`diaginertia` in the body frame, computed here from a solid box of the link's outer size: Aldebaran publishes
-inertia tensors only about the joint origin, see README).
+(Nao-like: the full tensors of source U, the V5 URDF, left side, mirrored for the right side; Cycloid-like:
+`diaginertia` of a solid box of the link's outer size; see the READMEs).
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ class Joint:
     axis: tuple[float, float, float]
     range_rad: tuple[float, float]
     cls: str  # motor class (default class of joint dynamics and of the actuator)
+    torque_nm: float | None = None  # actuator forcerange override (else the class's)
 
 
 @dataclass
@@ -52,12 +53,13 @@ class Body:
     pos: tuple[float, float, float]
     mass: float
     com: tuple[float, float, float]
-    box: tuple[float, float, float]  # outer size for the inertia (m)
+    box: tuple[float, float, float]  # outer size (m) for a box inertia, used when `full` is None
     joints: list[Joint] = field(default_factory=list)
     geoms: list[str] = field(default_factory=list)  # raw MJCF lines
     sites: list[str] = field(default_factory=list)
     children: list[Body] = field(default_factory=list)
     comment: str = ""
+    full: tuple[float, ...] | None = None  # (ixx, iyy, izz, ixy, ixz, iyz) about the CoM, kg m^2
 
 
 def emit_body(b: Body, ind: int, out: list[str]) -> None:
@@ -68,8 +70,11 @@ def emit_body(b: Body, ind: int, out: list[str]) -> None:
     q = p + "  "
     if b.name == "torso":
         out.append(f'{q}<freejoint name="root"/>')
-    inertia = box_inertia(b.mass, b.box)
-    out.append(f'{q}<inertial pos="{fmt(b.com)}" mass="{fmt(b.mass)}" diaginertia="{fmt(inertia, 5)}"/>')
+    if b.full is not None:
+        out.append(f'{q}<inertial pos="{fmt(b.com)}" mass="{fmt(b.mass)}" fullinertia="{fmt(b.full, 6)}"/>')
+    else:
+        inertia = box_inertia(b.mass, b.box)
+        out.append(f'{q}<inertial pos="{fmt(b.com)}" mass="{fmt(b.mass)}" diaginertia="{fmt(inertia, 5)}"/>')
     for j in b.joints:
         out.append(
             f'{q}<joint name="{j.name}" class="{j.cls}" axis="{fmt(j.axis, 17)}" range="{fmt(j.range_rad, 6)}"/>'
@@ -145,6 +150,42 @@ def default_block(motors: dict[str, Motor], foot_friction: float) -> str:
 # ---------------------------------------------------------------------------------------------------------------
 # Nao-like. Every number: ../shared/reference/robot-parameters.md (rows named in the comments / README).
 
+# Inertia tensors about the link CoM, kg m^2, URDF order (ixx, ixy, ixz, iyy, iyz, izz): source U of
+# robot-parameters.md (ros-naoqi/nao_robot nao_description/urdf/naoV50_generated_urdf/nao.urdf), LEFT-side links;
+# the right side uses the mirror image (ixy, iyz negated) so that the model is exactly left-right symmetric.
+NAO_U_INERTIA = {
+    "torso": (0.00308361, 1.43116e-05, -3.30211e-05, 0.0028835, -2.70793e-05, 0.0015924),
+    "neck": (1.60324e-05, 1.57e-09, 3.16276e-09, 1.70394e-05, -5.295e-08, 5.53372e-06),
+    "head": (0.000957766, 8.78814e-06, 5.33702e-06, 0.000816836, -2.99579e-05, 0.000984976),
+    "pelvis": (2.3407e-05, 1.07922e-06, -1.76003e-06, 4.76355e-05, 2.76058e-06, 4.97021e-05),
+    "hip": (2.38445e-05, -6.53605e-07, 7.12893e-06, 6.08246e-05, -2.14072e-07, 5.43691e-05),
+    "thigh": (0.000509844, 2.11296e-06, 5.64129e-05, 0.000465358, -7.91029e-06, 0.000301098),
+    "tibia": (0.000446171, 3.70584e-06, -3.09008e-05, 0.000388084, 6.01953e-06, 0.000185516),
+    "ankle": (3.22034e-05, -8.83212e-09, 4.27549e-06, 6.7943e-05, 2.84849e-07, 5.48269e-05),
+    "foot": (8.72911e-05, 8.71925e-06, -2.10563e-06, 0.000353024, 3.73459e-07, 0.000412846),
+    "shoulder": (1.83025e-05, 2.06011e-06, 1.88776e-09, 1.39005e-05, -3.66592e-07, 2.01862e-05),
+    "bicep": (8.7181e-05, -2.53381e-05, -1.4213e-05, 0.000274712, 4.71439e-07, 0.000241812),
+    "elbow": (5.59588e-06, 4.21e-09, 2.92241e-07, 2.66179e-05, -1.84e-09, 2.76294e-05),
+    "forearm": (2.46746e-05, 3.23152e-06, 1.58221e-06, 3.83837e-05, 1.39194e-07, 3.59708e-05),
+    "hand": (6.86477e-05, 1.15465e-07, -2.87254e-06, 0.000135756, 2.67539e-06, 0.000133228),
+}
+
+
+def nao_inertia(link: str, side: str = "l") -> tuple[float, ...]:
+    """MJCF fullinertia (ixx, iyy, izz, ixy, ixz, iyz) of a Nao link; the right side mirrored in y."""
+    ixx, ixy, ixz, iyy, iyz, izz = NAO_U_INERTIA[link]
+    m = 1.0 if side == "l" else -1.0
+    return (ixx, iyy, izz, m * ixy, ixz, m * iyz)
+
+
+def apply_nao_inertias(b: Body) -> None:
+    """Give every body of the tree its U tensor: body 'l_thigh' -> link 'thigh' of the left side, etc."""
+    side, link = (b.name[0], b.name[2:]) if b.name[:2] in ("l_", "r_") else ("l", b.name)
+    b.full = nao_inertia(link, side)
+    for c in b.children:
+        apply_nao_inertias(c)
+
+
 def nao_like() -> dict:
     sole_z = -0.04519  # FootHeight, ankle to sole (BH 45.19; U 45.11)
     # Motors. Leg gear ratios 201.3 (HipYawPitch, HipRoll, AnkleRoll: 4.2 rad/s no-load, ~12 N m stall) and 130.85
@@ -161,9 +202,19 @@ def nao_like() -> dict:
         "hyp_half": Motor(kp=0.5 * 12.0 / 0.16, kv=0.5 * 12.0 / 4.2, torque_nm=6.0, armature=0.5 * 8e-8 * 201.3**2,
                           damping=0.05, frictionloss=0.025, speed_rad_s=4.2,
                           note="Nao HipYawPitch: half of one 201.3 motor per joint (2 joints, 1 motor)"),
-        # Arms and head: motors not in the reference; guessed (holds a 0.58 kg arm stretched forward).
-        "arm": Motor(kp=2.0 / 0.16, kv=2.0 / 7.0, torque_nm=2.0, armature=0.001, damping=0.05, frictionloss=0.02,
-                     speed_rad_s=7.0, note="Nao arm/head motor (guessed: 2 N m, 7 rad/s)"),
+        # Arms and head: not in robot-parameters.md; source U (the V5 URDF) gives gear ratios 150.27 / 173.22 /
+        # 50.61 with velocity limits 8.268 / 7.194 / 24.62 rad/s and effort limits 1.33-1.78 N m (per joint, set
+        # on the actuators below); no stall torques, so the effort limit is used as the torque limit. Same kp/kv
+        # rule and rotor-inertia guess as the legs.
+        "arm_150": Motor(kp=1.547 / 0.16, kv=1.547 / 8.26797, torque_nm=1.547, armature=8e-8 * 150.27**2,
+                         damping=0.05, frictionloss=0.02, speed_rad_s=8.26797,
+                         note="Nao head/arm motor, gear ratio 150.27 (HeadYaw, ShoulderPitch, ElbowYaw)"),
+        "arm_173": Motor(kp=1.532 / 0.16, kv=1.532 / 7.19407, torque_nm=1.532, armature=8e-8 * 173.22**2,
+                         damping=0.05, frictionloss=0.02, speed_rad_s=7.19407,
+                         note="Nao head/arm motor, gear ratio 173.22 (HeadPitch, ShoulderRoll, ElbowRoll)"),
+        "wrist": Motor(kp=0.4075 / 0.16, kv=0.4075 / 24.6229, torque_nm=0.4075, armature=8e-8 * 50.61**2,
+                       damping=0.01, frictionloss=0.005, speed_rad_s=24.6229,
+                       note="Nao wrist motor, gear ratio 50.61 (WristYaw)"),
     }
 
     def leg(s: str) -> Body:
@@ -229,28 +280,29 @@ def nao_like() -> dict:
         sroll = deg(-18, 76) if lft else deg(-76, 18)
         eroll = deg(-88.5, -2) if lft else deg(2, 88.5)
         hand = Body(f"{s}_hand", (0.05595, 0, 0), 0.18533, (0.03434, m * 0.00088, 0.00308), (0.07, 0.04, 0.04),
-                    joints=[Joint(f"{s}_wrist_yaw", (1, 0, 0), deg(-104.5, 104.5), "arm")],
+                    joints=[Joint(f"{s}_wrist_yaw", (1, 0, 0), deg(-104.5, 104.5), "wrist")],
                     geoms=['<geom type="capsule" fromto="0.01 0 0 0.06 0 0" size="0.018"/>'])
         forearm = Body(f"{s}_forearm", (0, 0, 0), 0.07761, (0.02556, sg * 0.00281, 0.00076), (0.056, 0.04, 0.04),
-                       joints=[Joint(f"{s}_elbow_roll", (0, 0, 1), eroll, "arm")],
+                       joints=[Joint(f"{s}_elbow_roll", (0, 0, 1), eroll, "arm_173")],
                        geoms=['<geom type="capsule" fromto="0.01 0 0 0.05 0 0" size="0.02"/>'], children=[hand])
         elbow = Body(f"{s}_elbow", (0.105, sg * 0.015, 0), 0.06483, (-0.02744, 0, -0.00014), (0.03, 0.03, 0.03),
-                     joints=[Joint(f"{s}_elbow_yaw", (1, 0, 0), deg(-119.5, 119.5), "arm")], children=[forearm])
+                     joints=[Joint(f"{s}_elbow_yaw", (1, 0, 0), deg(-119.5, 119.5), "arm_150")], children=[forearm])
         bicep = Body(f"{s}_bicep", (0, 0, 0), 0.15777, (0.02455, sg * 0.00563, 0.0033), (0.105, 0.05, 0.05),
-                     joints=[Joint(f"{s}_shoulder_roll", (0, 0, 1), sroll, "arm")],
+                     joints=[Joint(f"{s}_shoulder_roll", (0, 0, 1), sroll, "arm_173", torque_nm=1.7835)],
                      geoms=['<geom type="capsule" fromto="0.015 0 0 0.085 0 0" size="0.024"/>'], children=[elbow])
         shoulder = Body(f"{s}_shoulder", (0, sg * 0.098, 0.100), 0.09304, (-0.00165, m * 0.02663, 0.00014),
                         (0.04, 0.05, 0.04),
-                        joints=[Joint(f"{s}_shoulder_pitch", (0, 1, 0), deg(-119.5, 119.5), "arm")],
+                        joints=[Joint(f"{s}_shoulder_pitch", (0, 1, 0), deg(-119.5, 119.5), "arm_150",
+                                      torque_nm=1.329)],
                         geoms=['<geom type="sphere" size="0.025" contype="0" conaffinity="0"/>'],
                         comment=f"{'left' if lft else 'right'} arm: ShoulderOffsetY 98, Z 100 mm", children=[bicep])
         return shoulder
 
     head = Body("head", (0, 0, 0), 0.60533, (-0.00112, 0, 0.05258), (0.12, 0.13, 0.12),
-                joints=[Joint("head_pitch", (0, 1, 0), deg(-38.5, 29.5), "arm")],
+                joints=[Joint("head_pitch", (0, 1, 0), deg(-38.5, 29.5), "arm_173")],
                 geoms=['<geom type="sphere" pos="0 0 0.055" size="0.06"/>'])
     neck = Body("neck", (0, 0, 0.1265), 0.07842, (0, 0, -0.02742), (0.03, 0.03, 0.06),
-                joints=[Joint("head_yaw", (0, 0, 1), deg(-119.5, 119.5), "arm")], children=[head],
+                joints=[Joint("head_yaw", (0, 0, 1), deg(-119.5, 119.5), "arm_150")], children=[head],
                 comment="NeckOffsetZ 126.5 mm")
     torso = Body(
         "torso", (0, 0, 0.333), 1.04956, (-0.00413, 0, 0.04342), (0.08, 0.12, 0.18),
@@ -260,6 +312,7 @@ def nao_like() -> dict:
         children=[neck, arm("l"), arm("r"), leg("l"), leg("r")],
         comment="torso: Nao torso frame (free joint); IMU at (-0.008, 0.006, 0.027) m",
     )
+    apply_nao_inertias(torso)
     return dict(
         name="nao_like", root=torso, motors=motors, foot_friction=0.7, sole_z=sole_z,
         thigh=0.100, tibia=0.1029, hip_height=0.23,
@@ -394,7 +447,8 @@ def robot_xml(r: dict, keyframe: str = "") -> str:
                   ' solref="0.002 1"/>', '  </equality>']
     lines.append('  <actuator>')
     for j in joints:
-        lines.append(f'    <position name="{j.name}" joint="{j.name}" class="{j.cls}"/>')
+        fr = f' forcerange="{fmt((-j.torque_nm, j.torque_nm))}"' if j.torque_nm else ""
+        lines.append(f'    <position name="{j.name}" joint="{j.name}" class="{j.cls}"{fr}/>')
     lines.append('  </actuator>')
     lines.append('  <sensor>')
     for s in ("l", "r"):

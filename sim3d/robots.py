@@ -144,9 +144,13 @@ _NAO_ACT = (
     + tuple(f"l_{j}" for j in LEG_JOINTS)
     + tuple(f"r_{j}" for j in LEG_JOINTS)
 )
-_NAO_LEG_SPEED = {"hip_yaw": 4.2, "hip_roll": 4.2, "ankle_roll": 4.2, "hip_pitch": 6.4, "knee": 6.4, "ankle_pitch": 6.4}
-_NAO_LEG_TORQUE = {"hip_yaw": 6.0, "hip_roll": 12.0, "ankle_roll": 12.0, "hip_pitch": 7.8, "knee": 7.8,
-                   "ankle_pitch": 7.8}  # hip_yaw: half of one motor per joint (one motor drives both)
+# legs: RP motor facts (no-load speed, stall torque); head/arms: source U's velocity and effort limits
+_NAO_SPEED = {"hip_yaw": 4.2, "hip_roll": 4.2, "ankle_roll": 4.2, "hip_pitch": 6.4, "knee": 6.4, "ankle_pitch": 6.4,
+              "head_yaw": 8.26797, "head_pitch": 7.19407, "shoulder_pitch": 8.26797, "shoulder_roll": 7.19407,
+              "elbow_yaw": 8.26797, "elbow_roll": 7.19407, "wrist_yaw": 24.6229}
+_NAO_TORQUE = {"hip_yaw": 6.0, "hip_roll": 12.0, "ankle_roll": 12.0, "hip_pitch": 7.8, "knee": 7.8, "ankle_pitch": 7.8,
+               "head_yaw": 1.547, "head_pitch": 1.532, "shoulder_pitch": 1.329, "shoulder_roll": 1.7835,
+               "elbow_yaw": 1.547, "elbow_roll": 1.532, "wrist_yaw": 0.4075}  # hip_yaw: half a motor per joint
 
 
 def _per_actuator(names: tuple[str, ...], leg: dict[str, float], other: float) -> tuple[float, ...]:
@@ -162,8 +166,8 @@ NAO_LIKE = RobotSpec(
     robot_xml=MODELS_DIR / "nao_like" / "nao_like.xml",
     scene_xml=MODELS_DIR / "nao_like" / "scene.xml",
     actuator_names=_NAO_ACT,
-    actuator_speed_rad_s=_per_actuator(_NAO_ACT, _NAO_LEG_SPEED, 7.0),
-    actuator_torque_nm=_per_actuator(_NAO_ACT, _NAO_LEG_TORQUE, 2.0),
+    actuator_speed_rad_s=_per_actuator(_NAO_ACT, _NAO_SPEED, math.nan),
+    actuator_torque_nm=_per_actuator(_NAO_ACT, _NAO_TORQUE, math.nan),
     hip_yaw_coupled=True,
     hip_yaw_axis_left=(0.0, 0.70710678118654757, -0.70710678118654757),
     hip_yaw_axis_right=(0.0, 0.70710678118654757, 0.70710678118654757),  # mirror image: one motor drives both

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from sim3d.kinematics import Kinematics, q_from_mujoco, qpos_from_pin, v_from_mujoco
@@ -92,3 +93,23 @@ def test_configuration_round_trip_and_named_angles():
     np.testing.assert_allclose(
         sole, (0, s.hip_offset_y_m, -(s.hip_offset_z_m + s.thigh_m + s.tibia_m + s.ankle_to_sole_m)), atol=1e-12
     )
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_pinocchio_reads_the_same_inertias_kinetic_energy(name):
+    """Same masses, CoMs, inertia tensors and armature: the kinetic energy of random motions agrees."""
+    kin = Kinematics(name)
+    m = mujoco.MjModel.from_xml_path(str(kin.spec.robot_xml))
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(9)
+    mass_matrix = np.zeros((m.nv, m.nv))
+    for _ in range(20):
+        d.qpos[:] = random_qpos(m, rng)
+        d.qvel[:] = rng.normal(size=m.nv)
+        mujoco.mj_forward(m, d)
+        mujoco.mj_fullM(m, d, mass_matrix)  # includes the joint armature
+        e_mj = 0.5 * d.qvel @ mass_matrix @ d.qvel
+        q, v = q_from_mujoco(d.qpos), v_from_mujoco(d.qpos, d.qvel)
+        upper = pin.crba(kin.model, kin.data, q)  # Pinocchio adds model.armature (read from the MJCF) too
+        e_pin = 0.5 * v @ (np.triu(upper) + np.triu(upper, 1).T) @ v
+        assert e_pin == pytest.approx(e_mj, rel=1e-9)

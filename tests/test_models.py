@@ -129,6 +129,10 @@ def test_mass_and_link_lengths_match_the_spec(name):
         assert fl[0] > rl[0] and fr[0] > rr[0] and fl[1] > fr[1] and rl[1] > rr[1]
         assert sg * spec.foot_centre_m(s)[1] >= 0
     assert FSR_ORDER == ("fl", "fr", "rl", "rr")
+    # servo torque limits in the spec are the MJCF forceranges
+    for a, tau in zip(spec.actuator_names, spec.actuator_torque_nm, strict=True):
+        np.testing.assert_allclose(m.actuator(a).forcerange, (-tau, tau), rtol=1e-5)
+    assert all(0 < v < 30 for v in spec.actuator_speed_rad_s)
     # home posture: hip height and CoM height as the spec states, CoM over the middle between the foot centres
     mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
     mujoco.mj_forward(m, d)

@@ -23,10 +23,20 @@
         <joint armature="0.00162087" damping="0.05" frictionloss="0.025"/>
         <position kp="37.5" kv="1.42857" forcerange="-6 6" inheritrange="1"/>
       </default>
-      <!-- Nao arm/head motor (guessed: 2 N m, 7 rad/s) -->
-      <default class="arm">
-        <joint armature="0.001" damping="0.05" frictionloss="0.02"/>
-        <position kp="12.5" kv="0.285714" forcerange="-2 2" inheritrange="1"/>
+      <!-- Nao head/arm motor, gear ratio 150.27 (HeadYaw, ShoulderPitch, ElbowYaw) -->
+      <default class="arm_150">
+        <joint armature="0.00180649" damping="0.05" frictionloss="0.02"/>
+        <position kp="9.66875" kv="0.187108" forcerange="-1.547 1.547" inheritrange="1"/>
+      </default>
+      <!-- Nao head/arm motor, gear ratio 173.22 (HeadPitch, ShoulderRoll, ElbowRoll) -->
+      <default class="arm_173">
+        <joint armature="0.00240041" damping="0.05" frictionloss="0.02"/>
+        <position kp="9.575" kv="0.212953" forcerange="-1.532 1.532" inheritrange="1"/>
+      </default>
+      <!-- Nao wrist motor, gear ratio 50.61 (WristYaw) -->
+      <default class="wrist">
+        <joint armature="0.00020491" damping="0.01" frictionloss="0.005"/>
+        <position kp="2.54688" kv="0.0165496" forcerange="-0.4075 0.4075" inheritrange="1"/>
       </default>
       <!-- Foot collision box: its 4 bottom vertices are the 4 force-sensing points (library-notes 2A). -->
       <!-- Feet collide with the floor, obstacles and each other; other robot geoms only with the floor. -->
@@ -46,39 +56,39 @@
     <!-- torso: Nao torso frame (free joint); IMU at (-0.008, 0.006, 0.027) m -->
     <body name="torso" childclass="robot" pos="0 0 0.333">
       <freejoint name="root"/>
-      <inertial pos="-0.00413 0 0.04342" mass="1.04956" diaginertia="0.0040933 0.0033936 0.0018192"/>
+      <inertial pos="-0.00413 0 0.04342" mass="1.04956" fullinertia="0.00308361 0.0028835 0.0015924 1.43116e-05 -3.30211e-05 -2.70793e-05"/>
       <geom name="torso_geom" type="box" pos="-0.005 0 0.04" size="0.045 0.06 0.075"/>
       <geom type="box" pos="-0.01 0 -0.06" size="0.035 0.05 0.02" contype="0" conaffinity="0"/>
       <site name="imu" pos="-0.008 0.006 0.027" size="0.006"/>
       <!-- NeckOffsetZ 126.5 mm -->
       <body name="neck" pos="0 0 0.1265">
-        <inertial pos="0 0 -0.02742" mass="0.07842" diaginertia="2.9407e-05 2.9407e-05 1.1763e-05"/>
-        <joint name="head_yaw" class="arm" axis="0 0 1" range="-2.08567 2.08567"/>
+        <inertial pos="0 0 -0.02742" mass="0.07842" fullinertia="1.60324e-05 1.70394e-05 5.53372e-06 1.57e-09 3.16276e-09 -5.295e-08"/>
+        <joint name="head_yaw" class="arm_150" axis="0 0 1" range="-2.08567 2.08567"/>
         <body name="head" pos="0 0 0">
-          <inertial pos="-0.00112 0 0.05258" mass="0.60533" diaginertia="0.0015789 0.0014528 0.0015789"/>
-          <joint name="head_pitch" class="arm" axis="0 1 0" range="-0.671952 0.514872"/>
+          <inertial pos="-0.00112 0 0.05258" mass="0.60533" fullinertia="0.000957766 0.000816836 0.000984976 8.78814e-06 5.33702e-06 -2.99579e-05"/>
+          <joint name="head_pitch" class="arm_173" axis="0 1 0" range="-0.671952 0.514872"/>
           <geom type="sphere" pos="0 0 0.055" size="0.06"/>
         </body>
       </body>
       <!-- left arm: ShoulderOffsetY 98, Z 100 mm -->
       <body name="l_shoulder" pos="0 0.098 0.1">
-        <inertial pos="-0.00165 -0.02663 0.00014" mass="0.09304" diaginertia="3.1789e-05 2.4811e-05 3.1789e-05"/>
-        <joint name="l_shoulder_pitch" class="arm" axis="0 1 0" range="-2.08567 2.08567"/>
+        <inertial pos="-0.00165 -0.02663 0.00014" mass="0.09304" fullinertia="1.83025e-05 1.39005e-05 2.01862e-05 2.06011e-06 1.88776e-09 -3.66592e-07"/>
+        <joint name="l_shoulder_pitch" class="arm_150" axis="0 1 0" range="-2.08567 2.08567"/>
         <geom type="sphere" size="0.025" contype="0" conaffinity="0"/>
         <body name="l_bicep" pos="0 0 0">
-          <inertial pos="0.02455 0.00563 0.0033" mass="0.15777" diaginertia="6.5738e-05 0.00017782 0.00017782"/>
-          <joint name="l_shoulder_roll" class="arm" axis="0 0 1" range="-0.314159 1.32645"/>
+          <inertial pos="0.02455 0.00563 0.0033" mass="0.15777" fullinertia="8.7181e-05 0.000274712 0.000241812 -2.53381e-05 -1.4213e-05 4.71439e-07"/>
+          <joint name="l_shoulder_roll" class="arm_173" axis="0 0 1" range="-0.314159 1.32645"/>
           <geom type="capsule" fromto="0.015 0 0 0.085 0 0" size="0.024"/>
           <body name="l_elbow" pos="0.105 0.015 0">
-            <inertial pos="-0.02744 0 -0.00014" mass="0.06483" diaginertia="9.7245e-06 9.7245e-06 9.7245e-06"/>
-            <joint name="l_elbow_yaw" class="arm" axis="1 0 0" range="-2.08567 2.08567"/>
+            <inertial pos="-0.02744 0 -0.00014" mass="0.06483" fullinertia="5.59588e-06 2.66179e-05 2.76294e-05 4.21e-09 2.92241e-07 -1.84e-09"/>
+            <joint name="l_elbow_yaw" class="arm_150" axis="1 0 0" range="-2.08567 2.08567"/>
             <body name="l_forearm" pos="0 0 0">
-              <inertial pos="0.02556 0.00281 0.00076" mass="0.07761" diaginertia="2.0696e-05 3.063e-05 3.063e-05"/>
-              <joint name="l_elbow_roll" class="arm" axis="0 0 1" range="-1.54462 -0.0349066"/>
+              <inertial pos="0.02556 0.00281 0.00076" mass="0.07761" fullinertia="2.46746e-05 3.83837e-05 3.59708e-05 3.23152e-06 1.58221e-06 1.39194e-07"/>
+              <joint name="l_elbow_roll" class="arm_173" axis="0 0 1" range="-1.54462 -0.0349066"/>
               <geom type="capsule" fromto="0.01 0 0 0.05 0 0" size="0.02"/>
               <body name="l_hand" pos="0.05595 0 0">
-                <inertial pos="0.03434 -0.00088 0.00308" mass="0.18533" diaginertia="4.9421e-05 0.00010039 0.00010039"/>
-                <joint name="l_wrist_yaw" class="arm" axis="1 0 0" range="-1.82387 1.82387"/>
+                <inertial pos="0.03434 -0.00088 0.00308" mass="0.18533" fullinertia="6.86477e-05 0.000135756 0.000133228 1.15465e-07 -2.87254e-06 2.67539e-06"/>
+                <joint name="l_wrist_yaw" class="wrist" axis="1 0 0" range="-1.82387 1.82387"/>
                 <geom type="capsule" fromto="0.01 0 0 0.06 0 0" size="0.018"/>
               </body>
             </body>
@@ -87,23 +97,23 @@
       </body>
       <!-- right arm: ShoulderOffsetY 98, Z 100 mm -->
       <body name="r_shoulder" pos="0 -0.098 0.1">
-        <inertial pos="-0.00165 0.02663 0.00014" mass="0.09304" diaginertia="3.1789e-05 2.4811e-05 3.1789e-05"/>
-        <joint name="r_shoulder_pitch" class="arm" axis="0 1 0" range="-2.08567 2.08567"/>
+        <inertial pos="-0.00165 0.02663 0.00014" mass="0.09304" fullinertia="1.83025e-05 1.39005e-05 2.01862e-05 -2.06011e-06 1.88776e-09 3.66592e-07"/>
+        <joint name="r_shoulder_pitch" class="arm_150" axis="0 1 0" range="-2.08567 2.08567"/>
         <geom type="sphere" size="0.025" contype="0" conaffinity="0"/>
         <body name="r_bicep" pos="0 0 0">
-          <inertial pos="0.02455 -0.00563 0.0033" mass="0.15777" diaginertia="6.5738e-05 0.00017782 0.00017782"/>
-          <joint name="r_shoulder_roll" class="arm" axis="0 0 1" range="-1.32645 0.314159"/>
+          <inertial pos="0.02455 -0.00563 0.0033" mass="0.15777" fullinertia="8.7181e-05 0.000274712 0.000241812 2.53381e-05 -1.4213e-05 -4.71439e-07"/>
+          <joint name="r_shoulder_roll" class="arm_173" axis="0 0 1" range="-1.32645 0.314159"/>
           <geom type="capsule" fromto="0.015 0 0 0.085 0 0" size="0.024"/>
           <body name="r_elbow" pos="0.105 -0.015 0">
-            <inertial pos="-0.02744 0 -0.00014" mass="0.06483" diaginertia="9.7245e-06 9.7245e-06 9.7245e-06"/>
-            <joint name="r_elbow_yaw" class="arm" axis="1 0 0" range="-2.08567 2.08567"/>
+            <inertial pos="-0.02744 0 -0.00014" mass="0.06483" fullinertia="5.59588e-06 2.66179e-05 2.76294e-05 -4.21e-09 2.92241e-07 1.84e-09"/>
+            <joint name="r_elbow_yaw" class="arm_150" axis="1 0 0" range="-2.08567 2.08567"/>
             <body name="r_forearm" pos="0 0 0">
-              <inertial pos="0.02556 -0.00281 0.00076" mass="0.07761" diaginertia="2.0696e-05 3.063e-05 3.063e-05"/>
-              <joint name="r_elbow_roll" class="arm" axis="0 0 1" range="0.0349066 1.54462"/>
+              <inertial pos="0.02556 -0.00281 0.00076" mass="0.07761" fullinertia="2.46746e-05 3.83837e-05 3.59708e-05 -3.23152e-06 1.58221e-06 -1.39194e-07"/>
+              <joint name="r_elbow_roll" class="arm_173" axis="0 0 1" range="0.0349066 1.54462"/>
               <geom type="capsule" fromto="0.01 0 0 0.05 0 0" size="0.02"/>
               <body name="r_hand" pos="0.05595 0 0">
-                <inertial pos="0.03434 0.00088 0.00308" mass="0.18533" diaginertia="4.9421e-05 0.00010039 0.00010039"/>
-                <joint name="r_wrist_yaw" class="arm" axis="1 0 0" range="-1.82387 1.82387"/>
+                <inertial pos="0.03434 0.00088 0.00308" mass="0.18533" fullinertia="6.86477e-05 0.000135756 0.000133228 -1.15465e-07 -2.87254e-06 -2.67539e-06"/>
+                <joint name="r_wrist_yaw" class="wrist" axis="1 0 0" range="-1.82387 1.82387"/>
                 <geom type="capsule" fromto="0.01 0 0 0.06 0 0" size="0.018"/>
               </body>
             </body>
@@ -112,26 +122,26 @@
       </body>
       <!-- left leg: HipOffsetY 50, HipOffsetZ 85 mm -->
       <body name="l_pelvis" pos="0 0.05 -0.085">
-        <inertial pos="-0.00781 -0.01114 0.02661" mass="0.06981" diaginertia="2.3852e-05 2.3852e-05 1.8616e-05"/>
+        <inertial pos="-0.00781 -0.01114 0.02661" mass="0.06981" fullinertia="2.3407e-05 4.76355e-05 4.97021e-05 1.07922e-06 -1.76003e-06 2.76058e-06"/>
         <joint name="l_hip_yaw" class="hyp_half" axis="0 0.70710678118654757 -0.70710678118654757" range="-1.14529 0.740718"/>
         <body name="l_hip" pos="0 0 0">
-          <inertial pos="-0.01549 0.00029 -0.00515" mass="0.14053" diaginertia="5.8554e-05 7.1436e-05 7.1436e-05"/>
+          <inertial pos="-0.01549 0.00029 -0.00515" mass="0.14053" fullinertia="2.38445e-05 6.08246e-05 5.43691e-05 -6.53605e-07 7.12893e-06 -2.14072e-07"/>
           <joint name="l_hip_roll" class="leg_201" axis="1 0 0" range="-0.379435 0.79046"/>
           <geom type="cylinder" size="0.02 0.025" zaxis="1 0 0" contype="0" conaffinity="0"/>
           <body name="l_thigh" pos="0 0 0">
-            <inertial pos="0.00138 0.00221 -0.05373" mass="0.38968" diaginertia="0.00044164 0.00044164 0.00023381"/>
+            <inertial pos="0.00138 0.00221 -0.05373" mass="0.38968" fullinertia="0.000509844 0.000465358 0.000301098 2.11296e-06 5.64129e-05 -7.91029e-06"/>
             <joint name="l_hip_pitch" class="leg_131" axis="0 1 0" range="-1.53589 0.48398"/>
             <geom type="capsule" fromto="0 0 -0.02 0 0 -0.08" size="0.03"/>
             <body name="l_tibia" pos="0 0 -0.1">
-              <inertial pos="0.00453 0.00225 -0.04936" mass="0.30142" diaginertia="0.00035639 0.00032876 0.00015322"/>
+              <inertial pos="0.00453 0.00225 -0.04936" mass="0.30142" fullinertia="0.000446171 0.000388084 0.000185516 3.70584e-06 -3.09008e-05 6.01953e-06"/>
               <joint name="l_knee" class="leg_131" axis="0 1 0" range="-0.0923279 2.11255"/>
               <geom type="capsule" fromto="0.005 0 -0.02 0.005 0 -0.08" size="0.028"/>
               <body name="l_ankle" pos="0 0 -0.1029">
-                <inertial pos="0.00045 0.00029 0.00685" mass="0.13416" diaginertia="4.5838e-05 3.5776e-05 4.5838e-05"/>
+                <inertial pos="0.00045 0.00029 0.00685" mass="0.13416" fullinertia="3.22034e-05 6.7943e-05 5.48269e-05 -8.83212e-09 4.27549e-06 2.84849e-07"/>
                 <joint name="l_ankle_pitch" class="leg_131" axis="0 1 0" range="-1.18944 0.922581"/>
                 <geom type="cylinder" size="0.018 0.02" zaxis="0 1 0" contype="0" conaffinity="0"/>
                 <body name="l_foot" pos="0 0 0">
-                  <inertial pos="0.02542 0.0033 -0.03239" mass="0.17184" diaginertia="0.00013381 0.0003895 0.00047749"/>
+                  <inertial pos="0.02542 0.0033 -0.03239" mass="0.17184" fullinertia="8.72911e-05 0.000353024 0.000412846 8.71925e-06 -2.10563e-06 3.73459e-07"/>
                   <joint name="l_ankle_roll" class="leg_201" axis="1 0 0" range="-0.397761 0.768992"/>
                   <geom name="l_foot_collision" class="foot" pos="0.02015 0.0044 -0.03519" size="0.0501 0.0255 0.01"/>
                   <geom name="l_sole_visual" class="sole_visual" pos="0.033 0.005 -0.03919" size="0.081 0.043 0.006"/>
@@ -149,26 +159,26 @@
       </body>
       <!-- right leg: HipOffsetY 50, HipOffsetZ 85 mm -->
       <body name="r_pelvis" pos="0 -0.05 -0.085">
-        <inertial pos="-0.00781 0.01114 0.02661" mass="0.06981" diaginertia="2.3852e-05 2.3852e-05 1.8616e-05"/>
+        <inertial pos="-0.00781 0.01114 0.02661" mass="0.06981" fullinertia="2.3407e-05 4.76355e-05 4.97021e-05 -1.07922e-06 -1.76003e-06 -2.76058e-06"/>
         <joint name="r_hip_yaw" class="hyp_half" axis="0 0.70710678118654757 0.70710678118654757" range="-1.14529 0.740718"/>
         <body name="r_hip" pos="0 0 0">
-          <inertial pos="-0.01549 -0.00029 -0.00515" mass="0.14053" diaginertia="5.8554e-05 7.1436e-05 7.1436e-05"/>
+          <inertial pos="-0.01549 -0.00029 -0.00515" mass="0.14053" fullinertia="2.38445e-05 6.08246e-05 5.43691e-05 6.53605e-07 7.12893e-06 2.14072e-07"/>
           <joint name="r_hip_roll" class="leg_201" axis="1 0 0" range="-0.79046 0.379435"/>
           <geom type="cylinder" size="0.02 0.025" zaxis="1 0 0" contype="0" conaffinity="0"/>
           <body name="r_thigh" pos="0 0 0">
-            <inertial pos="0.00138 -0.00221 -0.05373" mass="0.38968" diaginertia="0.00044164 0.00044164 0.00023381"/>
+            <inertial pos="0.00138 -0.00221 -0.05373" mass="0.38968" fullinertia="0.000509844 0.000465358 0.000301098 -2.11296e-06 5.64129e-05 7.91029e-06"/>
             <joint name="r_hip_pitch" class="leg_131" axis="0 1 0" range="-1.53589 0.48398"/>
             <geom type="capsule" fromto="0 0 -0.02 0 0 -0.08" size="0.03"/>
             <body name="r_tibia" pos="0 0 -0.1">
-              <inertial pos="0.00453 -0.00225 -0.04936" mass="0.30142" diaginertia="0.00035639 0.00032876 0.00015322"/>
+              <inertial pos="0.00453 -0.00225 -0.04936" mass="0.30142" fullinertia="0.000446171 0.000388084 0.000185516 -3.70584e-06 -3.09008e-05 -6.01953e-06"/>
               <joint name="r_knee" class="leg_131" axis="0 1 0" range="-0.0923279 2.11255"/>
               <geom type="capsule" fromto="0.005 0 -0.02 0.005 0 -0.08" size="0.028"/>
               <body name="r_ankle" pos="0 0 -0.1029">
-                <inertial pos="0.00045 -0.00029 0.00685" mass="0.13416" diaginertia="4.5838e-05 3.5776e-05 4.5838e-05"/>
+                <inertial pos="0.00045 -0.00029 0.00685" mass="0.13416" fullinertia="3.22034e-05 6.7943e-05 5.48269e-05 8.83212e-09 4.27549e-06 -2.84849e-07"/>
                 <joint name="r_ankle_pitch" class="leg_131" axis="0 1 0" range="-1.18944 0.922581"/>
                 <geom type="cylinder" size="0.018 0.02" zaxis="0 1 0" contype="0" conaffinity="0"/>
                 <body name="r_foot" pos="0 0 0">
-                  <inertial pos="0.02542 -0.0033 -0.03239" mass="0.17184" diaginertia="0.00013381 0.0003895 0.00047749"/>
+                  <inertial pos="0.02542 -0.0033 -0.03239" mass="0.17184" fullinertia="8.72911e-05 0.000353024 0.000412846 -8.71925e-06 -2.10563e-06 -3.73459e-07"/>
                   <joint name="r_ankle_roll" class="leg_201" axis="1 0 0" range="-0.768992 0.397761"/>
                   <geom name="r_foot_collision" class="foot" pos="0.02015 -0.0044 -0.03519" size="0.0501 0.0255 0.01"/>
                   <geom name="r_sole_visual" class="sole_visual" pos="0.033 -0.005 -0.03919" size="0.081 0.043 0.006"/>
@@ -191,18 +201,18 @@
     <joint name="hip_yaw_coupling" joint1="l_hip_yaw" joint2="r_hip_yaw" polycoef="0 1 0 0 0" solref="0.002 1"/>
   </equality>
   <actuator>
-    <position name="head_yaw" joint="head_yaw" class="arm"/>
-    <position name="head_pitch" joint="head_pitch" class="arm"/>
-    <position name="l_shoulder_pitch" joint="l_shoulder_pitch" class="arm"/>
-    <position name="l_shoulder_roll" joint="l_shoulder_roll" class="arm"/>
-    <position name="l_elbow_yaw" joint="l_elbow_yaw" class="arm"/>
-    <position name="l_elbow_roll" joint="l_elbow_roll" class="arm"/>
-    <position name="l_wrist_yaw" joint="l_wrist_yaw" class="arm"/>
-    <position name="r_shoulder_pitch" joint="r_shoulder_pitch" class="arm"/>
-    <position name="r_shoulder_roll" joint="r_shoulder_roll" class="arm"/>
-    <position name="r_elbow_yaw" joint="r_elbow_yaw" class="arm"/>
-    <position name="r_elbow_roll" joint="r_elbow_roll" class="arm"/>
-    <position name="r_wrist_yaw" joint="r_wrist_yaw" class="arm"/>
+    <position name="head_yaw" joint="head_yaw" class="arm_150"/>
+    <position name="head_pitch" joint="head_pitch" class="arm_173"/>
+    <position name="l_shoulder_pitch" joint="l_shoulder_pitch" class="arm_150" forcerange="-1.329 1.329"/>
+    <position name="l_shoulder_roll" joint="l_shoulder_roll" class="arm_173" forcerange="-1.7835 1.7835"/>
+    <position name="l_elbow_yaw" joint="l_elbow_yaw" class="arm_150"/>
+    <position name="l_elbow_roll" joint="l_elbow_roll" class="arm_173"/>
+    <position name="l_wrist_yaw" joint="l_wrist_yaw" class="wrist"/>
+    <position name="r_shoulder_pitch" joint="r_shoulder_pitch" class="arm_150" forcerange="-1.329 1.329"/>
+    <position name="r_shoulder_roll" joint="r_shoulder_roll" class="arm_173" forcerange="-1.7835 1.7835"/>
+    <position name="r_elbow_yaw" joint="r_elbow_yaw" class="arm_150"/>
+    <position name="r_elbow_roll" joint="r_elbow_roll" class="arm_173"/>
+    <position name="r_wrist_yaw" joint="r_wrist_yaw" class="wrist"/>
     <position name="l_hip_yaw" joint="l_hip_yaw" class="hyp_half"/>
     <position name="l_hip_roll" joint="l_hip_roll" class="leg_201"/>
     <position name="l_hip_pitch" joint="l_hip_pitch" class="leg_131"/>
