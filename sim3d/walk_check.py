@@ -140,3 +140,27 @@ def com_height_profile(robot: str, speed_mm_s: float, cycles: float = 3.0, **gai
         q = kin.q_from_angles(targets)
         out.append(float(kin.com_m(q)[2] - kin.sole_pose(q, gait.support).translation[2]))
     return np.array(out)
+
+
+STEP_LENGTH_M = 0.4  # the step is a platform this long (x) ...
+STEP_HALF_WIDTH_M = 0.3  # ... and this wide: both feet step up onto it
+
+
+def step_box(height_m: float, edge_x_m: float) -> Box:
+    """A platform of height_m whose near edge is at x = edge_x_m (world), across the robot's path."""
+    if not height_m > 0:
+        raise ValueError(f"step height must be positive, got {height_m} m")
+    return Box("step", pos_m=(edge_x_m + 0.5 * STEP_LENGTH_M, 0.0, 0.5 * height_m),
+               half_size_m=(0.5 * STEP_LENGTH_M, STEP_HALF_WIDTH_M, 0.5 * height_m))
+
+
+def run_step(robot: str, height_mm: float, seed: int, seconds: float = 7.0,
+             speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S, edge_min_m: float = 0.15, **gait_overrides: float
+             ) -> tuple[WalkResult, float]:
+    """Walk forward open loop into a step of height_mm; the edge is at edge_min_m + U(0, 0.05) m (seeded), so the
+    toe meets it at a random point of the stride. Returns (result, edge_x_m); result.fell says if it toppled."""
+    rng = np.random.default_rng(10_000 + seed)
+    edge = edge_min_m + float(rng.uniform(0.0, 0.05))
+    res = run_walk(robot, "forward", seconds, seed, speed_mm_s=speed_mm_s,
+                   obstacles=[step_box(1e-3 * height_mm, edge)], **gait_overrides)
+    return res, edge

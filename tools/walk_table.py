@@ -1,0 +1,158 @@
+"""Issue 4 acceptance table: the open-loop gait on flat ground from N seeds, and the step height that topples it.
+
+    python -m tools.walk_table                       # 20 seeds: mark time 60 s, forward/backward/reverse 30 s
+    python -m tools.walk_table --seeds 3 --mark-seconds 10 --walk-seconds 10 --robots nao_like
+    python -m tools.walk_table --steps-only --step-heights 1,2,3,4,5,6 --step-seeds 10
+
+For every robot and mode it prints: falls / runs, torso-height variation (peak to peak, mean over seeds, and the
+worst seed), step period (mean and sd between CoP-crossing support switches), forward speed reached (CoM, mean and
+range over seeds), the largest torso tilt, switches forced by the timeout, and the real-time factor (simulated /
+wall-clock seconds, one core). Then, for each step height, how many walks into the step toppled, and the lowest
+height that toppled at least one (and at least half) of them. Runs one simulation at a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+from tqdm import tqdm
+
+from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
+from sim3d.gait import make_gait
+from sim3d.physics import Physics
+from sim3d.robots import ROBOTS
+from sim3d.walk_check import MODES, WalkResult, run_step, run_walk
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+    return v
+
+
+def _heights(text: str) -> list[float]:
+    try:
+        hs = [float(h) for h in text.split(",") if h.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"step heights must be comma-separated numbers (mm), got {text!r}") from None
+    if not hs or any(not (math.isfinite(h) and h > 0) for h in hs):
+        raise argparse.ArgumentTypeError(f"step heights must be positive numbers (mm), got {text!r}")
+    return sorted(hs)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit status 2 (the project's CLI rule)
+        self.exit(2, f"walk_table: {message}\n")
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = _Parser(prog="python -m tools.walk_table", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--robots", default="nao_like,cycloid_like",
+                   help=f"comma-separated robots (valid: {', '.join(sorted(ROBOTS))})")
+    p.add_argument("--seeds", type=_positive_int, default=20, help="seeds per robot and mode (default 20)")
+    p.add_argument("--mark-seconds", type=_positive_float, default=60.0, help="mark-time run length, s (60)")
+    p.add_argument("--walk-seconds", type=_positive_float, default=30.0,
+                   help="forward / backward / reverse run length, s (30)")
+    p.add_argument("--speed", type=_positive_float, default=DEFAULT_WALK_SPEED_MM_S,
+                   help=f"walk speed, mm/s (default {DEFAULT_WALK_SPEED_MM_S:g}, lipctl.mdp)")
+    p.add_argument("--step-heights", type=_heights, default=_heights("1,2,3,4,5,6,8,10"),
+                   help="step heights to walk into, mm, comma-separated (default 1,2,3,4,5,6,8,10)")
+    p.add_argument("--step-seeds", type=_positive_int, default=10, help="walks per step height (default 10)")
+    p.add_argument("--no-steps", action="store_true", help="skip the step-height sweep")
+    p.add_argument("--steps-only", action="store_true", help="only the step-height sweep")
+    a = p.parse_args(argv)
+    a.robot_list = [r.strip() for r in a.robots.split(",") if r.strip()]
+    bad = [r for r in a.robot_list if r not in ROBOTS]
+    if bad or not a.robot_list:
+        p.exit(2, f"walk_table: unknown robot(s) {', '.join(bad) or '(none)'}; valid: {', '.join(sorted(ROBOTS))}\n")
+    for name in ("mark_seconds", "walk_seconds"):
+        if getattr(a, name) <= 1.0:
+            p.exit(2, f"walk_table: --{name.replace('_', '-')} must exceed the 1 s settling time\n")
+    if a.no_steps and a.steps_only:
+        p.exit(2, "walk_table: --no-steps and --steps-only exclude each other\n")
+    return a
+
+
+def flat_table(robots: list[str], seeds: int, mark_s: float, walk_s: float, speed: float) -> list[str]:
+    jobs = [(r, m, s) for r in robots for m in MODES for s in range(seeds)]
+    results: dict[tuple[str, str], list[WalkResult]] = {}
+    for r, m, s in tqdm(jobs, desc="flat-ground walks", file=sys.stderr):
+        secs = mark_s if m == "mark" else walk_s
+        results.setdefault((r, m), []).append(run_walk(r, m, secs, s, speed_mm_s=speed))
+    lines = [
+        f"Open loop on flat ground, {seeds} seeds, speed {speed:g} mm/s; mark time {mark_s:g} s, walks {walk_s:g} s",
+        f"{'robot':13s} {'mode':9s} {'falls':>6s} {'dz mean/max mm':>15s} {'step s (sd)':>14s} {'Ts nom':>7s} "
+        f"{'speed mm/s (min..max)':>24s} {'tilt max':>9s} {'timeouts':>8s} {'RTF':>5s}",
+    ]
+    for r in robots:
+        ts = make_gait(Physics(r)).p.step_s
+        for m in MODES:
+            rs = results[(r, m)]
+            dz = [x.torso_z_range_mm for x in rs]
+            v = [x.speed_mm_s for x in rs]
+            lines.append(
+                f"{r:13s} {m:9s} {sum(x.fell for x in rs):>3d}/{len(rs):<2d} "
+                f"{np.nanmean(dz):7.1f}/{np.nanmax(dz):<7.1f} "
+                f"{np.nanmean([x.step_period_s for x in rs]):7.3f} ({np.nanmean([x.step_period_sd_s for x in rs]):.3f})"
+                f" {ts:7.3f} {np.nanmean(v):8.1f} ({np.nanmin(v):6.1f}..{np.nanmax(v):6.1f}) "
+                f"{max(x.max_tilt_deg for x in rs):8.1f}° {sum(x.timeouts for x in rs):>8d} "
+                f"{np.mean([x.rtf for x in rs]):5.1f}")
+            for x in rs:
+                if x.fell:
+                    lines.append(f"    seed {x.seed}: fell at {x.fall.time_s:.2f} s ({x.fall.reason})")
+    lines.append("mode 'reverse': forward, reversed mid-stride after half the run; its speed is measured after "
+                 "the reversal (from +1 s)")
+    return lines
+
+
+def step_table(robots: list[str], heights: list[float], seeds: int, speed: float) -> list[str]:
+    jobs = [(r, h, s) for r in robots for h in heights for s in range(seeds)]
+    falls: dict[tuple[str, float], list[bool]] = {}
+    for r, h, s in tqdm(jobs, desc="step walks", file=sys.stderr):
+        res, _ = run_step(r, h, s, speed_mm_s=speed)
+        falls.setdefault((r, h), []).append(res.fell)
+    lines = [f"Open loop, walking forward at {speed:g} mm/s onto a step (edge 0.15-0.20 m ahead, seeded), "
+             f"{seeds} walks per height: falls / walks"]
+    lines.append(f"{'robot':13s} " + " ".join(f"{h:>5g}mm" for h in heights) + "   lowest toppling (any / >= half)")
+    for r in robots:
+        row = [sum(falls[(r, h)]) for h in heights]
+        any_h = next((h for h, f in zip(heights, row, strict=True) if f > 0), None)
+        half_h = next((h for h, f in zip(heights, row, strict=True) if f >= 0.5 * seeds), None)
+        lines.append(f"{r:13s} " + " ".join(f"{f:>4d}/{seeds:<2d}"[:7].rjust(7) for f in row)
+                     + f"   {any_h if any_h is not None else '-'} / {half_h if half_h is not None else '-'} mm")
+    lines.append("(a step higher than the foot lift blocks the swing foot instead: the robot then marks time "
+                 "against it)")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = parse_args(argv)
+    out: list[str] = []
+    if not a.steps_only:
+        out += flat_table(a.robot_list, a.seeds, a.mark_seconds, a.walk_seconds, a.speed)
+    if not a.no_steps:
+        out += [""] + step_table(a.robot_list, a.step_heights, a.step_seeds, a.speed)
+    print("\n".join(out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
