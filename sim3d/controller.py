@@ -266,8 +266,9 @@ class ControlLoop:
 
     def __init__(self, phys, gait, estimator, observer, controller: SagittalController | None = None,  # noqa: ANN001
                  sensor_model=None, record_truth: bool = True) -> None:  # noqa: ANN001
-        from sim3d.sensors import SensorModel
+        from sim3d.sensors import FsrMonitor, SensorModel
 
+        self.fsr_monitor = FsrMonitor()
         self.phys, self.gait, self.est, self.obs, self.ctl = phys, gait, estimator, observer, controller
         self.sensors = SensorModel() if sensor_model is None else sensor_model
         self.record_truth = record_truth
@@ -297,6 +298,8 @@ class ControlLoop:
         if not self.estimator_synced:  # first tick: the estimator starts on the gait's support foot and time
             est.reset((0.0, 0.0, 0.0, 0.0, gait.t_ms), support=support)
             self.estimator_synced = True
+        for problem in self.fsr_monitor.update(r):
+            est.note_degraded(problem)
         o = self.obs.observe(r, support)
         cops = self.foot_cops_centre_mm(r)
         # eq 9: the support foot's CoP inside its window, else 0 (at the ankle, i.e. -centre from the foot centre)
