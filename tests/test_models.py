@@ -68,6 +68,12 @@ def test_random_control_across_the_ranges_two_seconds_no_warning(name):
 def test_standing_ten_seconds_torso_tilt_below_two_degrees(standing):
     phys, max_tilt = standing
     assert np.degrees(max_tilt) < 2.0
+    # 8 foot contacts (the box vertices), governed by the foot class (priority): solref 0.005, condim 3, mu 0.7
+    d = phys.data
+    assert d.ncon == 8
+    for i in range(d.ncon):
+        assert d.contact.solref[i][0] == pytest.approx(0.005)
+        assert d.contact.dim[i] == 3 and d.contact.friction[i][0] == pytest.approx(0.7)
     assert not phys.truth.non_foot_floor_contact()
     assert phys.warnings() == {}
 

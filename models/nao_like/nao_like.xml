@@ -40,9 +40,12 @@
       </default>
       <!-- Foot collision box: its 4 bottom vertices are the 4 force-sensing points (library-notes 2A). -->
       <!-- Feet collide with the floor, obstacles and each other; other robot geoms only with the floor. -->
+      <!-- priority 1: the foot's condim, friction, solref and solimp govern its contacts (else MuJoCo -->
+      <!-- averages solref/solimp with the other geom's). -->
       <default class="foot">
-        <geom type="box" contype="4" conaffinity="5" condim="3" friction="0.7 0.005 0.0001"
-              solref="0.005 1" solimp="0.95 0.99 0.001" group="3" rgba="0.2 0.6 0.9 0.4"/>
+        <geom type="box" contype="4" conaffinity="5" condim="3" priority="1"
+              friction="0.7 0.005 0.0001" solref="0.005 1" solimp="0.95 0.99 0.001"
+              group="3" rgba="0.2 0.6 0.9 0.4"/>
       </default>
       <default class="sole_visual">
         <geom type="box" contype="0" conaffinity="0" group="2" rgba="0.3 0.3 0.35 1"/>
