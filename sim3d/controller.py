@@ -259,7 +259,8 @@ class ControlLoop:
 
     Per tick: readings (through the optional SensorModel) -> `KinematicObserver` (x, w, xddot from encoders + IMU)
     -> `LipStateEstimator` predict (eq 9 pivot) + update -> `SagittalController` (None = open loop, ankle offset 0)
-    -> the gait's WalkCommand (ankle offset of the support foot, the estimated x for w = x / 1.2) -> servo targets.
+    -> the gait's WalkCommand (ankle offset of the support foot, the estimated x for w = x / 1.2, or the policy's d
+    when the controller's foot placement is on) -> servo targets.
     When the gait switches the support foot, the estimator and controller are told (eqs 6-7).
     Ground truth is only read when `record_truth` is True, into the record, never into the loop.
     """
@@ -277,6 +278,7 @@ class ControlLoop:
         self._centre_x_mm = {s: 1000.0 * spec.foot_centre_m(s)[0] for s in ("l", "r")}
         self.windows = SupportWindows(estimator.lip.period_ms, (controller.config.mov_frac if controller else 0.4))
         self.estimator_synced = False
+        self._last_d_mm = 0.0
 
     def foot_cops_centre_mm(self, readings) -> dict[str, float | None]:  # noqa: ANN001
         """Eq 8 per foot, moved from the ankle origin to the foot centre (mm); None = no contact."""
@@ -308,7 +310,7 @@ class ControlLoop:
             pivot = -self._centre_x_mm[support]
         else:
             pivot = cops[foot] if cops[foot] is not None else None  # None: the estimator holds the last pivot
-        est.predict(pivot)
+        est.predict(pivot, d_mm=self._last_d_mm)
         est.update(x_kin_mm=o.x_kin_mm, xddot_imu_mm_s2=o.xddot_imu_mm_s2, w_kin_mm=o.w_kin_mm)
         x_e, xd_e, xdd_e, w_e, t_e = est.state  # this tick's estimate, on `support` (before any exchange)
         degraded = est.degraded_reasons
@@ -317,7 +319,12 @@ class ControlLoop:
         if self.ctl is not None:
             out = self.ctl.step(est.x_mm, est.xdot_mm_s, est.w_mm, est.t_ms, cops["l"], cops["r"])
             offset = out.ankle_offset_rad(support)
-        cmd = WalkCommand(forward_mm_s=forward_mm_s, ankle_offset_rad=offset, x_mm=est.x_mm)
+        placement = None
+        self._last_d_mm = 0.0
+        if out is not None and self.ctl.config.foot_placement:
+            placement = out.d  # the gait moves w by d * 5 mm this tick (eq 4); the estimator predicts it next tick
+            self._last_d_mm = out.d * self.ctl.config.swing_step_mm
+        cmd = WalkCommand(forward_mm_s=forward_mm_s, ankle_offset_rad=offset, x_mm=est.x_mm, placement_d=placement)
         targets = gait.step(r, cmd)
         if gait.support != support:
             est.exchange_support(gait.support)
