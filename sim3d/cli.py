@@ -1,0 +1,93 @@
+"""What the scenario CLIs share: common flags, one-line user errors (exit 2), the summary or --json output."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+from sim3d.scenario import CONTROLLER_CHOICES, ControllerChoice, EpisodeResult, Scenario, UserError, run_episode
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2 (argparse's own usage dump is left out)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def parser(prog: str, description: str, default_duration_s: float) -> argparse.ArgumentParser:
+    ap = _Parser(prog=prog, description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--robot", default="nao_like", help="robot model: nao_like (default) or cycloid_like")
+    ap.add_argument("--controller", default="on", metavar="on|off|PATH",
+                    help=f"sagittal controller: {CONTROLLER_CHOICES}; default on")
+    ap.add_argument("--foot-placement", action="store_true",
+                    help="use the ankle + swing-foot placement tables (default: ankle-only, as on the real robots)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of every random draw in the episode (default 0)")
+    ap.add_argument("--duration", type=float, default=default_duration_s,
+                    help=f"simulated seconds (default {default_duration_s:g})")
+    ap.add_argument("--speed", type=float, default=None, metavar="MM_PER_S",
+                    help="walk speed command in mm/s (default: the shipped walk policies' 100 mm/s)")
+    ap.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a rerun recording (headless)")
+    ap.add_argument("--spawn", action="store_true", help="open the rerun viewer and stream the run to it")
+    ap.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    return ap
+
+
+def fail(prog: str, message: str) -> None:
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
+    """Validate the shared flags; returns the controller choice. Exits 2 with one line on bad input."""
+    from sim3d.robots import ROBOTS
+
+    if args.robot not in ROBOTS:
+        fail(prog, f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
+    if args.seed < 0:
+        fail(prog, f"--seed must be >= 0, got {args.seed}")
+    if not (math.isfinite(args.duration) and 0 < args.duration <= 600):
+        fail(prog, f"--duration must be in (0, 600] s, got {args.duration}")
+    if args.rrd is not None and not args.rrd.parent.exists():
+        fail(prog, f"--rrd: directory {str(args.rrd.parent)!r} does not exist")
+    try:
+        return ControllerChoice.parse(args.controller, foot_placement=args.foot_placement)
+    except UserError as err:
+        fail(prog, str(err))
+
+
+def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Scenario],
+            summary: Callable[[EpisodeResult], list[str]]) -> int:
+    """Build the scenario, run it, print the summary lines (or --json). Returns the exit status (0)."""
+    from sim3d import log as slog
+
+    choice = check_common(prog, args)
+    try:
+        scenario = make_scenario()
+        if args.speed is not None:
+            scenario.speed_mm_s = float(args.speed)
+        scenario.duration_s = float(args.duration)
+        scenario.validate()
+        log = slog.RunLog.open(rrd=args.rrd, spawn=args.spawn, application_id=f"biped_feet_{prog.split('.')[-1]}",
+                               recording_id=f"{prog}-{args.robot}-{choice.label}-seed{args.seed}")
+        result = run_episode(scenario, args.robot, choice, seed=args.seed, log=log,
+                             progress=not (args.no_progress or args.json))
+    except UserError as err:
+        fail(prog, str(err))
+    if args.json:
+        print(json.dumps(result.to_dict(), sort_keys=True))
+    else:
+        head = "FELL" if result.fell else "survived"
+        lines = [f"{head}: {result.robot}, controller {result.controller}, seed {result.seed}"]
+        if result.fell:
+            lines.append(f"  fell at t = {result.fall_time_s:.2f} s ({result.fall_reason})")
+        lines.append(f"  largest torso tilt {result.max_tilt_deg:.1f} deg over {result.duration_s:.2f} s simulated")
+        lines += [f"  {line}" for line in summary(result)]
+        lines.append(f"  real-time factor {result.rtf:.1f}")
+        if args.rrd is not None:
+            lines.append(f"  rerun recording: {args.rrd}  (view: rerun {args.rrd})")
+        print("\n".join(lines))
+    return 0

@@ -1,0 +1,286 @@
+"""Episodes: a closed-loop walker in a scene, driven and judged by a scenario object.
+
+`Walker` assembles the paper's section V pipeline on one robot - physics (with the scenario's obstacles added
+to the scene through MjSpec), the Walk2014-style gait, the kinematic observer, the steady-state Kalman filter,
+optionally the policy controller - and the fall detector that referees it (ground truth; never fed back).
+
+A `Scenario` owns an episode: what obstacles the scene gets, what happens at every control tick (walk command,
+policy goal, external forces), when the episode ends and what it reports. `run_episode` runs one; the CLIs
+(`sim3d.step_obstacle`, `sim3d.push`, `sim3d.low_bar`, `sim3d.reverse`) and the fall-curve sweeps call it.
+
+Randomness: one `numpy.random.Generator` per episode from its seed, split into independent streams for the
+initial perturbation, the scenario's own draws (obstacle distance, push phase) and the sensor noise.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
+from sim3d import log as slog
+from sim3d.controller import ANKLE_JOINT_SIGN, ControllerConfig, ControlLoop, SagittalController
+from sim3d.estimator import LipStateEstimator
+from sim3d.fall import FallDetector
+from sim3d.gait import make_gait
+from sim3d.observe import KinematicObserver
+from sim3d.physics import Box, Physics
+from sim3d.sensors import SensorModel
+
+PERTURB_QPOS_RAD = 0.01  # uniform +- on every hinge angle of `home` at the start of an episode
+PERTURB_QVEL = 0.05  # uniform +- on every velocity (m/s, rad/s)
+RTF_NOTE = "simulated seconds per wall-clock second"
+
+
+class UserError(ValueError):
+    """A bad scenario input (flag value, file): the CLIs print it as one line and exit 2."""
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# controller selection
+
+CONTROLLER_CHOICES = "on | off | PATH (a policy .npz from lipctl.train, or the 2011 .rl table)"
+
+
+@dataclass(frozen=True)
+class ControllerChoice:
+    """What closes the sagittal loop: nothing ('off'), the shipped tables ('on') or the tables of a file."""
+
+    kind: str  # 'off', 'on' or 'file'
+    path: Path | None = None
+    foot_placement: bool = False  # ankle + swing-foot placement tables (policy d) instead of ankle-only
+
+    @property
+    def label(self) -> str:
+        base = self.kind if self.kind != "file" else f"file:{self.path.name}"
+        return base + ("+foot" if self.foot_placement and self.kind != "off" else "")
+
+    @staticmethod
+    def parse(text: str, foot_placement: bool = False) -> ControllerChoice:
+        if text in ("on", "off"):
+            return ControllerChoice(text, None, foot_placement)
+        path = Path(text)
+        if not path.is_file():
+            raise UserError(f"--controller: {text!r} is neither on, off nor an existing policy file")
+        return ControllerChoice("file", path, foot_placement)
+
+
+def _policies(choice: ControllerChoice, robot: str) -> dict:
+    """goal -> Policy for every goal the choice provides."""
+    from lipctl.policy import PolicyError, load_policy, shipped_policy
+    from sim3d.controller import GOALS
+
+    if choice.kind == "on":
+        return {g: shipped_policy(robot, g, ankle_only=not choice.foot_placement) for g in GOALS}
+    try:
+        if choice.path.suffix == ".rl":  # the 2011 table holds all three goals
+            return {g: load_policy(choice.path, goal=g) for g in GOALS}
+        pol = load_policy(choice.path)
+    except (PolicyError, OSError, ValueError) as err:
+        raise UserError(str(err)) from None
+    return {g: pol for g in GOALS}  # one table: used whatever the goal (its meta says which it was trained for)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the closed-loop walker
+
+
+class Walker:
+    """One robot in one scene with the whole sensing -> estimation -> control -> gait loop, at 100 Hz."""
+
+    def __init__(self, robot: str, controller: ControllerChoice, obstacles: tuple[Box, ...] = (),
+                 seed: int = 0, realism=None, perturb: bool = True):  # noqa: ANN001 (sim3d.sensors.SensorRealism)
+        streams = np.random.default_rng(seed).spawn(3)
+        self.rng_init, self.rng_scenario, rng_sensors = streams
+        self.phys = Physics(robot, obstacles=obstacles)
+        if perturb:
+            self.phys.reset("home", rng=self.rng_init, perturb_qpos_rad=PERTURB_QPOS_RAD,
+                            perturb_qvel=PERTURB_QVEL)
+        else:
+            self.phys.reset("home")
+        self.spec = self.phys.spec
+        self.gait = make_gait(self.phys)
+        # the LIP of this robot with the walk cycle the gait actually runs (tuned to the robot's rocking)
+        self.lip = replace(self.spec.lip, period_ms=1000.0 * self.gait.p.cycle_s)
+        self.estimator = LipStateEstimator(self.lip)
+        self.controller = None
+        if controller.kind != "off":
+            cfg = ControllerConfig(foot_placement=controller.foot_placement)
+            self.controller = SagittalController(_policies(controller, robot), self.lip, cfg,
+                                                 foot_length_mm=1000.0 * self.spec.foot_length_m)
+        sensor_model = SensorModel() if realism is None else SensorModel(realism, rng=rng_sensors)
+        self.loop = ControlLoop(self.phys, self.gait, self.estimator, KinematicObserver(robot), self.controller,
+                                sensor_model=sensor_model)
+        self.fall = FallDetector(self.phys)
+        self.choice = controller
+        self.forward_mm_s = 0.0
+        self.max_tilt_deg = 0.0
+        self.last = None  # the last TickRecord
+        self._fsr_sites = [self.phys.model.site(n).id for s in ("l", "r") for n in self.spec.fsr_sensors(s)]
+
+    @property
+    def time_s(self) -> float:
+        return self.phys.time_s
+
+    def set_goal(self, goal: str) -> None:
+        """Switch the policy (no-op with the controller off)."""
+        if self.controller is not None:
+            self.controller.set_goal(goal)
+
+    def tick(self) -> bool:
+        """One control tick; returns True once the robot has fallen."""
+        self.last = self.loop.tick(self.forward_mm_s)
+        fallen = self.fall.update()
+        self.max_tilt_deg = max(self.max_tilt_deg, math.degrees(self.phys.truth.torso_tilt_rad()))
+        return fallen
+
+    def measured_cop_world_m(self) -> np.ndarray:
+        """Force-weighted mean of the 8 FSR sites in the world (m); NaN when no foot is loaded (for display)."""
+        f = self.phys.fsr_all_n()
+        total = float(np.sum(f))
+        if total < 1.0:
+            return np.full(3, np.nan)
+        return (f[:, None] * self.phys.data.site_xpos[self._fsr_sites]).sum(axis=0) / total
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# scenarios
+
+
+@dataclass
+class Scenario:
+    """Base scenario: walk forward at `speed_mm_s` with the forward policy for `duration_s`."""
+
+    name = "walk"
+    duration_s: float = 8.0
+    speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    def validate(self) -> None:
+        if not (math.isfinite(self.duration_s) and 0 < self.duration_s <= 600):
+            raise UserError(f"--duration must be in (0, 600] s, got {self.duration_s}")
+        if not (math.isfinite(self.speed_mm_s) and abs(self.speed_mm_s) <= 300):
+            raise UserError(f"--speed must be within +-300 mm/s, got {self.speed_mm_s}")
+
+    def obstacles(self, spec, rng: np.random.Generator) -> tuple[Box, ...]:  # noqa: ANN001 (RobotSpec)
+        """Boxes to add to the scene; drawn before the walker exists (they are part of the compiled model)."""
+        return ()
+
+    def start(self, walker: Walker) -> None:
+        walker.forward_mm_s = self.speed_mm_s
+        walker.set_goal("forward" if self.speed_mm_s > 0 else "backward" if self.speed_mm_s < 0 else "balance")
+
+    def before_tick(self, walker: Walker, k: int) -> None:
+        """Called before control tick k (commands, forces)."""
+
+    def after_tick(self, walker: Walker, k: int) -> bool:
+        """Called after control tick k; return True to end the episode early (the fall ends it anyway)."""
+        return False
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """What an episode reports; `to_dict` is the CLIs' --json object."""
+
+    scenario: str
+    robot: str
+    controller: str
+    controller_on: bool
+    seed: int
+    duration_s: float  # simulated
+    fell: bool
+    fall_time_s: float | None
+    fall_reason: str | None
+    max_tilt_deg: float  # largest torso tilt from the vertical (ground truth)
+    extras: dict[str, Any]
+    rtf: float  # simulated seconds per wall-clock second
+
+    def to_dict(self, include_timing: bool = False) -> dict[str, Any]:
+        out = {
+            "scenario": self.scenario, "robot": self.robot, "controller": self.controller,
+            "controller_on": self.controller_on, "seed": self.seed, "duration_s": round(self.duration_s, 3),
+            "fell": self.fell, "fall_time_s": None if self.fall_time_s is None else round(self.fall_time_s, 3),
+            "fall_reason": self.fall_reason, "max_tilt_deg": round(self.max_tilt_deg, 4),
+            **{k: _jsonable(v) for k, v in self.extras.items()},
+        }
+        if include_timing:
+            out["real_time_factor"] = round(self.rtf, 3)
+        return out
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, (np.floating, float)):
+        v = float(v)
+        return round(v, 6) if math.isfinite(v) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
+
+
+def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, seed: int = 0,
+                log: slog.RunLog | slog.NullLog | None = None, realism=None,  # noqa: ANN001
+                progress: bool = False) -> EpisodeResult:
+    """Run one episode and return its result; logs every tick to `log` if given."""
+    from tqdm import tqdm
+
+    from sim3d.robots import get_robot
+
+    scenario.validate()
+    log = log or slog.NullLog()
+    spec = get_robot(robot)
+    scen_rng = np.random.default_rng(seed).spawn(3)[1]  # the same stream Walker exposes as rng_scenario
+    obstacles = scenario.obstacles(spec, scen_rng)
+    walker = Walker(robot, controller, obstacles, seed, realism)
+    walker.rng_scenario = scen_rng  # continue the stream the obstacles were drawn from
+    log.log_model(walker.phys.model)
+    scenario.start(walker)
+    n = int(round(scenario.duration_s / walker.spec.control_dt_s))
+    t0 = time.perf_counter()
+    for k in tqdm(range(n), desc=f"{scenario.name} {robot}", unit="tick", disable=not progress, leave=False):
+        scenario.before_tick(walker, k)
+        fallen = walker.tick()
+        if log.enabled:
+            _log_tick(log, walker)
+        if scenario.after_tick(walker, k) or fallen:
+            break
+    wall = time.perf_counter() - t0
+    log.close()
+    f = walker.fall.fall
+    return EpisodeResult(
+        scenario=scenario.name, robot=robot, controller=controller.label,
+        controller_on=controller.kind != "off", seed=seed, duration_s=walker.time_s,
+        fell=f is not None, fall_time_s=None if f is None else f.time_s, fall_reason=None if f is None else f.reason,
+        max_tilt_deg=walker.max_tilt_deg, extras=dict(scenario.extras),
+        rtf=walker.time_s / wall if wall > 0 else math.nan,
+    )
+
+
+def _log_tick(log: slog.RunLog, walker: Walker) -> None:
+    rec, phys, truth = walker.last, walker.phys, walker.phys.truth
+    ctl = rec.control
+    com = truth.com_m()
+    log.tick(
+        phys.time_s, phys.data,
+        series={
+            slog.X_TRUE: _nan(rec.x_true_mm), slog.X_EST: rec.x_est_mm,
+            slog.XDOT_TRUE: _nan(rec.xdot_true_mm_s), slog.XDOT_EST: rec.xdot_est_mm_s,
+            slog.FSR_LEFT: phys.fsr_n("l"), slog.FSR_RIGHT: phys.fsr_n("r"),
+            slog.IMU_ACC: phys.imu_acc_m_s2(), slog.IMU_GYRO: phys.imu_gyro_rad_s(),
+            slog.ACTION_C: math.nan if ctl is None else ctl.c,
+            slog.DELTA_F: 0.0 if ctl is None else ANKLE_JOINT_SIGN * ctl.a * walker.controller.config.delta_f_rad,
+            slog.PHASE_T: rec.t_ms, slog.TORSO_TILT: math.degrees(truth.torso_tilt_rad()),
+        },
+        markers={
+            slog.COM: com, slog.COM_GROUND: np.array([com[0], com[1], 0.0]),
+            slog.COP: walker.measured_cop_world_m(), slog.SUPPORT_FOOT: truth.sole_pos_m(rec.support),
+        },
+    )
+
+
+def _nan(v: float | None) -> float:
+    return math.nan if v is None else float(v)

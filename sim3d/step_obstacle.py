@@ -1,0 +1,109 @@
+"""Stepping on an obstacle (the paper's section VI experiment).
+
+The robot walks forward with the forward policy (or open loop with --controller off) and meets a rigid step of
+--height mm placed across its path; it steps onto it with its toe, which pushes it backward. The run reports
+whether it survived or fell, when it fell, the largest torso tilt, and whether the controller was on.
+
+The step is a platform 400 mm long and 600 mm wide (both feet step up onto it) added to the scene through MjSpec.
+Its near edge lies --distance mm ahead of the leading toe at the start; by default that distance is drawn from
+U(60, 110) mm with the episode's seed, which spreads the gait phase at which the toe meets the edge over about two
+steps. The gait phase and the time of the first contact with the step are reported.
+
+Examples:
+    python -m sim3d.step_obstacle --height 8
+    python -m sim3d.step_obstacle --height 12 --controller off --seed 3 --json
+    python -m sim3d.step_obstacle --height 8 --rrd step8.rrd     # then: rerun step8.rrd
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim3d import cli
+from sim3d.physics import Box
+from sim3d.scenario import Scenario, UserError, Walker
+
+DISTANCE_MIN_MM = 60.0  # default edge distance ahead of the leading toe: U(min, min + span), seeded
+DISTANCE_SPAN_MM = 50.0
+MAX_HEIGHT_MM = 100.0  # above this the "step" is a wall for robots of this size
+
+
+def leading_toe_x_m(robot: str) -> float:
+    """World x of the foremost point of either foot's support rectangle in `home` (m)."""
+    from sim3d.physics import Physics
+
+    phys = Physics(robot)
+    spec = phys.spec
+    xs = []
+    for side in ("l", "r"):
+        centre = np.asarray(spec.foot_centre_m(side)) + np.array([0.5 * spec.foot_length_m, 0.0, 0.0])
+        xs.append(float((phys.truth.foot_pos_m(side) + phys.truth.foot_rot(side) @ centre)[0]))
+    return max(xs)
+
+
+@dataclass
+class StepObstacle(Scenario):
+    name = "step_obstacle"
+    height_mm: float = 8.0
+    distance_mm: float | None = None  # edge ahead of the leading toe at the start; None = seeded draw
+
+    def validate(self) -> None:
+        super().validate()
+        if not (math.isfinite(self.height_mm) and 0 < self.height_mm <= MAX_HEIGHT_MM):
+            raise UserError(f"--height must be in (0, {MAX_HEIGHT_MM:g}] mm, got {self.height_mm:g}")
+        if self.distance_mm is not None and not (math.isfinite(self.distance_mm) and 0 <= self.distance_mm <= 2000):
+            raise UserError(f"--distance must be in [0, 2000] mm, got {self.distance_mm:g}")
+        if self.speed_mm_s <= 0:
+            raise UserError(f"the robot must walk forward onto the step: --speed > 0, got {self.speed_mm_s:g}")
+
+    def obstacles(self, spec, rng: np.random.Generator) -> tuple[Box, ...]:  # noqa: ANN001
+        from sim3d.walk_check import step_box
+
+        dist = self.distance_mm if self.distance_mm is not None else rng.uniform(
+            DISTANCE_MIN_MM, DISTANCE_MIN_MM + DISTANCE_SPAN_MM)
+        edge_x = leading_toe_x_m(spec.name) + 1e-3 * dist
+        self.extras.update(height_mm=float(self.height_mm), edge_distance_mm=float(dist), edge_x_m=edge_x,
+                           first_contact_s=None, contact_phase_ms=None, contact_body=None)
+        self._box = step_box(1e-3 * self.height_mm, edge_x)
+        return (self._box,)
+
+    def after_tick(self, walker: Walker, k: int) -> bool:
+        if self.extras["first_contact_s"] is None:
+            geom = f"{self._box.name}_geom"
+            for g1, g2 in walker.phys.truth.contacts():
+                if geom in (g1, g2):
+                    other = g2 if g1 == geom else g1
+                    body = walker.phys.model.body(walker.phys.model.geom(other).bodyid[0]).name
+                    self.extras.update(first_contact_s=walker.time_s, contact_phase_ms=walker.last.t_ms,
+                                       contact_body=body)
+                    break
+        return False
+
+
+def _summary(result) -> list[str]:  # noqa: ANN001
+    e = result.extras
+    lines = [f"step {e['height_mm']:g} mm, near edge {e['edge_distance_mm']:.0f} mm ahead of the leading toe"]
+    if e["first_contact_s"] is None:
+        lines.append("the robot never touched the step (walk longer: --duration)")
+    else:
+        lines.append(f"first contact with the step at t = {e['first_contact_s']:.2f} s by {e['contact_body']} "
+                     f"(gait phase t = {e['contact_phase_ms']:.0f} ms)")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    prog = "sim3d.step_obstacle"
+    ap = cli.parser(prog, __doc__, default_duration_s=8.0)
+    ap.add_argument("--height", type=float, required=True, metavar="MM", help="step height in mm, (0, 100]")
+    ap.add_argument("--distance", type=float, default=None, metavar="MM",
+                    help=f"near edge of the step ahead of the leading toe at the start, mm "
+                         f"(default: seeded U({DISTANCE_MIN_MM:g}, {DISTANCE_MIN_MM + DISTANCE_SPAN_MM:g}))")
+    args = ap.parse_args(argv)
+    return cli.run_cli(prog, args, lambda: StepObstacle(height_mm=args.height, distance_mm=args.distance), _summary)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
