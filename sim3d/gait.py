@@ -8,11 +8,13 @@ What it does each control tick (`Gait.step(readings, command) -> joint targets`)
    to the other foot and the step is at least `switch_frac` (3/4) through its nominal length Ts = T/2, or when the
    step has lasted `timeout_steps` (3) times Ts without a crossing. The gait time t is re-synchronised at each switch:
    t = 0 when the right foot becomes the support foot, t = T/2 for the left (eq 9's windows).
-2. A lateral sway of the hips over the support foot: the linear-inverted-pendulum trajectory whose CoP sits at the
-   support-foot centre (scaled by `sway_gain`), y(t) = b (1 - cosh((t - Ts/2)/tau) / cosh(Ts/(2 tau))), tau = sqrt(h/g),
-   b = the lateral distance from the midline to the foot centre. It crosses the midline at t = 0 and t = Ts with the
-   velocity that the pendulum needs to come back, so the robot rocks at the step period without fighting its own
-   dynamics; the foot lift then starts and keeps the rock (Walk2014 5.1).
+2. The rock itself comes from the foot lift (Walk2014 5.1, which "does not use a sideways lean"): lifting the swing
+   foot tips the robot over the support foot's edge, the foot comes down, the CoP crosses, the other foot lifts.
+   Optionally (`sway_gain` > 0) the hips also sway over the support foot along the linear-inverted-pendulum
+   trajectory whose CoP sits at the support-foot centre, y(t) = b (1 - cosh((t - Ts/2)/tau) / cosh(Ts/(2 tau))),
+   tau = sqrt(h/g), b = the lateral distance from the midline to the foot centre (it crosses the midline at t = 0 and
+   Ts with the velocity the pendulum needs to come back). Measured on both models (3 seeds x 10 s, see
+   GAIT_PRESETS) the sway made the walk worse, so the presets use sway_gain = 0.
 3. Swing phases from movFrac = 0.4: per step, D/4 of double support after the switch, the swing, D/4 before the next
    (D = T (1 - 2 movFrac)). The swing foot lifts by `foot_lift_m` along two parabolic steps (constant acceleration,
    Walk2014 5.1) and moves sagittally along a parabolic step towards its target.
@@ -39,7 +41,7 @@ import numpy as np
 
 from sim3d.leg_ik import LEG_JOINTS, LegAngles, LegGeometry, forward, solve
 from sim3d.robots import RobotSpec
-from sim3d.sensors import FSR_ORDER, MIN_CONTACT_FORCE_N, SensorReadings, coronal_cop_mm
+from sim3d.sensors import MIN_CONTACT_FORCE_N, SensorReadings, coronal_cop_mm
 
 G_M_S2 = 9.81
 DT_S = 0.01  # control tick (100 Hz)
@@ -383,14 +385,9 @@ class Gait:
             st.blend_left_s = self.p.blend_s
 
 
-def with_params(params: GaitParams, **changes) -> GaitParams:  # noqa: ANN003
-    """A copy of `params` with some fields changed (a thin wrapper over dataclasses.replace)."""
-    return replace(params, **changes)
-
-
 __all__ = [
     "DT_S",
-    "FSR_ORDER",
+    "GAIT_PRESETS",
     "Gait",
     "GaitParams",
     "GaitRobot",
@@ -399,7 +396,10 @@ __all__ = [
     "lip_sway_m",
     "parabolic_return",
     "parabolic_step",
-    "with_params",
+    "calibrate_com",
+    "gait_params",
+    "lip_cycle_s",
+    "make_gait",
 ]
 
 
@@ -413,7 +413,9 @@ __all__ = [
 # hip_height_m: Walk2014's 0.23 m for the Nao (= the model's home posture); the Cycloid's home posture (the same
 #   knee bend relative to its leg length).
 # foot_lift_m: Walk2014's 12 mm for the Nao; scaled by leg length (150 / 203 mm) for the Cycloid.
-# sway_gain: measured, see the gait report (tools/walk_table.py --help).
+# sway_gain: 0. Measured (3 seeds x 10 s, open loop, 100 mm/s): Nao-like forward / backward speed reached 82 / -70
+#   mm/s with gain 0, 66 / -45 with gain 1; Cycloid-like 59 / -45 vs 23 / -27; largest torso tilt 4.4 vs 5.9 deg
+#   (Nao). With the sway the CoP crosses early (0.8 Ts), which cuts the sway short at every switch.
 WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
 
 GAIT_PRESETS: dict[str, dict[str, float]] = {
@@ -450,14 +452,16 @@ def calibrate_com(spec: RobotSpec, params: GaitParams, home_ctrl: np.ndarray, it
 def gait_params(spec: RobotSpec, home_ctrl: np.ndarray, **overrides: float) -> GaitParams:
     """The chosen walk parameters of a robot: GAIT_PRESETS, CoM calibrated with Pinocchio, T from lip_cycle_s.
 
-    overrides replace any GaitParams field (cycle_s too; otherwise it follows the calibrated CoM height)."""
+    overrides replace any GaitParams field; an overridden com_x_rel_hip_m / com_height_m / cycle_s is kept as given
+    (otherwise the first two come from calibrate_com and cycle_s follows the calibrated CoM height)."""
     try:
         preset = GAIT_PRESETS[spec.name]
     except KeyError:
         raise KeyError(f"no gait preset for {spec.name!r}; valid robots: {', '.join(sorted(GAIT_PRESETS))}") from None
     base = {**preset, **overrides}
     p = GaitParams(cycle_s=base.pop("cycle_s", 0.48), com_height_m=spec.home_com_height_m, **base)
-    p = calibrate_com(spec, p, home_ctrl)
+    cal = calibrate_com(spec, p, home_ctrl)
+    p = replace(p, **{k: getattr(cal, k) for k in ("com_x_rel_hip_m", "com_height_m") if k not in overrides})
     if "cycle_s" not in overrides:
         p = replace(p, cycle_s=lip_cycle_s(p.com_height_m))
     return p
