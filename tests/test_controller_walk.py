@@ -89,3 +89,24 @@ def test_dead_fsr_and_nan_readings_never_give_nan_and_say_so(robot):
     reasons = " ".join(" ".join(r.degraded) for r in recs)
     assert "nan" in reasons.lower()
     assert "l_fl dead" in reasons
+
+
+def test_the_2011_table_closes_the_loop_with_goal_switches():
+    """UNSW's controller.rl through the same path (load_policy(path, goal=...)), switching goal mid-walk."""
+    from lipctl.policy import load_policy
+    from lipctl.rl2011 import RL_PATH
+
+    if not RL_PATH.exists():
+        pytest.skip("reference controller.rl not present")
+    phys, loop, fall = closed_loop("nao_like", controller=False)
+    pols = {g: load_policy(RL_PATH, goal=g) for g in ("balance", "forward", "backward")}
+    lip = loop.est.lip
+    loop.ctl = SagittalController(pols, lip, foot_length_mm=1000.0 * phys.spec.foot_length_m)
+    recs = run(phys, loop, fall, 4.0, 0.0)
+    loop.ctl.set_goal("forward")
+    recs += run(phys, loop, fall, 6.0, SPEED_MM_S["nao_like"])
+    loop.ctl.set_goal("backward")
+    recs += run(phys, loop, fall, 6.0, -SPEED_MM_S["nao_like"])
+    assert not fall.fallen, fall.fall
+    assert {r.control.goal for r in recs} == {"balance", "forward", "backward"}
+    assert any(r.control.a != 0 for r in recs)
