@@ -118,3 +118,32 @@ def impulse_survival_fraction(policy: Policy | None, params: LipParams, dv_mm_s:
     starts = impulse_starts(dv_mm_s, n, rng, params.period_ms)
     steps = survival_steps(policy, params, starts, duration_ms)
     return float(np.mean(steps >= int(round(duration_ms / params.action_dt_ms))))
+
+
+def walk_speed(policy: Policy, params: LipParams, n: int, rng: np.random.Generator, duration_ms: float = 3000.0,
+               skip_ms: float = 1000.0) -> tuple[float, float, float]:
+    """Run `policy` greedily from rest (x = x-dot = w = 0, random whole-ms phase) for duration_ms.
+
+    Returns (fraction of the n runs that stay in Table I's range, mean and standard deviation over the surviving
+    runs of their mean x-dot in mm/s after skip_ms)."""
+    lip = lip_array(params)
+    n_steps = int(round(duration_ms / params.action_dt_ms))
+    n_skip = int(round(skip_ms / params.action_dt_ms))
+    g = TABLE_I_GRID.as_array()
+    speeds = []
+    for t0 in np.floor(rng.random(n) * params.period_ms):
+        x, xd, w, t = 0.0, 0.0, 0.0, float(t0)
+        total, alive = 0.0, True
+        for k in range(n_steps):
+            c, d = policy.action(x, xd, w, t)
+            x, xd, w, t = advance(x, xd, w, t, c, d, lip, policy.ankle_only)
+            if out_of_range(x, xd, w, g):
+                alive = False
+                break
+            if k >= n_skip:
+                total += xd
+        if alive:
+            speeds.append(total / (n_steps - n_skip))
+    if not speeds:
+        return 0.0, float("nan"), float("nan")
+    return len(speeds) / n, float(np.mean(speeds)), float(np.std(speeds))

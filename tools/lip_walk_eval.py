@@ -1,0 +1,42 @@
+"""Walking in the LIP: the speed each goal's policy settles to, from rest, ours vs the 2011 table.
+
+    python tools/lip_walk_eval.py [--n 50] [--seed 0]
+
+Each robot's LIP at its own foot; shipped tables (ankle-only and ankle + foot) and the rUNSWift 2014
+controller.rl (ankle-only, w = x). Runs start at rest at a random phase and last 3 s; the speed is the mean x-dot
+over 1-3 s (lipctl.evaluate.walk_speed). Our walk goals target lipctl.mdp.DEFAULT_WALK_SPEED_MM_S.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from lipctl.evaluate import walk_speed
+from lipctl.mdp import GOALS
+from lipctl.params import ROBOT_PRESETS, robot_preset
+from lipctl.policy import shipped_policy
+from lipctl.rl2011 import RL_PATH, load_rl
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    print("| robot | goal | 2011 table | ours ankle-only | ours ankle+foot |\n|---|---|---|---|---|")
+    for robot in sorted(ROBOT_PRESETS):
+        params = robot_preset(robot)
+        for goal in GOALS:
+            cells = []
+            for pol in (load_rl(RL_PATH, goal), shipped_policy(robot, goal, True), shipped_policy(robot, goal, False)):
+                ok, v, sd = walk_speed(pol, params, args.n, np.random.default_rng(args.seed))
+                cells.append(f"{v:+.0f} +- {sd:.0f} mm/s ({ok:.0%} up)")
+            print(f"| {robot} | {goal} | " + " | ".join(cells) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
