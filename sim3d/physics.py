@@ -222,12 +222,15 @@ class Physics:
     def step(self, n: int = 1) -> None:
         """n physics steps (1 ms each) towards the current targets."""
         d = self.data
-        for _ in range(n):
-            if self.servo_speed_limit:
+        left = n
+        if self.servo_speed_limit:
+            while left > 0 and np.any(np.abs(self._target - d.ctrl) > 0.0):
                 d.ctrl[:] += np.clip(self._target - d.ctrl, -self._max_step_rad, self._max_step_rad)
-            else:
-                d.ctrl[:] = self._target
-            mujoco.mj_step(self.model, d)
+                mujoco.mj_step(self.model, d)
+                left -= 1
+        if left > 0:  # setpoints reached: the remaining steps in one call (same result, less Python overhead)
+            d.ctrl[:] = self._target
+            mujoco.mj_step(self.model, d, nstep=left)
 
     def tick(self) -> None:
         """One control tick (spec.control_steps physics steps = 10 ms)."""
