@@ -25,6 +25,11 @@ def _fail(msg: str) -> None:
     raise SystemExit(2)
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2 (argparse would also print the usage)
+        _fail(message)
+
+
 def make_gait(phys):  # noqa: ANN001, ANN201
     """The gait helper's chosen walk for this robot (sim3d.gait.make_gait) and its parameters."""
     from sim3d.gait import make_gait as gait_for
@@ -82,7 +87,7 @@ def run(robot: str, seconds: float, push_n: float, push_ms: float, push_every_s:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = _Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="nao_like (default) or cycloid_like")
     ap.add_argument("--seconds", type=float, default=12.0, help="simulated time (s), default 12")
     ap.add_argument("--push-n", type=float, default=4.0, help="prod force on the torso (N), default 4")
