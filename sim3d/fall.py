@@ -28,6 +28,7 @@ class FallConfig:
     max_tilt_deg: float = 45.0
     min_height_frac: float = 0.6  # of the torso height in `home`
     use_contact: bool = True
+    obstacle_contact_is_fall: bool = True  # False: a non-foot body touching an obstacle (a bar) is not a fall
 
     def __post_init__(self) -> None:
         if not 0 < self.max_tilt_deg < 180:
@@ -70,7 +71,7 @@ class FallDetector:
         tilt_deg = math.degrees(truth.torso_tilt_rad())
         z = float(truth.torso_pos_m()[2])
         reason = None
-        if cfg.use_contact and truth.non_foot_floor_contact():
+        if cfg.use_contact and truth.non_foot_floor_contact(include_obstacles=cfg.obstacle_contact_is_fall):
             reason = "contact"
         elif tilt_deg > cfg.max_tilt_deg:
             reason = "tilt"

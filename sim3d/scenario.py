@@ -26,7 +26,7 @@ from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
 from sim3d import log as slog
 from sim3d.controller import ANKLE_JOINT_SIGN, ControllerConfig, ControlLoop, SagittalController
 from sim3d.estimator import LipStateEstimator
-from sim3d.fall import FallDetector
+from sim3d.fall import FallConfig, FallDetector
 from sim3d.gait import make_gait
 from sim3d.observe import KinematicObserver
 from sim3d.physics import Box, Physics
@@ -94,7 +94,8 @@ class Walker:
     """One robot in one scene with the whole sensing -> estimation -> control -> gait loop, at 100 Hz."""
 
     def __init__(self, robot: str, controller: ControllerChoice, obstacles: tuple[Box, ...] = (),
-                 seed: int = 0, realism=None, perturb: bool = True):  # noqa: ANN001 (sim3d.sensors.SensorRealism)
+                 seed: int = 0, realism=None, perturb: bool = True,  # noqa: ANN001 (sim3d.sensors.SensorRealism)
+                 fall_config: FallConfig | None = None):
         streams = np.random.default_rng(seed).spawn(3)
         self.rng_init, self.rng_scenario, rng_sensors = streams
         self.phys = Physics(robot, obstacles=obstacles)
@@ -116,7 +117,7 @@ class Walker:
         sensor_model = SensorModel() if realism is None else SensorModel(realism, rng=rng_sensors)
         self.loop = ControlLoop(self.phys, self.gait, self.estimator, KinematicObserver(robot), self.controller,
                                 sensor_model=sensor_model)
-        self.fall = FallDetector(self.phys)
+        self.fall = FallDetector(self.phys, fall_config)
         self.choice = controller
         self.forward_mm_s = 0.0
         self.max_tilt_deg = 0.0
@@ -138,6 +139,17 @@ class Walker:
         fallen = self.fall.update()
         self.max_tilt_deg = max(self.max_tilt_deg, math.degrees(self.phys.truth.torso_tilt_rad()))
         return fallen
+
+    def bodies_touching(self, geom_name: str) -> list[str]:
+        """Names of the bodies in contact with the named (obstacle) geom right now."""
+        m, d = self.phys.model, self.phys.data
+        g = m.geom(geom_name).id
+        out = []
+        for i in range(d.ncon):
+            g1, g2 = int(d.contact.geom1[i]), int(d.contact.geom2[i])
+            if g in (g1, g2):
+                out.append(m.body(int(m.geom_bodyid[g2 if g1 == g else g1])).name)
+        return out
 
     def measured_cop_world_m(self) -> np.ndarray:
         """Force-weighted mean of the 8 FSR sites in the world (m); NaN when no foot is loaded (for display)."""
@@ -170,6 +182,10 @@ class Scenario:
     def obstacles(self, spec, rng: np.random.Generator) -> tuple[Box, ...]:  # noqa: ANN001 (RobotSpec)
         """Boxes to add to the scene; drawn before the walker exists (they are part of the compiled model)."""
         return ()
+
+    def fall_config(self) -> FallConfig:
+        """How the referee judges this scenario (sim3d.fall)."""
+        return FallConfig()
 
     def start(self, walker: Walker) -> None:
         walker.forward_mm_s = self.speed_mm_s
@@ -235,7 +251,7 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
     spec = get_robot(robot)
     scen_rng = np.random.default_rng(seed).spawn(3)[1]  # the same stream Walker exposes as rng_scenario
     obstacles = scenario.obstacles(spec, scen_rng)
-    walker = Walker(robot, controller, obstacles, seed, realism)
+    walker = Walker(robot, controller, obstacles, seed, realism, fall_config=scenario.fall_config())
     walker.rng_scenario = scen_rng  # continue the stream the obstacles were drawn from
     log.log_model(walker.phys.model)
     scenario.start(walker)

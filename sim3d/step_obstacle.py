@@ -72,14 +72,11 @@ class StepObstacle(Scenario):
 
     def after_tick(self, walker: Walker, k: int) -> bool:
         if self.extras["first_contact_s"] is None:
-            geom = f"{self._box.name}_geom"
-            for g1, g2 in walker.phys.truth.contacts():
-                if geom in (g1, g2):
-                    other = g2 if g1 == geom else g1
-                    body = walker.phys.model.body(walker.phys.model.geom(other).bodyid[0]).name
-                    self.extras.update(first_contact_s=walker.time_s, contact_phase_ms=walker.last.t_ms,
-                                       contact_body=body)
-                    break
+            touching = walker.bodies_touching(f"{self._box.name}_geom")
+            if touching:
+                body = touching[0]
+                self.extras.update(first_contact_s=walker.time_s, contact_phase_ms=walker.last.t_ms,
+                                   contact_body=body)
         return False
 
 
