@@ -228,7 +228,8 @@ class LipStateEstimator:
                3: ("w_kin", w_kin_mm)}
         for i, (name, v) in obs.items():
             if v is None or not math.isfinite(v):
-                if self.kf.K[:, i].any() and not (name == "xdot_kin" and x_kin_mm is not None and good_x):
+                used = self.kf.K[:, i].any() or (name == "w_kin" and self.w_source == "kinematic")
+                if used and not (name == "xdot_kin" and good_x):  # no xdot right after a (re)start is normal
                     self._reasons.append(f"{name} {'missing' if v is None else v}: skipped")
                 continue
             z[i] = float(v)
