@@ -25,12 +25,12 @@ from lipctl.policy import Policy
 NO_CONTROL = None  # pass as the policy for c = 0, d = 0 always (ankle-only: w = x)
 
 
-@njit(cache=True)
+@njit
 def _raw(v, start, step):
     return int(math.floor((v - start) / step + 0.5))
 
 
-@njit(cache=True)
+@njit
 def lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t):
     """(c, d) from flat tables over pgrid (Grid.as_array()); see `Policy.action`."""
     t = t % period
@@ -51,7 +51,7 @@ def lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t):
     return int(c_flat[s]), int(d_flat[s])
 
 
-@njit(cache=True)
+@njit
 def _survive_kernel(c_flat, d_flat, pgrid, zero_outside, has_policy, lip, ankle_only, starts, n_steps,
                     range_grid, balance_spec, out_steps, out_settle):
     period = lip[2]

@@ -45,7 +45,7 @@ def lip_array(params: LipParams) -> np.ndarray:
                      float(params.physics_steps_per_action), params.swing_step_mm, params.g_mm_s2])
 
 
-@njit(cache=True)
+@njit
 def advance(x, xd, w, t, c, d, lip, ankle_only):
     """One learner step (10 physics steps at the defaults) from (x mm, x-dot mm/s, w mm, t ms) with action (c, d).
 

@@ -212,7 +212,7 @@ class RewardSpec:
 # ---- numba kernels (shared by the learner and the Python wrappers below) ----
 
 
-@njit(cache=True)
+@njit
 def nearest_index(v, start, step, n):
     """Nearest-value index clipped to [0, n - 1] (the module's one discretisation rule)."""
     i = int(math.floor((v - start) / step + 0.5))
@@ -223,7 +223,7 @@ def nearest_index(v, start, step, n):
     return i
 
 
-@njit(cache=True)
+@njit
 def state_index(x, xd, w, t, grid):
     """Flat table index of a state, C order over (x, x-dot, w, t). grid: Grid.as_array()."""
     ix = nearest_index(x, grid[0, 0], grid[0, 1], grid[0, 2])
@@ -233,7 +233,7 @@ def state_index(x, xd, w, t, grid):
     return ((ix * int(grid[1, 2]) + ixd) * int(grid[2, 2]) + iw) * int(grid[3, 2]) + it
 
 
-@njit(cache=True)
+@njit
 def out_of_range(x, xd, w, grid):
     """True when x, x-dot or w leaves [first, last] grid value (w unchecked without a w axis: w = x)."""
     if x < grid[0, 0] or x > grid[0, 0] + (grid[0, 2] - 1.0) * grid[0, 1]:
@@ -245,12 +245,12 @@ def out_of_range(x, xd, w, grid):
     return False
 
 
-@njit(cache=True)
+@njit
 def _close(v, target, start, step, n):
     return nearest_index(v, start, step, n) == nearest_index(target, start, step, n)
 
 
-@njit(cache=True)
+@njit
 def reward(x, xd, w, t, c, d, grid, spec):
     """Reward for reaching (x, x-dot, w, t) with action (c, d). Returns (reward, failed)."""
     r = 0.0

@@ -17,6 +17,10 @@ Randomness: every random number comes from the caller's `numpy.random.Generator`
 row of 4 + steps_per_trial + 1 numbers per trial (4 for the start state, one per action choice) and passed into
 the compiled kernel; so the same seed gives bit-identical tables, independent of the chunk size used for the
 progress bar. A uniform u picks greedy if u < 1 - epsilon, else action floor((u - (1 - epsilon)) / epsilon * n_a).
+
+The numba kernels of lipctl are compiled without `cache=True` (about 2 s at the first call in a process):
+numba's on-disk cache does not notice edits to compiled functions called from another file (the kernel here
+calls lipctl.lip.advance and lipctl.mdp.reward), so a cached kernel could silently run stale physics.
 """
 
 from __future__ import annotations
@@ -45,7 +49,7 @@ class LearnerConfig:
         return np.array([self.gamma, self.alpha, self.lam, self.epsilon, float(self.steps_per_trial)])
 
 
-@njit(cache=True)
+@njit
 def _greedy(Q, s, n_a):
     best = 0
     bq = Q[s, 0]
@@ -56,7 +60,7 @@ def _greedy(Q, s, n_a):
     return best
 
 
-@njit(cache=True)
+@njit
 def _choose(Q, s, n_a, u, eps):
     if u < 1.0 - eps:
         return _greedy(Q, s, n_a)
@@ -66,7 +70,7 @@ def _choose(Q, s, n_a, u, eps):
     return a
 
 
-@njit(cache=True)
+@njit
 def train_kernel(Q, rnd, lip, ankle_only, grid, spec, act_c, act_d, cfg, out_reward, out_steps):
     """Run len(rnd) trials, updating Q in place. rnd: (n_trials, 4 + steps + 1) float32 uniforms.
 
