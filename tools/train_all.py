@@ -1,6 +1,6 @@
 """Make the shipped policy tables: both robots x balance/forward/backward x ankle-only/ankle+foot (12 files).
 
-    python tools/train_all.py [--trials 100000] [--seed 0] [--out-dir lipctl/policies]
+    python tools/train_all.py [--trials 100000] [--foot-trials N] [--seed 0] [--out-dir lipctl/policies]
 
 Each table: the robot's h and foot, Table I bins, the paper's 100,000 trials, seed 0, walking speed
 lipctl.mdp.DEFAULT_WALK_SPEED_MM_S (forward +, backward -). Greedy tables only (int8, compressed), no Q.
@@ -24,19 +24,24 @@ from lipctl.qlearning import train
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--trials", type=int, default=100_000)
+    ap.add_argument("--foot-trials", type=int, default=None,
+                    help="trials for the ankle + foot tables (default: --trials)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out-dir", type=Path, default=POLICY_DIR)
     args = ap.parse_args(argv)
-    if args.trials < 1:
-        ap.error("--trials must be positive")
+    foot_trials = args.trials if args.foot_trials is None else args.foot_trials
+    if args.trials < 1 or foot_trials < 1:
+        ap.error("--trials and --foot-trials must be positive")
     args.out_dir.mkdir(parents=True, exist_ok=True)
     jobs = [(r, g, a) for r in sorted(ROBOT_PRESETS) for g in GOALS for a in (True, False)]
     t0 = time.perf_counter()
-    with tqdm(total=len(jobs) * args.trials, unit="trial", file=sys.stderr) as bar:
+    total = sum(args.trials if a else foot_trials for _, _, a in jobs)
+    with tqdm(total=total, unit="trial", file=sys.stderr) as bar:
         for robot, goal, ankle_only in jobs:
             params = robot_preset(robot)
             spec = RewardSpec.for_goal(goal, DEFAULT_WALK_SPEED_MM_S, params.period_ms)
-            res = train(params, spec, ankle_only, args.trials, args.seed, progress=bar.update)
+            n = args.trials if ankle_only else foot_trials
+            res = train(params, spec, ankle_only, n, args.seed, progress=bar.update)
             path = args.out_dir / shipped_name(robot, goal, ankle_only)
             Policy.from_training(res, robot, spec, params).save(path)
             tqdm.write(f"{path.name}: final avg reward/step {res.final_reward_per_step:8.1f}, "
