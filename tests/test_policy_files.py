@@ -150,7 +150,7 @@ def test_shipped_policies_load(robot):
             p = shipped_policy(robot, goal, ankle_only)
             assert p.meta.robot == robot and p.meta.goal == goal and p.meta.ankle_only == ankle_only
             assert p.meta.foot_mm == ROBOT_PRESETS[robot].foot_mm and p.meta.h_mm == ROBOT_PRESETS[robot].h_mm
-            assert p.meta.trials == 100_000
+            assert p.meta.trials >= 100_000 and p.meta.seed == 0
             assert p.meta.velocity_mm_s == {"balance": 0.0, "forward": 100.0, "backward": -100.0}[goal]
 
 
