@@ -52,8 +52,8 @@ class StepObstacle(Scenario):
 
     def validate(self) -> None:
         super().validate()
-        if not (math.isfinite(self.height_mm) and 0 < self.height_mm <= MAX_HEIGHT_MM):
-            raise UserError(f"--height must be in (0, {MAX_HEIGHT_MM:g}] mm, got {self.height_mm:g}")
+        if not (math.isfinite(self.height_mm) and 0 <= self.height_mm <= MAX_HEIGHT_MM):
+            raise UserError(f"--height must be in [0, {MAX_HEIGHT_MM:g}] mm (0 = flat ground), got {self.height_mm:g}")
         if self.distance_mm is not None and not (math.isfinite(self.distance_mm) and 0 <= self.distance_mm <= 2000):
             raise UserError(f"--distance must be in [0, 2000] mm, got {self.distance_mm:g}")
         if self.speed_mm_s <= 0:
@@ -67,11 +67,14 @@ class StepObstacle(Scenario):
         edge_x = leading_toe_x_m(spec.name) + 1e-3 * dist
         self.extras.update(height_mm=float(self.height_mm), edge_distance_mm=float(dist), edge_x_m=edge_x,
                            first_contact_s=None, contact_phase_ms=None, contact_body=None)
+        if self.height_mm == 0:  # the flat-ground baseline of a sweep: no step at all
+            self._box = None
+            return ()
         self._box = step_box(1e-3 * self.height_mm, edge_x)
         return (self._box,)
 
     def after_tick(self, walker: Walker, k: int) -> bool:
-        if self.extras["first_contact_s"] is None:
+        if self._box is not None and self.extras["first_contact_s"] is None:
             touching = walker.bodies_touching(f"{self._box.name}_geom")
             if touching:
                 body = touching[0]
@@ -94,7 +97,8 @@ def _summary(result) -> list[str]:  # noqa: ANN001
 def main(argv: list[str] | None = None) -> int:
     prog = "sim3d.step_obstacle"
     ap = cli.parser(prog, __doc__, default_duration_s=8.0)
-    ap.add_argument("--height", type=float, required=True, metavar="MM", help="step height in mm, (0, 100]")
+    ap.add_argument("--height", type=float, required=True, metavar="MM",
+                    help="step height in mm, [0, 100] (0 = flat ground)")
     ap.add_argument("--distance", type=float, default=None, metavar="MM",
                     help=f"near edge of the step ahead of the leading toe at the start, mm "
                          f"(default: seeded U({DISTANCE_MIN_MM:g}, {DISTANCE_MIN_MM + DISTANCE_SPAN_MM:g}))")

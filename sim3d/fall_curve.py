@@ -1,0 +1,305 @@
+"""Falling-probability curves: P(fall) against step height (or push impulse), with and without the controller.
+
+The testbed's version of the paper's Fig. 10. A Monte Carlo sweep over level x controller x trials; every trial is
+one seeded episode of sim3d.step_obstacle (or sim3d.push). Trial k at level i uses the same seed for every
+controller (common random numbers: the same obstacle distance / push phase and initial perturbation), so the
+curves differ by the controller, not by the draws.
+
+Writes into --out DIR:
+    trials.csv      every trial, inputs and outcome, appended as each finishes (a rerun resumes; none is lost)
+    summary.csv     per controller and level: falls, trials, P(fall), 95 % Wilson interval
+    headline.json   the level at P(fall) = 0.5 per controller (isotonic fit, linear interpolation), its 95 %
+                    bootstrap interval, and the gain of each controller over 'off' in %
+    fall_curve.png  the curves with their intervals
+
+Examples:
+    python -m sim3d.fall_curve --robot nao_like --heights 0:20:2 --trials 50 --out out/fall_nao
+    python -m sim3d.fall_curve --scenario push --impulses 0:3:0.5 --trials 20 --out out/push_nao
+    python -m sim3d.fall_curve --controller on,off,../shared/reference/runswift2014-controller.rl --out out/f10
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sim3d import stats
+from sim3d.sweep import read_rows, run_sweep
+
+SCENARIOS = ("step_obstacle", "push")
+UNITS = {"step_obstacle": "mm", "push": "N s"}
+LEVEL_NAME = {"step_obstacle": "step height", "push": "push impulse"}
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# one trial (runs in a worker process)
+
+
+def make_scenario(scenario: str, level: float, duration_s: float):  # noqa: ANN201
+    if scenario == "step_obstacle":
+        from sim3d.step_obstacle import StepObstacle
+
+        return StepObstacle(height_mm=level, duration_s=duration_s)
+    from sim3d.push import Push
+
+    return Push(impulse_ns=level, duration_s=duration_s)
+
+
+def trial_worker(spec: dict) -> dict:
+    """Run one trial spec (see `trial_specs`) and return its outcome columns."""
+    from sim3d.scenario import ControllerChoice, run_episode
+
+    choice = ControllerChoice.parse(spec["controller"], foot_placement=bool(int(spec["foot_placement"])))
+    scen = make_scenario(spec["scenario"], float(spec["level"]), float(spec["duration_s"]))
+    t0 = time.perf_counter()
+    res = run_episode(scen, spec["robot"], choice, seed=int(spec["seed"]))
+    e = res.extras
+    return {
+        "fell": int(res.fell),
+        "fall_time_s": "" if res.fall_time_s is None else round(res.fall_time_s, 3),
+        "fall_reason": res.fall_reason or "",
+        "max_tilt_deg": round(res.max_tilt_deg, 3),
+        "first_contact_s": "" if e.get("first_contact_s") is None else round(e["first_contact_s"], 3),
+        "contact_phase_ms": "" if e.get("contact_phase_ms") is None else round(e["contact_phase_ms"], 1),
+        "obstacle_distance_mm": round(e["edge_distance_mm"], 2) if "edge_distance_mm" in e else "",
+        "push_phase_ms": round(e["phase_ms"], 1) if "phase_ms" in e else "",
+        "wall_s": round(time.perf_counter() - t0, 3),
+    }
+
+
+def trial_specs(scenario: str, robot: str, levels: list[float], controllers: list[str], trials: int,
+                seed: int, duration_s: float, foot_placement: bool = False) -> list[dict]:
+    """Every trial of the sweep; trial k at level i gets seed (seed * 1000 + i) * 10000 + k for every controller."""
+    specs = []
+    for i, level in enumerate(levels):
+        for k in range(trials):
+            s = (seed * 1000 + i) * 10000 + k
+            for ctl in controllers:
+                specs.append({
+                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{level:g}|{s}",
+                    "scenario": scenario, "robot": robot, "controller": ctl, "foot_placement": int(foot_placement),
+                    "level": f"{level:g}", "seed": s, "duration_s": duration_s,
+                })
+    return specs
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# summary, headline, figure
+
+
+def summarise(rows: list[dict], controllers: list[str], levels: list[float]) -> list[dict]:
+    out = []
+    for ctl in controllers:
+        for level in levels:
+            sel = [r for r in rows if r["controller"] == ctl and float(r["level"]) == level]
+            falls = sum(int(r["fell"]) for r in sel)
+            rate = stats.wilson(falls, len(sel))
+            out.append({"controller": ctl, "level": level, "falls": falls, "trials": len(sel),
+                        "p_fall": rate.p, "ci_low": rate.low, "ci_high": rate.high})
+    return out
+
+
+def headline(summary: list[dict], controllers: list[str], rng: np.random.Generator, n_boot: int = 2000) -> dict:
+    res: dict = {"h50": {}, "gain_percent_vs_off": {}}
+    for ctl in controllers:
+        sel = [s for s in summary if s["controller"] == ctl]
+        h = np.array([s["level"] for s in sel])
+        k = np.array([s["falls"] for s in sel])
+        n = np.array([s["trials"] for s in sel])
+        est, lo, hi = stats.bootstrap_height_at_half(h, k, n, rng, n_boot=n_boot)
+        res["h50"][ctl] = {"estimate": est, "ci95": [lo, hi]}
+    if "off" in res["h50"]:
+        off = res["h50"]["off"]["estimate"]
+        for ctl in controllers:
+            if ctl != "off":
+                res["gain_percent_vs_off"][ctl] = stats.gain_percent(res["h50"][ctl]["estimate"], off)
+    return res
+
+
+def _fmt_level(v: float, unit: str) -> str:
+    if v == math.inf:
+        return "above the swept range"
+    if v == -math.inf:
+        return "below the swept range"
+    return f"{v:.2f} {unit}"
+
+
+def plot(summary: list[dict], head: dict, controllers: list[str], scenario: str, robot: str, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
+    for ctl in controllers:
+        sel = [s for s in summary if s["controller"] == ctl]
+        h = np.array([s["level"] for s in sel])
+        p = np.array([s["p_fall"] for s in sel])
+        lo = np.array([s["ci_low"] for s in sel])
+        hi = np.array([s["ci_high"] for s in sel])
+        label = {"on": "with controller", "off": "without controller"}.get(ctl, Path(ctl).name)
+        line, = ax.plot(h, p, marker="o", label=label)
+        ax.fill_between(h, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
+        h50 = head["h50"][ctl]["estimate"]
+        if math.isfinite(h50):
+            ax.axvline(h50, color=line.get_color(), linestyle=":", linewidth=1)
+    ax.axhline(0.5, color="grey", linewidth=0.6)
+    ax.set_xlabel(f"{LEVEL_NAME[scenario]} ({UNITS[scenario]})")
+    ax.set_ylabel("P(fall)")
+    ax.set_ylim(-0.02, 1.02)
+    n = max(s["trials"] for s in summary)
+    ax.set_title(f"{robot}: probability of falling ({n} trials per point, 95 % Wilson bands)", fontsize=9)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def write_outputs(out: Path, rows: list[dict], scenario: str, robot: str, levels: list[float],
+                  controllers: list[str], seed: int) -> dict:
+    import csv
+
+    summary = summarise(rows, controllers, levels)
+    with (out / "summary.csv").open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(summary[0]))
+        w.writeheader()
+        w.writerows(summary)
+    head = headline(summary, controllers, np.random.default_rng(seed))
+    head.update(scenario=scenario, robot=robot, unit=UNITS[scenario],
+                trials_per_point=int(max(s["trials"] for s in summary)))
+    (out / "headline.json").write_text(json.dumps(head, indent=2, default=_json_default) + "\n")
+    plot(summary, head, controllers, scenario, robot, out / "fall_curve.png")
+    return head
+
+
+def _json_default(v):  # noqa: ANN001, ANN202
+    return float(v)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# CLI
+
+
+def parse_range(text: str, what: str) -> list[float]:
+    """'a:b:step' (inclusive of b) or a comma list -> sorted unique floats; ValueError with a clear message."""
+    try:
+        if ":" in text:
+            a, b, step = (float(v) for v in text.split(":"))
+            if not step > 0 or b < a:
+                raise ValueError
+            n = int(math.floor((b - a) / step + 1e-9)) + 1
+            vals = [round(a + i * step, 9) for i in range(n)]
+        else:
+            vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ValueError(f"{what} must be START:STOP:STEP (STEP > 0, STOP >= START) or a comma list, "
+                         f"got {text!r}") from None
+    if not vals or any(not math.isfinite(v) for v in vals):
+        raise ValueError(f"{what}: no finite values in {text!r}")
+    return sorted(set(vals))
+
+
+def _fail(msg: str) -> None:
+    print(f"sim3d.fall_curve: error: {msg}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    from sim3d.robots import ROBOTS
+    from sim3d.scenario import ControllerChoice, UserError
+    from sim3d.sweep import default_workers
+
+    ap = _Parser(prog="sim3d.fall_curve", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--robot", default="nao_like", help="nao_like (default) or cycloid_like")
+    ap.add_argument("--scenario", default="step_obstacle", choices=SCENARIOS,
+                    help="step_obstacle (default: levels are step heights, mm) or push (levels are impulses, N s)")
+    ap.add_argument("--heights", default=None, metavar="A:B:STEP",
+                    help="step heights in mm (step_obstacle), default 0:20:2 (0 = flat ground)")
+    ap.add_argument("--impulses", default=None, metavar="A:B:STEP",
+                    help="push impulses in N s (push), default 0:3:0.5")
+    ap.add_argument("--trials", type=int, default=50, help="trials per level and controller (default 50)")
+    ap.add_argument("--controller", default="on,off", metavar="LIST",
+                    help="comma list of on, off, or policy files (.npz / the 2011 .rl); default on,off")
+    ap.add_argument("--foot-placement", action="store_true", help="ankle + foot placement tables for 'on'")
+    ap.add_argument("--duration", type=float, default=None,
+                    help="simulated seconds per trial (default 8 for step_obstacle, 6 for push)")
+    ap.add_argument("--seed", type=int, default=0, help="base seed of the sweep (default 0)")
+    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    ap.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = ap.parse_args(argv)
+
+    if args.robot not in ROBOTS:
+        _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
+    if args.trials < 1:
+        _fail(f"--trials must be >= 1, got {args.trials}")
+    if args.workers is not None and args.workers < 1:
+        _fail(f"--workers must be >= 1, got {args.workers}")
+    if args.seed < 0:
+        _fail(f"--seed must be >= 0, got {args.seed}")
+    if args.scenario == "step_obstacle" and args.impulses is not None:
+        _fail("--impulses belongs to --scenario push; use --heights for step_obstacle")
+    if args.scenario == "push" and args.heights is not None:
+        _fail("--heights belongs to --scenario step_obstacle; use --impulses for push")
+    try:
+        if args.scenario == "step_obstacle":
+            levels = parse_range(args.heights or "0:20:2", "--heights")
+        else:
+            levels = parse_range(args.impulses or "0:3:0.5", "--impulses")
+        controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
+        if not controllers or len(set(controllers)) != len(controllers):
+            raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
+        for c in controllers:
+            ControllerChoice.parse(c)
+        duration = args.duration if args.duration is not None else (8.0 if args.scenario == "step_obstacle" else 6.0)
+        for level in levels:  # validate every level once, before any worker starts
+            make_scenario(args.scenario, level, duration).validate()
+    except (ValueError, UserError) as err:
+        _fail(str(err))
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / ".write_test").touch()
+        (args.out / ".write_test").unlink()
+    except OSError as err:
+        _fail(f"--out {str(args.out)!r} is not writable: {err.strerror}")
+
+    specs = trial_specs(args.scenario, args.robot, levels, controllers, args.trials, args.seed, duration,
+                        args.foot_placement)
+    workers = default_workers() if args.workers is None else args.workers
+    t0 = time.perf_counter()
+    trials_csv = args.out / "trials.csv"
+    before = len(read_rows(trials_csv))
+    run_sweep(specs, trial_worker, trials_csv, workers=workers, progress=not args.no_progress,
+              desc=f"{args.robot} {args.scenario}")
+    wall = time.perf_counter() - t0
+    wanted = {s["trial_id"] for s in specs}
+    rows = [r for r in read_rows(trials_csv) if r["trial_id"] in wanted]
+    head = write_outputs(args.out, rows, args.scenario, args.robot, levels, controllers, args.seed)
+    unit = UNITS[args.scenario]
+    print(f"{len(rows)} trials ({len(rows) - before} run now, {before} resumed) in {wall:.0f} s with {workers} "
+          f"worker(s); outputs in {args.out}")
+    for ctl in controllers:
+        h = head["h50"][ctl]
+        lo, hi = h["ci95"]
+        print(f"  {ctl:>8}: P(fall) = 0.5 at {_fmt_level(h['estimate'], unit)} "
+              f"(95 % bootstrap {_fmt_level(lo, unit)} .. {_fmt_level(hi, unit)})")
+    for ctl, g in head["gain_percent_vs_off"].items():
+        print(f"  gain of {ctl} over off: " + ("not defined (a level is outside the swept range)"
+                                                if not math.isfinite(g) else f"{g:+.0f} %") + " (paper: +72 %)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
