@@ -70,8 +70,13 @@ _MARKER_COLOURS = {
 
 
 def body_path(name: str) -> str:
-    """Entity path of a MuJoCo body of the robot."""
+    """Entity path of a moving MuJoCo body (the robot's)."""
     return f"{ROBOT}/{name}"
+
+
+def scene_path(name: str) -> str:
+    """Entity path of a body welded to the world (an obstacle); the world body's own geoms sit at SCENE."""
+    return f"{SCENE}/{name}"
 
 
 def blueprint() -> rrb.Blueprint:
@@ -143,6 +148,7 @@ class RunLog:
         self._times: list[float] = []
         self._columns: dict[str, list[np.ndarray]] = defaultdict(list)
         self._body_names: list[str] = []
+        self._moving: list[int] = []  # bodies not welded to the world: their poses are logged every tick
         self._xpos: list[np.ndarray] = []
         self._xquat: list[np.ndarray] = []
         for path, (names, step) in _SERIES.items():
@@ -177,13 +183,25 @@ class RunLog:
         rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         self._body_names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
                             for b in range(model.nbody)]
+        self._moving = [b for b in range(1, model.nbody) if model.body_weldid[b] != 0]
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        for b in range(1, model.nbody):
+            if model.body_weldid[b] == 0:  # static: its pose once
+                rec.log(scene_path(self._body_names[b]),
+                        rr.Transform3D(translation=data.xpos[b], quaternion=_xyzw(data.xquat[b])), static=True)
         for g in range(model.ngeom):
             arch = _geom_archetype(model, g)
             if arch is None:
                 continue
             b = model.geom_bodyid[g]
             gname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}"
-            parent = SCENE if b == 0 else body_path(self._body_names[b])
+            if b == 0:
+                parent = SCENE
+            elif model.body_weldid[b] == 0:
+                parent = scene_path(self._body_names[b])
+            else:
+                parent = body_path(self._body_names[b])
             path = f"{parent}/{gname}"
             rec.log(path, rr.Transform3D(translation=model.geom_pos[g], quaternion=_xyzw(model.geom_quat[g])),
                     static=True)
@@ -217,7 +235,7 @@ class RunLog:
         index = [rr.TimeColumn(TIMELINE, duration=np.asarray(self._times))]
         n = len(self._times)
         xpos, xquat = np.stack(self._xpos), _xyzw(np.stack(self._xquat))
-        for b in range(1, xpos.shape[1]):
+        for b in self._moving if self._body_names else range(1, xpos.shape[1]):
             rec.send_columns(
                 body_path(self._body_names[b] if self._body_names else f"body{b}"),
                 indexes=index,

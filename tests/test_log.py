@@ -12,6 +12,7 @@ _XML = """
   <worldbody>
     <geom name="floor" type="plane" size="1 1 0.1"/>
     <geom name="step" type="box" pos="0.3 0 0.01" size="0.05 0.2 0.01"/>
+    <body name="bar" pos="0.5 0 0.2"><geom name="bar_geom" type="box" size="0.01 0.3 0.01"/></body>
     <body name="torso" pos="0 0 0.3">
       <freejoint name="root"/>
       <geom name="torso_geom" type="box" size="0.04 0.06 0.08" mass="1"/>
@@ -47,10 +48,11 @@ def test_rrd_round_trip(tmp_path):
     chunks = _entities(rrd)
     paths = set(chunks)
     for expected in (slog.body_path("torso"), slog.body_path("leg"), f"{slog.SCENE}/step",
-                     f"{slog.body_path('torso')}/torso_geom", slog.X_TRUE, slog.FSR_LEFT, slog.COM):
+                     f"{slog.scene_path('bar')}/bar_geom", f"{slog.body_path('torso')}/torso_geom", slog.X_TRUE, slog.FSR_LEFT, slog.COM):
         assert expected in paths, expected
     moving = [c for c in chunks[slog.body_path("torso")] if not c.is_static]
     assert sum(c.to_record_batch().num_rows for c in moving) == n
+    assert slog.body_path("bar") not in paths  # welded to the world: logged once under the scene, never per tick
     xs = [c for c in chunks[slog.X_TRUE] if not c.is_static]
     values = np.concatenate([np.asarray(c.to_record_batch().column("Scalars:scalars").to_pylist()).ravel()
                              for c in xs])

@@ -1,0 +1,109 @@
+"""Scenario CLIs (issue 6): headless short runs, the --json schema, --rrd read-back, determinism, exit-2 errors."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+from rerun.chunk import RrdReader
+
+from sim3d import log as slog
+from sim3d import low_bar, push, reverse, step_obstacle
+
+COMMON_KEYS = {"scenario", "robot", "controller", "controller_on", "seed", "duration_s", "fell", "fall_time_s",
+               "fall_reason", "max_tilt_deg"}
+
+
+def run_json(main, argv, capsys):
+    assert main([*argv, "--json"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 1, out
+    return json.loads(out[0])
+
+
+@pytest.mark.parametrize(
+    ("main", "argv", "extra_keys"),
+    [
+        (step_obstacle.main, ["--height", "8", "--duration", "2.5"],
+         {"height_mm", "edge_distance_mm", "first_contact_s", "contact_phase_ms", "contact_body"}),
+        (push.main, ["--impulse", "0.5", "--duration", "2.5", "--at", "1.0"],
+         {"impulse_ns", "direction_deg", "phase_ms", "push_time_s", "push_force_n"}),
+        (low_bar.main, ["--duration", "2.0", "--controller", "off"], {"bar_height_mm", "first_contact_s"}),
+        (reverse.main, ["--duration", "3.0", "--switch-at", "1.5"],
+         {"switch_time_s", "time_to_reverse_s", "speed_before_mm_s", "speed_end_mm_s"}),
+    ],
+)
+def test_cli_json_schema(main, argv, extra_keys, capsys):
+    out = run_json(main, argv, capsys)
+    assert COMMON_KEYS | extra_keys <= set(out)
+    assert isinstance(out["fell"], bool)
+    assert out["duration_s"] > 0
+    assert (out["fall_time_s"] is None) == (not out["fell"])
+
+
+def test_step_obstacle_reports_controller_state(capsys):
+    on = run_json(step_obstacle.main, ["--height", "4", "--duration", "1.0"], capsys)
+    off = run_json(step_obstacle.main, ["--height", "4", "--duration", "1.0", "--controller", "off"], capsys)
+    assert on["controller_on"] is True and off["controller_on"] is False
+
+
+def test_same_seed_gives_identical_json(capsys):
+    argv = ["--height", "8", "--duration", "2.5", "--seed", "3"]
+    a = run_json(step_obstacle.main, argv, capsys)
+    b = run_json(step_obstacle.main, argv, capsys)
+    c = run_json(step_obstacle.main, ["--height", "8", "--duration", "2.5", "--seed", "4"], capsys)
+    assert a == b
+    assert a["edge_distance_mm"] != c["edge_distance_mm"]
+
+
+def test_rrd_recording_has_the_expected_entities(tmp_path, capsys):
+    rrd = tmp_path / "step.rrd"
+    step_obstacle.main(["--height", "8", "--duration", "1.0", "--rrd", str(rrd), "--json"])
+    capsys.readouterr()
+    chunks = {}
+    for c in RrdReader(str(rrd)).stream().to_chunks():
+        chunks.setdefault(c.entity_path, []).append(c)
+    for path in (slog.body_path("torso"), slog.body_path("l_foot"), f"{slog.scene_path('step')}/step_geom",
+                 slog.COM, slog.COP, slog.SUPPORT_FOOT, slog.X_TRUE, slog.X_EST, slog.XDOT_EST, slog.FSR_LEFT, slog.IMU_ACC,
+                 slog.ACTION_C, slog.DELTA_F, slog.PHASE_T):
+        assert path in chunks, path
+    torso_rows = sum(c.to_record_batch().num_rows for c in chunks[slog.body_path("torso")] if not c.is_static)
+    assert torso_rows == 100  # 1 s at 100 Hz
+    assert all(c.is_static for c in chunks[f"{slog.scene_path('step')}/step_geom"])
+    assert len(RrdReader(str(rrd)).blueprints()) == 1
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--height", "-1"], "--height"),
+        (["--height", "1e6"], "--height"),
+        (["--height", "8", "--robot", "asimo"], "valid robots"),
+        (["--height", "8", "--controller", "/no/such/file.npz"], "--controller"),
+        (["--height", "8", "--duration", "0"], "--duration"),
+        (["--height", "8", "--rrd", "/no/such/dir/x.rrd"], "--rrd"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(argv, needle, capsys):
+    with pytest.raises(SystemExit) as exc:
+        step_obstacle.main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0]
+
+
+def test_corrupt_policy_file_exits_2_without_traceback(tmp_path):
+    bad = tmp_path / "broken.npz"
+    bad.write_bytes(b"not a policy")
+    proc = subprocess.run([sys.executable, "-m", "sim3d.step_obstacle", "--height", "8", "--controller", str(bad)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "broken.npz" in proc.stderr
+
+
+def test_push_rejects_bad_direction(capsys):
+    with pytest.raises(SystemExit) as exc:
+        push.main(["--direction", "sideways"])
+    assert exc.value.code == 2
+    assert "--direction" in capsys.readouterr().err
