@@ -48,7 +48,8 @@ def test_rrd_round_trip(tmp_path):
     chunks = _entities(rrd)
     paths = set(chunks)
     for expected in (slog.body_path("torso"), slog.body_path("leg"), f"{slog.SCENE}/step",
-                     f"{slog.scene_path('bar')}/bar_geom", f"{slog.body_path('torso')}/torso_geom", slog.X_TRUE, slog.FSR_LEFT, slog.COM):
+                     f"{slog.scene_path('bar')}/bar_geom", f"{slog.body_path('torso')}/torso_geom", slog.X_TRUE,
+                     slog.FSR_LEFT, slog.COM):
         assert expected in paths, expected
     moving = [c for c in chunks[slog.body_path("torso")] if not c.is_static]
     assert sum(c.to_record_batch().num_rows for c in moving) == n

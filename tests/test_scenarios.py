@@ -64,8 +64,8 @@ def test_rrd_recording_has_the_expected_entities(tmp_path, capsys):
     for c in RrdReader(str(rrd)).stream().to_chunks():
         chunks.setdefault(c.entity_path, []).append(c)
     for path in (slog.body_path("torso"), slog.body_path("l_foot"), f"{slog.scene_path('step')}/step_geom",
-                 slog.COM, slog.COP, slog.SUPPORT_FOOT, slog.X_TRUE, slog.X_EST, slog.XDOT_EST, slog.FSR_LEFT, slog.IMU_ACC,
-                 slog.ACTION_C, slog.DELTA_F, slog.PHASE_T):
+                 slog.COM, slog.COP, slog.SUPPORT_FOOT, slog.X_TRUE, slog.X_EST, slog.XDOT_EST, slog.FSR_LEFT,
+                 slog.IMU_ACC, slog.ACTION_C, slog.DELTA_F, slog.PHASE_T):
         assert path in chunks, path
     torso_rows = sum(c.to_record_batch().num_rows for c in chunks[slog.body_path("torso")] if not c.is_static)
     assert torso_rows == 100  # 1 s at 100 Hz
