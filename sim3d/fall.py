@@ -43,6 +43,15 @@ class Fall:
     reason: str  # 'contact', 'tilt' or 'height'
     tilt_deg: float
     torso_height_m: float
+    roll_deg: float = 0.0  # torso roll / pitch at the fall (+pitch = leaning forward, +roll = leaning right)
+    pitch_deg: float = 0.0
+
+    @property
+    def direction(self) -> str:
+        """'forward', 'backward', 'left' or 'right': the larger of the torso's pitch and roll at the fall."""
+        if abs(self.pitch_deg) >= abs(self.roll_deg):
+            return "forward" if self.pitch_deg > 0 else "backward"
+        return "right" if self.roll_deg > 0 else "left"
 
 
 class FallDetector:
@@ -78,5 +87,6 @@ class FallDetector:
         elif z < cfg.min_height_frac * self.home_torso_height_m:
             reason = "height"
         if reason is not None:
-            self.fall = Fall(self.phys.time_s, reason, tilt_deg, z)
+            roll, pitch, _ = truth.torso_rpy_rad()
+            self.fall = Fall(self.phys.time_s, reason, tilt_deg, z, math.degrees(roll), math.degrees(pitch))
         return self.fall is not None

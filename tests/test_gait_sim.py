@@ -56,3 +56,14 @@ def test_the_gait_never_reads_ground_truth() -> None:
         src = f.read()
     for pattern in (r"\.truth\b", r"\bxpos\b", r"\bsubtree_com\b", r"\.data\.", r"\bimport mujoco\b"):
         assert re.search(pattern, src) is None, pattern
+
+
+@pytest.mark.parametrize(("robot", "low_mm", "high_mm"), [("nao_like", 1.0, 8.0), ("cycloid_like", 2.0, 10.0)])
+def test_open_loop_gait_is_toppled_by_a_step_but_not_by_a_lower_one(robot: str, low_mm: float, high_mm: float) -> None:
+    """tools/walk_table.py (10 walks per height): Nao-like 0/10 falls at 1 mm, 10/10 at 8 mm; Cycloid-like 0/10 at
+    2 mm, 9/10 at 10 mm. Two walks each here."""
+    from sim3d.walk_check import run_step
+
+    for seed in (0, 1):
+        assert not run_step(robot, low_mm, seed)[0].fell
+    assert any(run_step(robot, high_mm, seed)[0].fell for seed in (0, 1))

@@ -126,9 +126,12 @@ def flat_table(robots: list[str], seeds: int, mark_s: float, walk_s: float, spee
 def step_table(robots: list[str], heights: list[float], seeds: int, speed: float) -> list[str]:
     jobs = [(r, h, s) for r in robots for h in heights for s in range(seeds)]
     falls: dict[tuple[str, float], list[bool]] = {}
+    dirs: dict[tuple[str, float], list[str]] = {}
     for r, h, s in tqdm(jobs, desc="step walks", file=sys.stderr):
         res, _ = run_step(r, h, s, speed_mm_s=speed)
         falls.setdefault((r, h), []).append(res.fell)
+        if res.fell:
+            dirs.setdefault((r, h), []).append(res.fall.direction[0].upper())
     lines = [f"Open loop, walking forward at {speed:g} mm/s onto a step (edge 0.15-0.20 m ahead, seeded), "
              f"{seeds} walks per height: falls / walks"]
     lines.append(f"{'robot':13s} " + " ".join(f"{h:>5g}mm" for h in heights) + "   lowest toppling (any / >= half)")
@@ -138,6 +141,9 @@ def step_table(robots: list[str], heights: list[float], seeds: int, speed: float
         half_h = next((h for h, f in zip(heights, row, strict=True) if f >= 0.5 * seeds), None)
         lines.append(f"{r:13s} " + " ".join(f"{f:>4d}/{seeds:<2d}"[:7].rjust(7) for f in row)
                      + f"   {any_h if any_h is not None else '-'} / {half_h if half_h is not None else '-'} mm")
+    for r in robots:
+        lines.append(f"{r:13s} fall directions (F/B forward/backward, L/R sideways): " + ", ".join(
+            f"{h:g}mm " + "".join(sorted(dirs.get((r, h), []))) for h in heights if dirs.get((r, h))))
     lines.append("(a step higher than the foot lift blocks the swing foot instead: the robot then marks time "
                  "against it)")
     return lines
