@@ -1,9 +1,14 @@
 """Make the shipped policy tables: both robots x balance/forward/backward x ankle-only/ankle+foot (12 files).
 
-    python tools/train_all.py [--trials 100000] [--foot-trials N] [--seed 0] [--out-dir lipctl/policies]
+    python tools/train_all.py [--trials 100000] [--foot-trials 1000000] [--seed 0] [--out-dir lipctl/policies]
 
-Each table: the robot's h and foot, Table I bins, the paper's 100,000 trials, seed 0, walking speed
-lipctl.mdp.DEFAULT_WALK_SPEED_MM_S (forward +, backward -). Greedy tables only (int8, compressed), no Q.
+Each table: the robot's h and foot, Table I bins, seed 0, walking speed lipctl.mdp.DEFAULT_WALK_SPEED_MM_S
+(forward +, backward -). Greedy tables only (int8, compressed), no Q.
+
+Trials: the ankle-only tables use the paper's 100,000. The ankle + foot tables have a 9x larger action space and
+a 21x larger state space (w); at 100,000 trials their learning curve is still climbing steeply and they lose to the
+2011 table in the LIP impulse test (tools/lip_impulse_eval.py), so they are trained for 1,000,000 trials, i.e.
+"until the average reward per time-step settles" (paper, section III).
 """
 
 from __future__ import annotations
@@ -24,8 +29,8 @@ from lipctl.qlearning import train
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--trials", type=int, default=100_000)
-    ap.add_argument("--foot-trials", type=int, default=None,
-                    help="trials for the ankle + foot tables (default: --trials)")
+    ap.add_argument("--foot-trials", type=int, default=1_000_000,
+                    help="trials for the ankle + foot tables (default 1,000,000: see above)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out-dir", type=Path, default=POLICY_DIR)
     args = ap.parse_args(argv)
