@@ -263,11 +263,23 @@ class ControlLoop:
     when the controller's foot placement is on) -> servo targets.
     When the gait switches the support foot, the estimator and controller are told (eqs 6-7).
     Ground truth is only read when `record_truth` is True, into the record, never into the loop.
+
+    w_rule_x: which x the swing-foot rule w = x / 1.2 uses (foot placement off): "gait" (default) - the gait's own
+    planned x, the same with the controller on or off, so that the two differ only by the ankle action; or
+    "estimate" - the Kalman estimate. Measured (nao_like, 100 mm/s forward, flat ground, 6 seeds x 8 s): with
+    "estimate" and the controller off the robot fell 6/6 times (the estimate's error drives the swing foot),
+    with "gait" 0/6; with the controller on 0/6 either way (sim3d.scenario.Walker(..., w_rule_x=...)).
     """
 
+    W_RULE_X = ("estimate", "gait")
+
     def __init__(self, phys, gait, estimator, observer, controller: SagittalController | None = None,  # noqa: ANN001
-                 sensor_model=None, record_truth: bool = True) -> None:  # noqa: ANN001
+                 sensor_model=None, record_truth: bool = True, w_rule_x: str = "gait") -> None:  # noqa: ANN001
         from sim3d.sensors import FsrMonitor, SensorModel
+
+        if w_rule_x not in self.W_RULE_X:
+            raise ValueError(f"unknown w_rule_x {w_rule_x!r}; valid: {', '.join(self.W_RULE_X)}")
+        self.w_rule_x = w_rule_x  # x for the swing-foot rule w = x / 1.2: the estimate, or the gait's own plan
 
         self.fsr_monitor = FsrMonitor()
         self.phys, self.gait, self.est, self.obs, self.ctl = phys, gait, estimator, observer, controller
@@ -324,7 +336,8 @@ class ControlLoop:
         if out is not None and self.ctl.config.foot_placement:
             placement = out.d  # the gait moves w by d * 5 mm this tick (eq 4); the estimator predicts it next tick
             self._last_d_mm = out.d * self.ctl.config.swing_step_mm
-        cmd = WalkCommand(forward_mm_s=forward_mm_s, ankle_offset_rad=offset, x_mm=est.x_mm, placement_d=placement)
+        x_for_w = est.x_mm if self.w_rule_x == "estimate" else None  # None: the gait's planned x
+        cmd = WalkCommand(forward_mm_s=forward_mm_s, ankle_offset_rad=offset, x_mm=x_for_w, placement_d=placement)
         targets = gait.step(r, cmd)
         if gait.support != support:
             est.exchange_support(gait.support)

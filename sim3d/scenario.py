@@ -95,7 +95,7 @@ class Walker:
 
     def __init__(self, robot: str, controller: ControllerChoice, obstacles: tuple[Box, ...] = (),
                  seed: int = 0, realism=None, perturb: bool = True,  # noqa: ANN001 (sim3d.sensors.SensorRealism)
-                 fall_config: FallConfig | None = None):
+                 fall_config: FallConfig | None = None, w_rule_x: str = "gait"):
         streams = np.random.default_rng(seed).spawn(3)
         self.rng_init, self.rng_scenario, rng_sensors = streams
         self.phys = Physics(robot, obstacles=obstacles)
@@ -116,7 +116,7 @@ class Walker:
                                                  foot_length_mm=1000.0 * self.spec.foot_length_m)
         sensor_model = SensorModel() if realism is None else SensorModel(realism, rng=rng_sensors)
         self.loop = ControlLoop(self.phys, self.gait, self.estimator, KinematicObserver(robot), self.controller,
-                                sensor_model=sensor_model)
+                                sensor_model=sensor_model, w_rule_x=w_rule_x)
         self.fall = FallDetector(self.phys, fall_config)
         self.choice = controller
         self.forward_mm_s = 0.0
