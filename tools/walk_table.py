@@ -3,12 +3,16 @@
     python -m tools.walk_table                       # 20 seeds: mark time 60 s, forward/backward/reverse 30 s
     python -m tools.walk_table --seeds 3 --mark-seconds 10 --walk-seconds 10 --robots nao_like
     python -m tools.walk_table --steps-only --step-heights 1,2,3,4,5,6 --step-seeds 10
+    python -m tools.walk_table --seeds 3 --mark-seconds 10 --walk-seconds 10 --no-steps --gait sway_gain=1
+    python -m tools.walk_table --cycle-factors 0.7,0.85,1,1.15,1.3      # sensitivity to the walk cycle T
 
 For every robot and mode it prints: falls / runs, torso-height variation (peak to peak, mean over seeds, and the
 worst seed), step period (mean and sd between CoP-crossing support switches), forward speed reached (CoM, mean and
 range over seeds), the largest torso tilt, switches forced by the timeout, and the real-time factor (simulated /
 wall-clock seconds, one core). Then, for each step height, how many walks into the step toppled, and the lowest
-height that toppled at least one (and at least half) of them. Runs one simulation at a time.
+height that toppled at least one (and at least half) of them. With --cycle-factors, instead: 3 seeds x 10 s of
+mark time / forward / backward at T = factor x the LIP-scaled cycle (sim3d.gait.lip_cycle_s). --gait NAME=VALUE
+overrides any sim3d.gait.GaitParams field in every run. Runs one simulation at a time.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ import numpy as np
 from tqdm import tqdm
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
-from sim3d.gait import make_gait
+from sim3d.gait import GaitParams, lip_cycle_s, make_gait
 from sim3d.physics import Physics
 from sim3d.robots import ROBOTS
 from sim3d.walk_check import MODES, WalkResult, run_step, run_walk
@@ -51,15 +55,29 @@ def _heights(text: str) -> list[float]:
     try:
         hs = [float(h) for h in text.split(",") if h.strip()]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"step heights must be comma-separated numbers (mm), got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected comma-separated positive numbers, got {text!r}") from None
     if not hs or any(not (math.isfinite(h) and h > 0) for h in hs):
-        raise argparse.ArgumentTypeError(f"step heights must be positive numbers (mm), got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected comma-separated positive numbers, got {text!r}")
     return sorted(hs)
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit status 2 (the project's CLI rule)
         self.exit(2, f"walk_table: {message}\n")
+
+
+_GAIT_FIELDS = tuple(GaitParams.__dataclass_fields__)
+
+
+def _override(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    if not sep or name not in _GAIT_FIELDS:
+        raise argparse.ArgumentTypeError(f"--gait wants NAME=VALUE with NAME one of {', '.join(_GAIT_FIELDS)}; "
+                                         f"got {text!r}")
+    try:
+        return name, float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--gait {name}: not a number: {value!r}") from None
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -78,6 +96,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--step-seeds", type=_positive_int, default=10, help="walks per step height (default 10)")
     p.add_argument("--no-steps", action="store_true", help="skip the step-height sweep")
     p.add_argument("--steps-only", action="store_true", help="only the step-height sweep")
+    p.add_argument("--gait", type=_override, action="append", default=[], metavar="NAME=VALUE",
+                   help="override a GaitParams field in every run (repeatable), e.g. sway_gain=1")
+    p.add_argument("--cycle-factors", type=_heights, default=None, metavar="F1,F2,...",
+                   help="print only the T-sensitivity table at these multiples of the LIP-scaled cycle")
     a = p.parse_args(argv)
     a.robot_list = [r.strip() for r in a.robots.split(",") if r.strip()]
     bad = [r for r in a.robot_list if r not in ROBOTS]
@@ -91,19 +113,21 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return a
 
 
-def flat_table(robots: list[str], seeds: int, mark_s: float, walk_s: float, speed: float) -> list[str]:
+def flat_table(robots: list[str], seeds: int, mark_s: float, walk_s: float, speed: float,
+               gait: dict[str, float]) -> list[str]:
     jobs = [(r, m, s) for r in robots for m in MODES for s in range(seeds)]
     results: dict[tuple[str, str], list[WalkResult]] = {}
     for r, m, s in tqdm(jobs, desc="flat-ground walks", file=sys.stderr):
         secs = mark_s if m == "mark" else walk_s
-        results.setdefault((r, m), []).append(run_walk(r, m, secs, s, speed_mm_s=speed))
+        results.setdefault((r, m), []).append(run_walk(r, m, secs, s, speed_mm_s=speed, **gait))
     lines = [
-        f"Open loop on flat ground, {seeds} seeds, speed {speed:g} mm/s; mark time {mark_s:g} s, walks {walk_s:g} s",
+        f"Open loop on flat ground, {seeds} seeds, speed {speed:g} mm/s; mark time {mark_s:g} s, walks {walk_s:g} s"
+        + (f"; gait overrides {gait}" if gait else ""),
         f"{'robot':13s} {'mode':9s} {'falls':>6s} {'dz mean/max mm':>15s} {'step s (sd)':>14s} {'Ts nom':>7s} "
         f"{'speed mm/s (min..max)':>24s} {'tilt max':>9s} {'timeouts':>8s} {'RTF':>5s}",
     ]
     for r in robots:
-        ts = make_gait(Physics(r)).p.step_s
+        ts = make_gait(Physics(r), **gait).p.step_s
         for m in MODES:
             rs = results[(r, m)]
             dz = [x.torso_z_range_mm for x in rs]
@@ -123,12 +147,13 @@ def flat_table(robots: list[str], seeds: int, mark_s: float, walk_s: float, spee
     return lines
 
 
-def step_table(robots: list[str], heights: list[float], seeds: int, speed: float) -> list[str]:
+def step_table(robots: list[str], heights: list[float], seeds: int, speed: float,
+               gait: dict[str, float]) -> list[str]:
     jobs = [(r, h, s) for r in robots for h in heights for s in range(seeds)]
     falls: dict[tuple[str, float], list[bool]] = {}
     dirs: dict[tuple[str, float], list[str]] = {}
     for r, h, s in tqdm(jobs, desc="step walks", file=sys.stderr):
-        res, _ = run_step(r, h, s, speed_mm_s=speed)
+        res, _ = run_step(r, h, s, speed_mm_s=speed, **gait)
         falls.setdefault((r, h), []).append(res.fell)
         if res.fell:
             dirs.setdefault((r, h), []).append(res.fall.direction[0].upper())
@@ -149,13 +174,39 @@ def step_table(robots: list[str], heights: list[float], seeds: int, speed: float
     return lines
 
 
+def cycle_table(robots: list[str], factors: list[float], speed: float, gait: dict[str, float]) -> list[str]:
+    seeds, secs, modes = 3, 10.0, ("mark", "forward", "backward")
+    jobs = [(r, f, m, s) for r in robots for f in factors for m in modes for s in range(seeds)]
+    res: dict[tuple[str, float, str], list[WalkResult]] = {}
+    for r, f, m, s in tqdm(jobs, desc="cycle sweep", file=sys.stderr):
+        t = f * lip_cycle_s(ROBOTS[r].home_com_height_m)
+        res.setdefault((r, f, m), []).append(run_walk(r, m, secs, s, speed_mm_s=speed, **{**gait, "cycle_s": t}))
+    lines = [f"Sensitivity to the walk cycle T ({seeds} seeds x {secs:g} s, {speed:g} mm/s; T_LIP from the model's "
+             "home CoM height): falls, speed reached mm/s, largest tilt deg, mean step s",
+             f"{'robot':13s} {'T/T_LIP':>7s} {'T s':>6s}   " + "   ".join(f"{m:^28s}" for m in modes)]
+    for r in robots:
+        for f in factors:
+            t = f * lip_cycle_s(ROBOTS[r].home_com_height_m)
+            cells = []
+            for m in modes:
+                rs = res[(r, f, m)]
+                cells.append(f"{sum(x.fell for x in rs)}/{seeds} {np.nanmean([x.speed_mm_s for x in rs]):6.1f} "
+                             f"{max(x.max_tilt_deg for x in rs):4.1f}° {np.nanmean([x.step_period_s for x in rs]):.3f}")
+            lines.append(f"{r:13s} {f:7.2f} {t:6.3f}   " + "   ".join(f"{c:^28s}" for c in cells))
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     a = parse_args(argv)
+    gait = dict(a.gait)
+    if a.cycle_factors is not None:
+        print("\n".join(cycle_table(a.robot_list, a.cycle_factors, a.speed, gait)))
+        return 0
     out: list[str] = []
     if not a.steps_only:
-        out += flat_table(a.robot_list, a.seeds, a.mark_seconds, a.walk_seconds, a.speed)
+        out += flat_table(a.robot_list, a.seeds, a.mark_seconds, a.walk_seconds, a.speed, gait)
     if not a.no_steps:
-        out += [""] + step_table(a.robot_list, a.step_heights, a.step_seeds, a.speed)
+        out += [""] + step_table(a.robot_list, a.step_heights, a.step_seeds, a.speed, gait)
     print("\n".join(out))
     return 0
 
