@@ -66,6 +66,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"walk_table: {message}\n")
 
 
+def _agg(fn, values) -> float:  # noqa: ANN001
+    """fn over the finite values; nan (and no numpy warning) if there are none."""
+    a = np.asarray(values, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(fn(a)) if a.size else math.nan
+
+
 _GAIT_FIELDS = tuple(GaitParams.__dataclass_fields__)
 
 
@@ -134,9 +141,10 @@ def flat_table(robots: list[str], seeds: int, mark_s: float, walk_s: float, spee
             v = [x.speed_mm_s for x in rs]
             lines.append(
                 f"{r:13s} {m:9s} {sum(x.fell for x in rs):>3d}/{len(rs):<2d} "
-                f"{np.nanmean(dz):7.1f}/{np.nanmax(dz):<7.1f} "
-                f"{np.nanmean([x.step_period_s for x in rs]):7.3f} ({np.nanmean([x.step_period_sd_s for x in rs]):.3f})"
-                f" {ts:7.3f} {np.nanmean(v):8.1f} ({np.nanmin(v):6.1f}..{np.nanmax(v):6.1f}) "
+                f"{_agg(np.mean, dz):7.1f}/{_agg(np.max, dz):<7.1f} "
+                f"{_agg(np.mean, [x.step_period_s for x in rs]):7.3f} "
+                f"({_agg(np.mean, [x.step_period_sd_s for x in rs]):.3f})"
+                f" {ts:7.3f} {_agg(np.mean, v):8.1f} ({_agg(np.min, v):6.1f}..{_agg(np.max, v):6.1f}) "
                 f"{max(x.max_tilt_deg for x in rs):8.1f}° {sum(x.timeouts for x in rs):>8d} "
                 f"{np.mean([x.rtf for x in rs]):5.1f}")
             for x in rs:
@@ -190,8 +198,9 @@ def cycle_table(robots: list[str], factors: list[float], speed: float, gait: dic
             cells = []
             for m in modes:
                 rs = res[(r, f, m)]
-                cells.append(f"{sum(x.fell for x in rs)}/{seeds} {np.nanmean([x.speed_mm_s for x in rs]):6.1f} "
-                             f"{max(x.max_tilt_deg for x in rs):4.1f}° {np.nanmean([x.step_period_s for x in rs]):.3f}")
+                cells.append(f"{sum(x.fell for x in rs)}/{seeds} {_agg(np.mean, [x.speed_mm_s for x in rs]):6.1f} "
+                             f"{max(x.max_tilt_deg for x in rs):4.1f}° "
+                             f"{_agg(np.mean, [x.step_period_s for x in rs]):.3f}")
             lines.append(f"{r:13s} {f:7.2f} {t:6.3f}   " + "   ".join(f"{c:^28s}" for c in cells))
     return lines
 

@@ -1,0 +1,26 @@
+"""tools/walk_table.py: one-line exit-2 errors and a tiny table."""
+
+from __future__ import annotations
+
+import pytest
+
+from tools import walk_table
+
+
+@pytest.mark.parametrize("argv", [["--robots", "foo"], ["--seeds", "0"], ["--step-heights", "a"],
+                                  ["--gait", "nope=1"], ["--mark-seconds", "0.5"], ["--no-steps", "--steps-only"]])
+def test_bad_arguments_exit_2_with_one_line(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as e:
+        walk_table.main(argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("walk_table:") and "\n" not in err
+
+
+def test_tiny_table_prints_every_mode_and_the_step_row(capsys: pytest.CaptureFixture[str]) -> None:
+    assert walk_table.main(["--robots", "nao_like", "--seeds", "1", "--mark-seconds", "2", "--walk-seconds", "2",
+                            "--step-heights", "8", "--step-seeds", "1"]) == 0
+    out = capsys.readouterr().out
+    for mode in ("mark", "forward", "backward", "reverse"):
+        assert f"nao_like      {mode}" in out
+    assert "lowest toppling" in out and "0/1" in out
