@@ -413,9 +413,12 @@ __all__ = [
 # hip_height_m: Walk2014's 0.23 m for the Nao (= the model's home posture); the Cycloid's home posture (the same
 #   knee bend relative to its leg length).
 # foot_lift_m: Walk2014's 12 mm for the Nao; scaled by leg length (150 / 203 mm) for the Cycloid.
-# sway_gain: 0. Measured (3 seeds x 10 s, open loop, 100 mm/s): Nao-like forward / backward speed reached 82 / -70
-#   mm/s with gain 0, 66 / -45 with gain 1; Cycloid-like 59 / -45 vs 23 / -27; largest torso tilt 4.4 vs 5.9 deg
-#   (Nao). With the sway the CoP crosses early (0.8 Ts), which cuts the sway short at every switch.
+# sway_gain: 0. Measured with `python -m tools.walk_table --seeds 3 --mark-seconds 10 --walk-seconds 10 --no-steps
+#   [--gait sway_gain=1]`: forward / backward speed reached at 100 mm/s, Nao-like 79.5 / -67.6 mm/s with gain 0 vs
+#   62.9 / -42.4 with gain 1; Cycloid-like 61.9 / -50.3 vs 25.3 / +2.1 (it no longer walks backwards); torso tilt
+#   4.7 vs 6.4 deg (Nao). With the sway the CoP crosses early (0.8 Ts), which cuts the sway short at every switch.
+# T itself: `--cycle-factors 0.7,0.85,1,1.15,1.3` shows no resonance: the CoP-crossing step follows T (0.93 Ts),
+#   no falls anywhere in 0.7-1.3 T_LIP; tilt grows with T (rock amplitude), speed tracking improves with T.
 WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
 
 GAIT_PRESETS: dict[str, dict[str, float]] = {
