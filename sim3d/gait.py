@@ -160,12 +160,22 @@ class WalkCommand:
     ankle_offset_rad: added to the support foot's ankle pitch (the controller's delta-f; + = toes down).
     x_mm: the estimator's x (CoM minus support-foot centre, mm) for the w = x/1.2 rule; None = use kinematics.
     placement_d: the policy's d in {-1, 0, 1} (w changes by d * 5 mm per tick, eq 4); None = the w = x/1.2 rule.
+    ankle_offsets_lr_rad: per-foot offsets (left, right); if given, the support foot's entry is used instead of
+      ankle_offset_rad, chosen AFTER this tick's support switch (a switch never hands one foot's offset to the
+      other).
     """
 
     forward_mm_s: float = 0.0
     ankle_offset_rad: float = 0.0
     x_mm: float | None = None
     placement_d: int | None = None
+    ankle_offsets_lr_rad: tuple[float, float] | None = None
+
+    def support_offset_rad(self, support: str) -> float:
+        """The ankle-pitch offset for the given support foot."""
+        if self.ankle_offsets_lr_rad is None:
+            return self.ankle_offset_rad
+        return float(self.ankle_offsets_lr_rad[0 if support == "l" else 1])
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.forward_mm_s):
@@ -331,7 +341,7 @@ class Gait:
                 feet[s] = feet[s] + k * st.blend[s]
             st.blend_left_s = max(0.0, st.blend_left_s - DT_S)
         self.last_foot_targets = feet
-        targets = self.targets_for(feet, command.ankle_offset_rad)
+        targets = self.targets_for(feet, command.support_offset_rad(st.support))
         self.last_targets = targets
         return targets
 

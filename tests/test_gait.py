@@ -151,6 +151,16 @@ def test_ankle_offset_goes_to_the_support_ankle_only() -> None:
     assert np.count_nonzero(np.abs(diff) > 1e-12) == 1
 
 
+def test_per_foot_offsets_follow_the_support_after_a_switch() -> None:
+    g = Gait(ROBOT, PARAMS, first_support="l")
+    cmd = WalkCommand(ankle_offsets_lr_rad=(0.01, 0.03))
+    while g.support == "l":
+        tg = g.step(readings(g, "r"), cmd)
+    base = g.targets_for(g.last_foot_targets)  # same feet, no offset
+    assert tg[NAMES.index("r_ankle_pitch")] - base[NAMES.index("r_ankle_pitch")] == pytest.approx(0.03)
+    assert tg[NAMES.index("l_ankle_pitch")] == pytest.approx(base[NAMES.index("l_ankle_pitch")])
+
+
 def test_policy_d_moves_the_swing_target_by_5_mm_per_tick() -> None:
     g = Gait(ROBOT, PARAMS)
     g.step(readings(g, "l"), WalkCommand(placement_d=0))
