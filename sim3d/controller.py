@@ -337,7 +337,9 @@ class ControlLoop:
             placement = out.d  # the gait moves w by d * 5 mm this tick (eq 4); the estimator predicts it next tick
             self._last_d_mm = out.d * self.ctl.config.swing_step_mm
         x_for_w = est.x_mm if self.w_rule_x == "estimate" else None  # None: the gait's planned x
-        cmd = WalkCommand(forward_mm_s=forward_mm_s, ankle_offset_rad=offset, x_mm=x_for_w, placement_d=placement)
+        per_foot = None if out is None else (out.ankle_offset_l_rad, out.ankle_offset_r_rad)
+        cmd = WalkCommand(forward_mm_s=forward_mm_s, ankle_offset_rad=offset, x_mm=x_for_w, placement_d=placement,
+                          ankle_offsets_lr_rad=per_foot)  # the gait picks the support's after a switch
         targets = gait.step(r, cmd)
         if gait.support != support:
             est.exchange_support(gait.support)
