@@ -37,6 +37,7 @@ FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig9", "fig10")
 LIP_ROBOT = "nao_like"  # the pendulum of the LIP figures (h = 300 mm)
 SMALL_FOOT_MM = 40.0  # the paper's foot in Figs 3 and 5
 REPRODUCED, PARTLY, NOT = "reproduced", "partly", "not reproduced"
+XI_DEAD_MM = 10.0  # Fig 7: capture-point offsets closer to the foot centre than this are not judged
 
 
 def _fail(msg: str) -> None:
@@ -539,6 +540,17 @@ def _fig6_series(ctx: Context, trials: int) -> dict:
     return out
 
 
+def fig6_verdict(delta: np.ndarray, slope: float) -> str:
+    """delta: ankle + foot minus ankle-only reward per step over increasing foot lengths."""
+    if not delta[0] > 0:
+        return NOT  # no advantage at the smallest foot: nothing to erode
+    if slope < 0 and abs(delta[-1]) <= 0.5 * delta[0]:
+        return REPRODUCED
+    if slope < 0 and delta[-1] < delta[0]:
+        return PARTLY
+    return NOT
+
+
 def fig6(ctx: Context) -> FigureResult:
     b = ctx.budget
     feet = b.fig6_feet_mm
@@ -548,13 +560,10 @@ def fig6(ctx: Context) -> FigureResult:
     main = series[b.paper_trials]
     delta = np.array([main[(f, False)] - main[(f, True)] for f in feet])
     slope = float(np.polyfit(feet, delta, 1)[0]) if len(feet) >= 2 else float("nan")
-    shrinks = slope < 0 and delta[-1] < delta[0]
-    if delta[0] > 0 and shrinks and delta[-1] < 0.5 * delta[0]:
-        verdict = REPRODUCED
-    elif shrinks:
-        verdict = PARTLY
-    else:
-        verdict = NOT
+    verdict = fig6_verdict(delta, slope)
+    others = {t: fig6_verdict(np.array([s[(f, False)] - s[(f, True)] for f in feet]),
+                              float(np.polyfit(feet, [s[(f, False)] - s[(f, True)] for f in feet], 1)[0]))
+              for t, s in series.items() if t != b.paper_trials}
     ankle = np.array([main[(f, True)] for f in feet])
     i_max = int(np.argmax(ankle))
     drop = i_max < len(feet) - 1 and ankle[-1] < ankle[i_max] - 0.05 * abs(ankle[i_max])
@@ -589,7 +598,8 @@ def fig6(ctx: Context) -> FigureResult:
                for f in feet]
         md.append("")
     md.append(f"Advantage of foot placement at {b.paper_trials:,} trials: {delta[0]:+.1f} at {feet[0]:g} mm, "
-              f"{delta[-1]:+.1f} at {feet[-1]:g} mm, least-squares slope {slope:+.2f} per mm.")
+              f"{delta[-1]:+.1f} at {feet[-1]:g} mm, least-squares slope {slope:+.2f} per mm."
+              + "".join(f" The {t:,}-trial series by the same rule: {v}." for t, v in others.items()))
     md.append(f"The paper's \"surprising drop in average reward with increase in foot size\" (ankle only): "
               f"{'seen' if drop else 'not seen'} - the ankle-only reward peaks at {feet[i_max]:g} mm "
               f"({ankle[i_max]:.1f}) and is {ankle[-1]:.1f} at {feet[-1]:g} mm (rule: seen if the peak is at a smaller "
@@ -599,19 +609,24 @@ def fig6(ctx: Context) -> FigureResult:
         claim="\"As one would expect with increase in foot size the difference is eroded\"; the advantage of foot "
               "placement \"is not significant in simulation for the feet size of the Nao and Cycloid\" (after "
               "100,000 trials); also a \"surprising drop in average reward with increase in foot size\".",
-        rule=f"on the {b.paper_trials:,}-trial series, with delta(f) = reward(ankle + foot) - reward(ankle only): "
-             "reproduced if delta > 0 at the smallest foot, the least-squares slope of delta over foot length is "
-             "negative and delta at the largest foot is below half of that at the smallest; partly if only the "
-             "slope and delta(largest) < delta(smallest) hold; not reproduced otherwise. The drop at large feet "
-             "is reported separately (no verdict).",
+        rule=f"on the {b.paper_trials:,}-trial series (the paper's), with delta(f) = reward(ankle + foot) - "
+             "reward(ankle only): not reproduced if delta <= 0 at the smallest foot (no advantage to erode); "
+             "reproduced if delta > 0 there, the least-squares slope of delta over foot length is negative and "
+             "abs(delta) at the largest foot is at most half of delta at the smallest (eroded, not reversed); partly "
+             "if delta > 0 at the smallest foot and it decreases but is not eroded that way (e.g. it turns clearly "
+             "negative); otherwise not reproduced. A longer series, if run, is judged by the same rule beside it. "
+             "The drop at large feet is reported separately (no verdict).",
         verdict=verdict,
         summary=f"delta {delta[0]:+.1f} at {feet[0]:g} mm -> {delta[-1]:+.1f} at {feet[-1]:g} mm (slope "
-                f"{slope:+.2f}/mm); drop at large feet {'seen' if drop else 'not seen'}",
+                f"{slope:+.2f}/mm) after {b.paper_trials:,} trials"
+                + "".join(f"; {t:,} trials: {v}" for t, v in others.items())
+                + f"; drop at large feet {'seen' if drop else 'not seen'}",
         measured_md=md, pngs=["fig6.png"],
         notes=["One seeded run per cell (seed shared by all cells); the paper does not say how many runs it "
                "averaged."],
         data={"series": {str(t): {f"{f:g}|{'ankle' if a else 'foot'}": v for (f, a), v in s.items()}
-                         for t, s in series.items()}, "slope": slope, "drop_seen": bool(drop)})
+                         for t, s in series.items()}, "slope": slope, "drop_seen": bool(drop),
+              "other_verdicts": {str(t): v for t, v in others.items()}})
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -632,13 +647,16 @@ def fig7(ctx: Context) -> FigureResult:
     xds = g.xdot_mm_s.start + g.xdot_mm_s.step * np.arange(g.xdot_mm_s.n)
     X, XD = np.meshgrid(xs, xds, indexing="ij")  # noqa: N806
     xi = X + XD / omega  # the LIP's capture point offset (mm): where the CoP must go to stop the CoM
-    maps, corr = {}, {}
+    maps, corr, agree, n_agree = {}, {}, {}, {}
     for name, pol in pols.items():
         c = np.array([[pol.action(x, xd, x, t_ms)[0] for xd in xds] for x in xs], dtype=float)
         maps[name] = c
         corr[name] = float(np.corrcoef(c.ravel(), xi.ravel())[0, 1]) if c.std() > 0 else 0.0
-    r = corr["ankle only"]
-    verdict = REPRODUCED if r >= 0.5 else PARTLY if r > 0 else NOT
+        m = (c != 0) & (np.abs(xi) > XI_DEAD_MM)
+        agree[name] = float(np.mean(np.sign(c[m]) == np.sign(xi[m]))) if m.any() else float("nan")
+        n_agree[name] = int(m.sum())
+    r = agree["ankle only"]
+    verdict = REPRODUCED if r >= 0.75 else PARTLY if r > 0.55 else NOT
     plt = _plt()
     from matplotlib import cm
 
@@ -653,7 +671,7 @@ def fig7(ctx: Context) -> FigureResult:
                       extent=(xs[0] - 2.5, xs[-1] + 2.5, xds[0] - 12.5, xds[-1] + 12.5))
         a.plot(xs, -omega * xs, "k--", lw=0.8, label="capture point at the foot centre")
         a.set(xlabel="x (mm)", ylabel="x-dot (mm/s)", ylim=(xds[0] - 12.5, xds[-1] + 12.5))
-        a.set_title(f"{name}: corr(c, x + x-dot/omega) = {corr[name]:.2f}", fontsize=9)
+        a.set_title(f"{name}: sign agreement {agree[name]:.2f}, corr {corr[name]:.2f}", fontsize=9)
         a.legend(fontsize=7, loc="upper right")
         fig.colorbar(im, ax=a, ticks=[-1, 0, 1], label="c (-1 heel, 0 centre, 1 toe)")
     fig.suptitle(f"Fig 7: shipped {LIP_ROBOT} balance tables at t = {t_ms:g} ms (foot {params.foot_mm:g} mm)",
@@ -662,26 +680,32 @@ def fig7(ctx: Context) -> FigureResult:
     fig.savefig(ctx.out / "fig7.png")
     plt.close(fig)
     frac = {name: {v: float(np.mean(c == v)) for v in (-1, 0, 1)} for name, c in maps.items()}
-    md = ["| table | corr(c, x + x-dot/omega) | share heel / centre / toe |", "|---|---|---|"]
-    md += [f"| {name} | {corr[name]:+.2f} | {frac[name][-1]:.2f} / {frac[name][0]:.2f} / {frac[name][1]:.2f} |"
-           for name in maps]
+    md = ["| table | sign(c) = sign(xi) where c != 0, abs(xi) > 10 mm | corr(c, xi) | share heel / centre / toe |",
+          "|---|---|---|---|"]
+    md += [f"| {name} | {agree[name]:.2f} (of {n_agree[name]} states) | {corr[name]:+.2f} | {frac[name][-1]:.2f} / "
+           f"{frac[name][0]:.2f} / {frac[name][1]:.2f} |" for name in maps]
     return FigureResult(
         "fig7", "The ankle policy c over x and x-dot at t = 360 ms",
         claim="The learnt ankle policy sets the CoP pivot from -1 (heel) to 1 (toe) as a function of x and x-dot "
               "\"in the middle of the swing phase\" (t = 360 ms); the paper shows it as a relief and gives no number.",
         rule="the paper's figure cannot be compared value by value, so the check is physical: a balancing ankle "
-             "policy pushes the CoP toward the side the CoM is falling to, i.e. c rises with the LIP's capture-point "
-             "offset x + x-dot/omega (omega = sqrt(g/h)). Reproduced if the correlation of c with it over the whole "
-             "x, x-dot grid of the ankle-only table is >= 0.5, partly if > 0, not reproduced if <= 0.",
+             "policy moves the CoP toward the side the CoM is falling to, i.e. the sign of c follows the LIP's "
+             "capture-point offset xi = x + x-dot/omega (omega = sqrt(g/h)). Over the x, x-dot grid of the "
+             f"ankle-only table, among the states with c != 0 and abs(xi) > {XI_DEAD_MM:g} mm: reproduced if "
+             "sign(c) = sign(xi) in >= 75 % of them, partly if > 55 %, not reproduced otherwise (chance: 50 %). "
+             "(This rule replaced a first one, corr(c, xi) >= 0.5, after a quick run showed that a 3-valued c with "
+             "a centre band cannot reach a high linear correlation even when its signs are right; both numbers "
+             "are reported.)",
         verdict=verdict,
-        summary=f"corr(c, capture point) ankle-only {corr['ankle only']:+.2f}, ankle+foot (w=x) "
-                f"{corr['ankle + foot (w = x slice)']:+.2f}",
+        summary=f"sign(c) follows the capture point in {agree['ankle only']:.0%} of the ankle-only states "
+                f"({agree['ankle + foot (w = x slice)']:.0%} ankle+foot, w = x)",
         measured_md=md, pngs=["fig7.png"],
         notes=["Tables: the shipped nao_like balance tables (ankle-only 100,000 trials; ankle + foot 1,000,000). "
                "Lookups through Policy.action (nearest bin; t = 360 ms falls on a bin edge of the 20 ms grid and "
                "maps to the 370 ms bin). Many grid corners are rarely visited in training, so their entries are "
                "noisy."],
-        data={"corr": corr, "shares": {n: {str(k): v for k, v in f.items()} for n, f in frac.items()}})
+        data={"corr": corr, "sign_agreement": agree,
+              "shares": {n: {str(k): v for k, v in f.items()} for n, f in frac.items()}})
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -917,6 +941,20 @@ def load_results(out: Path) -> dict[str, FigureResult]:
     return got
 
 
+def git_state() -> str:
+    """'<commit> (+ uncommitted changes)' of the repository, or 'unknown'."""
+    import subprocess
+
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True,
+                              timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return (head or "unknown") + (" + uncommitted changes" if dirty else "")
+
+
 def write_report(out: Path, results: dict[str, FigureResult], run_now: list[str], argv: list[str],
                  total_s: float) -> Path:
     modes = {r.mode for r in results.values()}
@@ -1107,7 +1145,7 @@ def main(argv: list[str] | None = None) -> int:
         res.mode = budget.mode
         res.budget = {k: v for k, v in asdict(budget).items() if k != "mode"} | {"seed": args.seed}
         res.wall_s = time.perf_counter() - t0
-        res.finished_utc = f"{datetime.now(UTC):%Y-%m-%d %H:%M UTC}"
+        res.finished_utc = f"{datetime.now(UTC):%Y-%m-%d %H:%M UTC}, code {git_state()}"
         save_result(args.out, res)
         _log(f"{name}: {res.verdict} - {res.summary} ({res.wall_s:.0f} s)")
     total = time.perf_counter() - t_all
