@@ -89,6 +89,17 @@ QUICK = Budget("quick", fig3_trials=3000, paper_trials=2000, fig6_feet_mm=(40.0,
                fig10_duration_s=3.0)
 
 
+BUDGET_KEYS = {  # the budget fields each figure uses (shown under it in the report)
+    "fig3": ("fig3_trials", "paper_trials"),
+    "fig4": ("impulse_n", "pushes_mm_s", "switch_runs"),
+    "fig5": ("fig3_trials", "paper_trials", "impulse_n", "pushes_mm_s"),
+    "fig6": ("paper_trials", "fig6_feet_mm", "fig6_long_trials"),
+    "fig7": (),
+    "fig9": ("fig9_robots", "fig9_seconds"),
+    "fig10": ("fig10_robots", "fig10_heights", "fig10_trials", "fig10_duration_s", "workers"),
+}
+
+
 @dataclass
 class FigureResult:
     """What one figure contributes to the report (also saved as figN.json)."""
@@ -600,10 +611,16 @@ def fig6(ctx: Context) -> FigureResult:
     md.append(f"Advantage of foot placement at {b.paper_trials:,} trials: {delta[0]:+.1f} at {feet[0]:g} mm, "
               f"{delta[-1]:+.1f} at {feet[-1]:g} mm, least-squares slope {slope:+.2f} per mm."
               + "".join(f" The {t:,}-trial series by the same rule: {v}." for t, v in others.items()))
-    md.append(f"The paper's \"surprising drop in average reward with increase in foot size\" (ankle only): "
-              f"{'seen' if drop else 'not seen'} - the ankle-only reward peaks at {feet[i_max]:g} mm "
-              f"({ankle[i_max]:.1f}) and is {ankle[-1]:.1f} at {feet[-1]:g} mm (rule: seen if the peak is at a smaller "
-              "foot than the largest and the largest foot earns > 5 % less).")
+    shape = (f"rises all the way to {feet[-1]:g} mm ({ankle[-1]:.1f})" if i_max == len(feet) - 1 else
+             f"peaks at {feet[i_max]:g} mm ({ankle[i_max]:.1f}) and is {ankle[-1]:.1f} at {feet[-1]:g} mm")
+    md.append(f"The paper's \"surprising drop in average reward with increase in foot size\" (ankle only, "
+              f"{b.paper_trials:,} trials): {'seen' if drop else 'not seen'} - the reward {shape} (rule: seen if the "
+              "peak is at a smaller foot than the largest and the largest foot earns > 5 % less).")
+    robot_feet = [f for f in feet if f in (106.0, 120.0)]
+    if robot_feet:
+        md.append("At the robots' feet (Cycloid 106 mm, Nao 120 mm) the advantage is " + ", ".join(
+            f"{main[(f, False)] - main[(f, True)]:+.1f} at {f:g} mm" for f in robot_feet)
+            + f" after {b.paper_trials:,} trials.")
     return FigureResult(
         "fig6", "Average reward per step after N trials against foot length",
         claim="\"As one would expect with increase in foot size the difference is eroded\"; the advantage of foot "
@@ -1143,7 +1160,7 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         res = RUNNERS[name](ctx)
         res.mode = budget.mode
-        res.budget = {k: v for k, v in asdict(budget).items() if k != "mode"} | {"seed": args.seed}
+        res.budget = {k: v for k, v in asdict(budget).items() if k in BUDGET_KEYS[name]} | {"seed": args.seed}
         res.wall_s = time.perf_counter() - t0
         res.finished_utc = f"{datetime.now(UTC):%Y-%m-%d %H:%M UTC}, code {git_state()}"
         save_result(args.out, res)
