@@ -252,6 +252,7 @@ class TickRecord:
     degraded: tuple[str, ...]
     x_true_mm: float | None = None
     xdot_true_mm_s: float | None = None
+    xdot_kin_mm_s: float | None = None  # the observer's kinematic CoM velocity (None: none this tick)
 
 
 class ControlLoop:
@@ -323,7 +324,8 @@ class ControlLoop:
         else:
             pivot = cops[foot] if cops[foot] is not None else None  # None: the estimator holds the last pivot
         est.predict(pivot, d_mm=self._last_d_mm)
-        est.update(x_kin_mm=o.x_kin_mm, xddot_imu_mm_s2=o.xddot_imu_mm_s2, w_kin_mm=o.w_kin_mm)
+        est.update(x_kin_mm=o.x_kin_mm, xddot_imu_mm_s2=o.xddot_imu_mm_s2, w_kin_mm=o.w_kin_mm,
+                   xdot_kin_mm_s=o.xdot_kin_mm_s)
         x_e, xd_e, xdd_e, w_e, t_e = est.state  # this tick's estimate, on `support` (before any exchange)
         degraded = est.degraded_reasons
         out = None
@@ -356,7 +358,7 @@ class ControlLoop:
             xddot_imu_mm_s2=o.xddot_imu_mm_s2, pivot_mm=float(pivot) if pivot is not None else math.nan,
             control=out, ankle_offset_rad=offset,
             degraded=degraded + (out.degraded_reasons if out is not None else ()),
-            x_true_mm=x_true, xdot_true_mm_s=xdot_true,
+            x_true_mm=x_true, xdot_true_mm_s=xdot_true, xdot_kin_mm_s=o.xdot_kin_mm_s,
         )
         self.phys.set_targets_rad(targets)
         self.phys.tick()

@@ -15,12 +15,17 @@ the coronal CoP switches the support foot, which also re-synchronises t to 0 (ri
 as section V-A describes.
 
 Correction (filterpy `update_steadystate`, x <- x + K (z - H x)) with H = I (5x5) and
-  z = (x from kinematics, xdot by differencing that x, xddot from the accelerometer, w from kinematics, t).
+  z = (x from kinematics, xdot from kinematics, xddot from the accelerometer, w from kinematics, t).
+xdot is sim3d.observe's CoM velocity relative to the support foot (gyro + differenced encoders through the
+Pinocchio Jacobian) when the observer gives one, else the difference of successive x (the earlier observation; it
+carries the tilt filter's correction steps into xdot: 43-66 mm/s RMS error while walking, against 13-30 now).
 The DEFAULT gain is the paper's constant gain [0.5 0.5 0.5 0 0], read as the diagonal K = diag(0.5, 0.5, 0.5, 0, 0)
-on H = I: x, xdot, xddot move halfway to their observations each tick; w and t are never corrected (pure
-prediction). It is the default because it is what the paper ran on both robots. `dare_gain` gives the optimal
-steady-state gain for stated noise levels (`DareNoise`) instead, on the (x, xdot, xddot) block only: w and t have
-no process noise and no observation in the paper's filter, so their rows stay 0 either way.
+on H = I: x, xdot, xddot move halfway to their observations each tick; t is never corrected (pure prediction), w is
+set by `w_source`. It is the default because it is what the paper ran on both robots AND because the DARE gain
+from measured noise (`MEASURED_NOISE`, gain='dare' with noise=MEASURED_NOISE[robot]) was not better in the same
+runs (x RMS within 0.1 mm, xdot RMS 1-2.5 mm/s worse on all four robot x walk cases). `dare_gain` gives the
+steady-state gain for stated noise levels (`DareNoise`) on the (x, xdot, xddot) block only: w and t have no
+process noise and no observation in the paper's filter, so their rows stay 0 either way.
 
 Faults: an observation that is None or not finite gets zero innovation for that tick (equivalent to gain 0 in that
 column), a missing/NaN pivot is replaced by the last valid one, and `degraded` / `degraded_reasons` say so for the
@@ -66,7 +71,8 @@ def lip_matrices(lip: LipParams, dt_ms: float | None = None) -> tuple[np.ndarray
 
 @dataclass(frozen=True)
 class DareNoise:
-    """Noise levels (standard deviations per 10 ms tick) for the optional DARE gain; stated assumptions, not fits.
+    """Noise levels (standard deviations per 10 ms tick) for the optional DARE gain. The defaults are stated
+    assumptions for the older differenced-x velocity observation, not fits; `MEASURED_NOISE` holds measured ones.
 
     process_*: how far the full robot departs from the LIP prediction per tick (pushes, double support, servo
     compliance): x 0.05 mm, xdot 2 mm/s, xddot 300 mm/s^2.
@@ -89,6 +95,20 @@ class DareNoise:
         return np.diag([self.meas_x_mm, self.meas_xdot_mm_s, self.meas_xddot_mm_s2]) ** 2
 
 
+# Measured (not assumed) noise, per robot: 2 walks (marking time, 100 mm/s forward) x 4 seeds x 15 s with the shipped
+# balance / forward policies on and prods (Nao-like 4 N, Cycloid-like 2 N, 100 ms every 3 s), first second left out.
+# process_*: std of truth(k) - F truth(k-1) - B u over single-support ticks, truth = (MuJoCo x, CoM velocity, the
+#   gradient of that velocity), u the eq-9 pivot from the FSRs -- how far the robot departs from the LIP per tick;
+# meas_*: std of observation - truth for sim3d.observe.KinematicObserver's defaults (foot-flat pitch, Jacobian
+#   velocity) -- x_kin, xdot_kin, xddot_imu.
+MEASURED_NOISE: dict[str, DareNoise] = {
+    "nao_like": DareNoise(process_x_mm=0.13, process_xdot_mm_s=2.2, process_xddot_mm_s2=660.0,
+                          meas_x_mm=0.92, meas_xdot_mm_s=14.1, meas_xddot_mm_s2=496.0),
+    "cycloid_like": DareNoise(process_x_mm=0.13, process_xdot_mm_s=6.8, process_xddot_mm_s2=1040.0,
+                              meas_x_mm=0.42, meas_xdot_mm_s=15.3, meas_xddot_mm_s2=1208.0),
+}
+
+
 def dare_gain(lip: LipParams, noise: DareNoise | None = None, dt_ms: float | None = None) -> np.ndarray:
     """Steady-state Kalman gain (5x5, on H = I) from scipy.linalg.solve_discrete_are on the (x, xdot, xddot) block.
 
@@ -105,14 +125,15 @@ def dare_gain(lip: LipParams, noise: DareNoise | None = None, dt_ms: float | Non
     return K
 
 
-def gain_matrix(gain: str | np.ndarray | tuple[float, ...], lip: LipParams, dt_ms: float | None = None) -> np.ndarray:
-    """'paper' (the default diag(0.5, 0.5, 0.5, 0, 0)), 'dare' (`dare_gain` with `DareNoise()`), a 5-vector
-    (diagonal) or a 5x5 matrix."""
+def gain_matrix(gain: str | np.ndarray | tuple[float, ...], lip: LipParams, dt_ms: float | None = None,
+                noise: DareNoise | None = None) -> np.ndarray:
+    """'paper' (the default diag(0.5, 0.5, 0.5, 0, 0)), 'dare' (`dare_gain` with `noise`, default `DareNoise()`;
+    e.g. noise=MEASURED_NOISE['nao_like']), a 5-vector (diagonal) or a 5x5 matrix."""
     if isinstance(gain, str):
         if gain == "paper":
             return np.diag(PAPER_GAIN)
         if gain == "dare":
-            return dare_gain(lip, dt_ms=dt_ms)
+            return dare_gain(lip, noise, dt_ms=dt_ms)
         raise ValueError(f"unknown gain {gain!r}; valid: 'paper', 'dare', a 5-vector or a 5x5 matrix")
     K = np.asarray(gain, dtype=float)
     if K.shape == (5,):
@@ -129,10 +150,14 @@ class LipStateEstimator:
     `exchange_support(foot)` whenever the gait switches the support foot.
 
     w_source: the paper's gain never corrects w, so where does it come from?
-      'rule' (default): the gait's hard-coded swing-foot rule, w = x / w_ratio after every update (section V-B,
-        w = x / 1.2). Exact only if the gait puts the swing foot there and it stays there until the exchange.
-      'kinematic': w = w_kin, the swing-foot centre measured from the encoders + IMU tilt (the same observation
-        chain as x_kin), whenever it is finite; otherwise the prediction. Equivalent to gain 1 on w.
+      'kinematic' (default): w = w_kin, the swing-foot centre measured from the encoders + tilt (the same
+        observation chain as x_kin), whenever it is finite; otherwise the prediction. Equivalent to gain 1 on w.
+        It is the default because w becomes x at every support exchange (eq 6): measured while walking (both
+        robots, marking time and forward, 4 seeds), w RMS error 0.3-1.1 mm against 9.5-17 mm with 'rule', and
+        x RMS error 0.4-1.1 mm against 0.9-2.4 mm.
+      'rule': the gait's hard-coded swing-foot rule, w = x / w_ratio after every update (section V-B,
+        w = x / 1.2). Exact only if the gait puts the swing foot there and it stays there until the exchange
+        (the ControlLoop's gait plans w from its own x by default, not from this estimate).
       'model': eq 4 only (w + d from `predict`, foot placement by the policy), corrected by w_kin with K[3, 3].
     """
 
@@ -142,15 +167,16 @@ class LipStateEstimator:
         gain: str | np.ndarray | tuple[float, ...] = "paper",
         dt_ms: float | None = None,
         x0: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0),
-        w_source: str = "rule",
+        w_source: str = "kinematic",
         w_ratio: float = 1.2,
+        noise: DareNoise | None = None,
     ) -> None:
         self.lip = lip
         self.dt_ms = lip.action_dt_ms if dt_ms is None else float(dt_ms)
         F, B = lip_matrices(lip, self.dt_ms)
         kf = KalmanFilter(dim_x=5, dim_z=5, dim_u=3)
         kf.F, kf.B, kf.H = F, B, np.eye(5)
-        kf.K = gain_matrix(gain, lip, self.dt_ms)  # filterpy's K defaults to zeros: always set it
+        kf.K = gain_matrix(gain, lip, self.dt_ms, noise)  # filterpy's K defaults to zeros: always set it
         kf.x = np.asarray(x0, dtype=float).reshape(5, 1)
         self.kf = kf
         if w_source not in W_SOURCES:
@@ -216,7 +242,8 @@ class LipStateEstimator:
     ) -> None:
         """Correction from the observations that are available this tick; missing or non-finite ones are skipped.
 
-        xdot_kin_mm_s defaults to the difference of successive finite x_kin (reset at every support exchange).
+        xdot_kin_mm_s: sim3d.observe's kinematic CoM velocity; when None, the difference of successive finite
+        x_kin (reset at every support exchange).
         """
         prior = self.kf.x[:, 0].copy()
         z = prior.copy()  # a skipped component has zero innovation
@@ -254,10 +281,11 @@ class LipStateEstimator:
         xddot_imu_mm_s2: float | None = None,
         w_kin_mm: float | None = None,
         d_mm: float = 0.0,
+        xdot_kin_mm_s: float | None = None,
     ) -> np.ndarray:
         """predict + update; returns the new state."""
         self.predict(pivot_mm, d_mm)
-        self.update(x_kin_mm, xddot_imu_mm_s2, w_kin_mm)
+        self.update(x_kin_mm, xddot_imu_mm_s2, w_kin_mm, xdot_kin_mm_s)
         return self.state
 
     def exchange_support(self, new_support: Foot) -> None:

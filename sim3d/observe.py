@@ -1,12 +1,28 @@
 """The estimator's observations from what the robot senses, and the matching ground truth for evaluation.
 
 Sensed (what the filter may use):
-- torso roll/pitch from the IMU alone: a complementary filter (`ImuTiltFilter`) that integrates the gyro and pulls
-  slowly toward the gravity direction seen by the accelerometer (yaw is unobservable without a compass and is not
-  needed: x is measured along the walking direction, the torso's heading);
+- torso roll from the IMU: a complementary filter (`ImuTiltFilter`) that integrates the gyro and pulls slowly toward
+  the gravity direction seen by the accelerometer (yaw is unobservable without a compass and is not needed: x is
+  measured along the walking direction, the torso's heading);
+- torso pitch (pitch_source 'foot', the default): the gyro's pitch rate integrated and pulled (gain
+  `foot_pitch_gain` 0.05 per tick, a 0.2 s time constant) toward the pitch the encoders give with the support foot
+  flat on the ground -- section V: "the support foot is assumed to be close to flat on the ground". The
+  accelerometer's pitch (pitch_source 'imu', the filter above) sees the walk's fore-aft accelerations as tilt: its
+  pitch error was 10-16 mrad RMS while walking, i.e. 2.7-3.4 mm of x over the ~250 mm lever, against 4-6 mrad
+  for the foot-flat pitch (the true support-foot pitch), measured on both robots (marking time and 100 mm/s, 4 seeds,
+  prods). Roll stays from the accelerometer: the feet roll by 28-35 mrad while rocking, so foot-flat would be
+  worse there, and roll hardly changes x;
 - x_kin (mm): CoM minus support-foot centre along the walking direction, from the encoders plus that tilt through
-  Pinocchio (sim3d.kinematics): the base is put at the origin with the IMU's roll/pitch and zero yaw, the joints at
-  the encoder angles; the CoM and the support foot's centre (RobotSpec.foot_centre_m) are then compared;
+  Pinocchio (sim3d.kinematics): the base is put at the origin with the roll/pitch above and zero yaw, the joints at
+  the encoder angles; the CoM and the support foot's centre (RobotSpec.foot_centre_m) are then compared (with the
+  TRUE tilt this x equals the ground truth to 1e-13 mm: all of x_kin's error is the tilt's);
+- xdot_kin (mm/s): the CoM's velocity relative to the support-foot centre, J(q) v through Pinocchio with v = the
+  gyro (torso rate, body frame) and the differenced encoders (joint rates over the last tick), base linear velocity
+  0 (it cancels in the difference). Differencing x_kin instead adds the tilt filter's correction steps to the
+  velocity (k x tilt error / 10 ms: 0.02 x 0.1 rad / 0.01 s = 0.2 rad/s, ~50 mm/s over the lever). Measured error
+  against the true CoM velocity: 17-31 mm/s RMS, against 50-68 for the difference (most of what is left comes from
+  the encoders' 10 ms difference, ~5 mm/s with the true joint rates, and from the support exchange, when the
+  gait's support foot is already unloading);
 - w_kin (mm): swing-foot centre minus CoM, the same way;
 - xddot_imu (mm/s^2): the accelerometer rotated into the gravity-aligned frame by the estimated tilt, minus g, forward
   component (the torso's acceleration, taken as the CoM's).
@@ -105,22 +121,66 @@ class KinematicObservation:
     roll_rad: float
     pitch_rad: float
     support: str
+    xdot_kin_mm_s: float | None = None  # CoM velocity relative to the support foot (None: no previous encoders)
+
+
+PITCH_SOURCES: tuple[str, ...] = ("foot", "imu")
 
 
 class KinematicObserver:
-    """x, w and xddot observations from encoders + IMU through Pinocchio (never from ground truth)."""
+    """x, xdot, w and xddot observations from encoders + IMU through Pinocchio (never from ground truth).
 
-    def __init__(self, robot: str | RobotSpec = "nao_like", tilt: ImuTiltFilter | None = None):
-        from sim3d.kinematics import Kinematics  # Pinocchio is only needed here
+    pitch_source: 'foot' (default; gyro + support foot flat, see the module docstring) or 'imu' (the accelerometer
+    complementary filter alone, as before). velocity: False leaves xdot_kin None (the estimator then differences
+    x_kin, as before).
+    """
 
+    def __init__(self, robot: str | RobotSpec = "nao_like", tilt: ImuTiltFilter | None = None,
+                 pitch_source: str = "foot", foot_pitch_gain: float = 0.05, velocity: bool = True):
+        import pinocchio  # only needed here (true_x_mm and friends work without it)
+
+        from sim3d.kinematics import Kinematics
+
+        self._pin = pinocchio
+        if pitch_source not in PITCH_SOURCES:
+            raise ValueError(f"unknown pitch_source {pitch_source!r}; valid: {', '.join(PITCH_SOURCES)}")
+        if not 0.0 < foot_pitch_gain <= 1.0:
+            raise ValueError(f"foot_pitch_gain must be in (0, 1], got {foot_pitch_gain}")
         self.spec = get_robot(robot)
         self.kin = Kinematics(self.spec)
         self.tilt = ImuTiltFilter(dt_s=self.spec.control_dt_s) if tilt is None else tilt
+        self.pitch_source = pitch_source
+        self.foot_pitch_gain = foot_pitch_gain  # per control tick
+        self.velocity = velocity
         self._foot_fid = {s: self.kin.frame_id(self.spec.foot_body(s)) for s in ("l", "r")}
         self._centre = {s: np.asarray(self.spec.foot_centre_m(s), dtype=float) for s in ("l", "r")}
+        self._pitch_foot: float | None = None  # rad, the 'foot' pitch filter's state
+        self._prev_enc: np.ndarray | None = None  # last finite encoder reading, for the joint rates
 
     def reset(self) -> None:
         self.tilt.reset()
+        self._pitch_foot = None
+        self._prev_enc = None
+
+    def foot_flat_pitch_rad(self, encoders_rad: np.ndarray, support: str) -> float:
+        """Torso pitch (rad, the Ry of rot_rp) that puts the support foot's sole flat, from the encoders alone."""
+        q = self.kin.q_from_angles(np.asarray(encoders_rad, dtype=float))  # base at the origin, upright
+        self._pin.framesForwardKinematics(self.kin.model, self.kin.data, q)
+        r_base = self.kin.data.oMf[self._foot_fid[support]].rotation.T  # base in a flat-foot frame (any yaw)
+        return -math.asin(max(-1.0, min(1.0, float(r_base[2, 0]))))
+
+    def _pitch(self, enc: np.ndarray | None, gyro: np.ndarray, roll: float, imu_pitch: float, support: str) -> float:
+        """The 'foot' pitch filter: gyro pitch rate integrated, pulled toward the foot-flat pitch."""
+        ref = self.foot_flat_pitch_rad(enc, support) if enc is not None else None
+        if self._pitch_foot is None:
+            self._pitch_foot = ref if ref is not None else imu_pitch
+            return self._pitch_foot
+        if np.all(np.isfinite(gyro)):
+            _, q, r = (float(v) for v in gyro)
+            self._pitch_foot += self.tilt.dt_s * (math.cos(roll) * q - math.sin(roll) * r)
+        if ref is not None:
+            self._pitch_foot += self.foot_pitch_gain * (ref - self._pitch_foot)
+        return self._pitch_foot
 
     def foot_centres_and_com_m(self, encoders_rad: np.ndarray, roll: float, pitch: float):
         """(centres {side: (3,)}, com (3,)) in the gravity-aligned, zero-yaw frame of the torso (base at origin)."""
@@ -131,23 +191,54 @@ class KinematicObserver:
         centres = {s: data.oMf[f].act(self._centre[s]) for s, f in self._foot_fid.items()}
         return centres, data.com[0].copy()
 
+    def com_vel_rel_support_m_s(self, q: np.ndarray, v: np.ndarray, support: str) -> np.ndarray:
+        """CoM velocity minus the support-foot centre's velocity (m/s, the frame of q's base); also updates the
+        frame placements and data.com for q."""
+        pin, m, d = self._pin, self.kin.model, self.kin.data
+        pin.centerOfMass(m, d, q, v, False)  # forward kinematics to first order + CoM and its velocity
+        pin.updateFramePlacements(m, d)
+        fid = self._foot_fid[support]
+        vf = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
+        v_centre = vf.linear + np.cross(vf.angular, d.oMf[fid].rotation @ self._centre[support])
+        return d.vcom[0] - v_centre
+
     def observe(self, readings: SensorReadings, support: str) -> KinematicObservation:
         """Observations for this tick; `support` is the gait's current support foot ('l' or 'r')."""
         roll, pitch = self.tilt.update(readings.imu_acc_m_s2, readings.imu_gyro_rad_s)
         swing = "r" if support == "l" else "l"
         enc = np.asarray(readings.encoders_rad, dtype=float)
-        x_kin = w_kin = None
-        if np.all(np.isfinite(enc)):
-            centres, com = self.foot_centres_and_com_m(enc, roll, pitch)
+        gyro = np.asarray(readings.imu_gyro_rad_s, dtype=float)
+        enc_ok = bool(np.all(np.isfinite(enc)))
+        if self.pitch_source == "foot":
+            pitch = self._pitch(enc if enc_ok else None, gyro, roll, pitch, support)
+        x_kin = w_kin = xdot_kin = None
+        if enc_ok:
+            prev, self._prev_enc = self._prev_enc, enc.copy()
+            if self.velocity and prev is not None and np.all(np.isfinite(gyro)):
+                q = self.kin.q_from_angles(enc, base_quat_wxyz=_quat_wxyz_from_rp(roll, pitch))
+                v = np.zeros(self.kin.model.nv)
+                v[3:6] = gyro  # Pinocchio's free-flyer angular velocity is in the body frame, as the gyro's
+                v[self.kin.actuator_v_idx] = (enc - prev) / self.tilt.dt_s
+                vrel = self.com_vel_rel_support_m_s(q, v, support)
+                data = self.kin.data
+                centres = {s: data.oMf[f].act(self._centre[s]) for s, f in self._foot_fid.items()}
+                com = data.com[0].copy()
+            else:
+                centres, com = self.foot_centres_and_com_m(enc, roll, pitch)
+                vrel = None
             heading = _heading(self.kin.data.oMf[self._foot_fid[support]].rotation)
             x_kin = 1000.0 * float(np.dot(com[:2] - centres[support][:2], heading))
             w_kin = 1000.0 * float(np.dot(centres[swing][:2] - com[:2], heading))
+            if vrel is not None:
+                xdot_kin = 1000.0 * float(np.dot(vrel[:2], heading))
+        else:
+            self._prev_enc = None  # no joint rates across a lost reading
         acc = np.asarray(readings.imu_acc_m_s2, dtype=float)
         xddot = None
         if np.all(np.isfinite(acc)):
             a_world = rot_rp(roll, pitch) @ acc  # specific force; + g on z
             xddot = 1000.0 * float(a_world[0])  # forward (zero-yaw torso heading)
-        return KinematicObservation(x_kin, w_kin, xddot, roll, pitch, support)
+        return KinematicObservation(x_kin, w_kin, xddot, roll, pitch, support, xdot_kin)
 
 
 def _quat_wxyz_from_rp(roll: float, pitch: float) -> tuple[float, float, float, float]:

@@ -57,7 +57,8 @@ def test_paper_gain_is_the_default_and_diagonal():
 def test_converges_on_synthetic_lip_walk_paper_gain():
     # stated bound: with 1 mm x noise and 300 mm/s^2 accelerometer noise, RMS x error < 1.5 mm (measured 0.7)
     # and RMS xdot error < 100 mm/s (measured 59: differencing 1 mm noise at 10 ms gives 141 mm/s per tick)
-    rms_x, rms_xd, rms_t = run(LipStateEstimator(LIP, x0=(30.0, -100.0, 0.0, 0.0, 0.0)), synthetic_walk(LIP))
+    est = LipStateEstimator(LIP, x0=(30.0, -100.0, 0.0, 0.0, 0.0), w_source="rule")  # the synthetic walk's w rule
+    rms_x, rms_xd, rms_t = run(est, synthetic_walk(LIP))
     assert rms_x < 1.5
     assert rms_xd < 100.0
     assert rms_t < 1e-9
@@ -65,7 +66,7 @@ def test_converges_on_synthetic_lip_walk_paper_gain():
 
 def test_converges_from_a_wrong_start():
     rows = synthetic_walk(LIP, seconds=1.0, x_noise_mm=0.0, acc_noise_mm_s2=0.0)
-    est = LipStateEstimator(LIP, x0=(40.0, 300.0, 0.0, 0.0, 0.0))
+    est = LipStateEstimator(LIP, x0=(40.0, 300.0, 0.0, 0.0, 0.0), w_source="rule")
     run(est, rows[:30], skip=0)
     assert abs(est.x_mm - rows[29]["x"]) < 0.5
 
@@ -78,18 +79,19 @@ def test_dare_gain_finite_stable_and_better_on_velocity():
     closed = (np.eye(3) - K[:3, :3]) @ F[:3, :3]
     assert np.max(np.abs(np.linalg.eigvals(closed))) < 1.0
     rows = synthetic_walk(LIP, seed=1)
-    rms_paper = run(LipStateEstimator(LIP, gain="paper"), rows)
-    rms_dare = run(LipStateEstimator(LIP, gain="dare"), rows)
+    rms_paper = run(LipStateEstimator(LIP, gain="paper", w_source="rule"), rows)
+    rms_dare = run(LipStateEstimator(LIP, gain="dare", w_source="rule"), rows)
     assert rms_dare[0] < 1.5 and rms_dare[1] < rms_paper[1]
 
 
 def test_w_sources():
+    assert LipStateEstimator(LIP).w_source == "kinematic"  # the default (measured: w and x far closer to truth)
     est = LipStateEstimator(LIP, w_source="kinematic")
     est.step(0.0, x_kin_mm=10.0, xddot_imu_mm_s2=0.0, w_kin_mm=-7.0)
     assert est.w_mm == -7.0
     est.step(0.0, x_kin_mm=10.0, xddot_imu_mm_s2=0.0, w_kin_mm=math.nan)  # keeps the prediction
     assert est.w_mm == -7.0
-    est = LipStateEstimator(LIP)  # rule
+    est = LipStateEstimator(LIP, w_source="rule")
     est.step(0.0, x_kin_mm=12.0, xddot_imu_mm_s2=0.0, w_kin_mm=-7.0)
     assert est.w_mm == pytest.approx(est.x_mm / 1.2)
     with pytest.raises(ValueError, match="valid"):
@@ -114,7 +116,7 @@ def test_support_exchange_and_time_wrap():
 
 
 def test_nan_and_missing_readings_never_give_nan_and_flag_degraded():
-    est = LipStateEstimator(LIP, x0=(5.0, 50.0, 0.0, 0.0, 0.0))
+    est = LipStateEstimator(LIP, x0=(5.0, 50.0, 0.0, 0.0, 0.0), w_source="rule")
     est.step(0.0, x_kin_mm=5.5, xddot_imu_mm_s2=0.0)
     assert not est.degraded
     est.step(math.nan, x_kin_mm=math.nan, xddot_imu_mm_s2=math.inf)
