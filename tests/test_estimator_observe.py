@@ -1,6 +1,7 @@
 """Kinematic observations (encoders + IMU tilt through Pinocchio) against MuJoCo's ground truth."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -45,3 +46,56 @@ def test_kinematic_x_matches_truth_while_standing_and_pushed_by_the_ankles(robot
     e = np.abs(np.array(errs))
     # stated bound 5 mm (measured 3.8 Nao-like, 1.3 Cycloid-like: the complementary filter's pitch lag x h)
     assert e.max() < 5.0
+
+
+@pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])
+def test_kinematic_velocity_and_foot_pitch_while_swaying(robot):
+    """Standing, swayed by both ankles: xdot_kin (gyro + differenced encoders through the Jacobian) follows the
+    true CoM velocity, and the foot-flat pitch is closer to the truth than the accelerometer's."""
+    from sim3d.observe import true_xdot_mm_s
+
+    ph = Physics(robot)
+    ph.reset("home", rng=np.random.default_rng(1), perturb_qpos_rad=0.02)
+    obs, obs_imu = KinematicObserver(robot), KinematicObserver(robot, pitch_source="imu", velocity=False)
+    assert obs.velocity and obs.pitch_source == "foot"
+    ev, ep, ep_imu = [], [], []
+    for k in range(150):
+        if k == 50:
+            t = ph.targets_rad
+            for s in "lr":
+                t[ph.spec.actuator_names.index(f"{s}_ankle_pitch")] += 0.03
+            ph.set_targets_rad(t)
+        ph.tick()
+        r = read_sensors(ph)
+        o, o_imu = obs.observe(r, "l"), obs_imu.observe(r, "l")
+        assert (o.xdot_kin_mm_s is None) == (k == 0) and o_imu.xdot_kin_mm_s is None
+        if k >= 30:
+            pitch = ph.truth.torso_rpy_rad()[1]
+            ev.append(o.xdot_kin_mm_s - true_xdot_mm_s(ph, "l"))
+            ep.append(o.pitch_rad - pitch)
+            ep_imu.append(o_imu.pitch_rad - pitch)
+    # stated bounds while the CoM sways at up to ~60 mm/s: xdot RMS error < 6 mm/s (measured 2.6 Nao-like, 0.5
+    # Cycloid-like; the tick of the ankle step itself is 24 / 3.5 mm/s off, as the 10 ms encoder difference lags the
+    # servos' jump) and < 5 mm/s on every tick from 100 ms after the step (measured 2.8 / 0.8); the foot-flat pitch
+    # error RMS is below the accelerometer filter's
+    ev = np.abs(np.array(ev))
+    assert np.sqrt(np.mean(ev**2)) < 6.0
+    assert ev[30:].max() < 5.0  # k >= 60
+    assert np.sqrt(np.mean(np.square(ep))) < np.sqrt(np.mean(np.square(ep_imu)))
+
+
+def test_observer_nan_encoders_and_bad_options():
+    ph = Physics("nao_like")
+    ph.reset("home")
+    obs = KinematicObserver("nao_like")
+    ph.tick()
+    good = read_sensors(ph)
+    obs.observe(good, "r")
+    assert obs.observe(good, "r").xdot_kin_mm_s is not None
+    bad = replace(good, encoders_rad=np.full_like(good.encoders_rad, np.nan))
+    o = obs.observe(bad, "r")
+    assert o.x_kin_mm is None and o.xdot_kin_mm_s is None and math.isfinite(o.pitch_rad)
+    assert obs.observe(good, "r").xdot_kin_mm_s is None  # no joint rate across the lost reading
+    assert math.isfinite(obs.observe(good, "r").xdot_kin_mm_s)
+    with pytest.raises(ValueError, match="valid"):
+        KinematicObserver("nao_like", pitch_source="guess")

@@ -1,0 +1,36 @@
+"""The estimator's accuracy against MuJoCo's truth while walking in the closed loop (both robots, marking time and
+100 mm/s forward, the shipped policies on, one prod on the torso). Bounds are measured values with margin."""
+
+import numpy as np
+import pytest
+
+from sim3d.scenario import ControllerChoice, Walker
+
+PROD_N = {"nao_like": 4.0, "cycloid_like": 2.0}  # 100 ms on the torso, as tools/fig9_estimate.py prods
+
+
+def walk_errors(robot: str, forward_mm_s: float, seconds: float = 6.0, seed: int = 0):
+    w = Walker(robot, ControllerChoice("on"), seed=seed)
+    w.set_goal("forward" if forward_mm_s > 0 else "balance")
+    w.forward_mm_s = forward_mm_s
+    torso = w.phys.model.body(w.spec.torso_body).id
+    errs = []
+    for k in range(int(seconds * 100)):
+        w.phys.data.xfrc_applied[torso, 0] = PROD_N[robot] if 300 <= k < 310 else 0.0
+        assert not w.tick(), f"{robot} fell at {w.time_s:.2f} s"
+        r = w.last
+        if k >= 100:  # the first second (start-up) left out
+            errs.append((r.x_est_mm - r.x_true_mm, r.xdot_est_mm_s - r.xdot_true_mm_s))
+    e = np.array(errs)
+    return np.sqrt(np.mean(e**2, axis=0)), np.percentile(np.abs(e), 95, axis=0)
+
+
+# Measured (4 seeds x 15 s, prods every 3 s): x RMS 0.2-0.7 mm, xdot RMS 8-31 mm/s; with the former observations
+# (accelerometer pitch, differenced x, w = x / 1.2) x RMS 2.8-3.6 mm and xdot RMS 43-66 mm/s, which fail these bounds.
+@pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])
+@pytest.mark.parametrize("forward_mm_s", [0.0, 100.0])
+def test_estimate_tracks_truth_while_walking(robot, forward_mm_s):
+    rms, p95 = walk_errors(robot, forward_mm_s)
+    assert rms[0] < 1.5, f"x RMS {rms[0]:.2f} mm"
+    assert rms[1] < 40.0, f"xdot RMS {rms[1]:.1f} mm/s"
+    assert p95[1] < 80.0, f"xdot p95 {p95[1]:.1f} mm/s"
