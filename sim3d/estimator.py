@@ -23,7 +23,8 @@ The DEFAULT gain is the paper's constant gain [0.5 0.5 0.5 0 0], read as the dia
 on H = I: x, xdot, xddot move halfway to their observations each tick; t is never corrected (pure prediction), w is
 set by `w_source`. It is the default because it is what the paper ran on both robots AND because the DARE gain
 from measured noise (`MEASURED_NOISE`, gain='dare' with noise=MEASURED_NOISE[robot]) was not better in the same
-runs (x RMS within 0.1 mm, xdot RMS 1-2.5 mm/s worse on all four robot x walk cases). `dare_gain` gives the
+runs (x RMS within 0.11 mm, xdot RMS 0.7-2.5 mm/s worse in all four robot x walk cases; replayed
+readings of 2 walks x 4 seeds x 15 s per robot). `dare_gain` gives the
 steady-state gain for stated noise levels (`DareNoise`) on the (x, xdot, xddot) block only: w and t have no
 process noise and no observation in the paper's filter, so their rows stay 0 either way.
 

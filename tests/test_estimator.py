@@ -140,3 +140,16 @@ def test_dead_fsr_gives_finite_pivot_and_estimate():
     est.step(p - 20.0, x_kin_mm=1.0, xddot_imu_mm_s2=10.0)
     assert est.degraded and "l_fl" in est.degraded_reasons[0]
     assert np.all(np.isfinite(est.state))
+
+
+def test_measured_noise_dare_gain_for_both_robots():
+    from sim3d.estimator import MEASURED_NOISE
+
+    for robot, noise in MEASURED_NOISE.items():
+        lip = robot_preset(robot)
+        est = LipStateEstimator(lip, gain="dare", noise=noise)
+        K = est.gain
+        assert np.all(np.isfinite(K)) and not K[3:].any() and not K[:, 3:].any()
+        F, _ = lip_matrices(lip)
+        assert np.max(np.abs(np.linalg.eigvals((np.eye(3) - K[:3, :3]) @ F[:3, :3]))) < 1.0
+        assert not np.allclose(K, dare_gain(lip))  # the measured noise, not the stated defaults
