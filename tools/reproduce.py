@@ -837,6 +837,12 @@ def fig10_verdict(g: dict) -> str:
     return PARTLY
 
 
+def _falls_drop(summary: list[dict], ctl: str) -> bool:
+    """True when P(fall) drops by more than 0.25 from its maximum at a higher step."""
+    p = [s["p_fall"] for s in sorted((s for s in summary if s["controller"] == ctl), key=lambda s: s["level"])]
+    return any(p[i] - min(p[i:]) > 0.25 for i in range(len(p)))
+
+
 def _fig10_summary(robot: str, gains: dict, verdicts: dict, rl_path: Path | None) -> str:
     text = f"{robot}: gain {_fmt(gains['on']['estimate'], '+.0f')} % ({verdicts[(robot, 'on')]})"
     if rl_path is not None:
@@ -902,6 +908,15 @@ def fig10(ctx: Context) -> FigureResult:
             md.append(f"| {level:g} | " + " | ".join(cells) + " |")
         md.append("")
         rows.append(robot)
+        censored = [label[c] for c in controllers if c != "off" and math.isinf(gains[c]["estimate"])]
+        if censored:
+            md += [f"Note: the gain of {', '.join(censored)} is +inf: its fitted P(fall) never reaches 0.5 in the "
+                   "swept range while no control's does, so the gain exceeds what the range can measure (censored); "
+                   "read it with the table above.", ""]
+        mono = [label[c] for c in controllers if _falls_drop(summary, c)]
+        if mono:
+            md += [f"Note: P(fall) is not monotone in step height for {', '.join(mono)} (it falls again by > 0.25 "
+                   "at the high steps); the isotonic fit pools such points.", ""]
     ours = [verdicts[(r, "on")] for r in b.fig10_robots]
     verdict = REPRODUCED if all(v == REPRODUCED for v in ours) else NOT if all(v == NOT for v in ours) else PARTLY
     notes = [f"Scenario sim3d.step_obstacle: {b.fig10_duration_s:g} s walks toward a step; heights "
