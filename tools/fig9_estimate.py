@@ -39,12 +39,12 @@ def make_gait(phys):  # noqa: ANN001, ANN201
 
 
 def run(robot: str, seconds: float, push_n: float, push_ms: float, push_every_s: float, gain: str,
-        controller: bool, seed: int, w_source: str = "rule", progress: bool = True):  # noqa: ANN201
+        controller: bool, seed: int, w_source: str = "kinematic", progress: bool = True):  # noqa: ANN201
     """Simulate; returns (records, push start times, fell_at or None)."""
     from tqdm import tqdm
 
     from sim3d.controller import ControlLoop, SagittalController
-    from sim3d.estimator import LipStateEstimator
+    from sim3d.estimator import MEASURED_NOISE, LipStateEstimator
     from sim3d.fall import FallDetector
     from sim3d.observe import KinematicObserver
     from sim3d.physics import Physics
@@ -54,7 +54,8 @@ def run(robot: str, seconds: float, push_n: float, push_ms: float, push_every_s:
     phys.reset("home", rng=rng, perturb_qpos_rad=0.005)
     gait, params = make_gait(phys)
     lip = replace(phys.spec.lip, period_ms=1000.0 * params.cycle_s)
-    est = LipStateEstimator(lip, gain=gain, w_source=w_source)
+    noise = MEASURED_NOISE.get(robot) if gain == "dare" else None  # Q, R measured from truth runs (estimator.py)
+    est = LipStateEstimator(lip, gain=gain, w_source=w_source, noise=noise)
     ctl = None
     if controller:
         from lipctl.policy import shipped_policy
@@ -94,7 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--push-ms", type=float, default=100.0, help="prod duration (ms), default 100")
     ap.add_argument("--push-every-s", type=float, default=3.0, help="time between prods (s), default 3")
     ap.add_argument("--gain", default="paper", help="estimator gain: paper (default) or dare")
-    ap.add_argument("--w-source", default="rule", help="estimator's w: rule (x/1.2, default), kinematic, model")
+    ap.add_argument("--w-source", default="kinematic",
+                    help="estimator's w: kinematic (default, as sim3d.estimator), rule (x/1.2), model")
     ap.add_argument("--controller", action="store_true", help="close the loop with the shipped balance policy")
     ap.add_argument("--seed", type=int, default=0, help="seed of the initial perturbation, default 0")
     ap.add_argument("--skip-s", type=float, default=1.0, help="start-up time left out of the RMS (s), default 1")
