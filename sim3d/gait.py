@@ -18,8 +18,10 @@ What it does each control tick (`Gait.step(readings, command) -> joint targets`)
 3. Swing phases from movFrac = 0.4: per step, D/4 of double support after the switch, the swing, D/4 before the next
    (D = T (1 - 2 movFrac)). The swing foot lifts by `foot_lift_m` along two parabolic steps (constant acceleration,
    Walk2014 5.1) and moves sagittally along a parabolic step towards its target.
-4. Sagittal: the hips move at the commanded speed over the support foot (Walk2014 5.3.1: constant velocity); the
-   commanded speed is slew-limited (`max_accel_m_s2`) and may change at any tick, even mid-stride. The swing-foot
+4. Sagittal: the hips move at the commanded speed over the support foot (Walk2014 5.3.1: constant velocity), times a
+   per-robot, per-direction calibration factor (speed_scale_forward / _backward, Walk2014 5.4 item 1.6: the robot
+   slips, so the feet must be driven faster than the command for the CoM to reach it); the speed is slew-limited
+   (`max_accel_m_s2`) and may change at any tick, even mid-stride. The swing-foot
    target follows the paper's default rule w = x / 1.2 (section V-B), where x (CoM minus support-foot centre) is the
    estimator's value if the command carries one and otherwise the kinematic value from the encoders; with foot
    placement on (command.placement_d in {-1, 0, 1}) w moves instead by d * 5 mm per tick (eq 4), starting each step
@@ -99,15 +101,24 @@ class GaitParams:
     blend_s: float = 0.05  # a target jump at a support switch is blended out over this time
     com_x_rel_hip_m: float = 0.0  # CoM minus hip joint, forward, in the walk posture (calibrated, kinematics.py)
     max_x_m: float = 0.06  # |x| and |w| are kept below this (foot placement limit)
+    # Walk2014 5.4 item 1.6: the commanded speed is multiplied by these before it drives the feet, so that the robot,
+    # which slips, reaches the commanded speed (measured per robot: sim3d.walk_check.calibrate_speed)
+    speed_scale_forward: float = 1.0  # for forward_mm_s > 0
+    speed_scale_backward: float = 1.0  # for forward_mm_s < 0
 
     def __post_init__(self) -> None:
-        for name in ("cycle_s", "hip_height_m", "com_height_m"):
+        for name in ("cycle_s", "hip_height_m", "com_height_m", "speed_scale_forward", "speed_scale_backward"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if not 0 < self.mov_frac <= 0.5:
             raise ValueError(f"mov_frac must be in (0, 0.5], got {self.mov_frac}")
         if not self.foot_lift_m >= 0:
             raise ValueError(f"foot_lift_m must be >= 0, got {self.foot_lift_m}")
+
+    def feet_speed_m_s(self, forward_mm_s: float) -> float:
+        """The speed the hips are driven at over the support foot (m/s) for a commanded forward speed (mm/s)."""
+        scale = self.speed_scale_forward if forward_mm_s > 0 else self.speed_scale_backward
+        return 1e-3 * forward_mm_s * scale
 
     @property
     def step_s(self) -> float:
@@ -299,8 +310,8 @@ class Gait:
                 st.timeouts += 1
             self._switch()
 
-        # 2. commanded speed, slew-limited
-        v_cmd = 1e-3 * command.forward_mm_s
+        # 2. commanded speed, calibrated against slip (Walk2014 5.4 item 1.6), slew-limited
+        v_cmd = p.feet_speed_m_s(command.forward_mm_s)
         dv = p.max_accel_m_s2 * DT_S
         st.speed_m_s += min(dv, max(-dv, v_cmd - st.speed_m_s))
 

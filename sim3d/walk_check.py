@@ -164,3 +164,97 @@ def run_step(robot: str, height_mm: float, seed: int, seconds: float = 7.0,
     res = run_walk(robot, "forward", seconds, seed, speed_mm_s=speed_mm_s,
                    obstacles=[step_box(1e-3 * height_mm, edge)], **gait_overrides)
     return res, edge
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Speed calibration (Walk2014 5.4 item 1.6)
+
+CALIBRATION_SEEDS: tuple[int, ...] = (0, 1, 2)
+CALIBRATION_SECONDS = 10.0  # per walk; the speed is measured over its second half (run_walk)
+CALIBRATION_TOLERANCE = 0.05  # stop when |achieved / commanded - 1| is below this in both directions
+CALIBRATION_MAX_ROUNDS = 4  # measurement rounds at most (the first measures the starting scales)
+
+
+@dataclass(frozen=True)
+class CalibrationRound:
+    scale_forward: float
+    scale_backward: float
+    speed_forward_mm_s: float  # mean CoM speed reached over the seeds
+    speed_backward_mm_s: float
+    falls: int
+
+
+@dataclass(frozen=True)
+class SpeedCalibration:
+    robot: str
+    command_mm_s: float
+    rounds: tuple[CalibrationRound, ...]  # in order; the last one's scales are the result
+    converged: bool
+
+    @property
+    def scale_forward(self) -> float:
+        return self.rounds[-1].scale_forward
+
+    @property
+    def scale_backward(self) -> float:
+        return self.rounds[-1].scale_backward
+
+
+def _mean_speed(robot: str, mode: str, scales: dict[str, float], speed_mm_s: float, seeds: Sequence[int],
+                seconds: float, gait_overrides: dict[str, float], on_run) -> tuple[float, int]:  # noqa: ANN001
+    res = []
+    for s in seeds:
+        res.append(run_walk(robot, mode, seconds, s, speed_mm_s=speed_mm_s, **{**gait_overrides, **scales}))
+        if on_run is not None:
+            on_run()
+    return float(np.mean([r.speed_mm_s for r in res])), sum(r.fell for r in res)
+
+
+def calibrate_speed(robot: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
+                    seeds: Sequence[int] = CALIBRATION_SEEDS, seconds: float = CALIBRATION_SECONDS,
+                    start: tuple[float, float] = (1.0, 1.0), tolerance: float = CALIBRATION_TOLERANCE,
+                    max_rounds: int = CALIBRATION_MAX_ROUNDS, on_run=None,  # noqa: ANN001
+                    **gait_overrides: float) -> SpeedCalibration:
+    """Measure the speed scales of GaitParams (speed_scale_forward / _backward) for one robot.
+
+    Procedure: walk open loop forward and backward at +-speed_mm_s for `seconds` from each seed with the scales
+    `start` (default 1 = uncalibrated), take the mean CoM speed reached over the seeds, and set each scale to
+    scale * command / achieved; measure again with the new scales and from then on take the secant step through
+    the last two measurements (see _next_scale); stop when both directions are within `tolerance` of the command,
+    after at most `max_rounds` measurements (`converged` says which). on_run() is called after
+    every walk (progress). Falls are counted, never hidden: a round with a fall is reported as such.
+    """
+    if not speed_mm_s > 0:
+        raise ValueError(f"speed_mm_s must be positive, got {speed_mm_s}")
+    scale = {"forward": start[0], "backward": start[1]}
+    seen: dict[str, list[tuple[float, float]]] = {"forward": [], "backward": []}  # (scale, |speed| reached)
+    rounds = []
+    converged = False
+    for _ in range(max_rounds):
+        scales = {"speed_scale_forward": scale["forward"], "speed_scale_backward": scale["backward"]}
+        vf, ff = _mean_speed(robot, "forward", scales, speed_mm_s, seeds, seconds, gait_overrides, on_run)
+        vb, fb = _mean_speed(robot, "backward", scales, speed_mm_s, seeds, seconds, gait_overrides, on_run)
+        rounds.append(CalibrationRound(scale["forward"], scale["backward"], vf, vb, ff + fb))
+        reached = {"forward": vf, "backward": -vb}
+        if all(abs(reached[d] / speed_mm_s - 1.0) <= tolerance for d in reached):
+            converged = True
+            break
+        if not all(v > 0 for v in reached.values()):  # not walking the commanded way: a ratio would be meaningless
+            break
+        for d in ("forward", "backward"):
+            seen[d].append((scale[d], reached[d]))
+            if abs(reached[d] / speed_mm_s - 1.0) > tolerance:
+                scale[d] = _next_scale(seen[d], speed_mm_s)
+    return SpeedCalibration(robot, speed_mm_s, tuple(rounds), converged)
+
+
+def _next_scale(seen: list[tuple[float, float]], target_mm_s: float) -> float:
+    """The next scale: scale * command / achieved after one measurement; then the secant through the last two
+    (the speed reached is not proportional to the scale: the robot drifts forward while marking time and slips
+    more at larger steps), falling back to the ratio if the two do not rise with the scale."""
+    s1, v1 = seen[-1]
+    if len(seen) >= 2:
+        s0, v0 = seen[-2]
+        if s1 != s0 and (v1 - v0) / (s1 - s0) > 0:
+            return s1 + (target_mm_s - v1) * (s1 - s0) / (v1 - v0)
+    return s1 * target_mm_s / v1
