@@ -5,6 +5,8 @@
     python -m tools.walk_table --steps-only --step-heights 1,2,3,4,5,6 --step-seeds 10
     python -m tools.walk_table --seeds 3 --mark-seconds 10 --walk-seconds 10 --no-steps --gait sway_gain=1
     python -m tools.walk_table --cycle-factors 0.7,0.85,1,1.15,1.3      # sensitivity to the walk cycle T
+    python -m tools.walk_table --calibrate             # measure the speed scales of sim3d.gait.GAIT_PRESETS
+    python -m tools.walk_table --speed-table 50,100    # speed reached vs commanded, +-50 and +-100 mm/s
 
 For every robot and mode it prints: falls / runs, torso-height variation (peak to peak, mean over seeds, and the
 worst seed), step period (mean and sd between CoP-crossing support switches), forward speed reached (CoM, mean and
@@ -13,6 +15,12 @@ wall-clock seconds, one core). Then, for each step height, how many walks into t
 height that toppled at least one (and at least half) of them. With --cycle-factors, instead: 3 seeds x 10 s of
 mark time / forward / backward at T = factor x the LIP-scaled cycle (sim3d.gait.lip_cycle_s). --gait NAME=VALUE
 overrides any sim3d.gait.GaitParams field in every run. Runs one simulation at a time.
+
+Speed calibration (Walk2014 5.4 item 1.6; sim3d.walk_check.calibrate_speed): --calibrate walks 3 seeds x 10 s
+forward and backward at --speed with both scales 1, sets each scale to command / achieved, measures again and takes
+secant steps until both directions are within 5 % (at most 4 rounds), and prints every round and the scales to put
+into GAIT_PRESETS. --speed-table S1,S2,... prints the speed reached (3 seeds x 10 s, CoM over the second half) at
++-each speed with the presets' scales (add --gait speed_scale_forward=1 --gait speed_scale_backward=1 for none).
 """
 
 from __future__ import annotations
@@ -28,7 +36,15 @@ from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
 from sim3d.gait import GaitParams, lip_cycle_s, make_gait
 from sim3d.physics import Physics
 from sim3d.robots import ROBOTS
-from sim3d.walk_check import MODES, WalkResult, run_step, run_walk
+from sim3d.walk_check import (
+    CALIBRATION_SECONDS,
+    CALIBRATION_SEEDS,
+    MODES,
+    WalkResult,
+    calibrate_speed,
+    run_step,
+    run_walk,
+)
 
 
 def _positive_float(text: str) -> float:
@@ -107,6 +123,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="override a GaitParams field in every run (repeatable), e.g. sway_gain=1")
     p.add_argument("--cycle-factors", type=_heights, default=None, metavar="F1,F2,...",
                    help="print only the T-sensitivity table at these multiples of the LIP-scaled cycle")
+    p.add_argument("--calibrate", action="store_true",
+                   help="measure the speed scales (speed_scale_forward / _backward) at --speed and print them")
+    p.add_argument("--speed-table", type=_heights, default=None, metavar="S1,S2,...",
+                   help="print only the speed reached at +- these commanded speeds (mm/s)")
     a = p.parse_args(argv)
     a.robot_list = [r.strip() for r in a.robots.split(",") if r.strip()]
     bad = [r for r in a.robot_list if r not in ROBOTS]
@@ -205,9 +225,56 @@ def cycle_table(robots: list[str], factors: list[float], speed: float, gait: dic
     return lines
 
 
+def calibration_table(robots: list[str], speed: float, gait: dict[str, float]) -> list[str]:
+    bar = tqdm(desc="speed calibration", file=sys.stderr, unit="walk")
+    cals = [calibrate_speed(r, speed_mm_s=speed, on_run=bar.update, **gait) for r in robots]
+    bar.close()
+    lines = [f"Speed calibration at +-{speed:g} mm/s ({len(CALIBRATION_SEEDS)} seeds x {CALIBRATION_SECONDS:g} s "
+             "per direction and round; speed = mean CoM speed over the second half)"
+             + (f"; gait overrides {gait}" if gait else ""),
+             f"{'robot':13s} {'round':>5s} {'scale fwd':>9s} {'reached':>8s} {'scale bwd':>9s} {'reached':>8s} "
+             f"{'falls':>5s}"]
+    for c in cals:
+        for i, rd in enumerate(c.rounds):
+            lines.append(f"{c.robot:13s} {i:5d} {rd.scale_forward:9.3f} {rd.speed_forward_mm_s:8.1f} "
+                         f"{rd.scale_backward:9.3f} {rd.speed_backward_mm_s:8.1f} {rd.falls:5d}")
+    for c in cals:
+        lines.append(f"{c.robot}: speed_scale_forward={c.scale_forward:.3f}, speed_scale_backward="
+                     f"{c.scale_backward:.3f}" + ("" if c.converged else "   (NOT within 5 % after the last round)"))
+    return lines
+
+
+def speed_table(robots: list[str], speeds: list[float], gait: dict[str, float]) -> list[str]:
+    jobs = [(r, v, m, s) for r in robots for v in speeds for m in ("forward", "backward") for s in CALIBRATION_SEEDS]
+    res: dict[tuple[str, float, str], list[WalkResult]] = {}
+    for r, v, m, s in tqdm(jobs, desc="speed tracking", file=sys.stderr):
+        res.setdefault((r, v, m), []).append(run_walk(r, m, CALIBRATION_SECONDS, s, speed_mm_s=v, **gait))
+    lines = [f"Speed reached vs commanded ({len(CALIBRATION_SEEDS)} seeds x {CALIBRATION_SECONDS:g} s, CoM over the "
+             "second half)" + (f"; gait overrides {gait}" if gait else ""),
+             f"{'robot':13s} {'scale f/b':>11s} {'command':>8s} {'reached (min..max)':>26s} {'ratio':>6s} "
+             f"{'falls':>5s}"]
+    for r in robots:
+        p = make_gait(Physics(r), **gait).p
+        for v in speeds:
+            for m, sign in (("forward", 1.0), ("backward", -1.0)):
+                rs = res[(r, v, m)]
+                vs = [x.speed_mm_s for x in rs]
+                mean = _agg(np.mean, vs)
+                lines.append(f"{r:13s} {p.speed_scale_forward:5.3f}/{p.speed_scale_backward:5.3f} {sign * v:8.0f} "
+                             f"{mean:8.1f} ({_agg(np.min, vs):6.1f}..{_agg(np.max, vs):6.1f})   "
+                             f"{mean / (sign * v):6.3f} {sum(x.fell for x in rs):5d}")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     a = parse_args(argv)
     gait = dict(a.gait)
+    if a.calibrate:
+        print("\n".join(calibration_table(a.robot_list, a.speed, gait)))
+        return 0
+    if a.speed_table is not None:
+        print("\n".join(speed_table(a.robot_list, a.speed_table, gait)))
+        return 0
     if a.cycle_factors is not None:
         print("\n".join(cycle_table(a.robot_list, a.cycle_factors, a.speed, gait)))
         return 0
