@@ -442,9 +442,17 @@ __all__ = [
 #   no falls anywhere in 0.7-1.3 T_LIP; tilt grows with T (rock amplitude), speed tracking improves with T.
 WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
 
+# speed_scale_forward / _backward (Walk2014 5.4 item 1.6): measured with `python -m tools.walk_table --calibrate`
+#   (sim3d.walk_check.calibrate_speed: 3 seeds x 10 s each way at +-100 mm/s, scale = command / reached, then
+#   secant steps until within 5 %). Reached with scale 1: Nao-like 79.5 / -67.6 mm/s, Cycloid-like 61.9 / -50.3;
+#   with these scales 100.5 / -103.6 and 97.4 / -97.0. The loss is not ground slip here (the support foot moves
+#   < 4 mm/s in the world): the swing foot lands short of its target (servo lag, kp/kv of the position actuators:
+#   Nao-like ~5 mm of a 22 mm step, Cycloid-like ~8 mm of 20 mm), and the hips then travel only from where it landed.
 GAIT_PRESETS: dict[str, dict[str, float]] = {
-    "nao_like": {"hip_height_m": 0.230, "foot_lift_m": 0.012, "sway_gain": 0.0},
-    "cycloid_like": {"hip_height_m": 0.16926, "foot_lift_m": 0.009, "sway_gain": 0.0},
+    "nao_like": {"hip_height_m": 0.230, "foot_lift_m": 0.012, "sway_gain": 0.0,
+                 "speed_scale_forward": 1.258, "speed_scale_backward": 1.479},
+    "cycloid_like": {"hip_height_m": 0.16926, "foot_lift_m": 0.009, "sway_gain": 0.0,
+                     "speed_scale_forward": 1.616, "speed_scale_backward": 1.594},
 }
 
 

@@ -128,6 +128,20 @@ def test_forward_walk_moves_the_hips_over_the_feet_and_reverses_smoothly() -> No
     assert g.state.switches >= 14
 
 
+def test_speed_scales_multiply_the_command_per_direction() -> None:
+    from dataclasses import replace
+
+    p = replace(PARAMS, speed_scale_forward=1.25, speed_scale_backward=1.5, max_accel_m_s2=100.0)
+    assert p.feet_speed_m_s(100.0) == pytest.approx(0.125)
+    assert p.feet_speed_m_s(-100.0) == pytest.approx(-0.15)
+    assert p.feet_speed_m_s(0.0) == 0.0
+    g = Gait(ROBOT, p)
+    g.step(readings(g, "l"), WalkCommand(forward_mm_s=-40.0))
+    assert g.state.speed_m_s == pytest.approx(-0.06)  # the feet move at the scaled speed
+    with pytest.raises(ValueError, match="speed_scale_backward"):
+        replace(PARAMS, speed_scale_backward=0.0)
+
+
 def test_mark_time_keeps_the_feet_under_the_hips_and_lifts_the_swing_foot() -> None:
     g = Gait(ROBOT, PARAMS)
     lifts, xs = [], []

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
 from sim3d.physics import Physics
 from sim3d.walk_check import run_walk
 
@@ -28,10 +29,10 @@ def test_open_loop_walk_stays_up(robot: str, mode: str) -> None:
     speed = np.mean([r.speed_mm_s for r in res])
     if mode == "mark":
         assert abs(speed) < 25.0
-    elif mode == "forward":
-        assert speed > 30.0
+    elif mode == "forward":  # the calibrated speed scales (GAIT_PRESETS): measured within 3 % of 100 mm/s
+        assert speed == pytest.approx(DEFAULT_WALK_SPEED_MM_S, rel=0.1)
     else:  # backward, and forward-then-backward measured after the reversal
-        assert speed < -20.0
+        assert speed == pytest.approx(-DEFAULT_WALK_SPEED_MM_S, rel=0.1)
     if mode == "reverse":
         assert all(r.reversal_s >= 0.5 * SECONDS for r in res)
 
@@ -44,6 +45,19 @@ def test_step_period_follows_the_cop_crossings_near_the_nominal_step(robot: str)
     ts = make_gait(Physics(robot)).p.step_s
     assert 0.75 * ts <= r.step_period_s <= 1.05 * ts
     assert r.step_period_sd_s < 0.1 * ts
+
+
+def test_speed_calibration_moves_the_scale_towards_the_command() -> None:
+    """sim3d.walk_check.calibrate_speed, CI-sized (1 seed x 4 s, 2 rounds) from the uncalibrated scales."""
+    from sim3d.walk_check import calibrate_speed
+
+    c = calibrate_speed("nao_like", seeds=(0,), seconds=4.0, max_rounds=2)
+    first, second = c.rounds[0], c.rounds[-1]
+    assert len(c.rounds) == 2 and first.scale_forward == first.scale_backward == 1.0
+    assert second.scale_forward > 1.0 and second.scale_backward > 1.0  # the robot falls short with scale 1
+    assert abs(second.speed_forward_mm_s - 100.0) < abs(first.speed_forward_mm_s - 100.0)
+    assert abs(second.speed_backward_mm_s + 100.0) < abs(first.speed_backward_mm_s + 100.0)
+    assert first.falls == second.falls == 0
 
 
 def test_the_gait_never_reads_ground_truth() -> None:

@@ -8,7 +8,8 @@ from tools import walk_table
 
 
 @pytest.mark.parametrize("argv", [["--robots", "foo"], ["--seeds", "0"], ["--step-heights", "a"],
-                                  ["--gait", "nope=1"], ["--mark-seconds", "0.5"], ["--no-steps", "--steps-only"]])
+                                  ["--gait", "nope=1"], ["--speed-table", "x"],
+                                  ["--mark-seconds", "0.5"], ["--no-steps", "--steps-only"]])
 def test_bad_arguments_exit_2_with_one_line(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as e:
         walk_table.main(argv)
@@ -24,3 +25,9 @@ def test_tiny_table_prints_every_mode_and_the_step_row(capsys: pytest.CaptureFix
     for mode in ("mark", "forward", "backward", "reverse"):
         assert f"nao_like      {mode}" in out
     assert "lowest toppling" in out and "0/1" in out
+
+
+def test_speed_table_prints_the_command_and_the_ratio(capsys: pytest.CaptureFixture[str]) -> None:
+    assert walk_table.main(["--robots", "nao_like", "--speed-table", "100"]) == 0
+    out = capsys.readouterr().out
+    assert "ratio" in out and "    100 " in out and "   -100 " in out
