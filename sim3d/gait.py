@@ -435,11 +435,12 @@ __all__ = [
 #   knee bend relative to its leg length).
 # foot_lift_m: Walk2014's 12 mm for the Nao; scaled by leg length (150 / 203 mm) for the Cycloid.
 # sway_gain: 0. Measured with `python -m tools.walk_table --seeds 3 --mark-seconds 10 --walk-seconds 10 --no-steps
-#   [--gait sway_gain=1]`: forward / backward speed reached at 100 mm/s, Nao-like 79.5 / -67.6 mm/s with gain 0 vs
-#   62.9 / -42.4 with gain 1; Cycloid-like 61.9 / -50.3 vs 25.3 / +2.1 (it no longer walks backwards); torso tilt
-#   4.7 vs 6.4 deg (Nao). With the sway the CoP crosses early (0.8 Ts), which cuts the sway short at every switch.
+#   [--gait sway_gain=1]`, before the speed scales (= 1): forward / backward speed reached at 100 mm/s, Nao-like
+#   79.5 / -67.6 mm/s with gain 0 vs 62.9 / -42.4 with gain 1; Cycloid-like 61.9 / -50.3 vs 25.3 / +2.1 (it no
+#   longer walks backwards); torso tilt 4.7 vs 6.4 deg (Nao). With the sway the CoP crosses early (0.8 Ts), which
+#   cuts the sway short at every switch.
 # T itself: `--cycle-factors 0.7,0.85,1,1.15,1.3` shows no resonance: the CoP-crossing step follows T (0.93 Ts),
-#   no falls anywhere in 0.7-1.3 T_LIP; tilt grows with T (rock amplitude), speed tracking improves with T.
+#   no falls anywhere in 0.7-1.3 T_LIP; tilt grows with T (rock amplitude), speed tracking improves with T (scale 1).
 WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
 
 # speed_scale_forward / _backward (Walk2014 5.4 item 1.6): measured with `python -m tools.walk_table --calibrate`
@@ -448,6 +449,10 @@ WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
 #   with these scales 100.5 / -103.6 and 97.4 / -97.0. The loss is not ground slip here (the support foot moves
 #   < 4 mm/s in the world): the swing foot lands short of its target (servo lag, kp/kv of the position actuators:
 #   Nao-like ~5 mm of a 22 mm step, Cycloid-like ~8 mm of 20 mm), and the hips then travel only from where it landed.
+#   Neither the foot-placement limit nor the swing foot limits the Cycloid-like's large scales: |x| stays < 24 mm
+#   (max_x_m = 60 mm) and the swing foot touches the floor only at touch-down. One scale per direction holds at
+#   +-50 mm/s within 4 % except Cycloid-like backwards (-37.7 of -50): both robots creep forward while marking time
+#   (+5 / +7 mm/s), an offset a factor cannot cancel (`python -m tools.walk_table --speed-table 50,100`).
 GAIT_PRESETS: dict[str, dict[str, float]] = {
     "nao_like": {"hip_height_m": 0.230, "foot_lift_m": 0.012, "sway_gain": 0.0,
                  "speed_scale_forward": 1.258, "speed_scale_backward": 1.479},

@@ -10,6 +10,9 @@ Modes (speed = `speed_mm_s`, default lipctl.mdp.DEFAULT_WALK_SPEED_MM_S = 100 mm
   forward   +speed;  backward  -speed
   reverse   +speed for the first half, then -speed, commanded at the first tick after half-time at which the swing
             foot is half-way through its swing (mid-stride); the speed is then measured after the reversal.
+
+`calibrate_speed(robot)` measures the gait's speed scales (GaitParams.speed_scale_forward / _backward, Walk2014 5.4
+item 1.6) from such walks; tools/walk_table.py --calibrate prints it.
 """
 
 from __future__ import annotations
