@@ -449,7 +449,7 @@ WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
 #   with these scales 100.5 / -103.6 and 97.4 / -97.0. The loss is not ground slip here (the support foot moves
 #   < 4 mm/s in the world): the swing foot lands short of its target (servo lag, kp/kv of the position actuators:
 #   Nao-like ~5 mm of a 22 mm step, Cycloid-like ~8 mm of 20 mm), and the hips then travel only from where it landed.
-#   Neither the foot-placement limit nor the swing foot limits the Cycloid-like's large scales: |x| stays < 24 mm
+#   Neither the foot-placement limit nor the swing foot limits the Cycloid-like's large scales: |x| stays < 25 mm
 #   (max_x_m = 60 mm) and the swing foot touches the floor only at touch-down. One scale per direction holds at
 #   +-50 mm/s within 4 % except Cycloid-like backwards (-37.7 of -50): both robots creep forward while marking time
 #   (+5 / +7 mm/s), an offset a factor cannot cancel (`python -m tools.walk_table --speed-table 50,100`).
