@@ -265,17 +265,19 @@ class ControlLoop:
     When the gait switches the support foot, the estimator and controller are told (eqs 6-7).
     Ground truth is only read when `record_truth` is True, into the record, never into the loop.
 
-    w_rule_x: which x the swing-foot rule w = x / 1.2 uses (foot placement off): "gait" (default) - the gait's own
-    planned x, the same with the controller on or off, so that the two differ only by the ankle action; or
-    "estimate" - the Kalman estimate. Measured (nao_like, 100 mm/s forward, flat ground, 6 seeds x 8 s): with
-    "estimate" and the controller off the robot fell 6/6 times (the estimate's error drives the swing foot),
-    with "gait" 0/6; with the controller on 0/6 either way (sim3d.scenario.Walker(..., w_rule_x=...)).
+    w_rule_x: which x the swing-foot rule w = x / 1.2 uses (foot placement off): "estimate" (default) - the Kalman
+    estimate, as on the paper's robots and as the ankle-only LIP assumes (w = x: the next step catches the CoM),
+    or "gait" - the gait's own planned x (no catching step). Measured with the current estimator (nao_like,
+    6 seeds; falls on / off): flat ground forward 8 s 0/0 either way; a 1.0 N s backward push while marking time
+    0/0 with "estimate", 2/0 with "gait" (the policy counts on the catching step the gait then does not make).
+    With the earlier estimator (accelerometer pitch, differenced x) "estimate" made the open-loop robot fall on
+    flat ground 6/6.
     """
 
     W_RULE_X = ("estimate", "gait")
 
     def __init__(self, phys, gait, estimator, observer, controller: SagittalController | None = None,  # noqa: ANN001
-                 sensor_model=None, record_truth: bool = True, w_rule_x: str = "gait") -> None:  # noqa: ANN001
+                 sensor_model=None, record_truth: bool = True, w_rule_x: str = "estimate") -> None:  # noqa: ANN001
         from sim3d.sensors import FsrMonitor, SensorModel
 
         if w_rule_x not in self.W_RULE_X:

@@ -95,7 +95,7 @@ class Walker:
 
     def __init__(self, robot: str, controller: ControllerChoice, obstacles: tuple[Box, ...] = (),
                  seed: int = 0, realism=None, perturb: bool = True,  # noqa: ANN001 (sim3d.sensors.SensorRealism)
-                 fall_config: FallConfig | None = None, w_rule_x: str = "gait"):
+                 fall_config: FallConfig | None = None, w_rule_x: str = "estimate"):
         streams = np.random.default_rng(seed).spawn(3)
         self.rng_init, self.rng_scenario, rng_sensors = streams
         self.phys = Physics(robot, obstacles=obstacles)
