@@ -788,7 +788,9 @@ def fig9(ctx: Context) -> FigureResult:
         measured_md=md, pngs=["fig9.png"],
         notes=["Ground truth is MuJoCo's CoM relative to the support-foot centre (the paper's visual markers); the "
                "estimate uses only encoders, IMU and FSRs (tools/fig9_estimate.run, gain [0.5 0.5 0.5 0 0], "
-               "shipped ankle-only balance table in the loop)."],
+               "shipped ankle-only balance table in the loop).",
+               "The sensors are noise-free here (sim3d.sensors realism switches off, their default), unlike the "
+               "paper's real FSRs, IMU and encoders, so a close match is easier than on the robots."],
         data={"rows": rows})
 
 
@@ -1173,11 +1175,12 @@ def main(argv: list[str] | None = None) -> int:
     for name in only:
         _log(f"{name} ({budget.mode} mode) ...")
         t0 = time.perf_counter()
+        code = git_state()  # the code the figure runs (workers import it at the start)
         res = RUNNERS[name](ctx)
         res.mode = budget.mode
         res.budget = {k: v for k, v in asdict(budget).items() if k in BUDGET_KEYS[name]} | {"seed": args.seed}
         res.wall_s = time.perf_counter() - t0
-        res.finished_utc = f"{datetime.now(UTC):%Y-%m-%d %H:%M UTC}, code {git_state()}"
+        res.finished_utc = f"{datetime.now(UTC):%Y-%m-%d %H:%M UTC}, code {code}"
         save_result(args.out, res)
         _log(f"{name}: {res.verdict} - {res.summary} ({res.wall_s:.0f} s)")
     total = time.perf_counter() - t_all
