@@ -83,7 +83,7 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
         head = "FELL" if result.fell else "survived"
         lines = [f"{head}: {result.robot}, controller {result.controller}, seed {result.seed}"]
         if result.fell:
-            lines.append(f"  fell at t = {result.fall_time_s:.2f} s ({result.fall_reason})")
+            lines.append(f"  fell {result.fall_direction} at t = {result.fall_time_s:.2f} s ({result.fall_reason})")
         lines.append(f"  largest torso tilt {result.max_tilt_deg:.1f} deg over {result.duration_s:.2f} s simulated")
         lines += [f"  {line}" for line in summary(result)]
         lines.append(f"  real-time factor {result.rtf:.1f}")

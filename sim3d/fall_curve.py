@@ -7,7 +7,8 @@ curves differ by the controller, not by the draws.
 
 Writes into --out DIR:
     trials.csv      every trial, inputs and outcome, appended as each finishes (a rerun resumes; none is lost)
-    summary.csv     per controller and level: falls, trials, P(fall), 95 % Wilson interval
+    summary.csv     per controller and level: falls, trials, P(fall), 95 % Wilson interval, and how many of the
+                    falls were forward / backward (torso lean at the fall; the rest sideways)
     headline.json   the level at P(fall) = 0.5 per controller (isotonic fit, linear interpolation), its 95 %
                     bootstrap interval, and the gain of each controller over 'off' in %
     fall_curve.png  the curves with their intervals
@@ -64,6 +65,7 @@ def trial_worker(spec: dict) -> dict:
         "fell": int(res.fell),
         "fall_time_s": "" if res.fall_time_s is None else round(res.fall_time_s, 3),
         "fall_reason": res.fall_reason or "",
+        "fall_direction": res.fall_direction or "",
         "max_tilt_deg": round(res.max_tilt_deg, 3),
         "first_contact_s": "" if e.get("first_contact_s") is None else round(e["first_contact_s"], 3),
         "contact_phase_ms": "" if e.get("contact_phase_ms") is None else round(e["contact_phase_ms"], 1),
@@ -100,8 +102,10 @@ def summarise(rows: list[dict], controllers: list[str], levels: list[float]) -> 
             sel = [r for r in rows if r["controller"] == ctl and float(r["level"]) == level]
             falls = sum(int(r["fell"]) for r in sel)
             rate = stats.wilson(falls, len(sel))
+            by_dir = {d: sum(r.get("fall_direction") == d for r in sel) for d in ("forward", "backward")}
             out.append({"controller": ctl, "level": level, "falls": falls, "trials": len(sel),
-                        "p_fall": rate.p, "ci_low": rate.low, "ci_high": rate.high})
+                        "p_fall": rate.p, "ci_low": rate.low, "ci_high": rate.high,
+                        "falls_forward": by_dir["forward"], "falls_backward": by_dir["backward"]})
     return out
 
 

@@ -212,6 +212,7 @@ class EpisodeResult:
     fell: bool
     fall_time_s: float | None
     fall_reason: str | None
+    fall_direction: str | None  # 'forward', 'backward', 'left', 'right' (torso lean at the fall)
     max_tilt_deg: float  # largest torso tilt from the vertical (ground truth)
     extras: dict[str, Any]
     rtf: float  # simulated seconds per wall-clock second
@@ -221,7 +222,8 @@ class EpisodeResult:
             "scenario": self.scenario, "robot": self.robot, "controller": self.controller,
             "controller_on": self.controller_on, "seed": self.seed, "duration_s": round(self.duration_s, 3),
             "fell": self.fell, "fall_time_s": None if self.fall_time_s is None else round(self.fall_time_s, 3),
-            "fall_reason": self.fall_reason, "max_tilt_deg": round(self.max_tilt_deg, 4),
+            "fall_reason": self.fall_reason, "fall_direction": self.fall_direction,
+            "max_tilt_deg": round(self.max_tilt_deg, 4),
             **{k: _jsonable(v) for k, v in self.extras.items()},
         }
         if include_timing:
@@ -271,6 +273,7 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
         scenario=scenario.name, robot=robot, controller=controller.label,
         controller_on=controller.kind != "off", seed=seed, duration_s=walker.time_s,
         fell=f is not None, fall_time_s=None if f is None else f.time_s, fall_reason=None if f is None else f.reason,
+        fall_direction=None if f is None else f.direction,
         max_tilt_deg=walker.max_tilt_deg, extras=dict(scenario.extras),
         rtf=walker.time_s / wall if wall > 0 else math.nan,
     )

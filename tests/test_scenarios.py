@@ -11,7 +11,7 @@ from sim3d import log as slog
 from sim3d import low_bar, push, reverse, step_obstacle
 
 COMMON_KEYS = {"scenario", "robot", "controller", "controller_on", "seed", "duration_s", "fell", "fall_time_s",
-               "fall_reason", "max_tilt_deg"}
+               "fall_reason", "fall_direction", "max_tilt_deg"}
 
 
 def run_json(main, argv, capsys):
