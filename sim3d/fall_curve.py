@@ -150,6 +150,9 @@ def plot(summary: list[dict], head: dict, controllers: list[str], scenario: str,
         label = {"on": "with controller", "off": "without controller"}.get(ctl, Path(ctl).name)
         line, = ax.plot(h, p, marker="o", label=label)
         ax.fill_between(h, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
+        if all("falls_backward" in s for s in sel):
+            back = np.array([s["falls_backward"] / s["trials"] if s["trials"] else np.nan for s in sel])
+            ax.plot(h, back, linestyle="--", linewidth=1, color=line.get_color(), label=f"{label}: backward falls")
         h50 = head["h50"][ctl]["estimate"]
         if math.isfinite(h50):
             ax.axvline(h50, color=line.get_color(), linestyle=":", linewidth=1)
