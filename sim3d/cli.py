@@ -9,7 +9,15 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from sim3d.scenario import CONTROLLER_CHOICES, ControllerChoice, EpisodeResult, Scenario, UserError, run_episode
+from sim3d.scenario import (
+    CONTROLLER_CHOICES,
+    SENSOR_NOISE,
+    ControllerChoice,
+    EpisodeResult,
+    Scenario,
+    UserError,
+    run_episode,
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -31,6 +39,8 @@ def parser(prog: str, description: str, default_duration_s: float) -> argparse.A
                     help="walk speed command in mm/s (default: the shipped walk policies' 100 mm/s)")
     ap.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a rerun recording (headless)")
     ap.add_argument("--spawn", action="store_true", help="open the rerun viewer and stream the run to it")
+    ap.add_argument("--sensor-noise", action="store_true",
+                    help="noisy, biased, one-tick-late sensors (sim3d.scenario.SENSOR_NOISE; default: ideal sensors)")
     ap.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     return ap
@@ -74,6 +84,7 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
         log = slog.RunLog.open(rrd=args.rrd, spawn=args.spawn, application_id=f"biped_feet_{prog.split('.')[-1]}",
                                recording_id=f"{prog}-{args.robot}-{choice.label}-seed{args.seed}")
         result = run_episode(scenario, args.robot, choice, seed=args.seed, log=log,
+                             realism=SENSOR_NOISE if args.sensor_noise else None,
                              progress=not (args.no_progress or args.json))
     except UserError as err:
         fail(prog, str(err))

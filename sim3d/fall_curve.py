@@ -54,12 +54,13 @@ def make_scenario(scenario: str, level: float, duration_s: float):  # noqa: ANN2
 
 def trial_worker(spec: dict) -> dict:
     """Run one trial spec (see `trial_specs`) and return its outcome columns."""
-    from sim3d.scenario import ControllerChoice, run_episode
+    from sim3d.scenario import SENSOR_NOISE, ControllerChoice, run_episode
 
     choice = ControllerChoice.parse(spec["controller"], foot_placement=bool(int(spec["foot_placement"])))
     scen = make_scenario(spec["scenario"], float(spec["level"]), float(spec["duration_s"]))
     t0 = time.perf_counter()
-    res = run_episode(scen, spec["robot"], choice, seed=int(spec["seed"]))
+    noisy = bool(int(spec.get("sensor_noise", 0)))
+    res = run_episode(scen, spec["robot"], choice, seed=int(spec["seed"]), realism=SENSOR_NOISE if noisy else None)
     e = res.extras
     return {
         "fell": int(res.fell),
@@ -76,17 +77,18 @@ def trial_worker(spec: dict) -> dict:
 
 
 def trial_specs(scenario: str, robot: str, levels: list[float], controllers: list[str], trials: int,
-                seed: int, duration_s: float, foot_placement: bool = False) -> list[dict]:
+                seed: int, duration_s: float, foot_placement: bool = False, sensor_noise: bool = False) -> list[dict]:
     """Every trial of the sweep; trial k at level i gets seed (seed * 1000 + i) * 10000 + k for every controller."""
     specs = []
     for i, level in enumerate(levels):
         for k in range(trials):
             s = (seed * 1000 + i) * 10000 + k
             for ctl in controllers:
+                noise = "|noise" if sensor_noise else ""
                 specs.append({
-                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{level:g}|{s}",
+                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{level:g}|{s}{noise}",
                     "scenario": scenario, "robot": robot, "controller": ctl, "foot_placement": int(foot_placement),
-                    "level": f"{level:g}", "seed": s, "duration_s": duration_s,
+                    "level": f"{level:g}", "seed": s, "duration_s": duration_s, "sensor_noise": int(sensor_noise),
                 })
     return specs
 
@@ -240,6 +242,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--controller", default="on,off", metavar="LIST",
                     help="comma list of on, off, or policy files (.npz / the 2011 .rl); default on,off")
     ap.add_argument("--foot-placement", action="store_true", help="ankle + foot placement tables for 'on'")
+    ap.add_argument("--sensor-noise", action="store_true",
+                    help="noisy, biased, one-tick-late sensors in every trial (sim3d.scenario.SENSOR_NOISE, seeded)")
     ap.add_argument("--duration", type=float, default=None,
                     help="simulated seconds per trial (default 8 for step_obstacle, 6 for push)")
     ap.add_argument("--seed", type=int, default=0, help="base seed of the sweep (default 0)")
@@ -283,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
         _fail(f"--out {str(args.out)!r} is not writable: {err.strerror}")
 
     specs = trial_specs(args.scenario, args.robot, levels, controllers, args.trials, args.seed, duration,
-                        args.foot_placement)
+                        args.foot_placement, args.sensor_noise)
     workers = default_workers() if args.workers is None else args.workers
     t0 = time.perf_counter()
     trials_csv = args.out / "trials.csv"

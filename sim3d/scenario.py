@@ -30,11 +30,17 @@ from sim3d.fall import FallConfig, FallDetector
 from sim3d.gait import make_gait
 from sim3d.observe import KinematicObserver
 from sim3d.physics import Box, Physics
-from sim3d.sensors import SensorModel
+from sim3d.sensors import SensorModel, SensorRealism
 
 PERTURB_QPOS_RAD = 0.01  # uniform +- on every hinge angle of `home` at the start of an episode
 PERTURB_QVEL = 0.05  # uniform +- on every velocity (m/s, rad/s)
-RTF_NOTE = "simulated seconds per wall-clock second"
+
+# `--sensor-noise`: one documented set of sensor imperfections (sim3d.sensors.SensorRealism), the levels the
+# estimator was checked against (encoders 1 mrad, gyro 0.01 rad/s noise and 0.01 rad/s pitch-rate bias,
+# accelerometer 0.1 m/s^2, FSRs 0.5 N = 2 % of the Nao FSR's 25 N range) plus one control tick of latency.
+# They are plausible magnitudes for the Nao's sensors, not measurements of a particular robot.
+SENSOR_NOISE = SensorRealism(fsr_noise_n=0.5, imu_acc_noise_m_s2=0.1, imu_gyro_noise_rad_s=0.01,
+                             encoder_noise_rad=0.001, imu_gyro_bias_rad_s=(0.0, 0.01, 0.0), latency_ticks=1)
 
 
 class UserError(ValueError):
@@ -114,7 +120,10 @@ class Walker:
             cfg = ControllerConfig(foot_placement=controller.foot_placement)
             self.controller = SagittalController(_policies(controller, robot), self.lip, cfg,
                                                  foot_length_mm=1000.0 * self.spec.foot_length_m)
-        sensor_model = SensorModel() if realism is None else SensorModel(realism, rng=rng_sensors)
+        if realism is None:
+            sensor_model = SensorModel()
+        else:  # the noise stream comes from the episode's seed, not from the preset's own seed field
+            sensor_model = SensorModel(replace(realism, seed=int(rng_sensors.integers(2**31))))
         self.loop = ControlLoop(self.phys, self.gait, self.estimator, KinematicObserver(robot), self.controller,
                                 sensor_model=sensor_model, w_rule_x=w_rule_x)
         self.fall = FallDetector(self.phys, fall_config)

@@ -107,3 +107,12 @@ def test_push_rejects_bad_direction(capsys):
         push.main(["--direction", "sideways"])
     assert exc.value.code == 2
     assert "--direction" in capsys.readouterr().err
+
+
+def test_sensor_noise_is_seeded_and_changes_the_run(capsys):
+    argv = ["--impulse", "0.5", "--duration", "2.5", "--at", "1.0"]
+    ideal = run_json(push.main, argv, capsys)
+    noisy = run_json(push.main, [*argv, "--sensor-noise"], capsys)
+    again = run_json(push.main, [*argv, "--sensor-noise"], capsys)
+    assert noisy == again
+    assert noisy["max_tilt_deg"] != ideal["max_tilt_deg"]
