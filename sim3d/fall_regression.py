@@ -1,0 +1,133 @@
+"""Regression of fall rates: a CI-sized, fixed-seed sweep compared with a checked-in baseline.
+
+The baseline (`tests/fall_baseline.json`) holds, for every (scenario, controller, level) cell of the CI sweep, the
+falls and trials of the run that made it, and optionally a full sweep's numbers at the reference step heights
+(REFERENCE_LEVELS_MM, which the CI sweep includes), from which the direction of the controller's effect at each
+of them is taken: asserted only where the full sweep shows a significant one (Fisher's exact test, p < 0.05).
+
+Re-baseline on purpose, after a change that is meant to change behaviour:
+
+    python -m sim3d.fall_regression --write                # CI sweep only; keeps the stored full-sweep section
+    python -m sim3d.fall_regression --write --full out/fall_nao   # also read a full sweep's summary.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+from scipy.stats import fisher_exact
+
+from sim3d import stats
+from sim3d.fall_curve import summarise, trial_specs, trial_worker
+
+BASELINE = Path(__file__).resolve().parents[1] / "tests" / "fall_baseline.json"
+
+# The CI sweep: seconds of CPU, fixed seeds. (scenario, levels, duration_s)
+CI_ROBOT = "nao_like"
+CI_CONTROLLERS = ["on", "off"]
+CI_SEED = 7
+# Reference step heights, chosen after the first full sweep (out/fall_nao, 17:45) to stand for its two regimes:
+# below the 12 mm foot lift the toe lands on the edge (forward falls), above it the toe is stopped at the face and
+# the robot is pushed backward. The direction asserted at each is whatever the full sweep shows, favourable or not.
+REFERENCE_LEVELS_MM = [2.0, 14.0]
+CI_SWEEPS = [("step_obstacle", [0.0, *REFERENCE_LEVELS_MM], 8.0), ("push", [0.5, 1.0], 5.0)]
+CI_TRIALS_BY_SCENARIO = {"step_obstacle": 6, "push": 5}
+
+
+def run_ci_sweep(progress: bool = False) -> list[dict]:
+    """Every cell of the CI sweep: scenario, controller, level, falls, trials (serial, deterministic)."""
+    from tqdm import tqdm
+
+    cells = []
+    for scenario, levels, duration in CI_SWEEPS:
+        specs = trial_specs(scenario, CI_ROBOT, levels, CI_CONTROLLERS, CI_TRIALS_BY_SCENARIO[scenario], CI_SEED,
+                            duration)
+        rows = [{**s, **trial_worker(s)} for s in tqdm(specs, desc=scenario, disable=not progress)]
+        for cell in summarise(rows, CI_CONTROLLERS, levels):
+            cells.append({"scenario": scenario, "controller": cell["controller"], "level": cell["level"],
+                          "falls": cell["falls"], "trials": cell["trials"]})
+    return cells
+
+
+def check(cells: list[dict], baseline: dict) -> list[str]:
+    """Problems (empty = pass): a rate outside the baseline's 95 % Wilson interval, a missing cell, or the
+    direction of the controller's effect opposite to the one the full sweep showed."""
+    problems = []
+    base = {(c["scenario"], c["controller"], float(c["level"])): c for c in baseline["cells"]}
+    for c in cells:
+        key = (c["scenario"], c["controller"], float(c["level"]))
+        if key not in base:
+            problems.append(f"{key}: not in the baseline (re-baseline: python -m sim3d.fall_regression --write)")
+            continue
+        b = base[key]
+        interval = stats.wilson(b["falls"], b["trials"])
+        p = c["falls"] / c["trials"]
+        if not interval.low - 1e-12 <= p <= interval.high + 1e-12:
+            problems.append(f"{key}: P(fall) {c['falls']}/{c['trials']} left the baseline's interval "
+                            f"[{interval.low:.2f}, {interval.high:.2f}] (baseline {b['falls']}/{b['trials']})")
+    full = baseline.get("full_sweep", {})
+    for ref in full.get("references", []):
+        direction, level = ref["direction"], float(ref["level"])
+        if direction not in ("on<off", "on>off"):
+            continue
+        got = {c["controller"]: c["falls"] for c in cells
+               if c["scenario"] == full["scenario"] and float(c["level"]) == level}
+        if set(got) != {"on", "off"}:
+            problems.append(f"{full['scenario']} {level:g}: the CI sweep lacks this reference level")
+        elif (direction == "on<off" and got["on"] > got["off"]) or (direction == "on>off" and got["on"] < got["off"]):
+            problems.append(f"{full['scenario']} {level:g}: the full sweep shows {direction}, the CI sweep has "
+                            f"on {got['on']} vs off {got['off']} falls")
+    return problems
+
+
+def full_sweep_section(folder: Path) -> dict:
+    """The full sweep's falls on and off at each reference level, and the direction of the effect there:
+    'on<off' / 'on>off' where Fisher's exact test gives p < 0.05, else 'none' (then nothing is asserted)."""
+    rows = list(csv.DictReader((folder / "summary.csv").open()))
+    head = json.loads((folder / "headline.json").read_text())
+    refs = []
+    for level in REFERENCE_LEVELS_MM:
+        cell = {r["controller"]: r for r in rows if float(r["level"]) == level and r["controller"] in ("on", "off")}
+        if set(cell) != {"on", "off"}:
+            raise ValueError(f"{folder}: the full sweep has no on/off cells at {level:g}")
+        k_on, n_on = int(cell["on"]["falls"]), int(cell["on"]["trials"])
+        k_off, n_off = int(cell["off"]["falls"]), int(cell["off"]["trials"])
+        _, pval = fisher_exact([[k_on, n_on - k_on], [k_off, n_off - k_off]])
+        direction = "none" if pval >= 0.05 else ("on<off" if k_on / n_on < k_off / n_off else "on>off")
+        refs.append({"level": level, "on": [k_on, n_on], "off": [k_off, n_off], "fisher_p": pval,
+                     "direction": direction})
+    return {"folder": str(folder), "scenario": head["scenario"], "robot": head["robot"], "references": refs}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="sim3d.fall_regression", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--write", action="store_true", help="run the CI sweep and write the baseline")
+    ap.add_argument("--full", type=Path, default=None, metavar="DIR",
+                    help="a sim3d.fall_curve output folder whose summary.csv sets the full-sweep section")
+    args = ap.parse_args(argv)
+    if args.full is not None and not (args.full / "summary.csv").is_file():
+        print(f"sim3d.fall_regression: error: no summary.csv in {str(args.full)!r}", file=sys.stderr)
+        return 2
+    cells = run_ci_sweep(progress=True)
+    old = json.loads(BASELINE.read_text()) if BASELINE.exists() else {}
+    if not args.write:
+        problems = check(cells, old) if old else ["no baseline yet: run with --write"]
+        print("\n".join(problems) if problems else "fall rates match the baseline")
+        return 1 if problems else 0
+    baseline = {
+        "about": "CI fall-rate baseline; regenerate with: python -m sim3d.fall_regression --write [--full DIR]",
+        "robot": CI_ROBOT, "trials": CI_TRIALS_BY_SCENARIO, "seed": CI_SEED, "cells": cells,
+        "full_sweep": full_sweep_section(args.full) if args.full else old.get("full_sweep", {}),
+    }
+    BASELINE.write_text(json.dumps(baseline, indent=1) + "\n")
+    print(f"wrote {BASELINE} ({len(cells)} cells)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

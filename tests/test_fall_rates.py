@@ -1,0 +1,39 @@
+"""Regression on fall rates (issue 7): the CI-sized fixed-seed sweep against tests/fall_baseline.json.
+
+Re-baseline on purpose with: python -m sim3d.fall_regression --write [--full DIR]
+"""
+
+import json
+
+import pytest
+
+from sim3d import fall_regression as fr
+
+
+@pytest.fixture(scope="module")
+def cells():
+    return fr.run_ci_sweep()
+
+
+def test_fall_rates_match_the_baseline(cells):
+    baseline = json.loads(fr.BASELINE.read_text())
+    problems = fr.check(cells, baseline)
+    assert not problems, "\n".join(problems)
+
+
+def test_the_check_catches_a_changed_rate(cells):
+    baseline = {"cells": [dict(c) for c in cells]}
+    assert fr.check(cells, baseline) == []
+    moved = dict(baseline["cells"][0], falls=0 if cells[0]["falls"] >= 3 else cells[0]["trials"])
+    assert fr.check(cells, {"cells": [moved, *baseline["cells"][1:]]})
+
+
+def test_the_check_asserts_the_full_sweeps_direction(cells):
+    level = fr.REFERENCE_LEVELS_MM[-1]
+    got = {c["controller"]: c["falls"] for c in cells if c["scenario"] == "step_obstacle" and c["level"] == level}
+    if got["on"] == got["off"]:
+        pytest.skip("the CI sweep has equal falls on and off at the reference level: no direction to contradict")
+    wrong = "on>off" if got["on"] < got["off"] else "on<off"
+    baseline = {"cells": cells, "full_sweep": {"scenario": "step_obstacle",
+                                               "references": [{"level": level, "direction": wrong}]}}
+    assert any("full sweep shows" in p for p in fr.check(cells, baseline))
