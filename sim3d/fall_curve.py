@@ -52,15 +52,28 @@ def make_scenario(scenario: str, level: float, duration_s: float):  # noqa: ANN2
     return Push(impulse_ns=level, duration_s=duration_s)
 
 
+OUTCOME_COLUMNS = ("fell", "fall_time_s", "fall_reason", "fall_direction", "max_tilt_deg", "first_contact_s",
+                   "contact_phase_ms", "obstacle_distance_mm", "push_phase_ms", "wall_s", "error")
+
+
 def trial_worker(spec: dict) -> dict:
-    """Run one trial spec (see `trial_specs`) and return its outcome columns."""
+    """Run one trial spec (see `trial_specs`) and return its outcome columns.
+
+    An exception inside the episode (a bug, never a fall) is recorded in `error` with `fell` left empty, so one bad
+    trial does not kill a sweep; such trials are left out of every rate and counted in the printed summary."""
     from sim3d.scenario import SENSOR_NOISE, ControllerChoice, run_episode
 
-    choice = ControllerChoice.parse(spec["controller"], foot_placement=bool(int(spec["foot_placement"])))
-    scen = make_scenario(spec["scenario"], float(spec["level"]), float(spec["duration_s"]))
     t0 = time.perf_counter()
-    noisy = bool(int(spec.get("sensor_noise", 0)))
-    res = run_episode(scen, spec["robot"], choice, seed=int(spec["seed"]), realism=SENSOR_NOISE if noisy else None)
+    try:
+        choice = ControllerChoice.parse(spec["controller"], foot_placement=bool(int(spec["foot_placement"])))
+        scen = make_scenario(spec["scenario"], float(spec["level"]), float(spec["duration_s"]))
+        noisy = bool(int(spec.get("sensor_noise", 0)))
+        res = run_episode(scen, spec["robot"], choice, seed=int(spec["seed"]),
+                          realism=SENSOR_NOISE if noisy else None)
+    except Exception as err:  # noqa: BLE001 - recorded, not hidden: see the docstring
+        out = dict.fromkeys(OUTCOME_COLUMNS, "")
+        out.update(error=f"{type(err).__name__}: {err}"[:300], wall_s=round(time.perf_counter() - t0, 3))
+        return out
     e = res.extras
     return {
         "fell": int(res.fell),
@@ -73,6 +86,7 @@ def trial_worker(spec: dict) -> dict:
         "obstacle_distance_mm": round(e["edge_distance_mm"], 2) if "edge_distance_mm" in e else "",
         "push_phase_ms": round(e["phase_ms"], 1) if "phase_ms" in e else "",
         "wall_s": round(time.perf_counter() - t0, 3),
+        "error": "",
     }
 
 
@@ -101,7 +115,8 @@ def summarise(rows: list[dict], controllers: list[str], levels: list[float]) -> 
     out = []
     for ctl in controllers:
         for level in levels:
-            sel = [r for r in rows if r["controller"] == ctl and float(r["level"]) == level]
+            sel = [r for r in rows if r["controller"] == ctl and float(r["level"]) == level
+                   and str(r["fell"]) in ("0", "1")]  # errored trials (see trial_worker) are left out
             falls = sum(int(r["fell"]) for r in sel)
             rate = stats.wilson(falls, len(sel))
             by_dir = {d: sum(r.get("fall_direction") == d for r in sel) for d in ("forward", "backward")}
@@ -301,6 +316,10 @@ def main(argv: list[str] | None = None) -> int:
     unit = UNITS[args.scenario]
     print(f"{len(rows)} trials ({len(rows) - before} run now, {before} resumed) in {wall:.0f} s with {workers} "
           f"worker(s); outputs in {args.out}")
+    errors = [r for r in rows if r.get("error")]
+    if errors:
+        print(f"  {len(errors)} trial(s) raised an error and are left out of the rates (column 'error' of "
+              f"trials.csv), e.g. {errors[0]['error']}")
     for ctl in controllers:
         h = head["h50"][ctl]
         lo, hi = h["ci95"]

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from sim3d.leg_ik import LEG_JOINTS, LegAngles, LegGeometry, forward, solve
+from sim3d.leg_ik import LEG_JOINTS, LegAngles, LegGeometry, clamp_to_reach, forward, solve
 from sim3d.robots import RobotSpec
 from sim3d.sensors import MIN_CONTACT_FORCE_N, SensorReadings, coronal_cop_mm
 
@@ -218,6 +218,7 @@ class GaitState:
     last_step_s: float = float("nan")  # duration of the last completed step
     cop_y_mm: float | None = None  # coronal CoP of the last tick
     timeouts: int = 0
+    reach_clamps: int = 0  # foot targets moved onto the reachable workspace (leg_ik.clamp_to_reach)
     blend: dict[str, np.ndarray] = field(default_factory=lambda: {s: np.zeros(3) for s in SIDES})
     blend_left_s: float = 0.0
 
@@ -360,7 +361,10 @@ class Gait:
         """Actuator targets (rad) that put each ankle at feet[side] (m from its hip joint), feet flat."""
         targets = self.robot.home_ctrl.copy()
         for s in SIDES:
-            ang = solve(self.robot.leg, *feet[s]).as_array()
+            target, clamped = clamp_to_reach(self.robot.leg, *feet[s])
+            if clamped:  # a target beyond the straight leg (e.g. a long catching step): full extension instead
+                self.state.reach_clamps += 1
+            ang = solve(self.robot.leg, *target).as_array()
             if s == self.state.support:
                 ang[4] += ankle_offset_rad
             targets[self._idx[s]] = ang

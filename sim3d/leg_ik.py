@@ -75,6 +75,25 @@ def _ry(a: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
+def clamp_to_reach(geom: LegGeometry, x_m: float, y_m: float, z_m: float, margin: float = 0.995
+                   ) -> tuple[tuple[float, float, float], bool]:
+    """The ankle target moved onto the reachable workspace if it lies beyond it: the hip-to-ankle line in the leg
+    plane keeps its direction and is shortened to margin x (thigh + tibia), like a servo stopping at full leg
+    extension. Returns ((x, y, z), clamped). Points above the hip are not handled here (solve raises)."""
+    if not z_m < 0:
+        return (x_m, y_m, z_m), False
+    roll = math.atan2(y_m, -z_m)
+    below_pitch = math.hypot(y_m, z_m) - geom.hip_roll_to_pitch_m
+    leg = math.hypot(x_m, below_pitch)
+    reach = margin * (geom.thigh_m + geom.tibia_m)
+    if leg <= reach or below_pitch <= 0:
+        return (x_m, y_m, z_m), False
+    k = reach / leg
+    x_new, below_new = k * x_m, k * below_pitch
+    r = below_new + geom.hip_roll_to_pitch_m
+    return (x_new, r * math.sin(roll), -r * math.cos(roll)), True
+
+
 def solve(geom: LegGeometry, x_m: float, y_m: float, z_m: float) -> LegAngles:
     """Joint angles that put the ankle joint at (x, y, z) from the hip joint with the foot parallel to the torso.
 

@@ -61,3 +61,18 @@ def test_unreachable_points_raise() -> None:
         solve(NAO, 0.0, 0.0, 0.05)
     with pytest.raises(ValueError):
         LegGeometry(thigh_m=0.0, tibia_m=0.1)
+
+
+def test_clamp_to_reach_keeps_reachable_targets_and_shortens_the_others():
+    from sim3d.leg_ik import clamp_to_reach
+
+    geom = LegGeometry(thigh_m=0.075, tibia_m=0.075)
+    inside = (0.02, 0.01, -0.12)
+    assert clamp_to_reach(geom, *inside) == (inside, False)
+    (x, y, z), clamped = clamp_to_reach(geom, 0.0633, 0.0, -0.1373)  # the target a Cycloid-like sweep asked for
+    assert clamped
+    assert math.hypot(x, z) == pytest.approx(0.995 * 0.15)
+    assert math.atan2(x, -z) == pytest.approx(math.atan2(0.0633, 0.1373))  # same direction from the hip
+    solve(geom, x, y, z)  # now solvable
+    with pytest.raises(UnreachableError):
+        solve(geom, 0.0633, 0.0, -0.1373)

@@ -1,0 +1,61 @@
+"""sim3d.fall_curve: level ranges, a tiny sweep's outputs, resume, errored trials, exit-2 errors."""
+
+import csv
+import json
+
+import pytest
+
+from sim3d import fall_curve as fc
+
+
+def test_parse_range():
+    assert fc.parse_range("0:20:2", "--heights") == [float(v) for v in range(0, 21, 2)]
+    assert fc.parse_range("0:3:0.5", "--impulses")[-1] == 3.0
+    assert fc.parse_range("4,2,2", "--heights") == [2.0, 4.0]
+    for bad in ("0:20:0", "5:1:1", "a:b:c", ","):
+        with pytest.raises(ValueError):
+            fc.parse_range(bad, "--heights")
+
+
+def test_tiny_sweep_writes_every_output_and_resumes(tmp_path, capsys):
+    argv = ["--heights", "0,4", "--trials", "2", "--duration", "1.5", "--workers", "1", "--no-progress",
+            "--out", str(tmp_path)]
+    assert fc.main(argv) == 0
+    first = capsys.readouterr().out
+    assert "8 trials (8 run now, 0 resumed)" in first
+    for name in ("trials.csv", "summary.csv", "headline.json", "fall_curve.png"):
+        assert (tmp_path / name).is_file(), name
+    rows = list(csv.DictReader((tmp_path / "summary.csv").open()))
+    assert {(r["controller"], float(r["level"])) for r in rows} == {(c, h) for c in ("on", "off") for h in (0, 4)}
+    assert all(int(r["trials"]) == 2 for r in rows)
+    head = json.loads((tmp_path / "headline.json").read_text())
+    assert set(head["h50"]) == {"on", "off"}
+    assert fc.main(argv) == 0
+    assert "8 trials (0 run now, 8 resumed)" in capsys.readouterr().out
+
+
+def test_an_episode_error_is_recorded_not_raised():
+    spec = fc.trial_specs("step_obstacle", "nao_like", [4.0], ["on"], 1, 0, 1.0)[0]
+    spec["controller"] = "/no/such/policy.npz"
+    out = fc.trial_worker(spec)
+    assert out["fell"] == "" and "policy" in out["error"]
+    assert set(out) == set(fc.OUTCOME_COLUMNS)
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--trials", "0"], "--trials"),
+        (["--robot", "asimo"], "valid robots"),
+        (["--heights", "0:20:0"], "--heights"),
+        (["--scenario", "push", "--heights", "0:4:2"], "--impulses"),
+        (["--controller", "on,on"], "distinct"),
+        (["--heights", "0,500"], "--height"),
+    ],
+)
+def test_bad_flags_exit_2(argv, needle, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        fc.main([*argv, "--out", str(tmp_path)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0]
