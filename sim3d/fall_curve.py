@@ -9,8 +9,8 @@ Writes into --out DIR:
     trials.csv      every trial, inputs and outcome, appended as each finishes (a rerun resumes; none is lost)
     summary.csv     per controller and level: falls, trials, P(fall), 95 % Wilson interval, and how many of the
                     falls were forward / backward (torso lean at the fall; the rest sideways)
-    headline.json   the level at P(fall) = 0.5 per controller (isotonic fit, linear interpolation), its 95 %
-                    bootstrap interval, and the gain of each controller over 'off' in %
+    headline.json   the lowest level at which P(fall) reaches 0.5 per controller (first upward crossing, linear
+                    interpolation), its 95 % bootstrap interval, and the gain of each controller over 'off' in %
     fall_curve.png  the curves with their intervals
 
 Examples:

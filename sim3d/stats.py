@@ -8,7 +8,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import isotonic_regression
 from scipy.stats import binomtest
 
 
@@ -35,11 +34,16 @@ def wilson(falls: int, trials: int, confidence: float = 0.95) -> Rate:
 
 
 def height_at_half(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray) -> float:
-    """Height at which P(fall) first reaches 0.5, by linear interpolation of the monotone (isotonic) fit.
+    """The lowest height at which the observed P(fall) reaches 0.5: linear interpolation at its first upward
+    crossing of 0.5 (heights sorted; heights without trials skipped).
 
-    The isotonic fit (weights = trials) removes the sampling wiggles that would otherwise give several crossings.
-    Returns -inf if P(fall) >= 0.5 already at the lowest height, +inf if it stays below 0.5 at the highest
-    (censored: the testbed did not reach the crossing in the swept range).
+    Returns -inf if P(fall) >= 0.5 already at the lowest height, +inf if it stays below 0.5 everywhere (censored:
+    no crossing in the swept range). Sampling wiggles near 0.5 move the first crossing; the bootstrap interval
+    (`bootstrap_height_at_half`) shows by how much.
+
+    (An isotonic fit was used first; it was dropped because the testbed's curves are not monotone - P(fall) falls
+    again once the step is higher than the foot lift - and pooling the falling tail hid a crossing at 4 mm
+    altogether: Cycloid-like, controller on, 64 % falls at 4 mm gave "never reaches 0.5".)
     """
     order = np.argsort(heights_mm)
     h = np.asarray(heights_mm, dtype=float)[order]
@@ -49,7 +53,7 @@ def height_at_half(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray
     h, n, k = h[keep], n[keep], k[keep]
     if h.size == 0:
         return float("nan")
-    p = isotonic_regression(k / n, weights=n, increasing=True).x
+    p = k / n
     if p[0] >= 0.5:
         return float("-inf")
     above = np.nonzero(p >= 0.5)[0]

@@ -29,10 +29,12 @@ def test_height_at_half_interpolates_and_censors():
     assert stats.height_at_half(h, np.array([6, 8, 9, 10]), n) == -np.inf
 
 
-def test_height_at_half_ignores_sampling_wiggle():
-    # A non-monotone dip (6/10 then 4/10) must not create a second crossing: isotonic pooling gives 0.5 at 2 mm.
-    h = np.array([0, 2, 4, 6])
-    assert stats.height_at_half(h, np.array([0, 6, 4, 10]), np.full(4, 10)) == pytest.approx(2.0)
+def test_height_at_half_takes_the_first_crossing_of_a_non_monotone_curve():
+    # Rising above 0.5 at 4 mm, then falling again at the high steps (as once the step exceeds the foot lift):
+    # the first crossing (between 2 and 4 mm) counts; later crossings do not move it.
+    h = np.array([0, 2, 4, 6, 8, 10])
+    falls = np.array([0, 2, 6, 9, 3, 0])
+    assert stats.height_at_half(h, falls, np.full(6, 10)) == pytest.approx(2 + (0.5 - 0.2) / 0.4 * 2)
 
 
 def test_bootstrap_interval_contains_estimate_and_shrinks_with_trials():

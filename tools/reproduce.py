@@ -918,13 +918,14 @@ def fig10(ctx: Context) -> FigureResult:
         mono = [label[c] for c in controllers if _falls_drop(summary, c)]
         if mono:
             md += [f"Note: P(fall) is not monotone in step height for {', '.join(mono)} (it falls again by > 0.25 "
-                   "at the high steps); the isotonic fit pools such points.", ""]
+                   "at the high steps); h50 is the first crossing, so that second regime does not enter the gain: "
+                   "read it in the table above.", ""]
     ours = [verdicts[(r, "on")] for r in b.fig10_robots]
     verdict = REPRODUCED if all(v == REPRODUCED for v in ours) else NOT if all(v == NOT for v in ours) else PARTLY
     notes = [f"Scenario sim3d.step_obstacle: {b.fig10_duration_s:g} s walks toward a step; heights "
              f"{b.fig10_heights} mm (0 = flat ground); the same seeds for every controller (common random numbers).",
-             "h50 = height where the isotonic fit of P(fall) crosses 0.5 (sim3d.stats); +-inf = outside the swept "
-             "range, which makes a gain undefined."]
+             "h50 = the lowest height where the observed P(fall) reaches 0.5, interpolated at its first upward "
+             "crossing (sim3d.stats); +-inf = outside the swept range, which makes a gain undefined."]
     if ctx.rl_path is None:
         notes.append("The 2011 table was not found, so its curve is skipped (pass --rl-table PATH).")
     return FigureResult(
