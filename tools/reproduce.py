@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sim3d.cli import positive_float, positive_int
+
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_RL = (REPO / ".." / "shared" / "reference" / "runswift2014-controller.rl").resolve()
 FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig9", "fig10")
@@ -1034,24 +1036,8 @@ def write_report(out: Path, results: dict[str, FigureResult], run_now: list[str]
 # CLI
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (v > 0 and math.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return v
 
 
 def parse_only(text: str) -> list[str]:
@@ -1080,25 +1066,25 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--rl-table", type=Path, default=None, metavar="PATH",
                     help=f"the 2011 controller.rl (default {DEFAULT_RL}; its curves are skipped with a note if the "
                          "default file is absent)")
-    ap.add_argument("--workers", type=_positive_int, default=None, help="Fig 10 worker processes (default: all cores)")
-    ap.add_argument("--trials", type=_positive_int, default=None,
+    ap.add_argument("--workers", type=positive_int, default=None, help="Fig 10 worker processes (default: all cores)")
+    ap.add_argument("--trials", type=positive_int, default=None,
                     help=f"Fig 3 learning-curve length (full {full.fig3_trials:,})")
-    ap.add_argument("--paper-trials", type=_positive_int, default=None,
+    ap.add_argument("--paper-trials", type=positive_int, default=None,
                     help=f"the paper's budget: Fig 6, marked on Fig 3, Fig 5's second tables (full "
                          f"{full.paper_trials:,})")
     ap.add_argument("--fig6-long-trials", type=int, default=None,
                     help=f"a second, longer Fig 6 series (0: skip; full {full.fig6_long_trials:,})")
-    ap.add_argument("--impulse-n", type=_positive_int, default=None,
+    ap.add_argument("--impulse-n", type=positive_int, default=None,
                     help=f"impulse trials per push size, Figs 4-5 (full {full.impulse_n})")
-    ap.add_argument("--fig9-seconds", type=_positive_float, default=None,
+    ap.add_argument("--fig9-seconds", type=positive_float, default=None,
                     help=f"simulated seconds per robot, Fig 9 (full {full.fig9_seconds:g})")
     ap.add_argument("--fig9-robots", default=None, help=f"comma list (full {','.join(full.fig9_robots)})")
     ap.add_argument("--fig10-robots", default=None, help=f"comma list (full {','.join(full.fig10_robots)})")
     ap.add_argument("--fig10-heights", default=None, metavar="A:B:STEP",
                     help=f"step heights mm (full {full.fig10_heights})")
-    ap.add_argument("--fig10-trials", type=_positive_int, default=None,
+    ap.add_argument("--fig10-trials", type=positive_int, default=None,
                     help=f"trials per height and controller (full {full.fig10_trials})")
-    ap.add_argument("--fig10-duration", type=_positive_float, default=None,
+    ap.add_argument("--fig10-duration", type=positive_float, default=None,
                     help=f"simulated seconds per Fig 10 trial (full {full.fig10_duration_s:g})")
     ap.add_argument("--no-progress", action="store_true", help="no progress bars")
     return ap

@@ -33,6 +33,7 @@ import numpy as np
 from tqdm import tqdm
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
+from sim3d.cli import positive_float, positive_int
 from sim3d.gait import GaitParams, lip_cycle_s, make_gait
 from sim3d.physics import Physics
 from sim3d.robots import ROBOTS
@@ -45,26 +46,6 @@ from sim3d.walk_check import (
     run_step,
     run_walk,
 )
-
-
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return v
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
-    return v
 
 
 def _heights(text: str) -> list[float]:
@@ -108,15 +89,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--robots", default="nao_like,cycloid_like",
                    help=f"comma-separated robots (valid: {', '.join(sorted(ROBOTS))})")
-    p.add_argument("--seeds", type=_positive_int, default=20, help="seeds per robot and mode (default 20)")
-    p.add_argument("--mark-seconds", type=_positive_float, default=60.0, help="mark-time run length, s (60)")
-    p.add_argument("--walk-seconds", type=_positive_float, default=30.0,
+    p.add_argument("--seeds", type=positive_int, default=20, help="seeds per robot and mode (default 20)")
+    p.add_argument("--mark-seconds", type=positive_float, default=60.0, help="mark-time run length, s (60)")
+    p.add_argument("--walk-seconds", type=positive_float, default=30.0,
                    help="forward / backward / reverse run length, s (30)")
-    p.add_argument("--speed", type=_positive_float, default=DEFAULT_WALK_SPEED_MM_S,
+    p.add_argument("--speed", type=positive_float, default=DEFAULT_WALK_SPEED_MM_S,
                    help=f"walk speed, mm/s (default {DEFAULT_WALK_SPEED_MM_S:g}, lipctl.mdp)")
     p.add_argument("--step-heights", type=_heights, default=_heights("1,2,3,4,5,6,8,10"),
                    help="step heights to walk into, mm, comma-separated (default 1,2,3,4,5,6,8,10)")
-    p.add_argument("--step-seeds", type=_positive_int, default=10, help="walks per step height (default 10)")
+    p.add_argument("--step-seeds", type=positive_int, default=10, help="walks per step height (default 10)")
     p.add_argument("--no-steps", action="store_true", help="skip the step-height sweep")
     p.add_argument("--steps-only", action="store_true", help="only the step-height sweep")
     p.add_argument("--gait", type=_override, action="append", default=[], metavar="NAME=VALUE",
