@@ -27,7 +27,8 @@ the CoM then accelerates backward and the CoP follows it back within ~200 ms -- 
   is ~3 deg on both robots (Nao-like 52 N x 50 mm / 48.75; Cycloid-like 25 N x 53 mm / 23.1); twice that allows
   for the servo and contact compliance (0.02 rad gave 26 mm where a rigid foot would give 37 mm).
 - cop_threshold_frac = 0.25: p is the nearest of the three pivot positions (-L/2, 0, +L/2) the policy was trained
-  with, i.e. thresholds midway at +-L/4 (+-30 mm for the 120 mm Nao foot).
+  with, i.e. thresholds midway at +-L/4 of the foot length it is given (sim3d.scenario passes the sensing span:
+  +-25 mm for the Nao-like's 100 mm).
 - A foot outside its own single-support window returns its offset to 0 at 2 delta_f per tick, so the swing foot is
   parallel to the ground again (section V: "the swing foot is kept parallel to the ground").
 """
@@ -183,9 +184,14 @@ class SagittalController:
         t_ms: float,
         cop_l_centre_mm: float | None,
         cop_r_centre_mm: float | None,
+        gait_support: Foot | None = None,
     ) -> ControlOutput:
         """One control tick on the estimated state (x, xdot, w, t) and the feet's eq-8 CoPs (mm from the foot centre,
-        None = no contact). Never returns NaN: a non-finite state gives c = d = 0; an unknown p gives a = 0."""
+        None = no contact). Never returns NaN: a non-finite state gives c = d = 0; an unknown p gives a = 0.
+
+        gait_support: the foot the gait stands on (switched at the CoP zero-crossing). Given, the eq-9 window of t
+        only gates the action: a window naming the other foot (a step that outlasts its window) means no action,
+        never an action on the swing foot."""
         cfg = self.config
         reasons: list[str] = []
         state = (x_mm, xdot_mm_s, w_mm, t_ms)
@@ -195,6 +201,8 @@ class SagittalController:
             reasons.append(f"non-finite estimate {state}: c = d = 0")
             c, d = 0, 0
         support = self.windows.support_foot(t_ms)
+        if gait_support is not None and support != gait_support:
+            support = None
         p = None
         a = 0
         if support is not None:
@@ -321,6 +329,8 @@ class ControlLoop:
         cops = self.foot_cops_centre_mm(r)
         # eq 9: the support foot's CoP inside its window, else 0 (at the ankle, i.e. -centre from the foot centre)
         foot = self.windows.support_foot(est.t_ms + est.dt_ms)
+        if foot != support:  # outside the window, or a step that outlasts it: no single-support pivot
+            foot = None
         if foot is None:
             pivot = -self._centre_x_mm[support]
         else:
@@ -333,7 +343,8 @@ class ControlLoop:
         out = None
         offset = 0.0
         if self.ctl is not None:
-            out = self.ctl.step(est.x_mm, est.xdot_mm_s, est.w_mm, est.t_ms, cops["l"], cops["r"])
+            out = self.ctl.step(est.x_mm, est.xdot_mm_s, est.w_mm, est.t_ms, cops["l"], cops["r"],
+                                gait_support=support)
             offset = out.ankle_offset_rad(support)
         placement = None
         self._last_d_mm = 0.0

@@ -145,3 +145,22 @@ def test_policy_time_is_rescaled_to_the_policy_period():
     ctl = SagittalController(pol, replace(LIP, period_ms=400.0))
     ctl.step(0.0, 0.0, 0.0, 100.0, None, 0.0)
     assert pol.calls[-1][3] == pytest.approx(120.0)  # same phase (1/4 cycle)
+
+
+def test_no_ankle_action_on_the_swing_foot_when_a_step_outlasts_its_window():
+    """The eq-9 window of t names the left foot, but the gait still stands on the right (a long step): no action."""
+    from lipctl.params import robot_preset
+    from sim3d.controller import SagittalController
+
+    class AlwaysToe:
+        def action(self, x_mm, xdot_mm_s, w_mm, t_ms):
+            return 1, 0
+
+    ctl = SagittalController(AlwaysToe(), robot_preset("nao_like"))
+    t_left_window = 0.75 * ctl.lip.period_ms  # inside [T/2 + D/4, T - D/4)
+    assert ctl.windows.support_foot(t_left_window) == "l"
+    out = ctl.step(0.0, 0.0, 0.0, t_left_window, 0.0, 0.0, gait_support="r")
+    assert out.support is None and out.a == 0
+    assert out.ankle_offset_l_rad == 0.0 and out.ankle_offset_r_rad == 0.0
+    out = ctl.step(0.0, 0.0, 0.0, t_left_window, 0.0, 0.0, gait_support="l")
+    assert out.support == "l" and out.a != 0
