@@ -6,6 +6,7 @@ Example: python -m lipctl.train --robot nao_like --goal forward --velocity 100 -
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -27,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="python -m lipctl.train",
         description="Learn the paper's LIP ankle (and optionally swing-foot) policy with Watkins's Q(lambda) "
-        "(gamma 0.9, alpha 0.05, lambda 0.9, 80%% greedy, 100-transition trials from random states) and write "
+        "(gamma 0.9, alpha 0.05, lambda 0.9, 80 % greedy, 100-transition trials from random states) and write "
         "the greedy table as a .npz policy file.",
     )
     p.add_argument("--robot", default=DEFAULT_ROBOT, help=f"robot preset: {', '.join(sorted(ROBOT_PRESETS))} "
@@ -60,6 +61,8 @@ def main(argv: list[str] | None = None) -> int:
         _fail(f"unknown goal {args.goal!r}; valid goals: {', '.join(GOALS)}")
     if args.trials < 1:
         _fail(f"--trials must be a positive integer, got {args.trials}")
+    if args.seed < 0:
+        _fail(f"--seed must be >= 0, got {args.seed}")
     if args.goal == "balance" and args.velocity is not None:
         _fail("--velocity applies to the forward/backward goals only")
     speed = DEFAULT_WALK_SPEED_MM_S if args.velocity is None else args.velocity
@@ -68,8 +71,8 @@ def main(argv: list[str] | None = None) -> int:
         _fail(f"--velocity must be in (0, {vmax:g}] mm/s (the x-dot grid), got {speed:g}")
     params = robot_preset(args.robot)
     if args.foot_mm is not None:
-        if not args.foot_mm > 0:
-            _fail(f"--foot-mm must be positive, got {args.foot_mm:g}")
+        if not (math.isfinite(args.foot_mm) and args.foot_mm > 0):
+            _fail(f"--foot-mm must be positive and finite, got {args.foot_mm:g}")
         params = params.with_foot(args.foot_mm)
     out = Path(args.out)
     parent = out.parent if str(out.parent) else Path(".")

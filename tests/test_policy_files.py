@@ -15,9 +15,8 @@ from lipctl.qlearning import train
 from lipctl.rl2011 import RL_PATH, load_rl
 
 NAO = robot_preset("nao_like")
-RL = Path(__file__).resolve().parents[2] / "shared" / "reference" / "runswift2014-controller.rl"
-if not RL.exists():
-    RL = RL_PATH
+RL = RL_PATH  # ../shared/reference/runswift2014-controller.rl beside the checkout (not shipped in the repo)
+needs_rl = pytest.mark.skipif(not RL.exists(), reason=f"reference table {RL} not present beside the checkout")
 
 
 @pytest.fixture(scope="module")
@@ -104,6 +103,7 @@ HAND_LINES = [
 ]
 
 
+@needs_rl
 def test_rl_import_matches_hand_read_lines():
     pols = {g: load_policy(RL, goal=g) for g in GOALS}
     for goal, x, xd, t, c in HAND_LINES:
@@ -118,6 +118,7 @@ def test_rl_import_matches_hand_read_lines():
     assert bal.action(0.0, 25.0, 0.0, 40.0 + 480.0) == (1, 0)  # t wraps
 
 
+@needs_rl
 def test_rl_import_errors(tmp_path):
     lines = RL.read_text().splitlines()
     (tmp_path / "short.rl").write_text("\n".join(lines[:5000]) + "\n")
@@ -133,6 +134,7 @@ def test_rl_import_errors(tmp_path):
         load_policy(tmp_path / "ok.rl", goal="sideways")
 
 
+@needs_rl
 def test_compiled_lookup_agrees_with_policy_action(small_policy):
     rng = np.random.default_rng(0)
     for pol in (small_policy, load_policy(RL, goal="balance")):

@@ -35,6 +35,8 @@ def test_small_run_writes_policy(tmp_path):
         (["--goal", "balance", "--trials", "many"], "invalid int value"),
         (["--goal", "forward", "--velocity", "-20"], "--velocity must be in"),
         (["--goal", "balance", "--foot-mm", "0"], "--foot-mm must be positive"),
+        (["--goal", "balance", "--foot-mm", "inf"], "--foot-mm must be positive and finite"),
+        (["--goal", "balance", "--seed", "-1"], "--seed must be >= 0"),
         (["--goal", "balance", "--out", "/nonexistent_dir/p.npz"], "cannot write output file"),
         (["--goal", "balance", "--out", "."], "cannot write output file"),
         (["--goal", "balance", "--velocity", "100"], "forward/backward goals only"),
