@@ -103,8 +103,12 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
             scenario.speed_mm_s = float(args.speed)
         scenario.duration_s = float(args.duration)
         scenario.validate()
-        log = slog.RunLog.open(rrd=args.rrd, spawn=args.spawn, application_id=f"biped_feet_{prog.split('.')[-1]}",
-                               recording_id=f"{prog}-{args.robot}-{choice.label}-seed{args.seed}")
+        try:
+            log = slog.RunLog.open(rrd=args.rrd, spawn=args.spawn,
+                                   application_id=f"biped_feet_{prog.split('.')[-1]}",
+                                   recording_id=f"{prog}-{args.robot}-{choice.label}-seed{args.seed}")
+        except (RuntimeError, OSError) as err:  # rerun could not create the file or start the viewer
+            raise UserError(f"--rrd/--spawn: {err}") from None
         result = run_episode(scenario, args.robot, choice, seed=args.seed, log=log,
                              realism=SENSOR_NOISE if args.sensor_noise else None,
                              progress=not (args.no_progress or args.json))

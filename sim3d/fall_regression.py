@@ -64,6 +64,9 @@ def check(cells: list[dict], baseline: dict) -> list[str]:
             problems.append(f"{key}: not in the baseline (re-baseline: python -m sim3d.fall_regression --write)")
             continue
         b = base[key]
+        if c["trials"] != b["trials"]:
+            problems.append(f"{key}: {c['trials']} valid trials, the baseline has {b['trials']} (errored trials?)")
+            continue
         interval = stats.wilson(b["falls"], b["trials"])
         p = c["falls"] / c["trials"]
         if not interval.low - 1e-12 <= p <= interval.high + 1e-12:

@@ -85,10 +85,14 @@ def _policies(choice: ControllerChoice, robot: str) -> dict:
         return {g: shipped_policy(robot, g, ankle_only=not choice.foot_placement) for g in GOALS}
     try:
         if choice.path.suffix == ".rl":  # the 2011 table holds all three goals
+            if choice.foot_placement:
+                raise UserError("--foot-placement: the 2011 .rl table is ankle-only (no swing-foot action d)")
             return {g: load_policy(choice.path, goal=g) for g in GOALS}
         pol = load_policy(choice.path)
     except (PolicyError, OSError, ValueError) as err:
         raise UserError(str(err)) from None
+    if choice.foot_placement and pol.ankle_only:
+        raise UserError(f"--foot-placement: {choice.path.name} is an ankle-only table (it has no swing-foot action d)")
     return {g: pol for g in GOALS}  # one table: used whatever the goal (its meta says which it was trained for)
 
 

@@ -49,7 +49,7 @@ def run_sweep(
     ids = [s[ID] for s in specs]
     if len(set(ids)) != len(ids):
         raise ValueError("trial ids in a sweep must be unique")
-    done = {r[ID] for r in read_rows(out_csv)}
+    done = {r[ID] for r in read_rows(out_csv) if not r.get("error")}  # an errored trial is run again
     todo = [s for s in specs if s[ID] not in done]
     workers = default_workers() if workers is None else int(workers)
     bar = tqdm(total=len(specs), initial=len(specs) - len(todo), desc=desc, unit="trial", disable=not progress)
@@ -86,8 +86,8 @@ class _RowWriter:
         self._path = path
         existing = read_rows(path)
         self._fields = list(existing[0].keys()) if existing else None
-        if existing:
-            _rewrite(path, existing, self._fields)  # drops a torn last line before appending
+        if existing:  # drops a torn last line, and errored rows (their trials run again), before appending
+            _rewrite(path, [r for r in existing if not r.get("error")], self._fields)
         self._file = None
         self._writer = None
 

@@ -116,3 +116,15 @@ def test_sensor_noise_is_seeded_and_changes_the_run(capsys):
     again = run_json(push.main, [*argv, "--sensor-noise"], capsys)
     assert noisy == again
     assert noisy["max_tilt_deg"] != ideal["max_tilt_deg"]
+
+
+def test_unwritable_rrd_and_ankle_only_table_with_foot_placement_exit_2(tmp_path, capsys):
+    from lipctl.policy import POLICY_DIR
+
+    with pytest.raises(SystemExit) as exc:
+        step_obstacle.main(["--height", "8", "--rrd", "/proc/x.rrd"])
+    assert exc.value.code == 2 and "--rrd" in capsys.readouterr().err
+    table = POLICY_DIR / "nao_like_forward_ankle.npz"
+    with pytest.raises(SystemExit) as exc:
+        step_obstacle.main(["--height", "8", "--controller", str(table), "--foot-placement"])
+    assert exc.value.code == 2 and "ankle-only" in capsys.readouterr().err

@@ -52,3 +52,20 @@ def test_parallel_equals_serial(tmp_path):
     parallel = sweep.run_sweep(specs, square_worker, tmp_path / "b.csv", workers=2, progress=False)
     key = lambda rows: sorted((r["trial_id"], r["value"], r["noise"]) for r in rows)  # noqa: E731
     assert key(serial) == key(parallel)
+
+
+def test_an_errored_trial_runs_again_on_resume(tmp_path):
+    out = tmp_path / "trials.csv"
+    specs = [{"trial_id": f"t{i}", "x": i, "seed": i} for i in range(3)]
+    broken = {"t1"}
+
+    def worker(spec):
+        if spec["trial_id"] in broken:
+            return {"value": "", "noise": "", "error": "RuntimeError: boom"}
+        return {**square_worker(spec), "error": ""}
+
+    rows = sweep.run_sweep(specs, worker, out, workers=1, progress=False)
+    assert [r["error"] for r in rows] == ["", "RuntimeError: boom", ""]
+    broken.clear()
+    rows = sweep.run_sweep(specs, worker, out, workers=1, progress=False)
+    assert sorted((r["trial_id"], r["error"]) for r in rows) == [("t0", ""), ("t1", ""), ("t2", "")]
