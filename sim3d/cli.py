@@ -42,13 +42,15 @@ def positive_float(text: str) -> float:
     return v
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, exit 2 (argparse's own usage dump is left out)
+class OneLineErrorParser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit status 2 (the usage dump is left out)."""
+
+    def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def parser(prog: str, description: str, default_duration_s: float) -> argparse.ArgumentParser:
-    ap = _Parser(prog=prog, description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = OneLineErrorParser(prog=prog, description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="robot model: nao_like (default) or cycloid_like")
     ap.add_argument("--controller", default="on", metavar="on|off|PATH",
                     help=f"sagittal controller: {CONTROLLER_CHOICES}; default on")

@@ -16,12 +16,12 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import sys
 from pathlib import Path
 
 from scipy.stats import fisher_exact
 
 from sim3d import stats
+from sim3d.cli import OneLineErrorParser, fail
 from sim3d.fall_curve import summarise, trial_specs, trial_worker
 
 BASELINE = Path(__file__).resolve().parents[1] / "tests" / "fall_baseline.json"
@@ -107,15 +107,16 @@ def full_sweep_section(folder: Path) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="sim3d.fall_regression", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = OneLineErrorParser(prog="sim3d.fall_regression", description=__doc__,
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--write", action="store_true", help="run the CI sweep and write the baseline")
     ap.add_argument("--full", type=Path, default=None, metavar="DIR",
                     help="a sim3d.fall_curve output folder whose summary.csv sets the full-sweep section")
     args = ap.parse_args(argv)
-    if args.full is not None and not (args.full / "summary.csv").is_file():
-        print(f"sim3d.fall_regression: error: no summary.csv in {str(args.full)!r}", file=sys.stderr)
-        return 2
+    if args.full is not None and not args.write:
+        fail("sim3d.fall_regression", "--full only makes sense with --write")
+    if args.full is not None and not all((args.full / f).is_file() for f in ("summary.csv", "headline.json")):
+        fail("sim3d.fall_regression", f"{str(args.full)!r} lacks summary.csv or headline.json (a fall_curve folder)")
     cells = run_ci_sweep(progress=True)
     old = json.loads(BASELINE.read_text()) if BASELINE.exists() else {}
     if not args.write:

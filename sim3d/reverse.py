@@ -34,7 +34,7 @@ class Reverse(Scenario):
         if self.speed_mm_s <= 0:
             raise UserError(f"--speed must be > 0 (the robot walks forward first), got {self.speed_mm_s:g}")
         if not (math.isfinite(self.switch_at_s) and 1.0 <= self.switch_at_s < self.duration_s - 1.0):
-            raise UserError(f"--switch-at must be in [1, duration - 1] s, got {self.switch_at_s:g}")
+            raise UserError(f"--switch-at must be in [1, duration - 1) s, got {self.switch_at_s:g}")
 
     def start(self, walker: Walker) -> None:
         super().start(walker)

@@ -59,3 +59,15 @@ def test_bad_flags_exit_2(argv, needle, tmp_path, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0]
+
+
+def test_mujoco_trials_are_identical_with_one_or_two_workers(tmp_path):
+    from sim3d.sweep import read_rows, run_sweep
+
+    specs = fc.trial_specs("step_obstacle", "nao_like", [4.0], ["on", "off"], 2, 3, 1.5)
+    keys = ("trial_id", "fell", "fall_time_s", "max_tilt_deg", "first_contact_s", "obstacle_distance_mm")
+    runs = []
+    for workers in (1, 2):
+        run_sweep(specs, fc.trial_worker, tmp_path / f"w{workers}.csv", workers=workers, progress=False)
+        runs.append(sorted(tuple(r[k] for k in keys) for r in read_rows(tmp_path / f"w{workers}.csv")))
+    assert runs[0] == runs[1]

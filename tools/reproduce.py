@@ -31,10 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
+from lipctl.rl2011 import RL_PATH
 from sim3d.cli import positive_float, positive_int
 
 REPO = Path(__file__).resolve().parents[1]
-DEFAULT_RL = (REPO / ".." / "shared" / "reference" / "runswift2014-controller.rl").resolve()
+DEFAULT_RL = RL_PATH.resolve()  # lipctl.rl2011: ../shared/reference/runswift2014-controller.rl
 FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig9", "fig10")
 LIP_ROBOT = "nao_like"  # the pendulum of the LIP figures (h = 300 mm)
 SMALL_FOOT_MM = 40.0  # the paper's foot in Figs 3 and 5
