@@ -269,8 +269,8 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.robot not in ROBOTS:
         _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
-    if args.trials < 1:
-        _fail(f"--trials must be >= 1, got {args.trials}")
+    if not 1 <= args.trials < 10_000:  # trial_specs packs (seed, level index, trial) into one seed
+        _fail(f"--trials must be in [1, 10000), got {args.trials}")
     if args.workers is not None and args.workers < 1:
         _fail(f"--workers must be >= 1, got {args.workers}")
     if args.seed < 0:
@@ -284,6 +284,8 @@ def main(argv: list[str] | None = None) -> int:
             levels = parse_range(args.heights or "0:20:2", "--heights")
         else:
             levels = parse_range(args.impulses or "0:3:0.5", "--impulses")
+        if len(levels) >= 1000:
+            raise ValueError(f"at most 999 levels per sweep, got {len(levels)}")
         controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
         if not controllers or len(set(controllers)) != len(controllers):
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")

@@ -46,6 +46,7 @@ def test_an_episode_error_is_recorded_not_raised():
     ("argv", "needle"),
     [
         (["--trials", "0"], "--trials"),
+        (["--trials", "10000"], "--trials"),
         (["--robot", "asimo"], "valid robots"),
         (["--heights", "0:20:0"], "--heights"),
         (["--scenario", "push", "--heights", "0:4:2"], "--impulses"),
