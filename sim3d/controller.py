@@ -41,7 +41,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from lipctl.params import LipParams
-from sim3d.sensors import Foot, SupportWindows
+from sim3d.sensors import MOV_FRAC, Foot, SupportWindows
 
 GOALS: tuple[str, ...] = ("balance", "forward", "backward")
 ANKLE_JOINT_SIGN = -1.0  # joint offset change = ANKLE_JOINT_SIGN * a * delta_f (see the module docstring)
@@ -65,7 +65,7 @@ class ControllerConfig:
     delta_f_rad: float = math.radians(0.5)  # ankle-pitch step per control tick
     max_offset_rad: float = math.radians(6.0)  # bound of the accumulated ankle offset
     cop_threshold_frac: float = 0.25  # |p| > frac * foot length (from the foot centre) -> back / front
-    mov_frac: float = 0.4  # eq 9 windows
+    mov_frac: float = MOV_FRAC  # eq 9 windows (sim3d.sensors.MOV_FRAC)
     swing_ratio: float = 1.2  # w = x / swing_ratio (section V-B)
     foot_placement: bool = False  # True: w from the policy's d instead
     swing_step_mm: float = 5.0  # |d| in mm per tick (eq 4)
@@ -299,7 +299,7 @@ class ControlLoop:
         spec = phys.spec
         self._fsr_x_mm = {s: [1000.0 * p[0] for p in spec.fsr_pos_m(s)] for s in ("l", "r")}
         self._centre_x_mm = {s: 1000.0 * spec.foot_centre_m(s)[0] for s in ("l", "r")}
-        self.windows = SupportWindows(estimator.lip.period_ms, (controller.config.mov_frac if controller else 0.4))
+        self.windows = SupportWindows(estimator.lip.period_ms, (controller.config.mov_frac if controller else MOV_FRAC))
         self.estimator_synced = False
         self._last_d_mm = 0.0
 

@@ -43,7 +43,7 @@ import numpy as np
 
 from sim3d.leg_ik import LEG_JOINTS, LegAngles, LegGeometry, clamp_to_reach, forward, solve
 from sim3d.robots import RobotSpec
-from sim3d.sensors import MIN_CONTACT_FORCE_N, SensorReadings, coronal_cop_mm
+from sim3d.sensors import MIN_CONTACT_FORCE_N, MOV_FRAC, SensorReadings, coronal_cop_mm
 
 G_M_S2 = 9.81
 DT_S = 0.01  # control tick (100 Hz)
@@ -92,7 +92,7 @@ class GaitParams:
     com_height_m: float  # h of the coronal LIP that shapes the sway (the model's CoM height in the walk posture)
     sway_gain: float = 1.0  # 1 = the LIP sway whose CoP is at the foot centre, 0 = no sway (foot lift only)
     stance_y_m: float = 0.0  # extra lateral foot offset outwards from below the hip joint
-    mov_frac: float = 0.4  # section V-A
+    mov_frac: float = MOV_FRAC  # section V-A (sim3d.sensors.MOV_FRAC)
     switch_frac: float = 0.75  # Walk2014 5.4 item 6: a CoP sign change counts after 3/4 of the step
     timeout_steps: float = 3.0  # ... or the switch is forced after 3 nominal steps
     w_ratio: float = 1.2  # section V-B: w = x / 1.2
