@@ -24,13 +24,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 from sim3d import stats
+from sim3d.cli import OneLineErrorParser, fail
 from sim3d.sweep import read_rows, run_sweep
 
 SCENARIOS = ("step_obstacle", "push")
@@ -231,13 +231,7 @@ def parse_range(text: str, what: str) -> list[float]:
 
 
 def _fail(msg: str) -> None:
-    print(f"sim3d.fall_curve: error: {msg}", file=sys.stderr)
-    raise SystemExit(2)
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message}\n")
+    fail("sim3d.fall_curve", msg)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -245,7 +239,8 @@ def main(argv: list[str] | None = None) -> int:
     from sim3d.scenario import ControllerChoice, UserError
     from sim3d.sweep import default_workers
 
-    ap = _Parser(prog="sim3d.fall_curve", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = OneLineErrorParser(prog="sim3d.fall_curve", description=__doc__,
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="nao_like (default) or cycloid_like")
     ap.add_argument("--scenario", default="step_obstacle", choices=SCENARIOS,
                     help="step_obstacle (default: levels are step heights, mm) or push (levels are impulses, N s)")

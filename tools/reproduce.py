@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from lipctl.rl2011 import RL_PATH
-from sim3d.cli import positive_float, positive_int
+from sim3d.cli import fail, positive_float, positive_int
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_RL = RL_PATH.resolve()  # lipctl.rl2011: ../shared/reference/runswift2014-controller.rl
@@ -44,8 +44,7 @@ XI_DEAD_MM = 10.0  # Fig 7: capture-point offsets closer to the foot centre than
 
 
 def _fail(msg: str) -> None:
-    print(f"tools.reproduce: error: {msg}", file=sys.stderr)
-    raise SystemExit(2)
+    fail("tools.reproduce", msg)
 
 
 class _Parser(argparse.ArgumentParser):
