@@ -16,6 +16,7 @@ Examples:
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -31,6 +32,7 @@ DISTANCE_MIN_MM = 60.0
 DISTANCE_SPAN_MM = 50.0
 
 
+@functools.cache  # a property of the model in `home`: once per robot and process
 def foremost_x_m(robot: str) -> float:
     """World x of the robot's foremost geom point in `home` (bounding spheres of its geoms), m."""
     phys = Physics(robot)

@@ -31,9 +31,7 @@ from sim3d.gait import make_gait
 from sim3d.observe import KinematicObserver
 from sim3d.physics import Box, Physics
 from sim3d.sensors import SensorModel, SensorRealism
-
-PERTURB_QPOS_RAD = 0.01  # uniform +- on every hinge angle of `home` at the start of an episode
-PERTURB_QVEL = 0.05  # uniform +- on every velocity (m/s, rad/s)
+from sim3d.walk_check import PERTURB_QPOS_RAD, PERTURB_QVEL
 
 # `--sensor-noise`: one documented set of sensor imperfections (sim3d.sensors.SensorRealism), the levels the
 # estimator was checked against (encoders 1 mrad, gyro 0.01 rad/s noise and 0.01 rad/s pitch-rate bias,
@@ -100,14 +98,20 @@ def _policies(choice: ControllerChoice, robot: str) -> dict:
 # the closed-loop walker
 
 
+def episode_streams(seed: int) -> list[np.random.Generator]:
+    """The episode's independent random streams: [initial perturbation, scenario draws, sensor noise]."""
+    return np.random.default_rng(seed).spawn(3)
+
+
 class Walker:
     """One robot in one scene with the whole sensing -> estimation -> control -> gait loop, at 100 Hz."""
 
     def __init__(self, robot: str, controller: ControllerChoice, obstacles: tuple[Box, ...] = (),
                  seed: int = 0, realism=None, perturb: bool = True,  # noqa: ANN001 (sim3d.sensors.SensorRealism)
-                 fall_config: FallConfig | None = None, w_rule_x: str = "estimate"):
-        streams = np.random.default_rng(seed).spawn(3)
-        self.rng_init, self.rng_scenario, rng_sensors = streams
+                 fall_config: FallConfig | None = None, w_rule_x: str = "estimate",
+                 streams: list[np.random.Generator] | None = None):
+        # three independent streams from the seed: initial perturbation, the scenario's draws, sensor noise
+        self.rng_init, self.rng_scenario, rng_sensors = streams or episode_streams(seed)
         self.phys = Physics(robot, obstacles=obstacles)
         if perturb:
             self.phys.reset("home", rng=self.rng_init, perturb_qpos_rad=PERTURB_QPOS_RAD,
@@ -131,7 +135,6 @@ class Walker:
         self.loop = ControlLoop(self.phys, self.gait, self.estimator, KinematicObserver(robot), self.controller,
                                 sensor_model=sensor_model, w_rule_x=w_rule_x)
         self.fall = FallDetector(self.phys, fall_config)
-        self.choice = controller
         self.forward_mm_s = 0.0
         self.max_tilt_deg = 0.0
         self.last = None  # the last TickRecord
@@ -230,8 +233,9 @@ class EpisodeResult:
     extras: dict[str, Any]
     rtf: float  # simulated seconds per wall-clock second
 
-    def to_dict(self, include_timing: bool = False) -> dict[str, Any]:
-        out = {
+    def to_dict(self) -> dict[str, Any]:
+        """The result without timing (rtf), so that the same seed gives the same object."""
+        return {
             "scenario": self.scenario, "robot": self.robot, "controller": self.controller,
             "controller_on": self.controller_on, "seed": self.seed, "duration_s": round(self.duration_s, 3),
             "fell": self.fell, "fall_time_s": None if self.fall_time_s is None else round(self.fall_time_s, 3),
@@ -239,9 +243,6 @@ class EpisodeResult:
             "max_tilt_deg": round(self.max_tilt_deg, 4),
             **{k: _jsonable(v) for k, v in self.extras.items()},
         }
-        if include_timing:
-            out["real_time_factor"] = round(self.rtf, 3)
-        return out
 
 
 def _jsonable(v: Any) -> Any:
@@ -264,10 +265,9 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
     scenario.validate()
     log = log or slog.NullLog()
     spec = get_robot(robot)
-    scen_rng = np.random.default_rng(seed).spawn(3)[1]  # the same stream Walker exposes as rng_scenario
-    obstacles = scenario.obstacles(spec, scen_rng)
-    walker = Walker(robot, controller, obstacles, seed, realism, fall_config=scenario.fall_config())
-    walker.rng_scenario = scen_rng  # continue the stream the obstacles were drawn from
+    streams = episode_streams(seed)
+    obstacles = scenario.obstacles(spec, streams[1])  # the scenario's stream; Walker continues it
+    walker = Walker(robot, controller, obstacles, seed, realism, fall_config=scenario.fall_config(), streams=streams)
     log.log_model(walker.phys.model)
     scenario.start(walker)
     n = int(round(scenario.duration_s / walker.spec.control_dt_s))

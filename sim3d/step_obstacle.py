@@ -17,6 +17,7 @@ Examples:
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -31,6 +32,7 @@ DISTANCE_SPAN_MM = 50.0
 MAX_HEIGHT_MM = 100.0  # above this the "step" is a wall for robots of this size
 
 
+@functools.cache  # a property of the model in `home`: once per robot and process
 def leading_toe_x_m(robot: str) -> float:
     """World x of the foremost point of either foot's support rectangle in `home` (m)."""
     from sim3d.physics import Physics
