@@ -40,6 +40,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
+import numpy as np
+
 from lipctl.params import LipParams
 from sim3d.sensors import MOV_FRAC, Foot, SupportWindows
 
@@ -297,7 +299,7 @@ class ControlLoop:
         self.sensors = SensorModel() if sensor_model is None else sensor_model
         self.record_truth = record_truth
         spec = phys.spec
-        self._fsr_x_mm = {s: [1000.0 * p[0] for p in spec.fsr_pos_m(s)] for s in ("l", "r")}
+        self._fsr_x_mm = {s: np.array([1000.0 * p[0] for p in spec.fsr_pos_m(s)]) for s in ("l", "r")}
         self._centre_x_mm = {s: 1000.0 * spec.foot_centre_m(s)[0] for s in ("l", "r")}
         self.windows = SupportWindows(estimator.lip.period_ms, (controller.config.mov_frac if controller else MOV_FRAC))
         self.estimator_synced = False

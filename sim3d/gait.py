@@ -41,7 +41,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from sim3d.leg_ik import LEG_JOINTS, LegAngles, LegGeometry, clamp_to_reach, forward, solve
+from sim3d.leg_ik import LEG_JOINTS, LegGeometry, ankle_position_m, clamp_to_reach, solve
 from sim3d.robots import RobotSpec
 from sim3d.sensors import MIN_CONTACT_FORCE_N, MOV_FRAC, SensorReadings, coronal_cop_mm
 
@@ -280,17 +280,17 @@ class Gait:
     # -- sensing --------------------------------------------------------------------------------------------
     def sensed_ankles(self, encoders_rad: np.ndarray) -> dict[str, np.ndarray]:
         """Each ankle joint relative to its hip joint (m, torso frame) from the encoders (hip yaw taken as 0)."""
+        enc = np.asarray(encoders_rad, dtype=float)
         out = {}
         for s in SIDES:
-            q = np.asarray(encoders_rad, dtype=float)[self._idx[s]]
-            ang = LegAngles(0.0, *q[1:])
-            out[s] = forward(self.robot.leg, ang)[0]
+            _, roll, pitch, knee = enc[self._idx[s][:4]].tolist()
+            out[s] = np.array(ankle_position_m(self.robot.leg, roll, pitch, knee))
         return out
 
     def coronal_cop_mm(self, readings: SensorReadings) -> float | None:
         """Coronal CoP over both feet (mm, origin midway between the ankles), from the FSRs and the encoders."""
         ank = self.sensed_ankles(readings.encoders_rad)
-        y = {s: self._sign[s] * self.robot.hip_offset_y_m + ank[s][1] for s in SIDES}
+        y = {s: self._sign[s] * self.robot.hip_offset_y_m + float(ank[s][1]) for s in SIDES}
         mid = 0.5 * (y["l"] + y["r"])
         ys = np.concatenate([y[s] - mid + self.robot.fsr_xy_m[s][:, 1] for s in SIDES])
         return coronal_cop_mm(readings.fsr_n, 1000.0 * ys, MIN_CONTACT_FORCE_N)

@@ -62,6 +62,7 @@ class Kinematics:
             raise RuntimeError(f"{self.spec.name}: joints {missing} not found as hinges in the Pinocchio model")
         self.actuator_q_idx = np.array([self._q_idx[a] for a in self.spec.actuator_names])
         self.actuator_v_idx = np.array([self._v_idx[a] for a in self.spec.actuator_names])
+        self._neutral = pin.neutral(self.model)
 
     # -- configurations --------------------------------------------------------------------------------------
     def neutral(self) -> np.ndarray:
@@ -78,7 +79,7 @@ class Kinematics:
                       base_quat_wxyz: Sequence[float] = (1.0, 0.0, 0.0, 0.0)) -> np.ndarray:
         """Pinocchio q from joint angles (a name -> rad mapping, or an array in actuator order) and a base pose.
         With the Nao's coupled hip yaw, a mapping that sets only one side sets both."""
-        q = self.neutral()
+        q = self._neutral.copy()
         q[0:3] = base_pos_m
         w, x, y, z = base_quat_wxyz
         q[3:7] = (x, y, z, w)

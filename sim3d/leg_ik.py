@@ -58,7 +58,7 @@ class LegAngles:
 
     def as_array(self) -> np.ndarray:
         """The angles in LEG_JOINTS order."""
-        return np.array([getattr(self, n) for n in LEG_JOINTS])
+        return np.array([self.hip_yaw, self.hip_roll, self.hip_pitch, self.knee, self.ankle_pitch, self.ankle_roll])
 
 
 class UnreachableError(ValueError):
@@ -122,6 +122,15 @@ def solve(geom: LegGeometry, x_m: float, y_m: float, z_m: float) -> LegAngles:
     knee = beta1 + beta2
     ankle_pitch = -(hip_pitch + knee)
     return LegAngles(0.0, hip_roll, hip_pitch, knee, ankle_pitch, -hip_roll)
+
+
+def ankle_position_m(geom: LegGeometry, hip_roll: float, hip_pitch: float, knee: float) -> tuple[float, float, float]:
+    """The ankle joint (x, y, z) relative to the hip joint (m, torso frame) for hip yaw 0: `forward`'s position in
+    closed form (the pitch chain in the leg plane, tilted by the hip roll), for use at every control tick."""
+    cum = hip_pitch + knee
+    x = -geom.thigh_m * math.sin(hip_pitch) - geom.tibia_m * math.sin(cum)
+    z_plane = -geom.hip_roll_to_pitch_m - geom.thigh_m * math.cos(hip_pitch) - geom.tibia_m * math.cos(cum)
+    return x, -math.sin(hip_roll) * z_plane, math.cos(hip_roll) * z_plane
 
 
 def forward(geom: LegGeometry, angles: LegAngles) -> tuple[np.ndarray, np.ndarray]:

@@ -52,7 +52,7 @@ def rot_rp(roll: float, pitch: float) -> np.ndarray:
 
 def tilt_from_acc(acc_m_s2: np.ndarray) -> tuple[float, float]:
     """(roll, pitch) of the gravity direction seen by an accelerometer at rest (+g along the body z upright)."""
-    ax, ay, az = (float(v) for v in acc_m_s2)
+    ax, ay, az = acc_m_s2
     return math.atan2(ay, az), math.atan2(-ax, math.hypot(ay, az))
 
 
@@ -85,10 +85,10 @@ class ImuTiltFilter:
         self.ticks = 0
 
     def update(self, acc_m_s2: np.ndarray, gyro_rad_s: np.ndarray) -> tuple[float, float]:
-        acc = np.asarray(acc_m_s2, dtype=float)
-        gyr = np.asarray(gyro_rad_s, dtype=float)
-        acc_ok = bool(np.all(np.isfinite(acc))) and float(np.linalg.norm(acc)) > 1.0
-        gyr_ok = bool(np.all(np.isfinite(gyr)))
+        acc = [float(v) for v in acc_m_s2]
+        gyr = [float(v) for v in gyro_rad_s]
+        acc_ok = all(map(math.isfinite, acc)) and math.sqrt(sum(v * v for v in acc)) > 1.0
+        gyr_ok = all(map(math.isfinite, gyr))
         if not (acc_ok and gyr_ok):
             self.bad_ticks += 1
         if not self.initialised:
@@ -169,14 +169,16 @@ class KinematicObserver:
         r_base = self.kin.data.oMf[self._foot_fid[support]].rotation.T  # base in a flat-foot frame (any yaw)
         return -math.asin(max(-1.0, min(1.0, float(r_base[2, 0]))))
 
-    def _pitch(self, enc: np.ndarray | None, gyro: np.ndarray, roll: float, imu_pitch: float, support: str) -> float:
-        """The 'foot' pitch filter: gyro pitch rate integrated, pulled toward the foot-flat pitch."""
+    def _pitch(self, enc: np.ndarray | None, gyro: np.ndarray | None, roll: float, imu_pitch: float,
+               support: str) -> float:
+        """The 'foot' pitch filter: gyro pitch rate integrated (gyro None: not finite), pulled toward the
+        foot-flat pitch (enc None: not finite)."""
         ref = self.foot_flat_pitch_rad(enc, support) if enc is not None else None
         if self._pitch_foot is None:
             self._pitch_foot = ref if ref is not None else imu_pitch
             return self._pitch_foot
-        if np.all(np.isfinite(gyro)):
-            _, q, r = (float(v) for v in gyro)
+        if gyro is not None:
+            _, q, r = gyro.tolist()
             self._pitch_foot += self.tilt.dt_s * (math.cos(roll) * q - math.sin(roll) * r)
         if ref is not None:
             self._pitch_foot += self.foot_pitch_gain * (ref - self._pitch_foot)
@@ -199,7 +201,7 @@ class KinematicObserver:
         pin.updateFramePlacements(m, d)
         fid = self._foot_fid[support]
         vf = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
-        v_centre = vf.linear + np.cross(vf.angular, d.oMf[fid].rotation @ self._centre[support])
+        v_centre = vf.linear + _cross(vf.angular, d.oMf[fid].rotation @ self._centre[support])
         return d.vcom[0] - v_centre
 
     def observe(self, readings: SensorReadings, support: str) -> KinematicObservation:
@@ -208,13 +210,14 @@ class KinematicObserver:
         swing = "r" if support == "l" else "l"
         enc = np.asarray(readings.encoders_rad, dtype=float)
         gyro = np.asarray(readings.imu_gyro_rad_s, dtype=float)
-        enc_ok = bool(np.all(np.isfinite(enc)))
+        enc_ok = bool(np.isfinite(enc).all())
+        gyro_ok = bool(np.isfinite(gyro).all())
         if self.pitch_source == "foot":
-            pitch = self._pitch(enc if enc_ok else None, gyro, roll, pitch, support)
+            pitch = self._pitch(enc if enc_ok else None, gyro if gyro_ok else None, roll, pitch, support)
         x_kin = w_kin = xdot_kin = None
         if enc_ok:
             prev, self._prev_enc = self._prev_enc, enc.copy()
-            if self.velocity and prev is not None and np.all(np.isfinite(gyro)):
+            if self.velocity and prev is not None and gyro_ok:
                 q = self.kin.q_from_angles(enc, base_quat_wxyz=_quat_wxyz_from_rp(roll, pitch))
                 v = np.zeros(self.kin.model.nv)
                 v[3:6] = gyro  # Pinocchio's free-flyer angular velocity is in the body frame, as the gyro's
@@ -246,6 +249,13 @@ def _quat_wxyz_from_rp(roll: float, pitch: float) -> tuple[float, float, float, 
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     return (cp * cr, cp * sr, sp * cr, -sp * sr)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors (numpy.cross's arithmetic, without its ~14 us of generic set-up)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def _heading(rot: np.ndarray) -> np.ndarray:

@@ -15,11 +15,13 @@ rest. Obstacles are boxes added to the scene through MjSpec at build time, never
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from sim3d.robots import SIDES, RobotSpec, get_robot
 
@@ -94,7 +96,7 @@ class Truth:
 
     def torso_tilt_rad(self) -> float:
         """Angle between the torso's z axis and the world vertical."""
-        return float(np.arccos(np.clip(self._p.data.xmat[self._torso][8], -1.0, 1.0)))
+        return math.acos(min(1.0, max(-1.0, float(self._p.data.xmat[self._torso, 8]))))
 
     def torso_rpy_rad(self) -> np.ndarray:
         """Roll, pitch, yaw (x-y-z extrinsic = z-y-x intrinsic) of the torso."""
@@ -127,8 +129,7 @@ class Truth:
         Non-foot robot geoms: torso, head, arms, thighs, shins (rough primitives, see the model READMEs)."""
         d = self._p.data
         env = self._world_geoms if include_obstacles else self._floor_geoms
-        for i in range(d.ncon):
-            g1, g2 = int(d.contact.geom1[i]), int(d.contact.geom2[i])
+        for g1, g2 in zip(d.contact.geom1.tolist(), d.contact.geom2.tolist(), strict=True):
             for a, b in ((g1, g2), (g2, g1)):
                 if a in self._robot_geoms and a not in self._foot_geoms and b in env:
                     return True
@@ -149,6 +150,27 @@ class Truth:
             fw = c.frame.reshape(3, 3).T @ f6[:3]  # force on geom2 from geom1, world frame
             total += fw if b2 == fb else -fw
         return total
+
+
+@njit(cache=True)
+def servo_ramp(ctrl: np.ndarray, target: np.ndarray, max_step: np.ndarray, n: int) -> np.ndarray:
+    """The setpoints of the next physics steps while they ramp towards `target` (rad), at most `max_step` (rad per
+    step) per joint: row k is ctrl after k + 1 steps of ctrl += clip(target - ctrl, -max_step, max_step). The rows
+    stop (at most n of them) once every setpoint equals its target; an empty array when ctrl already does."""
+    c = ctrl.copy()
+    rows = np.empty((n, c.size))
+    for k in range(n):
+        moving = False
+        for j in range(c.size):
+            if abs(target[j] - c[j]) > 0.0:
+                moving = True
+                break
+        if not moving:
+            return rows[:k]
+        for j in range(c.size):
+            c[j] += min(max(target[j] - c[j], -max_step[j]), max_step[j])
+        rows[k] = c
+    return rows
 
 
 class Physics:
@@ -221,12 +243,12 @@ class Physics:
 
     def step(self, n: int = 1) -> None:
         """n physics steps (1 ms each) towards the current targets."""
-        d = self.data
+        m, d = self.model, self.data
         left = n
         if self.servo_speed_limit:
-            while left > 0 and np.any(np.abs(self._target - d.ctrl) > 0.0):
-                d.ctrl[:] += np.clip(self._target - d.ctrl, -self._max_step_rad, self._max_step_rad)
-                mujoco.mj_step(self.model, d)
+            for row in servo_ramp(d.ctrl, self._target, self._max_step_rad, n):
+                d.ctrl[:] = row
+                mujoco.mj_step(m, d)
                 left -= 1
         if left > 0:  # setpoints reached: the remaining steps in one call (same result, less Python overhead)
             d.ctrl[:] = self._target

@@ -109,7 +109,7 @@ class Walker:
     def __init__(self, robot: str, controller: ControllerChoice, obstacles: tuple[Box, ...] = (),
                  seed: int = 0, realism=None, perturb: bool = True,  # noqa: ANN001 (sim3d.sensors.SensorRealism)
                  fall_config: FallConfig | None = None, w_rule_x: str = "estimate",
-                 streams: list[np.random.Generator] | None = None):
+                 streams: list[np.random.Generator] | None = None, record_truth: bool = True):
         # three independent streams from the seed: initial perturbation, the scenario's draws, sensor noise
         self.rng_init, self.rng_scenario, rng_sensors = streams or episode_streams(seed)
         self.phys = Physics(robot, obstacles=obstacles)
@@ -133,11 +133,12 @@ class Walker:
         else:  # the noise stream comes from the episode's seed, not from the preset's own seed field
             sensor_model = SensorModel(replace(realism, seed=int(rng_sensors.integers(2**31))))
         self.loop = ControlLoop(self.phys, self.gait, self.estimator, KinematicObserver(robot), self.controller,
-                                sensor_model=sensor_model, w_rule_x=w_rule_x)
+                                sensor_model=sensor_model, w_rule_x=w_rule_x, record_truth=record_truth)
         self.fall = FallDetector(self.phys, fall_config)
         self.forward_mm_s = 0.0
         self.max_tilt_deg = 0.0
         self.last = None  # the last TickRecord
+        self._geom_ids: dict[str, int] = {}  # name -> id, for bodies_touching at every tick
         self._fsr_sites = [self.phys.model.site(n).id for s in ("l", "r") for n in self.spec.fsr_sensors(s)]
 
     @property
@@ -159,10 +160,11 @@ class Walker:
     def bodies_touching(self, geom_name: str) -> list[str]:
         """Names of the bodies in contact with the named (obstacle) geom right now."""
         m, d = self.phys.model, self.phys.data
-        g = m.geom(geom_name).id
+        g = self._geom_ids.get(geom_name)
+        if g is None:
+            g = self._geom_ids[geom_name] = m.geom(geom_name).id
         out = []
-        for i in range(d.ncon):
-            g1, g2 = int(d.contact.geom1[i]), int(d.contact.geom2[i])
+        for g1, g2 in zip(d.contact.geom1.tolist(), d.contact.geom2.tolist(), strict=True):
             if g in (g1, g2):
                 out.append(m.body(int(m.geom_bodyid[g2 if g1 == g else g1])).name)
         return out
@@ -267,7 +269,8 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
     spec = get_robot(robot)
     streams = episode_streams(seed)
     obstacles = scenario.obstacles(spec, streams[1])  # the scenario's stream; Walker continues it
-    walker = Walker(robot, controller, obstacles, seed, realism, fall_config=scenario.fall_config(), streams=streams)
+    walker = Walker(robot, controller, obstacles, seed, realism, fall_config=scenario.fall_config(), streams=streams,
+                    record_truth=log.enabled)  # the true x in the tick records is only for the log
     log.log_model(walker.phys.model)
     scenario.start(walker)
     n = int(round(scenario.duration_s / walker.spec.control_dt_s))

@@ -47,11 +47,14 @@ def foot_cop_mm(
     if f.shape != d.shape:
         raise ValueError(f"forces {f.shape} and sensor positions {d.shape} differ in shape")
     ok = np.isfinite(f) & np.isfinite(d)
-    f = np.where(ok, np.maximum(f, 0.0), 0.0)
+    if ok.all():  # the usual case, without the masking
+        f = np.maximum(f, 0.0)
+    else:
+        f, d = np.where(ok, np.maximum(f, 0.0), 0.0), np.where(ok, d, 0.0)
     total = float(f.sum())
     if not total >= min_total_n:
         return None
-    return float(np.dot(np.where(ok, d, 0.0), f) / total)
+    return float(np.dot(d, f) / total)
 
 
 def coronal_cop_mm(
@@ -273,31 +276,35 @@ class FsrMonitor:
     `update(readings)` returns this tick's problems as strings naming the sensor ('l_fl', ...), [] when all is well.
     """
 
+    NAMES: tuple[str, ...] = tuple(f"{side}_{pos}" for side in ("l", "r") for pos in FSR_ORDER)
+
     def __init__(self, loaded_n: float = 5.0, dead_after_loaded_ticks: int = 150) -> None:
         self.loaded_n = float(loaded_n)
         self.dead_after = int(dead_after_loaded_ticks)
-        self.zero_run = np.zeros(8, dtype=int)
-        self.dead: set[str] = set()
+        self.zero_run = np.zeros(8, dtype=int)  # loaded ticks in a row at <= 0 N, per sensor (NAMES order)
+        self.dead_mask = np.zeros(8, dtype=bool)
+
+    @property
+    def dead(self) -> set[str]:
+        """Names of the sensors declared dead."""
+        return {self.NAMES[i] for i in np.flatnonzero(self.dead_mask)}
 
     def update(self, r: SensorReadings) -> list[str]:
         problems = []
-        f = r.fsr_n
-        for foot_i, side in enumerate(("l", "r")):
-            foot = f[4 * foot_i:4 * foot_i + 4]
-            finite = np.isfinite(foot)
-            for j, pos in enumerate(FSR_ORDER):
+        for foot_i, foot in enumerate((r.fsr_l_n.tolist(), r.fsr_r_n.tolist())):  # 8 floats: plain Python is quicker
+            finite = [math.isfinite(v) for v in foot]
+            total = sum(v for v, ok in zip(foot, finite, strict=True) if ok)
+            for j, v in enumerate(foot):
                 i = 4 * foot_i + j
-                name = f"{side}_{pos}"
                 if not finite[j]:
-                    problems.append(f"sensor: {name} reads {foot[j]}")
-                    continue
-                others = float(np.sum(np.where(finite, foot, 0.0))) - float(foot[j])
-                if foot[j] > 0.0:
+                    problems.append(f"sensor: {self.NAMES[i]} reads {v}")
+                elif v > 0.0:
                     self.zero_run[i] = 0
-                    self.dead.discard(name)
-                elif others > self.loaded_n:
+                    self.dead_mask[i] = False
+                elif total - v > self.loaded_n:  # the other three sensors of its foot carry the load
                     self.zero_run[i] += 1
                     if self.zero_run[i] >= self.dead_after:
-                        self.dead.add(name)
-        problems.extend(f"sensor: {name} dead (0 N while its foot is loaded)" for name in sorted(self.dead))
+                        self.dead_mask[i] = True
+        problems.extend(f"sensor: {self.NAMES[i]} dead (0 N while its foot is loaded)"
+                        for i in np.flatnonzero(self.dead_mask))  # NAMES order is sorted order
         return problems
