@@ -192,6 +192,9 @@ class Physics:
         self._acc_adr = m.sensor(self.spec.imu_acc_sensor).adr[0]
         self._gyro_adr = m.sensor(self.spec.imu_gyro_sensor).adr[0]
         self._enc_adr = np.array([m.sensor(n).adr[0] for n in self.spec.encoder_sensors])
+        # everything the robot senses in one gather: fsr l (4), fsr r (4), acc (3), gyro (3), encoders
+        self._sensed_adr = np.concatenate([self._fsr_adr["l"], self._fsr_adr["r"],
+                                           self._acc_adr + np.arange(3), self._gyro_adr + np.arange(3), self._enc_adr])
         self._max_step_rad = np.asarray(self.spec.actuator_speed_rad_s) * m.opt.timestep
         self._ctrl_lo = m.actuator_ctrlrange[:, 0].copy()
         self._ctrl_hi = m.actuator_ctrlrange[:, 1].copy()
@@ -266,6 +269,12 @@ class Physics:
     def fsr_n(self, side: str) -> np.ndarray:
         """The 4 normal forces (N) of one foot in FSR order fl, fr, rl, rr."""
         return self.data.sensordata[self._fsr_adr[side]].copy()
+
+    def sensed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(fsr_n("l"), fsr_n("r"), imu_acc_m_s2(), imu_gyro_rad_s(), encoders_rad()) from one copy of the
+        sensor data (the per-tick read)."""
+        v = self.data.sensordata[self._sensed_adr]
+        return v[0:4], v[4:8], v[8:11], v[11:14], v[14:]
 
     def fsr_all_n(self) -> np.ndarray:
         """All 8: left (fl, fr, rl, rr) then right."""

@@ -162,10 +162,9 @@ class SensorReadings:
 
 def read_sensors(phys) -> SensorReadings:
     """The readings of a `sim3d.physics.Physics` (duck-typed: this module does not import MuJoCo)."""
-    return SensorReadings(
-        fsr_l_n=phys.fsr_n("l"), fsr_r_n=phys.fsr_n("r"), imu_acc_m_s2=phys.imu_acc_m_s2(),
-        imu_gyro_rad_s=phys.imu_gyro_rad_s(), encoders_rad=phys.encoders_rad(), time_s=phys.time_s,
-    )
+    fl, fr, acc, gyro, enc = phys.sensed()
+    return SensorReadings(fsr_l_n=fl, fsr_r_n=fr, imu_acc_m_s2=acc, imu_gyro_rad_s=gyro, encoders_rad=enc,
+                          time_s=phys.time_s)
 
 
 @dataclass(frozen=True)
@@ -281,16 +280,17 @@ class FsrMonitor:
     def __init__(self, loaded_n: float = 5.0, dead_after_loaded_ticks: int = 150) -> None:
         self.loaded_n = float(loaded_n)
         self.dead_after = int(dead_after_loaded_ticks)
-        self.zero_run = np.zeros(8, dtype=int)  # loaded ticks in a row at <= 0 N, per sensor (NAMES order)
-        self.dead_mask = np.zeros(8, dtype=bool)
+        self.zero_run = [0] * 8  # loaded ticks in a row at <= 0 N, per sensor (NAMES order)
+        self.dead_flags = [False] * 8
 
     @property
     def dead(self) -> set[str]:
         """Names of the sensors declared dead."""
-        return {self.NAMES[i] for i in np.flatnonzero(self.dead_mask)}
+        return {name for name, dead in zip(self.NAMES, self.dead_flags, strict=True) if dead}
 
     def update(self, r: SensorReadings) -> list[str]:
         problems = []
+        run, dead = self.zero_run, self.dead_flags
         for foot_i, foot in enumerate((r.fsr_l_n.tolist(), r.fsr_r_n.tolist())):  # 8 floats: plain Python is quicker
             finite = [math.isfinite(v) for v in foot]
             total = sum(v for v, ok in zip(foot, finite, strict=True) if ok)
@@ -299,12 +299,13 @@ class FsrMonitor:
                 if not finite[j]:
                     problems.append(f"sensor: {self.NAMES[i]} reads {v}")
                 elif v > 0.0:
-                    self.zero_run[i] = 0
-                    self.dead_mask[i] = False
+                    run[i] = 0
+                    dead[i] = False
                 elif total - v > self.loaded_n:  # the other three sensors of its foot carry the load
-                    self.zero_run[i] += 1
-                    if self.zero_run[i] >= self.dead_after:
-                        self.dead_mask[i] = True
-        problems.extend(f"sensor: {self.NAMES[i]} dead (0 N while its foot is loaded)"
-                        for i in np.flatnonzero(self.dead_mask))  # NAMES order is sorted order
+                    run[i] += 1
+                    if run[i] >= self.dead_after:
+                        dead[i] = True
+        if any(dead):
+            problems.extend(f"sensor: {name} dead (0 N while its foot is loaded)"
+                            for name, d in zip(self.NAMES, dead, strict=True) if d)  # NAMES order is sorted order
         return problems

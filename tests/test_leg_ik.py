@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from sim3d.leg_ik import LegGeometry, UnreachableError, forward, solve
+from sim3d.leg_ik import LegAngles, LegGeometry, UnreachableError, ankle_position_m, forward, solve
 
 NAO = LegGeometry(thigh_m=0.100, tibia_m=0.1029)
 OFFSET = LegGeometry(thigh_m=0.075, tibia_m=0.075, hip_roll_to_pitch_m=0.01)
@@ -76,3 +76,11 @@ def test_clamp_to_reach_keeps_reachable_targets_and_shortens_the_others():
     solve(geom, x, y, z)  # now solvable
     with pytest.raises(UnreachableError):
         solve(geom, 0.0633, 0.0, -0.1373)
+
+
+@pytest.mark.parametrize("geom", [NAO, OFFSET], ids=["nao", "offset"])
+def test_closed_form_ankle_position_equals_forward_kinematics(geom: LegGeometry) -> None:
+    rng = np.random.default_rng(1)
+    for roll, pitch, knee, a_pitch, a_roll in rng.uniform(-1.2, 1.2, (500, 5)):
+        p, _ = forward(geom, LegAngles(0.0, roll, pitch, knee, a_pitch, a_roll))
+        np.testing.assert_allclose(ankle_position_m(geom, roll, pitch, knee), p, rtol=0, atol=1e-15)

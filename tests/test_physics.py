@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim3d.physics import Box, Physics, build_model
+from sim3d.physics import Box, Physics, build_model, servo_ramp
 from sim3d.robots import get_robot
 
 
@@ -59,6 +59,33 @@ def test_servo_speed_limit_ramps_the_target():
     fast.set_targets_rad(t)
     fast.tick()
     assert fast.data.ctrl[i] == pytest.approx(t[i])
+
+
+def test_servo_ramp_rows_are_the_per_step_clipped_moves_until_the_targets_are_reached():
+    rng = np.random.default_rng(3)
+    ctrl, target = rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6)
+    target[2] = ctrl[2]  # one joint already there
+    max_step = rng.uniform(0.05, 0.5, 6)
+    rows = servo_ramp(ctrl, target, max_step, 50)
+    c, expected = ctrl.copy(), []
+    while np.any(c != target):  # the rule: ctrl += clip(target - ctrl, -max_step, max_step) per physics step
+        c = c + np.clip(target - c, -max_step, max_step)
+        expected.append(c.copy())
+    assert 1 < len(expected) < 50
+    np.testing.assert_array_equal(rows, np.array(expected))  # bit for bit, and it stops once there
+    assert servo_ramp(ctrl, target, max_step, 2).shape == (2, 6)  # at most n rows
+    assert servo_ramp(target, target, max_step, 10).shape == (0, 6)
+
+
+def test_sensed_block_equals_the_named_readings():
+    phys = Physics("cycloid_like")
+    phys.reset("home", rng=np.random.default_rng(0), perturb_qpos_rad=0.02)
+    phys.step(300)
+    fl, fr, acc, gyro, enc = phys.sensed()
+    for got, want in ((fl, phys.fsr_n("l")), (fr, phys.fsr_n("r")), (acc, phys.imu_acc_m_s2()),
+                      (gyro, phys.imu_gyro_rad_s()), (enc, phys.encoders_rad())):
+        np.testing.assert_array_equal(got, want)
+    assert fl.sum() + fr.sum() > 10.0  # standing: the feet carry the robot
 
 
 def test_obstacle_box_is_added_to_the_scene_not_the_robot():

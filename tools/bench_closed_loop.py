@@ -1,13 +1,20 @@
 """Benchmark: the closed-loop trial's physics steps per second beside bare mj_step, and with rerun logging on.
 
-All three are measured in one run on the same robot and scene:
-  bare       mujoco.mj_step(model, data, nstep=N) from `home`, constant home targets (no Python in the loop)
-  closed     sim3d.scenario.run_episode of the step_obstacle scenario (8 mm step) with the controller on:
-             sensors -> observer (Pinocchio) -> Kalman filter -> policy -> gait IK -> servos, 100 Hz
-  logged     the same episode with a rerun recording written to a temporary .rrd file
+All are measured in one run on the same robot and scene (the step_obstacle scenario, an 8 mm step by default as in
+the README's main command, controller on, seed 0):
+  bare, standing  mujoco.mj_step(model, data, nstep=N) from `home` with constant home targets: the cheapest physics
+                  (both feet flat, nothing moving) and no Python in the loop
+  bare, replay    the closed-loop trial's own physics, replayed: the same initial state, model and sequence of
+                  mj_step calls with the same ctrl values, with nothing else in the loop. This is the same physical
+                  work as the trial (the replay must end in the trial's final state, or the tool says so), so
+                  closed / replay is the cost of the Python robot side alone
+  closed          sim3d.scenario.run_episode: sensors -> observer (Pinocchio) -> Kalman filter -> policy -> gait IK ->
+                  servos at 100 Hz; timed over the whole call (model build and set-up included) and over its tick
+                  loop alone
+  logged          the same episode with a rerun recording written to a temporary .rrd file
+  per stage       where a control tick's time goes (the loop's stages timed one by one in a separate run)
 
 The closed loop stops early if the robot falls, so the speeds are per simulated physics step, not per episode.
-Prints steps/s and the ratios closed/bare and logged/closed (cost of logging).
 
     python tools/bench_closed_loop.py --robot nao_like --seconds 8 --repeat 3
 """
@@ -15,18 +22,25 @@ Prints steps/s and the ratios closed/bare and logged/closed (cost of logging).
 from __future__ import annotations
 
 import argparse
+import copy
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 import mujoco
+import numpy as np
+
+PHYSICS_DT_S = 1e-3  # the models' timestep (checked below)
 
 
-def bare_steps_per_s(robot: str, seconds: float) -> float:
+def bare_standing_steps_per_s(robot: str, seconds: float) -> float:
     from sim3d.physics import Physics
 
     phys = Physics(robot)
+    if phys.model.opt.timestep != PHYSICS_DT_S:
+        raise RuntimeError(f"{robot}: timestep {phys.model.opt.timestep} s, this tool assumes {PHYSICS_DT_S}")
     phys.reset("home")
     phys.data.ctrl[:] = phys.model.key(phys.spec.home_keyframe).ctrl
     n = int(round(seconds / phys.model.opt.timestep))
@@ -35,44 +49,155 @@ def bare_steps_per_s(robot: str, seconds: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
-def episode_steps_per_s(robot: str, seconds: float, rrd: Path | None) -> tuple[float, bool]:
+def _episode(robot: str, seconds: float, height_mm: float, rrd: Path | None = None):  # noqa: ANN202
     from sim3d import log as slog
     from sim3d.scenario import ControllerChoice, run_episode
     from sim3d.step_obstacle import StepObstacle
 
     log = slog.RunLog.open(rrd=rrd) if rrd is not None else None
+    return run_episode(StepObstacle(height_mm=height_mm, duration_s=seconds), robot, ControllerChoice("on"), seed=0,
+                       log=log)
+
+
+def closed_steps_per_s(robot: str, seconds: float, height_mm: float,
+                       rrd: Path | None = None) -> tuple[float, float, bool]:
+    """(steps/s over the whole run_episode call, steps/s over its tick loop, fell)."""
     t0 = time.perf_counter()
-    res = run_episode(StepObstacle(height_mm=8.0, duration_s=seconds), robot, ControllerChoice("on"), seed=0,
-                      log=log)
+    res = _episode(robot, seconds, height_mm, rrd)
     wall = time.perf_counter() - t0
-    steps = res.duration_s / 1e-3
-    return steps / wall, res.fell
+    steps = res.duration_s / PHYSICS_DT_S
+    return steps / wall, res.rtf / PHYSICS_DT_S, res.fell
+
+
+class StepRecorder:
+    """Wraps mujoco.mj_step while one episode runs: the model, a copy of the data at the first call, and every
+    call's (ctrl, nstep); `replay` makes the same calls on that copy and nothing else."""
+
+    def __init__(self) -> None:
+        self.model = self.start = self.end = None
+        self.calls: list[tuple[np.ndarray, int]] = []
+        self._orig = mujoco.mj_step
+
+    def __enter__(self) -> StepRecorder:
+        def recording(m, d, nstep=1):  # noqa: ANN001, ANN202
+            if self.start is None:
+                self.model, self.start, self.end = m, copy.copy(d), d
+            self.calls.append((d.ctrl.copy(), nstep))
+            self._orig(m, d, nstep=nstep)
+
+        mujoco.mj_step = recording
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        mujoco.mj_step = self._orig
+
+    def replay(self) -> tuple[float, bool]:
+        """(physics steps/s, whether the replay ended in the recorded final state exactly)."""
+        m, d = self.model, copy.copy(self.start)
+        step, calls = self._orig, self.calls
+        t0 = time.perf_counter()
+        for ctrl, n in calls:
+            d.ctrl[:] = ctrl
+            step(m, d, nstep=n)
+        wall = time.perf_counter() - t0
+        same = bool(np.array_equal(d.qpos, self.end.qpos) and np.array_equal(d.qvel, self.end.qvel))
+        return sum(n for _, n in calls) / wall, same
+
+
+def stage_costs_us(robot: str, seconds: float, height_mm: float) -> tuple[Counter, int]:
+    """Wall time per control tick (us) of each stage of the loop, from one instrumented episode."""
+    import sim3d.controller as ctl
+    import sim3d.estimator as est
+    import sim3d.fall as fall
+    import sim3d.gait as gait
+    import sim3d.observe as obs
+    import sim3d.physics as phys
+    import sim3d.scenario as scen
+    import sim3d.sensors as sens
+
+    stages = [(phys.Physics, "tick", "physics (servo ramp + mj_step)"), (sens, "read_sensors", "read sensors"),
+              (sens.FsrMonitor, "update", "FSR monitor"), (obs.KinematicObserver, "observe", "observer (Pinocchio)"),
+              (ctl.ControlLoop, "foot_cops_centre_mm", "eq 8 CoPs"), (est.LipStateEstimator, "predict", "KF predict"),
+              (est.LipStateEstimator, "update", "KF update"), (ctl.SagittalController, "step", "policy + ankle"),
+              (gait.Gait, "step", "gait (CoP switch, IK)"), (phys.Physics, "set_targets_rad", "set targets"),
+              (fall.FallDetector, "update", "fall detector"), (scen.Walker, "tick", "whole tick")]
+    spent: Counter = Counter()
+    saved = []
+    for owner, name, label in stages:
+        f = getattr(owner, name)
+        saved.append((owner, name, f))
+
+        def timed(*a, _f=f, _label=label, **k):  # noqa: ANN002, ANN003, ANN202
+            t = time.perf_counter()
+            try:
+                return _f(*a, **k)
+            finally:
+                spent[_label] += time.perf_counter() - t
+
+        setattr(owner, name, timed)
+    if hasattr(ctl, "read_sensors"):
+        raise RuntimeError("sim3d.controller imports read_sensors at module level: the stage timer would miss it")
+    try:
+        res = _episode(robot, seconds, height_mm)
+    finally:
+        for owner, name, f in saved:
+            setattr(owner, name, f)
+    ticks = int(round(res.duration_s / 0.01))
+    return Counter({k: 1e6 * v / ticks for k, v in spent.items()}), ticks
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--robot", default="nao_like")
+    ap.add_argument("--robot", default="nao_like", help="nao_like or cycloid_like (default nao_like)")
     ap.add_argument("--seconds", type=float, default=8.0, help="simulated seconds per measurement (default 8)")
     ap.add_argument("--repeat", type=int, default=3, help="repetitions; the best of each is reported (default 3)")
+    ap.add_argument("--height", type=float, default=8.0,
+                    help="step height (mm) of the trial; 0 = flat ground, a trial that does not fall (default 8)")
     args = ap.parse_args(argv)
-    if args.seconds <= 0 or args.repeat < 1:
-        print("bench_closed_loop: error: --seconds must be > 0 and --repeat >= 1", file=sys.stderr)
+    if args.seconds <= 0 or args.repeat < 1 or not 0 <= args.height <= 50:
+        print("bench_closed_loop: error: --seconds must be > 0, --repeat >= 1 and --height in [0, 50] mm",
+              file=sys.stderr)
         return 2
-    bare, closed, logged = [], [], []
+    from sim3d.robots import ROBOTS
+
+    if args.robot not in ROBOTS:
+        print(f"bench_closed_loop: error: unknown robot {args.robot!r}; valid: {', '.join(ROBOTS)}", file=sys.stderr)
+        return 2
+    h = args.height
+    _episode(args.robot, 0.1, h)  # warm-up: numba kernels, imports
+    standing, replay, closed, loop, logged = [], [], [], [], []
+    same = True
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
-            bare.append(bare_steps_per_s(args.robot, args.seconds))
-            c, fell = episode_steps_per_s(args.robot, args.seconds, None)
+            standing.append(bare_standing_steps_per_s(args.robot, args.seconds))
+            c, lp, fell = closed_steps_per_s(args.robot, args.seconds, h)
             closed.append(c)
-            lg, _ = episode_steps_per_s(args.robot, args.seconds, Path(tmp) / f"bench{i}.rrd")
+            loop.append(lp)
+            with StepRecorder() as rec:
+                _episode(args.robot, args.seconds, h)
+            r, ok = rec.replay()
+            replay.append(r)
+            same = same and ok
+            lg, _, _ = closed_steps_per_s(args.robot, args.seconds, h, Path(tmp) / f"bench{i}.rrd")
             logged.append(lg)
-    b, c, lg = max(bare), max(closed), max(logged)
-    print(f"robot {args.robot}, {args.seconds:g} s simulated per run, best of {args.repeat} "
-          f"(episode {'fell' if fell else 'survived'})")
-    print(f"  bare mj_step          {b:9.0f} physics steps/s  (real-time factor {b * 1e-3:5.1f})")
-    print(f"  closed loop           {c:9.0f} physics steps/s  (real-time factor {c * 1e-3:5.1f})")
-    print(f"  closed loop + rerun   {lg:9.0f} physics steps/s  (real-time factor {lg * 1e-3:5.1f})")
-    print(f"  closed / bare = {c / b:.2f}  (target >= 0.8);  logging cost = {c / lg:.2f}x  (target <= 1.5x)")
+    stages, ticks = stage_costs_us(args.robot, args.seconds, h)
+    b, rp, c, lp, lg = max(standing), max(replay), max(closed), max(loop), max(logged)
+    print(f"robot {args.robot}, {h:g} mm step, {args.seconds:g} s per run ({ticks} ticks, episode "
+          f"{'fell' if fell else 'survived'}), best of {args.repeat}; physics steps/s (real-time factor)")
+    print(f"  bare mj_step, standing        {b:8.0f}  ({b * PHYSICS_DT_S:5.1f})")
+    print(f"  bare mj_step, trial replayed  {rp:8.0f}  ({rp * PHYSICS_DT_S:5.1f})"
+          f"{'' if same else '  WARNING: the replay did not end in the trial state'}")
+    print(f"  closed loop, whole trial      {c:8.0f}  ({c * PHYSICS_DT_S:5.1f})")
+    print(f"  closed loop, tick loop only   {lp:8.0f}  ({lp * PHYSICS_DT_S:5.1f})")
+    print(f"  closed loop + rerun           {lg:8.0f}  ({lg * PHYSICS_DT_S:5.1f})")
+    print(f"  closed / bare standing = {c / b:.2f}, closed / bare replay = {c / rp:.2f}  (target >= 0.8)")
+    print(f"  logging cost = {c / lg:.2f}x  (target <= 1.5x)")
+    total = stages.pop("whole tick")
+    print(f"  one control tick: {total:.0f} us, of which (single instrumented run)")
+    for label, us in stages.most_common():
+        print(f"    {label:32s} {us:6.1f} us  {100 * us / total:4.1f} %")
+    rest = total - sum(stages.values())
+    print(f"    {'the rest (loop glue, records)':32s} {rest:6.1f} us  {100 * rest / total:4.1f} %")
     return 0
 
 

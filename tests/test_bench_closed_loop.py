@@ -1,0 +1,36 @@
+"""tools/bench_closed_loop.py: the replayed physics is the trial's own, and the tool runs (no timing asserted)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tools import bench_closed_loop as bench
+
+
+def test_replay_repeats_the_trials_physics_exactly():
+    with bench.StepRecorder() as rec:
+        res = bench._episode("nao_like", 0.3, 8.0)
+    assert rec.calls and sum(n for _, n in rec.calls) == round(res.duration_s / bench.PHYSICS_DT_S)
+    steps_per_s, same = rec.replay()
+    assert same and steps_per_s > 0
+    # the recorder only wraps while it is active
+    import mujoco
+
+    assert mujoco.mj_step is rec._orig
+    assert np.isfinite(rec.end.qpos).all()
+
+
+def test_bench_runs_and_prints_every_row(capsys: pytest.CaptureFixture[str]):
+    assert bench.main(["--seconds", "0.2", "--repeat", "1", "--height", "0"]) == 0
+    out = capsys.readouterr().out
+    for row in ("bare mj_step, standing", "trial replayed", "closed loop, whole trial", "closed loop + rerun",
+                "observer (Pinocchio)", "the rest"):
+        assert row in out
+    assert "WARNING" not in out
+
+
+def test_bench_rejects_bad_flags(capsys: pytest.CaptureFixture[str]):
+    assert bench.main(["--seconds", "-1"]) == 2
+    assert bench.main(["--robot", "asimo"]) == 2
+    assert "valid: nao_like, cycloid_like" in capsys.readouterr().err
