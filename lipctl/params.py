@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 G_MM_S2 = 9810.0  # gravitational acceleration, mm/s^2
+SWING_STEP_MM = 5.0  # eq 4: |d|, the change of the swing foot's w per action (the robot side uses it too)
 
 
 @dataclass(frozen=True)
@@ -20,7 +21,7 @@ class LipParams:
     period_ms: float = 480.0  # walk cycle T; support/swing feet exchange at T/2 and T
     physics_dt_ms: float = 1.0  # integration step of eqs 1-2
     physics_steps_per_action: int = 10  # the learner acts at 100 Hz
-    swing_step_mm: float = 5.0  # |d|: change of w per action (eq 4)
+    swing_step_mm: float = SWING_STEP_MM  # |d|: change of w per action (eq 4)
     g_mm_s2: float = G_MM_S2
 
     @property

@@ -42,7 +42,8 @@ from typing import Protocol
 
 import numpy as np
 
-from lipctl.params import LipParams
+from lipctl.params import SWING_STEP_MM, LipParams
+from sim3d.gait import W_RATIO
 from sim3d.sensors import MOV_FRAC, Foot, SupportWindows
 
 GOALS: tuple[str, ...] = ("balance", "forward", "backward")
@@ -68,9 +69,7 @@ class ControllerConfig:
     max_offset_rad: float = math.radians(6.0)  # bound of the accumulated ankle offset
     cop_threshold_frac: float = 0.25  # |p| > frac * foot length (from the foot centre) -> back / front
     mov_frac: float = MOV_FRAC  # eq 9 windows (sim3d.sensors.MOV_FRAC)
-    swing_ratio: float = 1.2  # w = x / swing_ratio (section V-B)
-    foot_placement: bool = False  # True: w from the policy's d instead
-    swing_step_mm: float = 5.0  # |d| in mm per tick (eq 4)
+    foot_placement: bool = False  # True: w from the policy's d (SWING_STEP_MM per tick, eq 4), else w = x / W_RATIO
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.delta_f_rad) and self.delta_f_rad >= 0):
@@ -79,8 +78,6 @@ class ControllerConfig:
             raise ValueError(f"max_offset_rad must be positive, got {self.max_offset_rad}")
         if not 0 < self.cop_threshold_frac < 0.5:
             raise ValueError(f"cop_threshold_frac must be in (0, 0.5), got {self.cop_threshold_frac}")
-        if not self.swing_ratio > 0:
-            raise ValueError(f"swing_ratio must be positive, got {self.swing_ratio}")
 
 
 def discretise_cop(p_centre_mm: float | None, foot_mm: float, threshold_frac: float = 0.25) -> int | None:
@@ -103,7 +100,7 @@ class ControlOutput:
     """What the controller decided this tick."""
 
     c: int  # policy CoP action (-1 heel, 0 centre, 1 toe)
-    d: int  # policy swing-foot action (-1, 0, 1) x swing_step_mm
+    d: int  # policy swing-foot action (-1, 0, 1) x SWING_STEP_MM
     p: int | None  # discretised measured CoP of the support foot (None: no contact / unknown)
     a: int  # section V-B action in units of delta_f (paper sign)
     support: Foot | None  # foot in its single-support window (eq 9), else None
@@ -223,9 +220,9 @@ class SagittalController:
                 off -= math.copysign(min(abs(off), step), off)
             self.offset_rad[foot] = max(-cfg.max_offset_rad, min(cfg.max_offset_rad, off))
         if cfg.foot_placement:
-            self.w_target_mm += d * cfg.swing_step_mm
+            self.w_target_mm += d * SWING_STEP_MM
         elif math.isfinite(x_mm):
-            self.w_target_mm = x_mm / cfg.swing_ratio
+            self.w_target_mm = x_mm / W_RATIO
         return ControlOutput(
             c=int(c), d=int(d), p=p, a=int(a), support=support,
             ankle_offset_l_rad=self.offset_rad["l"], ankle_offset_r_rad=self.offset_rad["r"],
@@ -352,7 +349,7 @@ class ControlLoop:
         self._last_d_mm = 0.0
         if out is not None and self.ctl.config.foot_placement:
             placement = out.d  # the gait moves w by d * 5 mm this tick (eq 4); the estimator predicts it next tick
-            self._last_d_mm = out.d * self.ctl.config.swing_step_mm
+            self._last_d_mm = out.d * SWING_STEP_MM
         x_for_w = est.x_mm if self.w_rule_x == "estimate" else None  # None: the gait's planned x
         per_foot = None if out is None else (out.ankle_offset_l_rad, out.ankle_offset_r_rad)
         cmd = WalkCommand(forward_mm_s=forward_mm_s, ankle_offset_rad=offset, x_mm=x_for_w, placement_d=placement,

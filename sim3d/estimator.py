@@ -44,6 +44,7 @@ import scipy.linalg
 from filterpy.kalman import KalmanFilter
 
 from lipctl.params import LipParams
+from sim3d.gait import W_RATIO
 
 STATE_NAMES: tuple[str, ...] = ("x_mm", "xdot_mm_s", "xddot_mm_s2", "w_mm", "t_ms")
 PAPER_GAIN: tuple[float, ...] = (0.5, 0.5, 0.5, 0.0, 0.0)  # section V, diagonal on H = I
@@ -169,7 +170,7 @@ class LipStateEstimator:
         dt_ms: float | None = None,
         x0: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0),
         w_source: str = "kinematic",
-        w_ratio: float = 1.2,
+        w_ratio: float = W_RATIO,
         noise: DareNoise | None = None,
     ) -> None:
         self.lip = lip

@@ -41,13 +41,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from lipctl.params import SWING_STEP_MM
 from sim3d.leg_ik import LEG_JOINTS, LegGeometry, ankle_position_m, clamp_to_reach, solve
 from sim3d.robots import RobotSpec
 from sim3d.sensors import MIN_CONTACT_FORCE_N, MOV_FRAC, SensorReadings, coronal_cop_mm
 
 G_M_S2 = 9.81
 DT_S = 0.01  # control tick (100 Hz)
-SWING_STEP_M = 0.005  # |d| of eq 4: 5 mm per tick
+SWING_STEP_M = SWING_STEP_MM / 1000.0  # |d| of eq 4 per tick (lipctl.params.SWING_STEP_MM, in m)
+W_RATIO = 1.2  # section V-B: with the ankle-only controller the swing foot goes to w = x / 1.2
 
 SIDES = ("l", "r")
 
@@ -95,7 +97,7 @@ class GaitParams:
     mov_frac: float = MOV_FRAC  # section V-A (sim3d.sensors.MOV_FRAC)
     switch_frac: float = 0.75  # Walk2014 5.4 item 6: a CoP sign change counts after 3/4 of the step
     timeout_steps: float = 3.0  # ... or the switch is forced after 3 nominal steps
-    w_ratio: float = 1.2  # section V-B: w = x / 1.2
+    w_ratio: float = W_RATIO  # section V-B: w = x / 1.2
     max_accel_m_s2: float = 0.5  # slew limit of the commanded forward speed
     start_ramp_s: float = 1.0  # sway and lift ramp up from 0 over this time after the start
     blend_s: float = 0.05  # a target jump at a support switch is blended out over this time
