@@ -201,6 +201,7 @@ class Physics:
         self._target = np.zeros(m.nu)
         self.truth = Truth(self)
         self.reset()
+        servo_ramp(self.data.ctrl, self._target, self._max_step_rad, 1)  # numba loads the kernel here (~0.2 s, once)
 
     # -- set-up ---------------------------------------------------------------------------------------------
     def reset(self, keyframe: str | None = "home", rng: np.random.Generator | None = None,
