@@ -10,6 +10,7 @@ from dataclasses import dataclass, replace
 
 G_MM_S2 = 9810.0  # gravitational acceleration, mm/s^2
 SWING_STEP_MM = 5.0  # eq 4: |d|, the change of the swing foot's w per action (the robot side uses it too)
+W_RATIO = 1.2  # section V-B: without foot placement the robots put the swing foot at w = x / 1.2
 
 
 @dataclass(frozen=True)

@@ -42,8 +42,8 @@ from typing import Protocol
 
 import numpy as np
 
-from lipctl.params import SWING_STEP_MM, LipParams
-from sim3d.gait import W_RATIO
+from lipctl.params import SWING_STEP_MM, W_RATIO, LipParams
+from sim3d.gait import WalkCommand
 from sim3d.sensors import MOV_FRAC, Foot, SupportWindows
 
 GOALS: tuple[str, ...] = ("balance", "forward", "backward")
@@ -313,7 +313,6 @@ class ControlLoop:
         return out
 
     def tick(self, forward_mm_s: float = 0.0) -> TickRecord:
-        from sim3d.gait import WalkCommand
         from sim3d.sensors import read_sensors
 
         est, gait = self.est, self.gait

@@ -43,8 +43,7 @@ import numpy as np
 import scipy.linalg
 from filterpy.kalman import KalmanFilter
 
-from lipctl.params import LipParams
-from sim3d.gait import W_RATIO
+from lipctl.params import W_RATIO, LipParams
 
 STATE_NAMES: tuple[str, ...] = ("x_mm", "xdot_mm_s", "xddot_mm_s2", "w_mm", "t_ms")
 PAPER_GAIN: tuple[float, ...] = (0.5, 0.5, 0.5, 0.0, 0.0)  # section V, diagonal on H = I

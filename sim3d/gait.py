@@ -41,7 +41,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from lipctl.params import SWING_STEP_MM
+from lipctl.params import SWING_STEP_MM, W_RATIO
 from sim3d.leg_ik import LEG_JOINTS, LegGeometry, ankle_position_m, clamp_to_reach, solve
 from sim3d.robots import RobotSpec
 from sim3d.sensors import MIN_CONTACT_FORCE_N, MOV_FRAC, SensorReadings, coronal_cop_mm
@@ -49,7 +49,6 @@ from sim3d.sensors import MIN_CONTACT_FORCE_N, MOV_FRAC, SensorReadings, coronal
 G_M_S2 = 9.81
 DT_S = 0.01  # control tick (100 Hz)
 SWING_STEP_M = SWING_STEP_MM / 1000.0  # |d| of eq 4 per tick (lipctl.params.SWING_STEP_MM, in m)
-W_RATIO = 1.2  # section V-B: with the ankle-only controller the swing foot goes to w = x / 1.2
 
 SIDES = ("l", "r")
 

@@ -96,7 +96,8 @@ class Truth:
 
     def torso_tilt_rad(self) -> float:
         """Angle between the torso's z axis and the world vertical."""
-        return math.acos(min(1.0, max(-1.0, float(self._p.data.xmat[self._torso, 8]))))
+        c = float(self._p.data.xmat[self._torso, 8])
+        return float(np.arccos(min(1.0, max(-1.0, c)))) if math.isfinite(c) else math.nan
 
     def torso_rpy_rad(self) -> np.ndarray:
         """Roll, pitch, yaw (x-y-z extrinsic = z-y-x intrinsic) of the torso."""
@@ -156,20 +157,28 @@ class Truth:
 def servo_ramp(ctrl: np.ndarray, target: np.ndarray, max_step: np.ndarray, n: int) -> np.ndarray:
     """The setpoints of the next physics steps while they ramp towards `target` (rad), at most `max_step` (rad per
     step) per joint: row k is ctrl after k + 1 steps of ctrl += clip(target - ctrl, -max_step, max_step). The rows
-    stop (at most n of them) once every setpoint equals its target; an empty array when ctrl already does."""
-    c = ctrl.copy()
-    rows = np.empty((n, c.size))
-    for k in range(n):
-        moving = False
-        for j in range(c.size):
-            if abs(target[j] - c[j]) > 0.0:
-                moving = True
+    stop (at most n of them) once every setpoint equals its target; an empty array when ctrl already does (or n <= 0).
+    The ramp is worked out at the start of a tick from ctrl: if MuJoCo changed ctrl during the tick (its automatic
+    reset after a diverged step, which the models' tests rule out), the remaining rows would not follow."""
+    rows = np.empty((0, ctrl.size))
+    for store in (False, True):  # count the rows, then fill them
+        c = ctrl.copy()
+        k = 0
+        while k < n:
+            moving = False
+            for j in range(c.size):
+                if abs(target[j] - c[j]) > 0.0:
+                    moving = True
+                    break
+            if not moving:
                 break
-        if not moving:
-            return rows[:k]
-        for j in range(c.size):
-            c[j] += min(max(target[j] - c[j], -max_step[j]), max_step[j])
-        rows[k] = c
+            for j in range(c.size):
+                c[j] += min(max(target[j] - c[j], -max_step[j]), max_step[j])
+            if store:
+                rows[k] = c
+            k += 1
+        if not store:
+            rows = np.empty((k, ctrl.size))
     return rows
 
 

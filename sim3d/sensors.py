@@ -161,7 +161,8 @@ class SensorReadings:
 
 
 def read_sensors(phys) -> SensorReadings:
-    """The readings of a `sim3d.physics.Physics` (duck-typed: this module does not import MuJoCo)."""
+    """The readings of a `sim3d.physics.Physics` (duck-typed, anything with its `sensed()` and `time_s`: this module
+    does not import MuJoCo)."""
     fl, fr, acc, gyro, enc = phys.sensed()
     return SensorReadings(fsr_l_n=fl, fsr_r_n=fr, imu_acc_m_s2=acc, imu_gyro_rad_s=gyro, encoders_rad=enc,
                           time_s=phys.time_s)
@@ -275,7 +276,7 @@ class FsrMonitor:
     `update(readings)` returns this tick's problems as strings naming the sensor ('l_fl', ...), [] when all is well.
     """
 
-    NAMES: tuple[str, ...] = tuple(f"{side}_{pos}" for side in ("l", "r") for pos in FSR_ORDER)
+    NAMES: tuple[str, ...] = DEAD_FSR_NAMES  # 'l_fl', ... 'r_rr': the 8 sensors in reading order
 
     def __init__(self, loaded_n: float = 5.0, dead_after_loaded_ticks: int = 150) -> None:
         self.loaded_n = float(loaded_n)

@@ -75,6 +75,7 @@ def test_servo_ramp_rows_are_the_per_step_clipped_moves_until_the_targets_are_re
     np.testing.assert_array_equal(rows, np.array(expected))  # bit for bit, and it stops once there
     assert servo_ramp(ctrl, target, max_step, 2).shape == (2, 6)  # at most n rows
     assert servo_ramp(target, target, max_step, 10).shape == (0, 6)
+    assert servo_ramp(ctrl, target, max_step, 0).shape == (0, 6) == servo_ramp(ctrl, target, max_step, -3).shape
 
 
 def test_sensed_block_equals_the_named_readings():
@@ -86,6 +87,13 @@ def test_sensed_block_equals_the_named_readings():
                       (gyro, phys.imu_gyro_rad_s()), (enc, phys.encoders_rad())):
         np.testing.assert_array_equal(got, want)
     assert fl.sum() + fr.sum() > 10.0  # standing: the feet carry the robot
+
+
+def test_torso_tilt_is_nan_for_a_nan_orientation_not_a_fall_angle():
+    phys = Physics("nao_like")
+    assert phys.truth.torso_tilt_rad() < 0.05
+    phys.data.xmat[phys.truth._torso, 8] = np.nan
+    assert np.isnan(phys.truth.torso_tilt_rad())
 
 
 def test_obstacle_box_is_added_to_the_scene_not_the_robot():

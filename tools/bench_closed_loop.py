@@ -7,7 +7,8 @@ the README's main command, controller on, seed 0):
   bare, replay    the closed-loop trial's own physics, replayed: the same initial state, model and sequence of
                   mj_step calls with the same ctrl values, with nothing else in the loop. This is the same physical
                   work as the trial (the replay must end in the trial's final state, or the tool says so), so
-                  closed / replay is the cost of the Python robot side alone
+                  closed (tick loop) / replay is the cost of the Python robot side alone; the whole-trial
+                  ratio also counts the set-up
   closed          sim3d.scenario.run_episode: sensors -> observer (Pinocchio) -> Kalman filter -> policy -> gait IK ->
                   servos at 100 Hz; timed over the whole call (model build and set-up included) and over its tick
                   loop alone
@@ -21,8 +22,8 @@ The closed loop stops early if the robot falls, so the speeds are per simulated 
 
 from __future__ import annotations
 
-import argparse
 import copy
+import math
 import sys
 import tempfile
 import time
@@ -33,6 +34,7 @@ import mujoco
 import numpy as np
 
 PHYSICS_DT_S = 1e-3  # the models' timestep (checked below)
+MAX_SECONDS = 600.0  # the scenarios' longest episode (sim3d.scenario.Scenario.validate)
 
 
 def bare_standing_steps_per_s(robot: str, seconds: float) -> float:
@@ -121,23 +123,23 @@ def stage_costs_us(robot: str, seconds: float, height_mm: float) -> tuple[Counte
               (est.LipStateEstimator, "update", "KF update"), (ctl.SagittalController, "step", "policy + ankle"),
               (gait.Gait, "step", "gait (CoP switch, IK)"), (phys.Physics, "set_targets_rad", "set targets"),
               (fall.FallDetector, "update", "fall detector"), (scen.Walker, "tick", "whole tick")]
-    spent: Counter = Counter()
-    saved = []
-    for owner, name, label in stages:
-        f = getattr(owner, name)
-        saved.append((owner, name, f))
-
-        def timed(*a, _f=f, _label=label, **k):  # noqa: ANN002, ANN003, ANN202
-            t = time.perf_counter()
-            try:
-                return _f(*a, **k)
-            finally:
-                spent[_label] += time.perf_counter() - t
-
-        setattr(owner, name, timed)
     if hasattr(ctl, "read_sensors"):
         raise RuntimeError("sim3d.controller imports read_sensors at module level: the stage timer would miss it")
+    spent: Counter = Counter()
+    saved = []
     try:
+        for owner, name, label in stages:
+            f = getattr(owner, name)
+            saved.append((owner, name, f))
+
+            def timed(*a, _f=f, _label=label, **k):  # noqa: ANN002, ANN003, ANN202
+                t = time.perf_counter()
+                try:
+                    return _f(*a, **k)
+                finally:
+                    spent[_label] += time.perf_counter() - t
+
+            setattr(owner, name, timed)
         res = _episode(robot, seconds, height_mm)
     finally:
         for owner, name, f in saved:
@@ -147,22 +149,36 @@ def stage_costs_us(robot: str, seconds: float, height_mm: float) -> tuple[Counte
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--robot", default="nao_like", help="nao_like or cycloid_like (default nao_like)")
-    ap.add_argument("--seconds", type=float, default=8.0, help="simulated seconds per measurement (default 8)")
-    ap.add_argument("--repeat", type=int, default=3, help="repetitions; the best of each is reported (default 3)")
-    ap.add_argument("--height", type=float, default=8.0,
-                    help="step height (mm) of the trial; 0 = flat ground, a trial that does not fall (default 8)")
-    args = ap.parse_args(argv)
-    if args.seconds <= 0 or args.repeat < 1 or not 0 <= args.height <= 50:
-        print("bench_closed_loop: error: --seconds must be > 0, --repeat >= 1 and --height in [0, 50] mm",
-              file=sys.stderr)
-        return 2
+    import argparse
+
+    from sim3d.cli import OneLineErrorParser, positive_float, positive_int
     from sim3d.robots import ROBOTS
 
-    if args.robot not in ROBOTS:
-        print(f"bench_closed_loop: error: unknown robot {args.robot!r}; valid: {', '.join(ROBOTS)}", file=sys.stderr)
+    prog = "bench_closed_loop"
+    ap = OneLineErrorParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--robot", default="nao_like", help="nao_like or cycloid_like (default nao_like)")
+    ap.add_argument("--seconds", type=positive_float, default=8.0,
+                    help=f"simulated seconds per measurement, 0.1 to {MAX_SECONDS:g} (default 8)")
+    ap.add_argument("--repeat", type=positive_int, default=3,
+                    help="repetitions; the best of each is reported (default 3)")
+    ap.add_argument("--height", type=float, default=8.0,
+                    help="step height (mm) of the trial, 0 to 50; 0 = flat ground, a trial that does not fall "
+                         "(default 8)")
+    try:
+        args = ap.parse_args(argv)
+    except SystemExit as done:  # bad flags: one line on stderr and status 2, returned to callers of main()
+        return int(done.code or 0)
+
+    def bad(message: str) -> int:
+        print(f"{prog}: error: {message}", file=sys.stderr)
         return 2
+
+    if not 0.1 <= args.seconds <= MAX_SECONDS:
+        return bad(f"--seconds must be in [0.1, {MAX_SECONDS:g}], got {args.seconds:g}")
+    if not (math.isfinite(args.height) and 0 <= args.height <= 50):
+        return bad(f"--height must be in [0, 50] mm, got {args.height:g}")
+    if args.robot not in ROBOTS:
+        return bad(f"unknown robot {args.robot!r}; valid: {', '.join(ROBOTS)}")
     h = args.height
     _episode(args.robot, 0.1, h)  # warm-up: numba kernels, imports
     standing, replay, closed, loop, logged = [], [], [], [], []
@@ -190,7 +206,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  closed loop, whole trial      {c:8.0f}  ({c * PHYSICS_DT_S:5.1f})")
     print(f"  closed loop, tick loop only   {lp:8.0f}  ({lp * PHYSICS_DT_S:5.1f})")
     print(f"  closed loop + rerun           {lg:8.0f}  ({lg * PHYSICS_DT_S:5.1f})")
-    print(f"  closed / bare standing = {c / b:.2f}, closed / bare replay = {c / rp:.2f}  (target >= 0.8)")
+    print(f"  closed / bare replay = {c / rp:.2f} whole trial, {lp / rp:.2f} tick loop only;  "
+          f"closed / bare standing = {c / b:.2f}  (target >= 0.8)")
     print(f"  logging cost = {c / lg:.2f}x  (target <= 1.5x)")
     total = stages.pop("whole tick")
     print(f"  one control tick: {total:.0f} us, of which (single instrumented run)")
