@@ -41,6 +41,9 @@ SENSOR_NOISE = SensorRealism(fsr_noise_n=0.5, imu_acc_noise_m_s2=0.1, imu_gyro_n
                              encoder_noise_rad=0.001, imu_gyro_bias_rad_s=(0.0, 0.01, 0.0), latency_ticks=1)
 
 
+MAX_DURATION_S = 600.0  # the longest episode a scenario accepts (simulated s)
+
+
 class UserError(ValueError):
     """A bad scenario input (flag value, file): the CLIs print it as one line and exit 2."""
 
@@ -192,8 +195,8 @@ class Scenario:
     extras: dict[str, Any] = field(default_factory=dict)
 
     def validate(self) -> None:
-        if not (math.isfinite(self.duration_s) and 0 < self.duration_s <= 600):
-            raise UserError(f"--duration must be in (0, 600] s, got {self.duration_s}")
+        if not (math.isfinite(self.duration_s) and 0 < self.duration_s <= MAX_DURATION_S):
+            raise UserError(f"--duration must be in (0, {MAX_DURATION_S:g}] s, got {self.duration_s}")
         if not (math.isfinite(self.speed_mm_s) and abs(self.speed_mm_s) <= 300):
             raise UserError(f"--speed must be within +-300 mm/s, got {self.speed_mm_s}")
 

@@ -23,8 +23,6 @@ The closed loop stops early if the robot falls, so the speeds are per simulated 
 from __future__ import annotations
 
 import copy
-import math
-import sys
 import tempfile
 import time
 from collections import Counter
@@ -34,7 +32,7 @@ import mujoco
 import numpy as np
 
 PHYSICS_DT_S = 1e-3  # the models' timestep (checked below)
-MAX_SECONDS = 600.0  # the scenarios' longest episode (sim3d.scenario.Scenario.validate)
+MIN_SECONDS = 0.1  # 10 control ticks: a shorter run leaves nothing to time
 
 
 def bare_standing_steps_per_s(robot: str, seconds: float) -> float:
@@ -144,41 +142,48 @@ def stage_costs_us(robot: str, seconds: float, height_mm: float) -> tuple[Counte
     finally:
         for owner, name, f in saved:
             setattr(owner, name, f)
-    ticks = int(round(res.duration_s / 0.01))
+    from sim3d.robots import get_robot
+
+    ticks = int(round(res.duration_s / get_robot(robot).control_dt_s))
     return Counter({k: 1e6 * v / ticks for k, v in spent.items()}), ticks
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parse(argv: list[str] | None):  # noqa: ANN202 (argparse.Namespace)
+    """The flags; a bad one ends with one line on stderr and SystemExit(2) (sim3d.cli.fail)."""
     import argparse
 
-    from sim3d.cli import OneLineErrorParser, positive_float, positive_int
+    from sim3d.cli import OneLineErrorParser, fail, positive_float, positive_int
     from sim3d.robots import ROBOTS
+    from sim3d.scenario import MAX_DURATION_S, UserError
+    from sim3d.step_obstacle import MAX_HEIGHT_MM, StepObstacle
 
     prog = "bench_closed_loop"
     ap = OneLineErrorParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="nao_like or cycloid_like (default nao_like)")
     ap.add_argument("--seconds", type=positive_float, default=8.0,
-                    help=f"simulated seconds per measurement, 0.1 to {MAX_SECONDS:g} (default 8)")
+                    help=f"simulated seconds per measurement, {MIN_SECONDS:g} to {MAX_DURATION_S:g} (default 8)")
     ap.add_argument("--repeat", type=positive_int, default=3,
                     help="repetitions; the best of each is reported (default 3)")
     ap.add_argument("--height", type=float, default=8.0,
-                    help="step height (mm) of the trial, 0 to 50; 0 = flat ground, a trial that does not fall "
-                         "(default 8)")
-    try:
-        args = ap.parse_args(argv)
-    except SystemExit as done:  # bad flags: one line on stderr and status 2, returned to callers of main()
-        return int(done.code or 0)
-
-    def bad(message: str) -> int:
-        print(f"{prog}: error: {message}", file=sys.stderr)
-        return 2
-
-    if not 0.1 <= args.seconds <= MAX_SECONDS:
-        return bad(f"--seconds must be in [0.1, {MAX_SECONDS:g}], got {args.seconds:g}")
-    if not (math.isfinite(args.height) and 0 <= args.height <= 50):
-        return bad(f"--height must be in [0, 50] mm, got {args.height:g}")
+                    help=f"step height (mm) of the trial, 0 to {MAX_HEIGHT_MM:g}; 0 = flat ground, a trial that "
+                         "does not fall (default 8)")
+    args = ap.parse_args(argv)
+    if not MIN_SECONDS <= args.seconds <= MAX_DURATION_S:
+        fail(prog, f"--seconds must be in [{MIN_SECONDS:g}, {MAX_DURATION_S:g}], got {args.seconds:g}")
     if args.robot not in ROBOTS:
-        return bad(f"unknown robot {args.robot!r}; valid: {', '.join(ROBOTS)}")
+        fail(prog, f"unknown robot {args.robot!r}; valid: {', '.join(ROBOTS)}")
+    try:  # the scenario's own limit on the height
+        StepObstacle(height_mm=args.height, duration_s=args.seconds).validate()
+    except UserError as err:
+        fail(prog, str(err))
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = _parse(argv)
+    except SystemExit as done:  # --help, or bad flags (already reported): the status for callers of main()
+        return int(done.code or 0)
     h = args.height
     _episode(args.robot, 0.1, h)  # warm-up: numba kernels, imports
     standing, replay, closed, loop, logged = [], [], [], [], []
