@@ -276,18 +276,16 @@ class FsrMonitor:
     `update(readings)` returns this tick's problems as strings naming the sensor ('l_fl', ...), [] when all is well.
     """
 
-    NAMES: tuple[str, ...] = DEAD_FSR_NAMES  # 'l_fl', ... 'r_rr': the 8 sensors in reading order
-
     def __init__(self, loaded_n: float = 5.0, dead_after_loaded_ticks: int = 150) -> None:
         self.loaded_n = float(loaded_n)
         self.dead_after = int(dead_after_loaded_ticks)
-        self.zero_run = [0] * 8  # loaded ticks in a row at <= 0 N, per sensor (NAMES order)
+        self.zero_run = [0] * 8  # loaded ticks in a row at <= 0 N, per sensor (DEAD_FSR_NAMES order: 'l_fl' ... 'r_rr')
         self.dead_flags = [False] * 8
 
     @property
     def dead(self) -> set[str]:
         """Names of the sensors declared dead."""
-        return {name for name, dead in zip(self.NAMES, self.dead_flags, strict=True) if dead}
+        return {name for name, dead in zip(DEAD_FSR_NAMES, self.dead_flags, strict=True) if dead}
 
     def update(self, r: SensorReadings) -> list[str]:
         problems = []
@@ -298,7 +296,7 @@ class FsrMonitor:
             for j, v in enumerate(foot):
                 i = 4 * foot_i + j
                 if not finite[j]:
-                    problems.append(f"sensor: {self.NAMES[i]} reads {v}")
+                    problems.append(f"sensor: {DEAD_FSR_NAMES[i]} reads {v}")
                 elif v > 0.0:
                     run[i] = 0
                     dead[i] = False
@@ -308,5 +306,5 @@ class FsrMonitor:
                         dead[i] = True
         if any(dead):
             problems.extend(f"sensor: {name} dead (0 N while its foot is loaded)"
-                            for name, d in zip(self.NAMES, dead, strict=True) if d)  # NAMES order is sorted order
+                            for name, d in zip(DEAD_FSR_NAMES, dead, strict=True) if d)  # that order is sorted order
         return problems

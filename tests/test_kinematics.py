@@ -24,6 +24,17 @@ def random_qpos(m: mujoco.MjModel, rng: np.random.Generator) -> np.ndarray:
     return qpos
 
 
+def random_moving_states(m: mujoco.MjModel, seed: int, n: int):  # noqa: ANN201 (generator of MjData)
+    """n random configurations with random velocities, forwarded (the same MjData each time)."""
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        d.qpos[:] = random_qpos(m, rng)
+        d.qvel[:] = rng.normal(size=m.nv)
+        mujoco.mj_forward(m, d)
+        yield d
+
+
 @pytest.mark.parametrize("name", ROBOT_NAMES)
 def test_pinocchio_matches_mujoco_com_and_foot_frames_100_random_configs(name):
     kin = Kinematics(name)
@@ -57,12 +68,7 @@ def test_pinocchio_matches_mujoco_com_and_foot_frames_100_random_configs(name):
 def test_velocity_mapping_foot_twist(name):
     kin = Kinematics(name)
     m = mujoco.MjModel.from_xml_path(str(kin.spec.robot_xml))
-    d = mujoco.MjData(m)
-    rng = np.random.default_rng(5)
-    for _ in range(10):
-        d.qpos[:] = random_qpos(m, rng)
-        d.qvel[:] = rng.normal(size=m.nv)
-        mujoco.mj_forward(m, d)
+    for d in random_moving_states(m, seed=5, n=10):
         q, v = q_from_mujoco(d.qpos), v_from_mujoco(d.qpos, d.qvel)
         for s in SIDES:
             body = m.body(kin.spec.foot_body(s)).id
@@ -100,13 +106,8 @@ def test_pinocchio_reads_the_same_inertias_kinetic_energy(name):
     """Same masses, CoMs, inertia tensors and armature: the kinetic energy of random motions agrees."""
     kin = Kinematics(name)
     m = mujoco.MjModel.from_xml_path(str(kin.spec.robot_xml))
-    d = mujoco.MjData(m)
-    rng = np.random.default_rng(9)
     mass_matrix = np.zeros((m.nv, m.nv))
-    for _ in range(20):
-        d.qpos[:] = random_qpos(m, rng)
-        d.qvel[:] = rng.normal(size=m.nv)
-        mujoco.mj_forward(m, d)
+    for d in random_moving_states(m, seed=9, n=20):
         mujoco.mj_fullM(m, d, mass_matrix)  # includes the joint armature
         e_mj = 0.5 * d.qvel @ mass_matrix @ d.qvel
         q, v = q_from_mujoco(d.qpos), v_from_mujoco(d.qpos, d.qvel)
