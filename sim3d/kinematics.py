@@ -12,6 +12,7 @@ a Pinocchio frame with the same name (`l_foot`, `l_sole`, `l_fsr_fl`, `imu`, ...
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -41,12 +42,20 @@ def v_from_mujoco(qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
     return np.r_[rot.T @ qvel[0:3], qvel[3:6], qvel[6:]]
 
 
+@functools.lru_cache(maxsize=8)
+def _model_from_mjcf(path: str, mtime_ns: int) -> pin.Model:
+    """One Pinocchio model per robot file and version, shared by every Kinematics of a process (each has its own
+    Data; nothing here changes a Model). Parsing the MJCF takes ~2 ms, and every episode makes two Kinematics."""
+    return pin.buildModelFromMJCF(path)
+
+
 class Kinematics:
     """Pinocchio model + data for one robot, with name-based helpers."""
 
     def __init__(self, robot: str | RobotSpec = "nao_like"):
         self.spec = get_robot(robot)
-        self.model: pin.Model = pin.buildModelFromMJCF(str(self.spec.robot_xml))
+        xml = self.spec.robot_xml
+        self.model: pin.Model = _model_from_mjcf(str(xml), xml.stat().st_mtime_ns)
         self.data = self.model.createData()
         # hinge index (in q, and in v) of every actuated joint, in actuator order
         self._q_idx = {}

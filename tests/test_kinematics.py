@@ -82,6 +82,16 @@ def test_velocity_mapping_foot_twist(name):
         np.testing.assert_allclose(kin.com_vel_m_s(q, v), jac @ d.qvel, atol=1e-9)
 
 
+def test_kinematics_share_the_model_not_the_data():
+    a, b = Kinematics("nao_like"), Kinematics("nao_like")
+    assert a.model is b.model and a.data is not b.data  # the MJCF is parsed once per process
+    assert Kinematics("cycloid_like").model is not a.model
+    q = a.q_from_angles({"l_knee": 0.8})
+    a.forward(q)
+    b.forward(b.neutral())
+    assert not np.allclose(a.data.com[0], b.data.com[0])
+
+
 def test_configuration_round_trip_and_named_angles():
     kin = Kinematics("nao_like")
     rng = np.random.default_rng(2)
