@@ -64,6 +64,7 @@ class FallDetector:
             home_torso_height_m = float(phys.model.key(phys.spec.home_keyframe).qpos[2])
         self.home_torso_height_m = home_torso_height_m
         self.fall: Fall | None = None
+        self.tilt_deg = math.nan  # the torso's tilt from the vertical at the last update (deg, ground truth)
 
     @property
     def fallen(self) -> bool:
@@ -71,13 +72,14 @@ class FallDetector:
 
     def reset(self) -> None:
         self.fall = None
+        self.tilt_deg = math.nan
 
     def update(self) -> bool:
         """Check the current state; returns True if the robot has fallen (now or before)."""
+        truth, cfg = self.phys.truth, self.config
+        tilt_deg = self.tilt_deg = math.degrees(truth.torso_tilt_rad())
         if self.fall is not None:
             return True
-        truth, cfg = self.phys.truth, self.config
-        tilt_deg = math.degrees(truth.torso_tilt_rad())
         z = float(truth.torso_pos_m()[2])
         reason = None
         if cfg.use_contact and truth.non_foot_floor_contact(include_obstacles=cfg.obstacle_contact_is_fall):

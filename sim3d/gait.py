@@ -239,6 +239,8 @@ class Gait:
         self.p = params
         self.state = GaitState(support=first_support)
         self._idx = {s: robot.leg_index(s) for s in SIDES}
+        self._leg_idx = {s: [int(i) for i in self._idx[s]] for s in SIDES}
+        self._fsr_y_m = {s: robot.fsr_xy_m[s][:, 1].copy() for s in SIDES}  # FSR y from each ankle (m)
         self._tau = math.sqrt(params.com_height_m / G_M_S2)
         self._sign = {"l": 1.0, "r": -1.0}
         self.last_foot_targets: dict[str, np.ndarray] = {}
@@ -279,21 +281,22 @@ class Gait:
         return min(1.0, max(0.0, (tp - q) / (self.p.step_s - 2.0 * q)))
 
     # -- sensing --------------------------------------------------------------------------------------------
-    def sensed_ankles(self, encoders_rad: np.ndarray) -> dict[str, np.ndarray]:
-        """Each ankle joint relative to its hip joint (m, torso frame) from the encoders (hip yaw taken as 0)."""
-        enc = np.asarray(encoders_rad, dtype=float)
-        out = {}
+    def sensed_ankle_y_m(self, encoders_rad: np.ndarray) -> tuple[float, float]:
+        """(left, right) lateral position of each ankle joint (m, torso frame, from the point between the hip
+        joints) from the encoders, hip yaw taken as 0."""
+        enc = np.asarray(encoders_rad, dtype=float).tolist()
+        leg, hip_y = self.robot.leg, self.robot.hip_offset_y_m
+        out = []
         for s in SIDES:
-            _, roll, pitch, knee = enc[self._idx[s][:4]].tolist()
-            out[s] = np.array(ankle_position_m(self.robot.leg, roll, pitch, knee))
-        return out
+            _, roll, pitch, knee = (enc[i] for i in self._leg_idx[s][:4])
+            out.append(self._sign[s] * hip_y + ankle_position_m(leg, roll, pitch, knee)[1])
+        return out[0], out[1]
 
     def coronal_cop_mm(self, readings: SensorReadings) -> float | None:
         """Coronal CoP over both feet (mm, origin midway between the ankles), from the FSRs and the encoders."""
-        ank = self.sensed_ankles(readings.encoders_rad)
-        y = {s: self._sign[s] * self.robot.hip_offset_y_m + float(ank[s][1]) for s in SIDES}
-        mid = 0.5 * (y["l"] + y["r"])
-        ys = np.concatenate([y[s] - mid + self.robot.fsr_xy_m[s][:, 1] for s in SIDES])
+        y_l, y_r = self.sensed_ankle_y_m(readings.encoders_rad)
+        mid = 0.5 * (y_l + y_r)
+        ys = np.concatenate([y_l - mid + self._fsr_y_m["l"], y_r - mid + self._fsr_y_m["r"]])
         return coronal_cop_mm(readings.fsr_n, 1000.0 * ys, MIN_CONTACT_FORCE_N)
 
     # -- one tick -------------------------------------------------------------------------------------------

@@ -261,7 +261,8 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _heading(rot: np.ndarray) -> np.ndarray:
     """Unit horizontal direction of a frame's x axis (the walking direction of a foot)."""
     h = np.asarray(rot)[:2, 0]
-    n = float(np.linalg.norm(h))
+    flat = h.ravel(order="K")
+    n = math.sqrt(flat.dot(flat))  # numpy.linalg.norm(h)'s arithmetic, without its ~2 us of generic set-up
     return h / n if n > 1e-9 else np.array([1.0, 0.0])
 
 

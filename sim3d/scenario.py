@@ -157,7 +157,7 @@ class Walker:
         """One control tick; returns True once the robot has fallen."""
         self.last = self.loop.tick(self.forward_mm_s)
         fallen = self.fall.update()
-        self.max_tilt_deg = max(self.max_tilt_deg, math.degrees(self.phys.truth.torso_tilt_rad()))
+        self.max_tilt_deg = max(self.max_tilt_deg, self.fall.tilt_deg)
         return fallen
 
     def bodies_touching(self, geom_name: str) -> list[str]:

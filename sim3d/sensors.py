@@ -15,6 +15,7 @@ names `s_fsr_{fl,fr,rl,rr}` of the models.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 from typing import Literal
@@ -105,15 +106,19 @@ class SupportWindows:
         q = self.double_support_ms / 4.0
         return (self.period_ms / 2.0 + q, self.period_ms - q)
 
+    @functools.cached_property
+    def _bounds_ms(self) -> tuple[float, float, float, float]:
+        """(right start, right end, left start, left end): support_foot runs twice per control tick."""
+        return self.right_window_ms() + self.left_window_ms()
+
     def support_foot(self, t_ms: float) -> Foot | None:
         """'r' or 'l' inside that foot's single-support window, None otherwise (double support). t wraps at T."""
         if not math.isfinite(t_ms):
             return None
         t = t_ms % self.period_ms
-        r0, r1 = self.right_window_ms()
+        r0, r1, l0, l1 = self._bounds_ms
         if r0 <= t < r1:
             return "r"
-        l0, l1 = self.left_window_ms()
         if l0 <= t < l1:
             return "l"
         return None

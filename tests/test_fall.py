@@ -50,8 +50,11 @@ def test_height_criterion_and_latch() -> None:
     det = FallDetector(phys, FallConfig(min_height_frac=0.99), home_torso_height_m=10.0)
     assert det.update() and det.fall.reason == "height"
     first = det.fall
+    assert det.tilt_deg == pytest.approx(np.degrees(phys.truth.torso_tilt_rad()), abs=1e-12)
+    phys.data.qpos[3:7] = (np.cos(0.1), np.sin(0.1), 0.0, 0.0)  # 0.2 rad of roll
     phys.tick()
     assert det.update() and det.fall is first  # latched
+    assert det.tilt_deg == pytest.approx(np.degrees(phys.truth.torso_tilt_rad()), abs=1e-12)  # still measured
     det.reset()
     assert not FallDetector(phys).update()
     with pytest.raises(ValueError):
