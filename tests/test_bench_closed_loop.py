@@ -21,10 +21,22 @@ def test_replay_repeats_the_trials_physics_exactly():
     assert np.isfinite(rec.end.qpos).all()
 
 
+def test_library_floor_replays_the_trial_through_its_physics_exactly():
+    with bench.TargetRecorder() as rec:
+        res = bench._episode("nao_like", 0.3, 8.0)
+    assert len(rec.targets) == round(res.duration_s / rec.phys.spec.control_dt_s)
+    steps_per_s, same = rec.floor()
+    assert same and steps_per_s > 0
+    from sim3d.physics import Physics
+
+    assert Physics.set_targets_rad is rec._orig
+
+
 def test_bench_runs_and_prints_every_row(capsys: pytest.CaptureFixture[str]):
     assert bench.main(["--seconds", "0.2", "--repeat", "1", "--height", "0"]) == 0
     out = capsys.readouterr().out
-    for row in ("bare mj_step, standing", "trial replayed", "closed loop, whole trial", "closed loop + rerun",
+    for row in ("bare mj_step, standing", "trial replayed", "library floor", "closed loop, whole trial",
+                "closed loop + rerun", "0.8x leaves it",
                 "observer (Pinocchio)", "the rest"):
         assert row in out
     assert "WARNING" not in out

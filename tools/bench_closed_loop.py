@@ -9,6 +9,12 @@ the README's main command, controller on, seed 0):
                   work as the trial (the replay must end in the trial's final state, or the tool says so), so
                   closed (tick loop) / replay is the cost of the Python robot side alone; the whole-trial
                   ratio also counts the set-up
+  library floor   the trial replayed through its Physics wrapper (the same targets, servo ramp and mj_step calls)
+                  with, at every control tick, only the library calls the robot side cannot do without: the
+                  sensor gather, Pinocchio (the observer's two forward kinematics, CoM and its velocity, frame
+                  placements and velocity) and filterpy (steady-state predict and update). No robot side built on
+                  these libraries can run faster in Python; the tool prints how much Python per tick the 0.8x
+                  target leaves above it
   closed          sim3d.scenario.run_episode: sensors -> observer (Pinocchio) -> Kalman filter -> policy -> gait IK ->
                   servos at 100 Hz; timed over the whole call (model build and set-up included) and over its tick
                   loop alone
@@ -33,6 +39,7 @@ import numpy as np
 
 PHYSICS_DT_S = 1e-3  # the models' timestep (checked below)
 MIN_SECONDS = 0.1  # 10 control ticks: a shorter run leaves nothing to time
+TARGET_RATIO = 0.8  # issue 6: closed loop >= 0.8x bare mj_step
 
 
 def bare_standing_steps_per_s(robot: str, seconds: float) -> float:
@@ -102,6 +109,65 @@ class StepRecorder:
         wall = time.perf_counter() - t0
         same = bool(np.array_equal(d.qpos, self.end.qpos) and np.array_equal(d.qvel, self.end.qvel))
         return sum(n for _, n in calls) / wall, same
+
+
+class TargetRecorder:
+    """Wraps sim3d.physics.Physics.set_targets_rad while one episode runs: the Physics, a copy of its data at the
+    first call (the trial's initial state: targets are set before the first physics step) and every tick's
+    targets; `floor` replays them with only the library calls in between."""
+
+    def __init__(self) -> None:
+        from sim3d.physics import Physics
+
+        self._cls, self._orig = Physics, Physics.set_targets_rad
+        self.phys = self.start = None
+        self.targets: list[np.ndarray] = []
+
+    def __enter__(self) -> TargetRecorder:
+        def recording(phys, targets):  # noqa: ANN001, ANN202
+            if self.phys is None:
+                self.phys, self.start = phys, copy.copy(phys.data)
+            self.targets.append(np.array(targets, dtype=float))
+            self._orig(phys, targets)
+
+        self._cls.set_targets_rad = recording
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._cls.set_targets_rad = self._orig
+
+    def floor(self) -> tuple[float, bool]:
+        """(physics steps/s of the replay with the library calls, whether it ended in the trial's final state)."""
+        import pinocchio as pin
+
+        from sim3d.estimator import LipStateEstimator
+        from sim3d.observe import KinematicObserver
+
+        phys = self.phys
+        end_qpos, end_qvel = phys.data.qpos.copy(), phys.data.qvel.copy()
+        mujoco.mj_copyData(phys.data, phys.model, self.start)
+        kin = KinematicObserver(phys.spec).kin
+        m, d = kin.model, kin.data
+        foot = kin.frame_id(phys.spec.foot_body("l"))
+        v = np.zeros(m.nv)
+        kf = LipStateEstimator(phys.spec.lip).kf
+        u, z = np.zeros((3, 1)), np.zeros((5, 1))
+        upright = (1.0, 0.0, 0.0, 0.0)
+        t0 = time.perf_counter()
+        for targets in self.targets:
+            enc = phys.sensed()[4]
+            q = kin.q_from_angles(enc, base_quat_wxyz=upright)
+            pin.framesForwardKinematics(m, d, q)  # the foot-flat pitch
+            pin.centerOfMass(m, d, q, v, False)  # the CoM, its velocity and the frames' motion
+            pin.updateFramePlacements(m, d)
+            pin.getFrameVelocity(m, d, foot, pin.LOCAL_WORLD_ALIGNED)
+            kf.predict_steadystate(u=u)
+            kf.update_steadystate(z)
+            phys.set_targets_rad(targets)
+            phys.tick()
+        wall = time.perf_counter() - t0
+        same = bool(np.array_equal(phys.data.qpos, end_qpos) and np.array_equal(phys.data.qvel, end_qvel))
+        return len(self.targets) * phys.spec.control_steps / wall, same
 
 
 def stage_costs_us(robot: str, seconds: float, height_mm: float) -> tuple[Counter, int]:
@@ -186,7 +252,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(done.code or 0)
     h = args.height
     _episode(args.robot, 0.1, h)  # warm-up: numba kernels, imports
-    standing, replay, closed, loop, logged = [], [], [], [], []
+    standing, replay, floor, closed, loop, logged = [], [], [], [], [], []
     same = True
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
@@ -194,26 +260,38 @@ def main(argv: list[str] | None = None) -> int:
             c, lp, fell = closed_steps_per_s(args.robot, args.seconds, h)
             closed.append(c)
             loop.append(lp)
-            with StepRecorder() as rec:
+            with StepRecorder() as rec, TargetRecorder() as targets:
                 _episode(args.robot, args.seconds, h)
             r, ok = rec.replay()
             replay.append(r)
-            same = same and ok
+            f, ok_floor = targets.floor()
+            floor.append(f)
+            same = same and ok and ok_floor
             lg, _, _ = closed_steps_per_s(args.robot, args.seconds, h, Path(tmp) / f"bench{i}.rrd")
             logged.append(lg)
     stages, ticks = stage_costs_us(args.robot, args.seconds, h)
-    b, rp, c, lp, lg = max(standing), max(replay), max(closed), max(loop), max(logged)
+    b, rp, fl, c, lp, lg = max(standing), max(replay), max(floor), max(closed), max(loop), max(logged)
     print(f"robot {args.robot}, {h:g} mm step, {args.seconds:g} s per run ({ticks} ticks, episode "
           f"{'fell' if fell else 'survived'}), best of {args.repeat}; physics steps/s (real-time factor)")
     print(f"  bare mj_step, standing        {b:8.0f}  ({b * PHYSICS_DT_S:5.1f})")
     print(f"  bare mj_step, trial replayed  {rp:8.0f}  ({rp * PHYSICS_DT_S:5.1f})"
-          f"{'' if same else '  WARNING: the replay did not end in the trial state'}")
+          f"{'' if same else '  WARNING: a replay did not end in the trial state'}")
+    print(f"  library floor                 {fl:8.0f}  ({fl * PHYSICS_DT_S:5.1f})  the replay + only the sensor "
+          "gather, Pinocchio and filterpy calls")
     print(f"  closed loop, whole trial      {c:8.0f}  ({c * PHYSICS_DT_S:5.1f})")
     print(f"  closed loop, tick loop only   {lp:8.0f}  ({lp * PHYSICS_DT_S:5.1f})")
     print(f"  closed loop + rerun           {lg:8.0f}  ({lg * PHYSICS_DT_S:5.1f})")
     print(f"  closed / bare replay = {c / rp:.2f} whole trial, {lp / rp:.2f} tick loop only;  "
-          f"closed / bare standing = {c / b:.2f}  (target >= 0.8)")
+          f"closed / bare standing = {c / b:.2f}  (target >= {TARGET_RATIO})")
     print(f"  logging cost = {c / lg:.2f}x  (target <= 1.5x)")
+    from sim3d.robots import get_robot
+
+    spec = get_robot(args.robot)
+    tick_us = {k: 1e6 * spec.control_steps / v for k, v in (("replay", rp), ("floor", fl), ("loop", lp))}
+    budget = tick_us["replay"] / TARGET_RATIO - tick_us["floor"]
+    print(f"  per {1000 * spec.control_dt_s:g} ms tick: replay {tick_us['replay']:.0f} us, floor {tick_us['floor']:.0f} us (ceiling "
+          f"{fl / rp:.2f}x the replay), tick loop {tick_us['loop']:.0f} us: the robot side's own Python takes "
+          f"{tick_us['loop'] - tick_us['floor']:.0f} us; {TARGET_RATIO}x leaves it {budget:.0f} us")
     total = stages.pop("whole tick")
     print(f"  one control tick: {total:.0f} us, of which (single instrumented run)")
     for label, us in stages.most_common():
