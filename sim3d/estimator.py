@@ -267,7 +267,7 @@ class LipStateEstimator:
             self.kf.x[3, 0] = self.kf.x[0, 0] / self.w_ratio
         elif self.w_source == "kinematic" and w_kin_mm is not None and math.isfinite(w_kin_mm):
             self.kf.x[3, 0] = float(w_kin_mm)
-        if not np.all(np.isfinite(self.kf.x)):  # cannot happen with finite inputs and gain; last line of defence
+        if not np.isfinite(self.kf.x).all():  # cannot happen with finite inputs and gain; last line of defence
             self._reasons.append("non-finite estimate: kept the prior")
             self.kf.x = prior.reshape(5, 1)
         self.degraded_reasons = tuple(self._reasons)

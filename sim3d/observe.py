@@ -238,7 +238,7 @@ class KinematicObserver:
             self._prev_enc = None  # no joint rates across a lost reading
         acc = np.asarray(readings.imu_acc_m_s2, dtype=float)
         xddot = None
-        if np.all(np.isfinite(acc)):
+        if np.isfinite(acc).all():
             a_world = rot_rp(roll, pitch) @ acc  # specific force; + g on z
             xddot = 1000.0 * float(a_world[0])  # forward (zero-yaw torso heading)
         return KinematicObservation(x_kin, w_kin, xddot, roll, pitch, support, xdot_kin)
