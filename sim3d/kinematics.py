@@ -43,7 +43,7 @@ def v_from_mujoco(qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=8)
-def _model_from_mjcf(path: str, mtime_ns: int) -> pin.Model:
+def _model_from_mjcf(path: str, mtime_ns: int, size: int) -> pin.Model:
     """One Pinocchio model per robot file and version, shared by every Kinematics of a process (each has its own
     Data; nothing here changes a Model). Parsing the MJCF takes ~2 ms, and every episode makes two Kinematics."""
     return pin.buildModelFromMJCF(path)
@@ -55,7 +55,8 @@ class Kinematics:
     def __init__(self, robot: str | RobotSpec = "nao_like"):
         self.spec = get_robot(robot)
         xml = self.spec.robot_xml
-        self.model: pin.Model = _model_from_mjcf(str(xml), xml.stat().st_mtime_ns)
+        st = xml.stat()
+        self.model: pin.Model = _model_from_mjcf(str(xml), st.st_mtime_ns, st.st_size)  # shared: never modify it
         self.data = self.model.createData()
         # hinge index (in q, and in v) of every actuated joint, in actuator order
         self._q_idx = {}

@@ -36,7 +36,7 @@ def test_bench_runs_and_prints_every_row(capsys: pytest.CaptureFixture[str]):
     assert bench.main(["--seconds", "0.2", "--repeat", "1", "--height", "0"]) == 0
     out = capsys.readouterr().out
     for row in ("bare mj_step, standing", "trial replayed", "library floor", "closed loop, whole trial",
-                "closed loop + rerun", "0.8x leaves it",
+                "closed loop + rerun", "0.8x the replay (tick loop) leaves it",
                 "observer (Pinocchio)", "the rest"):
         assert row in out
     assert "WARNING" not in out

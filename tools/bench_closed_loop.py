@@ -10,11 +10,11 @@ the README's main command, controller on, seed 0):
                   closed (tick loop) / replay is the cost of the Python robot side alone; the whole-trial
                   ratio also counts the set-up
   library floor   the trial replayed through its Physics wrapper (the same targets, servo ramp and mj_step calls)
-                  with, at every control tick, only the library calls the robot side cannot do without: the
+                  with, at every control tick, only the library calls this observer and filter design makes: the
                   sensor gather, Pinocchio (the observer's two forward kinematics, CoM and its velocity, frame
-                  placements and velocity) and filterpy (steady-state predict and update). No robot side built on
-                  these libraries can run faster in Python; the tool prints how much Python per tick the 0.8x
-                  target leaves above it
+                  placements and velocity) and filterpy (steady-state predict and update). A practical floor for
+                  this design in Python; the tool prints how much time per tick the rest of the tick loop (robot
+                  side, fall detector, scenario hooks) takes above it, and how much 0.8x the replay would leave
   closed          sim3d.scenario.run_episode: sensors -> observer (Pinocchio) -> Kalman filter -> policy -> gait IK ->
                   servos at 100 Hz; timed over the whole call (model build and set-up included) and over its tick
                   loop alone
@@ -143,7 +143,10 @@ class TargetRecorder:
         from sim3d.estimator import LipStateEstimator
         from sim3d.observe import KinematicObserver
 
+        if self.phys is None:
+            raise RuntimeError("no targets were recorded: run an episode inside the recorder first")
         phys = self.phys
+        # this overwrites the trial's data in place (a StepRecorder of the same episode must replay first)
         end_qpos, end_qvel = phys.data.qpos.copy(), phys.data.qvel.copy()
         mujoco.mj_copyData(phys.data, phys.model, self.start)
         kin = KinematicObserver(phys.spec).kin
@@ -262,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
             loop.append(lp)
             with StepRecorder() as rec, TargetRecorder() as targets:
                 _episode(args.robot, args.seconds, h)
-            r, ok = rec.replay()
+            r, ok = rec.replay()  # before floor(), which rewinds the trial's own data
             replay.append(r)
             f, ok_floor = targets.floor()
             floor.append(f)
@@ -290,8 +293,9 @@ def main(argv: list[str] | None = None) -> int:
     tick_us = {k: 1e6 * spec.control_steps / v for k, v in (("replay", rp), ("floor", fl), ("loop", lp))}
     budget = tick_us["replay"] / TARGET_RATIO - tick_us["floor"]
     print(f"  per {1000 * spec.control_dt_s:g} ms tick: replay {tick_us['replay']:.0f} us, floor {tick_us['floor']:.0f} us (ceiling "
-          f"{fl / rp:.2f}x the replay), tick loop {tick_us['loop']:.0f} us: the robot side's own Python takes "
-          f"{tick_us['loop'] - tick_us['floor']:.0f} us; {TARGET_RATIO}x leaves it {budget:.0f} us")
+          f"{fl / rp:.2f}x the replay), tick loop {tick_us['loop']:.0f} us: the rest of the loop takes "
+          f"{tick_us['loop'] - tick_us['floor']:.0f} us; {TARGET_RATIO}x the replay (tick loop) leaves it "
+          f"{budget:.0f} us")
     total = stages.pop("whole tick")
     print(f"  one control tick: {total:.0f} us, of which (single instrumented run)")
     for label, us in stages.most_common():
