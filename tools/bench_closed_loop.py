@@ -279,20 +279,21 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  bare mj_step, standing        {b:8.0f}  ({b * PHYSICS_DT_S:5.1f})")
     print(f"  bare mj_step, trial replayed  {rp:8.0f}  ({rp * PHYSICS_DT_S:5.1f})"
           f"{'' if same else '  WARNING: a replay did not end in the trial state'}")
-    print(f"  library floor                 {fl:8.0f}  ({fl * PHYSICS_DT_S:5.1f})  the replay + only the sensor "
-          "gather, Pinocchio and filterpy calls")
+    print(f"  library floor                 {fl:8.0f}  ({fl * PHYSICS_DT_S:5.1f})  replayed through Physics + only the "
+          "sensor gather, Pinocchio and filterpy calls")
     print(f"  closed loop, whole trial      {c:8.0f}  ({c * PHYSICS_DT_S:5.1f})")
     print(f"  closed loop, tick loop only   {lp:8.0f}  ({lp * PHYSICS_DT_S:5.1f})")
     print(f"  closed loop + rerun           {lg:8.0f}  ({lg * PHYSICS_DT_S:5.1f})")
-    print(f"  closed / bare replay = {c / rp:.2f} whole trial, {lp / rp:.2f} tick loop only;  "
-          f"closed / bare standing = {c / b:.2f}  (target >= {TARGET_RATIO})")
+    print(f"  closed / bare replay = {c / rp:.2f} whole trial, {lp / rp:.2f} tick loop only (target >= {TARGET_RATIO});"
+          f"  closed / bare standing = {c / b:.2f}")
     print(f"  logging cost = {c / lg:.2f}x  (target <= 1.5x)")
     from sim3d.robots import get_robot
 
     spec = get_robot(args.robot)
     tick_us = {k: 1e6 * spec.control_steps / v for k, v in (("replay", rp), ("floor", fl), ("loop", lp))}
     budget = tick_us["replay"] / TARGET_RATIO - tick_us["floor"]
-    print(f"  per {1000 * spec.control_dt_s:g} ms tick: replay {tick_us['replay']:.0f} us, floor {tick_us['floor']:.0f} us (ceiling "
+    print(f"  per {1000 * spec.control_dt_s:g} ms tick: replay {tick_us['replay']:.0f} us, "
+          f"floor {tick_us['floor']:.0f} us (ceiling "
           f"{fl / rp:.2f}x the replay), tick loop {tick_us['loop']:.0f} us: the rest of the loop takes "
           f"{tick_us['loop'] - tick_us['floor']:.0f} us; {TARGET_RATIO}x the replay (tick loop) leaves it "
           f"{budget:.0f} us")
