@@ -61,9 +61,10 @@ def _greedy(Q, s, n_a):
 
 
 @njit
-def _choose(Q, s, n_a, u, eps):
+def _epsilon_greedy(greedy, n_a, u, eps):
+    """The greedy action with probability 1 - eps (u uniform in [0, 1)), else a uniformly drawn one."""
     if u < 1.0 - eps:
-        return _greedy(Q, s, n_a)
+        return greedy
     a = int((u - (1.0 - eps)) / eps * n_a)
     if a > n_a - 1:
         a = n_a - 1
@@ -98,7 +99,7 @@ def train_kernel(Q, rnd, lip, ankle_only, grid, spec, act_c, act_d, cfg, out_rew
             w = grid[2, 0] + float(rnd[i, 2]) * (grid[2, 2] - 1.0) * grid[2, 1]
         t = math.floor(float(rnd[i, 3]) * period)
         s = state_index(x, xd, w, t, grid)
-        a = _choose(Q, s, n_a, rnd[i, 4], eps)
+        a = _epsilon_greedy(_greedy(Q, s, n_a), n_a, rnd[i, 4], eps)
         n_tr = 0
         total = 0.0
         k = 0
@@ -117,7 +118,7 @@ def train_kernel(Q, rnd, lip, ankle_only, grid, spec, act_c, act_d, cfg, out_rew
             else:
                 s2 = state_index(x, xd, w, t, grid)
                 a_star = _greedy(Q, s2, n_a)
-                a2 = _choose(Q, s2, n_a, rnd[i, 4 + k], eps)
+                a2 = _epsilon_greedy(a_star, n_a, rnd[i, 4 + k], eps)
                 delta = np.float32(r) + gamma * Q[s2, a_star] - Q[s, a]
                 cut = Q[s2, a2] < Q[s2, a_star]
             # replacing trace for (s, a): clear s's other entries, then add (s, a) with e = 1
