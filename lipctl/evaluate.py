@@ -13,6 +13,7 @@ grid) in compiled form; tests check that the two agree.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
@@ -21,8 +22,6 @@ from lipctl.lip import advance, lip_array
 from lipctl.mdp import TABLE_I_GRID, RewardSpec, out_of_range, reward
 from lipctl.params import LipParams
 from lipctl.policy import Policy
-
-NO_CONTROL = None  # pass as the policy for c = 0, d = 0 always (ankle-only: w = x)
 
 
 @njit
@@ -112,12 +111,23 @@ def survival_steps(policy: Policy | None, params: LipParams, starts: np.ndarray,
     return (out, out_settle) if settle else out
 
 
-def impulse_survival_fraction(policy: Policy | None, params: LipParams, dv_mm_s: float, n: int,
-                              rng: np.random.Generator, duration_ms: float = 3000.0) -> float:
-    """Fraction of n impulse trials (see the module docstring) that stay in range for duration_ms."""
-    starts = impulse_starts(dv_mm_s, n, rng, params.period_ms)
-    steps = survival_steps(policy, params, starts, duration_ms)
-    return float(np.mean(steps >= int(round(duration_ms / params.action_dt_ms))))
+def impulse_table(policies: dict[str, Policy | None], params: LipParams, pushes_mm_s: tuple[float, ...], n: int,
+                  rng_for: Callable[[int], np.random.Generator], duration_ms: float = 3000.0) -> dict:
+    """Per controller (name -> policy, None = no control) and push dv: the survival fraction over n impulse trials
+    of duration_ms (see the module docstring) and the median settle time (ms) of the survivors that settle.
+    rng_for(j) draws the start states of the j-th push; every controller gets the same ones.
+    Returns {name: {dv: {"survival", "median_settle_ms" (None: none settled), "settled", "n"}}}."""
+    out: dict = {name: {} for name in policies}
+    full = int(round(duration_ms / params.action_dt_ms))
+    for j, dv in enumerate(pushes_mm_s):
+        starts = impulse_starts(dv, n, rng_for(j), params.period_ms)
+        for name, pol in policies.items():
+            steps, settle = survival_steps(pol, params, starts, duration_ms, settle=True)
+            ok = steps >= full
+            st = settle[ok & (settle >= 0)] * params.action_dt_ms
+            out[name][dv] = {"survival": float(ok.mean()), "median_settle_ms": float(np.median(st)) if len(st)
+                             else None, "settled": int(len(st)), "n": int(n)}
+    return out
 
 
 def walk_speed(policy: Policy, params: LipParams, n: int, rng: np.random.Generator, duration_ms: float = 3000.0,

@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from lipctl.evaluate import impulse_starts, survival_steps
+from lipctl.evaluate import impulse_table
 from lipctl.mdp import RewardSpec
 from lipctl.params import ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy, shipped_policy
@@ -66,16 +66,15 @@ def main() -> int:
             print(f"\n## {robot}: h {params.h_mm:g} mm, foot {foot:g} mm")
             print("| push mm/s | " + " | ".join(ctrls) + " |")
             print("|---" * (len(ctrls) + 1) + "|")
-            for j, dv in enumerate(PUSHES_MM_S):
-                rng = np.random.default_rng([args.seed, int(foot), j, len(robot)])
-                starts = impulse_starts(dv, args.n, rng, params.period_ms)
+            seed_key = [args.seed, int(foot), len(robot)]  # the cells' streams (as measured for the README)
+            table = impulse_table(ctrls, params, PUSHES_MM_S, args.n,
+                                  lambda j, k=seed_key: np.random.default_rng([k[0], k[1], j, k[2]]))
+            for dv in PUSHES_MM_S:
                 cells = []
-                for pol in ctrls.values():
-                    steps, settle = survival_steps(pol, params, starts, 3000.0, settle=True)
-                    ok = steps >= 300
-                    st = settle[ok & (settle >= 0)]
-                    med = f"{10 * np.median(st):.0f}" if len(st) else "-"
-                    cells.append(f"{ok.mean():.2f} ({med})")
+                for name in ctrls:
+                    cell = table[name][dv]
+                    med = "-" if cell["median_settle_ms"] is None else f"{cell['median_settle_ms']:.0f}"
+                    cells.append(f"{cell['survival']:.2f} ({med})")
                 print(f"| {dv:g} | " + " | ".join(cells) + " |")
             sys.stdout.flush()
     print(f"\n# total {time.perf_counter() - t_start:.0f} s")

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lipctl.evaluate import impulse_table
 from lipctl.rl2011 import RL_PATH
 from sim3d.cli import fail, positive_float, positive_int
 
@@ -215,23 +216,6 @@ def settle_ms(run: dict, after_ms: float, ankle_only: bool) -> float | None:
         if tm > after_ms and reward_of(x, xd, w, t, 0, 0, grid, spec)[0] > 0:
             return float(tm - after_ms)
     return None
-
-
-def impulse_table(policies: dict, params, pushes: tuple[float, ...], n: int, rng_for) -> dict:  # noqa: ANN001
-    """Per controller and push: survival fraction over n random-phase impulse trials (3 s, lipctl.evaluate) and
-    the median settle time (ms) of the survivors that settle. Same start states for every controller."""
-    from lipctl.evaluate import impulse_starts, survival_steps
-
-    out: dict = {name: {} for name in policies}
-    for j, dv in enumerate(pushes):
-        starts = impulse_starts(dv, n, rng_for(j), params.period_ms)
-        for name, pol in policies.items():
-            steps, settle = survival_steps(pol, params, starts, 3000.0, settle=True)
-            ok = steps >= int(round(3000.0 / params.action_dt_ms))
-            st = settle[ok & (settle >= 0)] * params.action_dt_ms
-            out[name][dv] = {"survival": float(ok.mean()), "median_settle_ms": float(np.median(st)) if len(st)
-                             else None, "settled": int(len(st)), "n": int(n)}
-    return out
 
 
 def _cell(d: dict) -> str:
