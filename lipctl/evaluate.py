@@ -12,41 +12,40 @@ grid) in compiled form; tests check that the two agree.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
 from numba import njit
 
 from lipctl.lip import advance, lip_array
-from lipctl.mdp import TABLE_I_GRID, RewardSpec, out_of_range, reward
+from lipctl.mdp import TABLE_I_GRID, RewardSpec, flat_index, out_of_range, raw_nearest, reward
 from lipctl.params import LipParams
 from lipctl.policy import Policy
 
 
 @njit
-def _raw(v, start, step):
-    return int(math.floor((v - start) / step + 0.5))
+def _axis_index(v, pgrid, k, zero_outside):
+    """Axis k's nearest index of v; off the grid the edge (clip) or -1 (zero_outside)."""
+    n = int(pgrid[k, 2])
+    i = raw_nearest(v, pgrid[k, 0], pgrid[k, 1])
+    if i < 0 or i >= n:
+        if zero_outside:
+            return -1
+        i = 0 if i < 0 else n - 1
+    return i
 
 
 @njit
 def lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t):
     """(c, d) from flat tables over pgrid (Grid.as_array()); see `Policy.action`."""
     t = t % period
-    idx = np.empty(4, dtype=np.int64)
-    vals = (x, xd, w, t)
-    for k in range(4):
-        n = int(pgrid[k, 2])
-        if k == 2 and n == 1:
-            idx[k] = 0
-            continue
-        i = _raw(vals[k], pgrid[k, 0], pgrid[k, 1])
-        if i < 0 or i >= n:
-            if zero_outside:
-                return 0, 0
-            i = 0 if i < 0 else n - 1
-        idx[k] = i
-    s = ((idx[0] * int(pgrid[1, 2]) + idx[1]) * int(pgrid[2, 2]) + idx[2]) * int(pgrid[3, 2]) + idx[3]
+    ix = _axis_index(x, pgrid, 0, zero_outside)
+    ixd = _axis_index(xd, pgrid, 1, zero_outside)
+    iw = 0 if int(pgrid[2, 2]) == 1 else _axis_index(w, pgrid, 2, zero_outside)  # no w axis: ankle-only
+    it = _axis_index(t, pgrid, 3, zero_outside)
+    if ix < 0 or ixd < 0 or iw < 0 or it < 0:
+        return 0, 0
+    s = flat_index(ix, ixd, iw, it, pgrid)
     return int(c_flat[s]), int(d_flat[s])
 
 
@@ -84,14 +83,13 @@ def impulse_starts(dv_mm_s: float, n: int, rng: np.random.Generator, period_ms: 
 
 
 def survival_steps(policy: Policy | None, params: LipParams, starts: np.ndarray, duration_ms: float = 3000.0,
-                   ankle_only: bool | None = None, settle: bool = False):
+                   settle: bool = False):
     """Learner steps survived (== duration / 10 ms when the trial survives) from each start state.
 
-    policy None = no control (c = 0, d = 0, ankle-only). ankle_only defaults to the policy's mode.
+    policy None = no control (c = 0, d = 0, ankle-only); otherwise the policy's own mode.
     settle=True also returns, per trial, the first learner step at which x, x-dot and w are all "close to 0"
     (the balance goal's bins, lipctl.mdp; w = x in ankle-only mode), or -1 if never."""
-    if ankle_only is None:
-        ankle_only = True if policy is None else policy.ankle_only
+    ankle_only = True if policy is None else policy.ankle_only
     n_steps = int(round(duration_ms / params.action_dt_ms))
     out = np.zeros(len(starts), dtype=np.int64)
     out_settle = np.zeros(len(starts), dtype=np.int64)

@@ -83,10 +83,6 @@ class Axis:
     def last(self) -> float:
         return self.start + (self.n - 1) * self.step
 
-    @property
-    def values(self) -> np.ndarray:
-        return self.start + self.step * np.arange(self.n)
-
     def raw_index(self, v):
         """Nearest-value index, NOT clipped (may be < 0 or >= n). Works on scalars and arrays."""
         return np.floor((np.asarray(v, dtype=float) - self.start) / self.step + 0.5).astype(np.int64)
@@ -94,9 +90,6 @@ class Axis:
     def index(self, v):
         """Nearest-value index clipped to [0, n - 1]."""
         return np.clip(self.raw_index(v), 0, self.n - 1)
-
-    def in_range(self, v):
-        return (np.asarray(v) >= self.start) & (np.asarray(v) <= self.last)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "start": self.start, "step": self.step, "n": self.n, "unit": self.unit}
@@ -213,9 +206,15 @@ class RewardSpec:
 
 
 @njit
+def raw_nearest(v, start, step):
+    """Nearest-value index, NOT clipped (may be < 0 or >= n): the module's one discretisation rule."""
+    return int(math.floor((v - start) / step + 0.5))
+
+
+@njit
 def nearest_index(v, start, step, n):
-    """Nearest-value index clipped to [0, n - 1] (the module's one discretisation rule)."""
-    i = int(math.floor((v - start) / step + 0.5))
+    """Nearest-value index clipped to [0, n - 1]."""
+    i = raw_nearest(v, start, step)
     if i < 0:
         return 0
     if i > n - 1:
@@ -230,6 +229,12 @@ def state_index(x, xd, w, t, grid):
     ixd = nearest_index(xd, grid[1, 0], grid[1, 1], grid[1, 2])
     iw = nearest_index(w, grid[2, 0], grid[2, 1], grid[2, 2])
     it = nearest_index(t, grid[3, 0], grid[3, 1], grid[3, 2])
+    return flat_index(ix, ixd, iw, it, grid)
+
+
+@njit
+def flat_index(ix, ixd, iw, it, grid):
+    """Flat table index of the axis indices, C order over (x, x-dot, w, t). grid: Grid.as_array()."""
     return ((ix * int(grid[1, 2]) + ixd) * int(grid[2, 2]) + iw) * int(grid[3, 2]) + it
 
 

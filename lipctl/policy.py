@@ -58,27 +58,6 @@ class PolicyMeta:
     source: str = "lipctl.train"
     format_version: int = FORMAT_VERSION
 
-    # short aliases
-    @property
-    def velocity(self) -> float | None:
-        return self.velocity_mm_s
-
-    @property
-    def h(self) -> float:
-        return self.h_mm
-
-    @property
-    def T(self) -> float:  # noqa: N802 - the paper's symbol
-        return self.period_ms
-
-    @property
-    def foot(self) -> float | None:
-        return self.foot_mm
-
-    @property
-    def bins(self) -> Grid:
-        return self.grid
-
     def to_json(self) -> str:
         d = asdict(self)
         d["grid"] = self.grid.to_dict()
@@ -114,12 +93,14 @@ class PolicyMeta:
 class Policy:
     """A greedy policy table pi(x, x-dot, w, t) = (c, d) with its metadata."""
 
-    def __init__(self, c: np.ndarray, d: np.ndarray, meta: PolicyMeta, q: np.ndarray | None = None):
+    def __init__(self, c: np.ndarray, d: np.ndarray, meta: PolicyMeta, q: np.ndarray | None = None,
+                 name: str = "<in memory>"):
+        """Checks the tables against meta (before narrowing them to int8); errors name `name` (e.g. the file)."""
+        _check_tables(np.asarray(c), np.asarray(d), meta, q, name)
         self.c = np.ascontiguousarray(c, dtype=np.int8)
         self.d = np.ascontiguousarray(d, dtype=np.int8)
         self.meta = meta
         self.q = q
-        _check_tables(self.c, self.d, meta, q, "<in memory>")
         g = meta.grid
         axes = [g.x_mm, g.xdot_mm_s, g.w_mm, g.t_ms]
         self._ax = [(a.start, a.step, a.n) if a is not None else None for a in axes]
@@ -234,8 +215,7 @@ def _load_npz(path: Path) -> Policy:
         raise PolicyError(f"{name}: bad metadata ({type(e).__name__}: {e})") from None
     if not (np.issubdtype(c.dtype, np.integer) and np.issubdtype(d.dtype, np.integer)):
         raise PolicyError(f"{name}: tables must be integer, got {c.dtype}, {d.dtype}")
-    _check_tables(c, d, meta, q, name)
-    return Policy(c, d, meta, q)
+    return Policy(c, d, meta, q, name)
 
 
 def load_policy(path: str | os.PathLike, goal: str | None = None) -> Policy:

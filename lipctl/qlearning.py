@@ -185,15 +185,12 @@ def train(
     chunk_trials: int = 5000,
     curve_block: int | None = None,
     progress: Callable[[int], None] | None = None,
-    grid: Grid | None = None,
 ) -> TrainResult:
     """Train Q(lambda) for `trials` trials; `progress(n)` is called after each chunk of n trials."""
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
     config = config or LearnerConfig()
-    grid = grid or training_grid(ankle_only)
-    if ankle_only and grid.has_w:
-        raise ValueError("ankle-only mode has no w axis in its grid")
+    grid = training_grid(ankle_only)
     if curve_block is None:
         curve_block = max(1, trials // 100)
     act_c, act_d = action_tables(ankle_only)

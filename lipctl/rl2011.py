@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from lipctl.mdp import RL2011_GRID, check_goal
+from lipctl.params import ROBOT_PRESETS
 from lipctl.policy import Policy, PolicyError, PolicyMeta
 
 RL_GOALS = {"backward": 0, "balance": 1, "forward": 2}  # goal name -> the file's goal number
@@ -76,13 +77,14 @@ def load_rl(path: str | Path, goal: str = "balance") -> Policy:
     check_goal(goal)
     tables = read_rl_tables(path)
     c = tables[RL_GOALS[goal]]
+    nao = ROBOT_PRESETS["nao_like"]  # the release's h = 300 mm, 120 mm lever span and 480 ms cycle (lipctl.params)
     meta = PolicyMeta(
         robot="runswift2014_nao",
         goal=goal,
         velocity_mm_s=0.0 if goal == "balance" else None,
-        h_mm=300.0,
-        period_ms=480.0,
-        foot_mm=120.0,
+        h_mm=nao.h_mm,
+        period_ms=nao.period_ms,
+        foot_mm=nao.foot_mm,
         ankle_only=True,
         grid=RL2011_GRID,
         outside="zero",

@@ -11,10 +11,10 @@ import os
 import sys
 from pathlib import Path
 
-from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, TABLE_I_GRID, RewardSpec
+from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, TABLE_I_GRID, RewardSpec, check_goal
 from lipctl.params import DEFAULT_ROBOT, ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy
-from lipctl.qlearning import LearnerConfig, train
+from lipctl.qlearning import train
 
 PAPER_TRIALS = 100_000
 
@@ -55,10 +55,11 @@ def _fail(msg: str):
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if args.robot not in ROBOT_PRESETS:
-        _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOT_PRESETS))}")
-    if args.goal not in GOALS:
-        _fail(f"unknown goal {args.goal!r}; valid goals: {', '.join(GOALS)}")
+    try:
+        params = robot_preset(args.robot)
+        check_goal(args.goal)
+    except (KeyError, ValueError) as err:
+        _fail(err.args[0])
     if args.trials < 1:
         _fail(f"--trials must be a positive integer, got {args.trials}")
     if args.seed < 0:
@@ -69,13 +70,12 @@ def main(argv: list[str] | None = None) -> int:
     vmax = TABLE_I_GRID.xdot_mm_s.last
     if not 0 < speed <= vmax:
         _fail(f"--velocity must be in (0, {vmax:g}] mm/s (the x-dot grid), got {speed:g}")
-    params = robot_preset(args.robot)
     if args.foot_mm is not None:
         if not (math.isfinite(args.foot_mm) and args.foot_mm > 0):
             _fail(f"--foot-mm must be positive and finite, got {args.foot_mm:g}")
         params = params.with_foot(args.foot_mm)
     out = Path(args.out)
-    parent = out.parent if str(out.parent) else Path(".")
+    parent = out.parent
     if out.is_dir() or not parent.is_dir() or not os.access(parent, os.W_OK) or (
             out.exists() and not os.access(out, os.W_OK)):
         _fail(f"cannot write output file {out}")
@@ -85,8 +85,7 @@ def main(argv: list[str] | None = None) -> int:
 
     with tqdm(total=args.trials, unit="trial", file=sys.stderr, disable=args.quiet,
               desc=f"{args.robot} {args.goal}{' ankle-only' if args.ankle_only else ''}") as bar:
-        result = train(params, spec, args.ankle_only, args.trials, args.seed, LearnerConfig(),
-                       chunk_trials=2000, progress=bar.update)
+        result = train(params, spec, args.ankle_only, args.trials, args.seed, chunk_trials=2000, progress=bar.update)
     policy = Policy.from_training(result, args.robot, spec, params)
     try:
         policy.save(out, include_q=args.save_q)

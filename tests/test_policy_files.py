@@ -2,6 +2,7 @@
 
 import json
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +33,7 @@ def test_round_trip(tmp_path, small_policy):
     p = load_policy(f)
     assert np.array_equal(p.c, small_policy.c) and np.array_equal(p.d, small_policy.d)
     assert p.meta == small_policy.meta
-    assert p.meta.velocity == 150.0 and p.meta.goal == "forward" and not p.meta.ankle_only
+    assert p.meta.velocity_mm_s == 150.0 and p.meta.goal == "forward" and not p.meta.ankle_only
     assert p.meta.trials == 300 and p.meta.seed == 2 and len(p.meta.curve_trials) == 100
     assert p.q.dtype == np.float16 and p.q.shape == small_policy.q.shape
     x, xd, w, t = 12.0, -40.0, 3.0, 130.0
@@ -134,10 +135,19 @@ def test_rl_import_errors(tmp_path):
         load_policy(tmp_path / "ok.rl", goal="sideways")
 
 
-@needs_rl
-def test_compiled_lookup_agrees_with_policy_action(small_policy):
+def _policies_for_lookup(which: str, small: Policy) -> list[Policy]:
+    if which == "2011":
+        if not RL.exists():
+            pytest.skip(f"reference table {RL} not present beside the checkout")
+        return [load_policy(RL, goal="balance")]
+    zero = Policy(small.c, small.d, replace(small.meta, outside="zero"))  # the 2011 table's rule, in the repo
+    return [small, zero]
+
+
+@pytest.mark.parametrize("which", ["in repo", "2011"])
+def test_compiled_lookup_agrees_with_policy_action(small_policy, which):
     rng = np.random.default_rng(0)
-    for pol in (small_policy, load_policy(RL, goal="balance")):
+    for pol in _policies_for_lookup(which, small_policy):
         c, d, g = pol.c.ravel(), pol.d.ravel(), pol.meta.grid.as_array()
         zero = pol.meta.outside == "zero"
         for _ in range(500):

@@ -2,7 +2,7 @@
 
     python tools/bench_learner.py [--robot nao_like] [--goal balance]
 
-One run per (mode, trial count) after a small warm-up run that triggers the numba compile (or cache load).
+One run per (mode, trial count) after a small warm-up run that triggers the numba compile (the kernels are not cached).
 A learner step = one action: 10 physics steps of eqs 1-7, the reward, the greedy look-ups and the trace update.
 Trials that fail end early, so steps/trial < 100 (printed).
 """
@@ -14,13 +14,13 @@ import os
 import time
 
 from lipctl.mdp import RewardSpec
-from lipctl.params import robot_preset
+from lipctl.params import DEFAULT_ROBOT, robot_preset
 from lipctl.qlearning import train
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--robot", default="nao_like")
+    ap.add_argument("--robot", default=DEFAULT_ROBOT)
     ap.add_argument("--goal", default="balance")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
@@ -29,7 +29,7 @@ def main() -> None:
     t0 = time.perf_counter()
     train(params, spec, False, 10, args.seed)
     train(params, spec, True, 10, args.seed)
-    print(f"warm-up (compile or cache load): {time.perf_counter() - t0:.2f} s; cpu count {os.cpu_count()}")
+    print(f"warm-up (numba compile): {time.perf_counter() - t0:.2f} s; cpu count {os.cpu_count()}")
     print(f"{'mode':<11} {'trials':>9} {'time s':>7} {'trials/s':>10} {'steps':>11} {'steps/trial':>11} "
           f"{'M steps/s':>9}")
     for ankle_only in (True, False):

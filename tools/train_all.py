@@ -34,7 +34,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out-dir", type=Path, default=POLICY_DIR)
     args = ap.parse_args(argv)
-    foot_trials = args.trials if args.foot_trials is None else args.foot_trials
+    foot_trials = args.foot_trials
     if args.trials < 1 or foot_trials < 1:
         ap.error("--trials and --foot-trials must be positive")
     args.out_dir.mkdir(parents=True, exist_ok=True)
