@@ -245,7 +245,7 @@ def nao_like() -> dict:
             geoms=[
                 f'<geom name="{s}_foot_collision" class="foot" pos="{fmt((cx, cy, sole_z + hz))}" '
                 f'size="{fmt((hx, hy, hz))}"/>',
-                # visual sole 160 x 88 mm (BH: front +114, back -48, inner 38, outer 48 mm from the ankle)
+                # visual sole 162 x 86 mm (BH: front +114, back -48, inner 38, outer 48 mm from the ankle)
                 f'<geom name="{s}_sole_visual" class="sole_visual" pos="{fmt((0.033, sg * 0.005, sole_z + 0.006))}" '
                 f'size="0.081 0.043 0.006"/>',
                 f'<geom name="{s}_foot_shell" type="box" contype="0" conaffinity="0" group="2" '

@@ -42,15 +42,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from lipctl.params import SWING_STEP_MM, W_RATIO
-from sim3d.leg_ik import LEG_JOINTS, LegGeometry, ankle_position_m, clamp_to_reach, solve
-from sim3d.robots import RobotSpec
+from sim3d.leg_ik import LegGeometry, ankle_position_m, clamp_to_reach, solve
+from sim3d.robots import G_M_S2, LEG_JOINTS, SIDES, RobotSpec
 from sim3d.sensors import MIN_CONTACT_FORCE_N, MOV_FRAC, SensorReadings, coronal_cop_mm
 
-G_M_S2 = 9.81
-DT_S = 0.01  # control tick (100 Hz)
+DT_S = 0.01  # control tick (s): both robots' RobotSpec.control_dt_s, checked in make_gait
 SWING_STEP_M = SWING_STEP_MM / 1000.0  # |d| of eq 4 per tick (lipctl.params.SWING_STEP_MM, in m)
-
-SIDES = ("l", "r")
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -439,8 +436,8 @@ __all__ = [
 # cycle_s: T = 2 kappa sqrt(h/g) with kappa = 0.240 s / sqrt(0.26 m / g) = 1.474 from the real Nao (Walk2014: a
 #   phase of 0.23-0.25 s at a 0.26 m CoM; the paper's T = 480 ms), i.e. the coronal LIP time constant sqrt(h/g) of
 #   each model scaled alike (Froude scaling); h = the model's CoM height in the walk posture. See `lip_cycle_s`.
-# hip_height_m: Walk2014's 0.23 m for the Nao (= the model's home posture); the Cycloid's home posture (the same
-#   knee bend relative to its leg length).
+# hip_height_m (not in the presets): the robot's home posture, RobotSpec.home_hip_height_m: Walk2014's 0.23 m for
+#   the Nao; for the Cycloid the same knee bend relative to its leg length.
 # foot_lift_m: Walk2014's 12 mm for the Nao; scaled by leg length (150 / 203 mm) for the Cycloid.
 # sway_gain: 0. Measured with `python -m tools.walk_table --seeds 3 --mark-seconds 10 --walk-seconds 10 --no-steps
 #   [--gait sway_gain=1]`, before the speed scales (= 1): forward / backward speed reached at 100 mm/s, Nao-like
@@ -462,9 +459,9 @@ WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
 #   +-50 mm/s within 4 % except Cycloid-like backwards (-37.7 of -50): both robots creep forward while marking time
 #   (+5 / +7 mm/s), an offset a factor cannot cancel (`python -m tools.walk_table --speed-table 50,100`).
 GAIT_PRESETS: dict[str, dict[str, float]] = {
-    "nao_like": {"hip_height_m": 0.230, "foot_lift_m": 0.012, "sway_gain": 0.0,
+    "nao_like": {"foot_lift_m": 0.012, "sway_gain": 0.0,
                  "speed_scale_forward": 1.258, "speed_scale_backward": 1.479},
-    "cycloid_like": {"hip_height_m": 0.16926, "foot_lift_m": 0.009, "sway_gain": 0.0,
+    "cycloid_like": {"foot_lift_m": 0.009, "sway_gain": 0.0,
                      "speed_scale_forward": 1.616, "speed_scale_backward": 1.594},
 }
 
@@ -503,7 +500,7 @@ def gait_params(spec: RobotSpec, home_ctrl: np.ndarray, **overrides: float) -> G
         preset = GAIT_PRESETS[spec.name]
     except KeyError:
         raise KeyError(f"no gait preset for {spec.name!r}; valid robots: {', '.join(sorted(GAIT_PRESETS))}") from None
-    base = {**preset, **overrides}
+    base = {"hip_height_m": spec.home_hip_height_m, **preset, **overrides}
     p = GaitParams(cycle_s=base.pop("cycle_s", 0.48), com_height_m=spec.home_com_height_m, **base)
     cal = calibrate_com(spec, p, home_ctrl)
     p = replace(p, **{k: getattr(cal, k) for k in ("com_x_rel_hip_m", "com_height_m") if k not in overrides})
@@ -514,6 +511,8 @@ def gait_params(spec: RobotSpec, home_ctrl: np.ndarray, **overrides: float) -> G
 
 def make_gait(phys, **overrides: float) -> Gait:  # noqa: ANN001 (sim3d.physics.Physics; not imported: no MuJoCo here)
     """The gait for a Physics wrapper's robot with the chosen parameters (see gait_params)."""
+    if phys.spec.control_dt_s != DT_S:
+        raise ValueError(f"{phys.spec.name}: control tick {phys.spec.control_dt_s} s, the gait runs at {DT_S} s")
     home = phys.model.key(phys.spec.home_keyframe).ctrl.copy()
     first = overrides.pop("first_support", "l")
     return Gait(GaitRobot.from_spec(phys.spec, home), gait_params(phys.spec, home, **overrides), first_support=first)

@@ -110,9 +110,9 @@ class Kinematics:
 
     # -- kinematics ------------------------------------------------------------------------------------------
     def forward(self, q: np.ndarray) -> None:
-        """Frame placements and CoM for q (call before the *_cached getters)."""
-        pin.framesForwardKinematics(self.model, self.data, q)
-        pin.centerOfMass(self.model, self.data, q, False)
+        """Frame placements (data.oMf) and CoM (data.com[0]) for q, one forward-kinematics pass."""
+        pin.centerOfMass(self.model, self.data, q, False)  # forward kinematics + CoM
+        pin.updateFramePlacements(self.model, self.data)
 
     def com_m(self, q: np.ndarray) -> np.ndarray:
         """Whole-body CoM in the world (m)."""
@@ -137,9 +137,6 @@ class Kinematics:
         pin.framesForwardKinematics(self.model, self.data, q)
         torso = self.data.oMf[self.frame_id(self.spec.torso_body)]
         return torso.actInv(self.data.oMf[self.frame_id(name)])
-
-    def foot_pose(self, q: np.ndarray, side: str) -> pin.SE3:
-        return self.frame_pose(q, self.spec.foot_body(side))
 
     def sole_pose(self, q: np.ndarray, side: str) -> pin.SE3:
         return self.frame_pose(q, self.spec.sole_site(side))

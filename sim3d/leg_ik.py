@@ -22,8 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-LEG_JOINTS: tuple[str, ...] = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
-
 
 @dataclass(frozen=True)
 class LegGeometry:
@@ -57,7 +55,7 @@ class LegAngles:
     ankle_roll: float
 
     def as_array(self) -> np.ndarray:
-        """The angles in LEG_JOINTS order."""
+        """The angles in sim3d.robots.LEG_JOINTS order."""
         return np.array([self.hip_yaw, self.hip_roll, self.hip_pitch, self.knee, self.ankle_pitch, self.ankle_roll])
 
 

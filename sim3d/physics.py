@@ -244,12 +244,6 @@ class Physics:
             raise ValueError(f"expected {self.model.nu} targets (spec.actuator_names), got shape {t.shape}")
         self._target = np.clip(t, self._ctrl_lo, self._ctrl_hi)
 
-    def set_target_rad(self, actuator: str, value: float) -> None:
-        i = self.spec.actuator_names.index(actuator)
-        t = self._target.copy()
-        t[i] = value
-        self.set_targets_rad(t)
-
     @property
     def targets_rad(self) -> np.ndarray:
         return self._target.copy()

@@ -77,7 +77,8 @@ class RobotSpec:
     physics_dt_s: float
     control_steps: int  # physics steps per control tick (10 -> 100 Hz)
     lip: LipParams
-    # published sensor ranges, NOT applied in the MJCF (the readings are ideal; sim3d.sensors adds realism)
+    # published sensor ranges, kept as facts: nothing applies them (the MJCF's readings are ideal, and
+    # sim3d.sensors.SensorRealism adds noise, bias, latency and faults, not saturation)
     fsr_max_n: float = math.inf  # per force sensor
     imu_acc_max_m_s2: float = math.inf  # per axis
     imu_gyro_max_rad_s: float = math.inf  # per axis
@@ -128,10 +129,6 @@ class RobotSpec:
     @property
     def control_dt_s(self) -> float:
         return self.physics_dt_s * self.control_steps
-
-    @property
-    def leg_length_m(self) -> float:
-        return self.thigh_m + self.tibia_m
 
 
 # -- Nao-like ---------------------------------------------------------------------------------------------------

@@ -28,6 +28,7 @@ from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
 from sim3d.fall import Fall, FallDetector
 from sim3d.gait import WalkCommand, make_gait
 from sim3d.physics import Box, Physics
+from sim3d.robots import G_M_S2
 from sim3d.sensors import read_sensors
 
 MODES: tuple[str, ...] = ("mark", "forward", "backward", "reverse")
@@ -59,24 +60,20 @@ class WalkResult:
 
 
 def run_walk(robot: str, mode: str, seconds: float, seed: int, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
-             obstacles: Sequence[Box] = (), perturb: bool = True, on_tick=None,  # noqa: ANN001
-             **gait_overrides: float) -> WalkResult:
-    """One open-loop walk episode; on_tick(phys, gait) is called after every control tick if given."""
+             obstacles: Sequence[Box] = (), **gait_overrides: float) -> WalkResult:
+    """One open-loop walk episode."""
     if mode not in MODES:
         raise ValueError(f"unknown mode {mode!r}; valid modes: {', '.join(MODES)}")
     if not seconds > SETTLE_S:
         raise ValueError(f"seconds must exceed the {SETTLE_S} s settling time, got {seconds}")
     phys = Physics(robot, obstacles=obstacles)
     rng = np.random.default_rng(seed)
-    if perturb:
-        phys.reset("home", rng=rng, perturb_qpos_rad=PERTURB_QPOS_RAD, perturb_qvel=PERTURB_QVEL)
-    else:
-        phys.reset("home")
+    phys.reset("home", rng=rng, perturb_qpos_rad=PERTURB_QPOS_RAD, perturb_qvel=PERTURB_QVEL)
     gait = make_gait(phys, **gait_overrides)
     det = FallDetector(phys)
     truth = phys.truth
     speed = {"mark": 0.0, "forward": speed_mm_s, "backward": -speed_mm_s, "reverse": speed_mm_s}[mode]
-    n = int(round(seconds * 100))
+    n = int(round(seconds / phys.spec.control_dt_s))
     z, tilt, com_x, t_s, switch_t = [], [], [], [], []
     reversal_s = math.nan
     last_switches = 0
@@ -88,16 +85,15 @@ def run_walk(robot: str, mode: str, seconds: float, seed: int, speed_mm_s: float
         targets = gait.step(read_sensors(phys), WalkCommand(forward_mm_s=speed))
         phys.set_targets_rad(targets)
         phys.tick()
-        if on_tick is not None:
-            on_tick(phys, gait)
         if gait.state.switches != last_switches:
             switch_t.append(phys.time_s)
             last_switches = gait.state.switches
         t_s.append(phys.time_s)
+        fallen = det.update()
         z.append(float(truth.torso_pos_m()[2]))
-        tilt.append(math.degrees(truth.torso_tilt_rad()))
+        tilt.append(det.tilt_deg)
         com_x.append(float(truth.com_m()[0]))
-        if det.update():
+        if fallen:
             break
     wall = time.perf_counter() - t0
     t_arr, z_arr, cx = np.array(t_s), np.array(z), np.array(com_x)
@@ -135,10 +131,10 @@ def com_height_profile(robot: str, speed_mm_s: float, cycles: float = 3.0, **gai
     gait = make_gait(phys, **gait_overrides)
     kin = Kinematics(robot)
     out = []
-    for _ in range(int(round(cycles * gait.p.cycle_s * 100))):
+    for _ in range(int(round(cycles * gait.p.cycle_s / phys.spec.control_dt_s))):
         on = gait.support if gait.state.tp_s < 0.95 * gait.p.step_s else gait.swing
         f = {s: np.full(4, 10.0 if s == on else 0.0) for s in ("l", "r")}
-        r = SensorReadings(f["l"], f["r"], np.array([0.0, 0.0, 9.81]), np.zeros(3), gait.last_targets)
+        r = SensorReadings(f["l"], f["r"], np.array([0.0, 0.0, G_M_S2]), np.zeros(3), gait.last_targets)
         targets = gait.step(r, WalkCommand(forward_mm_s=speed_mm_s))
         q = kin.q_from_angles(targets)
         out.append(float(kin.com_m(q)[2] - kin.sole_pose(q, gait.support).translation[2]))

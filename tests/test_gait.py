@@ -17,7 +17,8 @@ from sim3d.gait import (
     parabolic_return,
     parabolic_step,
 )
-from sim3d.leg_ik import LEG_JOINTS, LegGeometry
+from sim3d.leg_ik import LegGeometry
+from sim3d.robots import LEG_JOINTS
 from sim3d.sensors import SensorReadings
 
 NAMES = tuple(f"{s}_{j}" for s in ("l", "r") for j in LEG_JOINTS) + ("head_pitch",)

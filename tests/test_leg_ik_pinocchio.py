@@ -7,8 +7,8 @@ import pytest
 
 from sim3d.gait import GAIT_PRESETS
 from sim3d.kinematics import Kinematics
-from sim3d.leg_ik import LEG_JOINTS, LegGeometry, solve
-from sim3d.robots import get_robot
+from sim3d.leg_ik import LegGeometry, solve
+from sim3d.robots import LEG_JOINTS, get_robot
 from sim3d.walk_check import com_height_profile
 
 
@@ -23,7 +23,7 @@ def test_closed_form_matches_pinocchio_within_0_1_mm(robot: str) -> None:
     for _ in range(300):
         # beyond the gait's range: feet +-40 mm fore/aft of the hip (the walk at 100 mm/s uses +-15 mm), +-25 mm
         # sideways, lifted up to twice the foot lift, the hip 10 mm below to 3 mm above the walking height
-        hip_h = preset["hip_height_m"] + rng.uniform(-0.01, 0.003)
+        hip_h = spec.home_hip_height_m + rng.uniform(-0.01, 0.003)  # the gait walks at the home hip height
         angles = {}
         wanted = {}
         for side in ("l", "r"):

@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 
 from sim3d.physics import Physics, build_model
-from sim3d.robots import FSR_ORDER, ROBOTS, SIDES, get_robot
+from sim3d.robots import FSR_ORDER, G_M_S2, ROBOTS, SIDES, get_robot
 
 ROBOT_NAMES = sorted(ROBOTS)
-G = 9.81
 
 
 @pytest.fixture(scope="module", params=ROBOT_NAMES)
@@ -29,7 +28,7 @@ def standing(request):
 def test_scene_compiles_with_the_contract_names(name):
     spec = get_robot(name)
     m = build_model(name)
-    assert m.opt.timestep == pytest.approx(0.001)
+    assert m.opt.timestep == spec.physics_dt_s
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
     assert tuple(m.actuator(i).name for i in range(m.nu)) == spec.actuator_names
@@ -44,10 +43,13 @@ def test_scene_compiles_with_the_contract_names(name):
         m.site(spec.sole_site(s))
         for n in spec.fsr_sensors(s):
             assert m.sensor(n).type == mujoco.mjtSensor.mjSENS_TOUCH
-    assert m.sensor("imu_acc").type == mujoco.mjtSensor.mjSENS_ACCELEROMETER
-    assert m.sensor("imu_gyro").type == mujoco.mjtSensor.mjSENS_GYRO
-    assert m.joint("root").type == mujoco.mjtJoint.mjJNT_FREE
-    assert m.body(m.joint("root").bodyid[0]).name == "torso"
+    assert m.sensor(spec.imu_acc_sensor).type == mujoco.mjtSensor.mjSENS_ACCELEROMETER
+    assert m.sensor(spec.imu_gyro_sensor).type == mujoco.mjtSensor.mjSENS_GYRO
+    imu = m.site(spec.imu_site)
+    assert m.body(int(imu.bodyid[0])).name == spec.torso_body
+    np.testing.assert_allclose(imu.pos, spec.imu_pos_in_torso_m, atol=1e-12)
+    assert m.joint(spec.root_joint).type == mujoco.mjtJoint.mjJNT_FREE
+    assert m.body(m.joint(spec.root_joint).bodyid[0]).name == spec.torso_body
     m.key("home")
 
 
@@ -80,7 +82,7 @@ def test_standing_ten_seconds_torso_tilt_below_two_degrees(standing):
 
 def test_standing_fsr_sum_is_the_weight_and_cop_is_under_the_com(standing):
     phys, _ = standing
-    weight = phys.spec.mass_kg * G
+    weight = phys.spec.mass_kg * G_M_S2
     f = phys.fsr_all_n()
     assert np.all(f > 0)  # all 8 sensing points carry load
     assert abs(f.sum() - weight) / weight < 0.01
@@ -94,8 +96,8 @@ def test_standing_fsr_sum_is_the_weight_and_cop_is_under_the_com(standing):
 def test_accelerometer_reads_plus_g_upright(standing):
     phys, _ = standing
     acc = phys.imu_acc_m_s2()
-    assert acc[2] == pytest.approx(G, rel=1e-3)
-    assert np.hypot(acc[0], acc[1]) < 0.05 * G
+    assert acc[2] == pytest.approx(G_M_S2, rel=1e-3)
+    assert np.hypot(acc[0], acc[1]) < 0.05 * G_M_S2
     assert np.linalg.norm(phys.imu_gyro_rad_s()) < 1e-3
 
 
@@ -186,6 +188,20 @@ def test_committed_mjcf_is_what_the_generator_writes(name):
     assert gen.output_path(r) == get_robot(name).robot_xml
     assert gen.render(r) == get_robot(name).robot_xml.read_text(), "run `python models/generate.py`"
     assert gen.total_mass(r["root"]) == pytest.approx(get_robot(name).mass_kg, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_servo_speeds_are_the_generators_motor_speeds(name):
+    """The ramp of sim3d.physics uses spec.actuator_speed_rad_s; the generator's motor classes hold the facts."""
+    import mujoco
+
+    gen = _load_generator()
+    motors = gen.ROBOT_TABLES[name]()["motors"]
+    spec = get_robot(name)
+    mjspec = mujoco.MjSpec.from_file(str(spec.robot_xml))  # kept alive: its elements point into it
+    classes = {a.name: a.classname.name for a in mjspec.actuators}
+    assert list(classes) == list(spec.actuator_names)
+    assert [motors[classes[a]].speed_rad_s for a in spec.actuator_names] == list(spec.actuator_speed_rad_s)
 
 
 def test_view_cli_help_and_no_display_exit_2():

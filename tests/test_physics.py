@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sim3d.physics import Box, Physics, build_model, servo_ramp
-from sim3d.robots import get_robot
+from sim3d.robots import G_M_S2, get_robot
 
 
 def test_get_robot_lists_valid_names():
@@ -111,7 +111,7 @@ def test_obstacle_box_is_added_to_the_scene_not_the_robot():
         phys.tick()
     assert phys.truth.sole_pos_m("l")[2] == pytest.approx(0.02, abs=2e-4)
     assert any("step_geom" in c for c in phys.truth.contacts())
-    assert phys.fsr_all_n().sum() == pytest.approx(phys.spec.mass_kg * 9.81, rel=0.01)
+    assert phys.fsr_all_n().sum() == pytest.approx(phys.spec.mass_kg * G_M_S2, rel=0.01)
 
 
 def test_truth_knocked_over_robot_touches_the_floor_with_a_non_foot_geom():
@@ -134,8 +134,7 @@ def test_truth_com_and_feet_at_home():
     assert phys.truth.foot_pos_m("l")[1] > 0 > phys.truth.foot_pos_m("r")[1]
     assert phys.truth.torso_tilt_rad() < 1e-6
     np.testing.assert_allclose(phys.truth.torso_quat_wxyz(), (1, 0, 0, 0), atol=1e-9)
-    f = sum(phys.truth.foot_contact_force_n(s) for s in "lr")
     for _ in range(50):
         phys.tick()
     f = sum(phys.truth.foot_contact_force_n(s) for s in "lr")
-    assert f[2] == pytest.approx(phys.spec.mass_kg * 9.81, rel=1e-3)
+    assert f[2] == pytest.approx(phys.spec.mass_kg * G_M_S2, rel=1e-3)
