@@ -44,7 +44,8 @@ import numpy as np
 
 from lipctl.params import SWING_STEP_MM, W_RATIO, LipParams
 from sim3d.gait import WalkCommand
-from sim3d.sensors import MOV_FRAC, Foot, SupportWindows
+from sim3d.observe import true_x_mm, true_xdot_mm_s
+from sim3d.sensors import MOV_FRAC, Foot, FsrMonitor, SensorModel, SupportWindows, foot_cop_mm, read_sensors
 
 GOALS: tuple[str, ...] = ("balance", "forward", "backward")
 ANKLE_JOINT_SIGN = -1.0  # joint offset change = ANKLE_JOINT_SIGN * a * delta_f (see the module docstring)
@@ -143,8 +144,7 @@ class SagittalController:
                 raise KeyError(f"unknown goal {g!r}; valid goals: {', '.join(GOALS)}")
         self.goal = ""
         self.set_goal(goal)
-        self.offset_rad: dict[str, float] = {"l": 0.0, "r": 0.0}
-        self.w_target_mm = 0.0
+        self.reset()
 
     def set_goal(self, goal: str) -> None:
         """Switch the policy immediately, even mid-stride (section IV: 'by switching controllers')."""
@@ -152,11 +152,6 @@ class SagittalController:
             have = ", ".join(sorted(self.policies)) or "none"
             raise KeyError(f"no policy for goal {goal!r}; goals available: {have}")
         self.goal = goal
-
-    def set_policy(self, goal: str, policy: PolicyLike) -> None:
-        if goal not in GOALS:
-            raise KeyError(f"unknown goal {goal!r}; valid goals: {', '.join(GOALS)}")
-        self.policies[goal] = policy
 
     @property
     def policy(self) -> PolicyLike:
@@ -172,7 +167,8 @@ class SagittalController:
         return t_ms * float(t_pol) / self.lip.period_ms
 
     def reset(self) -> None:
-        self.offset_rad = {"l": 0.0, "r": 0.0}
+        """Ankle offsets (rad) and the swing-foot target back to 0."""
+        self.offset_rad: dict[str, float] = {"l": 0.0, "r": 0.0}
         self.w_target_mm = 0.0
 
     def step(
@@ -199,9 +195,7 @@ class SagittalController:
         else:
             reasons.append(f"non-finite estimate {state}: c = d = 0")
             c, d = 0, 0
-        support = self.windows.support_foot(t_ms)
-        if gait_support is not None and support != gait_support:
-            support = None
+        support = self.windows.gated_support(t_ms, gait_support)
         p = None
         a = 0
         if support is not None:
@@ -285,8 +279,6 @@ class ControlLoop:
 
     def __init__(self, phys, gait, estimator, observer, controller: SagittalController | None = None,  # noqa: ANN001
                  sensor_model=None, record_truth: bool = True, w_rule_x: str = "estimate") -> None:  # noqa: ANN001
-        from sim3d.sensors import FsrMonitor, SensorModel
-
         if w_rule_x not in self.W_RULE_X:
             raise ValueError(f"unknown w_rule_x {w_rule_x!r}; valid: {', '.join(self.W_RULE_X)}")
         self.w_rule_x = w_rule_x  # x for the swing-foot rule w = x / 1.2: the estimate, or the gait's own plan
@@ -304,8 +296,6 @@ class ControlLoop:
 
     def foot_cops_centre_mm(self, readings) -> dict[str, float | None]:  # noqa: ANN001
         """Eq 8 per foot, moved from the ankle origin to the foot centre (mm); None = no contact."""
-        from sim3d.sensors import foot_cop_mm
-
         out: dict[str, float | None] = {}
         for s, f in (("l", readings.fsr_l_n), ("r", readings.fsr_r_n)):
             p = foot_cop_mm(f, self._fsr_x_mm[s])
@@ -313,8 +303,6 @@ class ControlLoop:
         return out
 
     def tick(self, forward_mm_s: float = 0.0) -> TickRecord:
-        from sim3d.sensors import read_sensors
-
         est, gait = self.est, self.gait
         r = self.sensors.apply(read_sensors(self.phys))
         support = gait.support
@@ -326,13 +314,11 @@ class ControlLoop:
         o = self.obs.observe(r, support)
         cops = self.foot_cops_centre_mm(r)
         # eq 9: the support foot's CoP inside its window, else 0 (at the ankle, i.e. -centre from the foot centre)
-        foot = self.windows.support_foot(est.t_ms + est.dt_ms)
-        if foot != support:  # outside the window, or a step that outlasts it: no single-support pivot
-            foot = None
+        foot = self.windows.gated_support(est.t_ms + est.dt_ms, support)
         if foot is None:
             pivot = -self._centre_x_mm[support]
         else:
-            pivot = cops[foot] if cops[foot] is not None else None  # None: the estimator holds the last pivot
+            pivot = cops[foot]  # None (no contact): the estimator holds the last pivot
         est.predict(pivot, d_mm=self._last_d_mm)
         est.update(x_kin_mm=o.x_kin_mm, xddot_imu_mm_s2=o.xddot_imu_mm_s2, w_kin_mm=o.w_kin_mm,
                    xdot_kin_mm_s=o.xdot_kin_mm_s)
@@ -360,8 +346,6 @@ class ControlLoop:
                 self.ctl.exchange_support(est.w_mm)
         x_true = xdot_true = None
         if self.record_truth:
-            from sim3d.observe import true_x_mm, true_xdot_mm_s
-
             x_true, xdot_true = true_x_mm(self.phys, support), true_xdot_mm_s(self.phys, support)
         rec = TickRecord(
             time_s=self.phys.time_s, support=support, t_ms=float(t_e), x_est_mm=float(x_e),

@@ -189,9 +189,12 @@ class KinematicObserver:
         quat = _quat_wxyz_from_rp(roll, pitch)
         q = self.kin.q_from_angles(np.asarray(encoders_rad, dtype=float), base_quat_wxyz=quat)
         self.kin.forward(q)
+        return self._centres_and_com()
+
+    def _centres_and_com(self):
+        """The feet's centres and the CoM from the frames and CoM Pinocchio last computed."""
         data = self.kin.data
-        centres = {s: data.oMf[f].act(self._centre[s]) for s, f in self._foot_fid.items()}
-        return centres, data.com[0].copy()
+        return {s: data.oMf[f].act(self._centre[s]) for s, f in self._foot_fid.items()}, data.com[0].copy()
 
     def com_vel_rel_support_m_s(self, q: np.ndarray, v: np.ndarray, support: str) -> np.ndarray:
         """CoM velocity minus the support-foot centre's velocity (m/s, the frame of q's base); also updates the
@@ -223,9 +226,7 @@ class KinematicObserver:
                 v[3:6] = gyro  # Pinocchio's free-flyer angular velocity is in the body frame, as the gyro's
                 v[self.kin.actuator_v_idx] = (enc - prev) / self.tilt.dt_s
                 vrel = self.com_vel_rel_support_m_s(q, v, support)
-                data = self.kin.data
-                centres = {s: data.oMf[f].act(self._centre[s]) for s, f in self._foot_fid.items()}
-                com = data.com[0].copy()
+                centres, com = self._centres_and_com()
             else:
                 centres, com = self.foot_centres_and_com_m(enc, roll, pitch)
                 vrel = None

@@ -123,6 +123,12 @@ class SupportWindows:
             return "l"
         return None
 
+    def gated_support(self, t_ms: float, gait_support: Foot | None = None) -> Foot | None:
+        """support_foot(t), and with the gait's support foot given None unless it is that foot (a step that outlasts
+        its window names the other foot: then there is no single-support pivot)."""
+        foot = self.support_foot(t_ms)
+        return foot if gait_support is None or foot == gait_support else None
+
     def in_single_support(self, t_ms: float) -> bool:
         return self.support_foot(t_ms) is not None
 
@@ -227,13 +233,12 @@ class SensorModel:
     realism: SensorRealism = field(default_factory=SensorRealism)
 
     def __post_init__(self) -> None:
-        self.rng = np.random.default_rng(self.realism.seed)
-        self._held: SensorReadings | None = None
         self._ideal = self.realism.is_ideal
+        self.reset()
 
     def reset(self) -> None:
         self.rng = np.random.default_rng(self.realism.seed)
-        self._held = None
+        self._held: SensorReadings | None = None
 
     def apply(self, r: SensorReadings) -> SensorReadings:
         """The readings the controller gets this tick (with latency: the previous tick's, the first tick repeated)."""

@@ -51,8 +51,9 @@ def x_errors(recs, skip_s=1.0):
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_estimator_tracks_true_x_while_walking(robot):
     """Stated bound: RMS(x_est - x_true) < 5 mm and 95 % of ticks within 8 mm, marking time (open loop) and walking
-    forward with the controller on, 10 s each. Measured (seed 0): Nao-like RMS 0.72 / 2.72 mm (p95 1.3 / 6.0),
-    Cycloid-like 0.96 / 1.98 mm (p95 1.9 / 4.0)."""
+    forward with the controller on, 10 s each. Measured (seed 0, this test's runs): Nao-like RMS 0.07 / 0.59 mm
+    (p95 0.1 / 1.2), Cycloid-like 0.15 / 0.77 mm (p95 0.4 / 1.5); the bound is loose, tests/test_estimator_walk.py
+    holds the tighter one."""
     for controller, goal, speed in ((False, "balance", 0.0), (True, "forward", SPEED_MM_S[robot])):
         phys, loop, fall = closed_loop(robot, controller, goal)
         recs = run(phys, loop, fall, 10.0, speed)

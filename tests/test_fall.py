@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -56,6 +58,7 @@ def test_height_criterion_and_latch() -> None:
     assert det.update() and det.fall is first  # latched
     assert det.tilt_deg == pytest.approx(np.degrees(phys.truth.torso_tilt_rad()), abs=1e-12)  # still measured
     det.reset()
+    assert not det.fallen and math.isnan(det.tilt_deg)
     assert not FallDetector(phys).update()
     with pytest.raises(ValueError):
         FallConfig(max_tilt_deg=0)

@@ -184,14 +184,12 @@ def stage_costs_us(robot: str, seconds: float, height_mm: float) -> tuple[Counte
     import sim3d.scenario as scen
     import sim3d.sensors as sens
 
-    stages = [(phys.Physics, "tick", "physics (servo ramp + mj_step)"), (sens, "read_sensors", "read sensors"),
+    stages = [(phys.Physics, "tick", "physics (servo ramp + mj_step)"), (ctl, "read_sensors", "read sensors"),
               (sens.FsrMonitor, "update", "FSR monitor"), (obs.KinematicObserver, "observe", "observer (Pinocchio)"),
               (ctl.ControlLoop, "foot_cops_centre_mm", "eq 8 CoPs"), (est.LipStateEstimator, "predict", "KF predict"),
               (est.LipStateEstimator, "update", "KF update"), (ctl.SagittalController, "step", "policy + ankle"),
               (gait.Gait, "step", "gait (CoP switch, IK)"), (phys.Physics, "set_targets_rad", "set targets"),
               (fall.FallDetector, "update", "fall detector"), (scen.Walker, "tick", "whole tick")]
-    if hasattr(ctl, "read_sensors"):
-        raise RuntimeError("sim3d.controller imports read_sensors at module level: the stage timer would miss it")
     spent: Counter = Counter()
     saved = []
     try:
