@@ -42,14 +42,22 @@ LEVEL_NAME = {"step_obstacle": "step height", "push": "push impulse"}
 # one trial (runs in a worker process)
 
 
-def make_scenario(scenario: str, level: float, duration_s: float):  # noqa: ANN201
+def scenario_class(scenario: str):  # noqa: ANN201
+    """StepObstacle ('step_obstacle') or Push ('push')."""
     if scenario == "step_obstacle":
         from sim3d.step_obstacle import StepObstacle
 
-        return StepObstacle(height_mm=level, duration_s=duration_s)
+        return StepObstacle
     from sim3d.push import Push
 
-    return Push(impulse_ns=level, duration_s=duration_s)
+    return Push
+
+
+def make_scenario(scenario: str, level: float, duration_s: float):  # noqa: ANN201
+    """The sweep's scenario at one level: the step height (mm) or the push impulse (N s)."""
+    if scenario == "step_obstacle":
+        return scenario_class(scenario)(height_mm=level, duration_s=duration_s)
+    return scenario_class(scenario)(impulse_ns=level, duration_s=duration_s)
 
 
 OUTCOME_COLUMNS = ("fell", "fall_time_s", "fall_reason", "fall_direction", "max_tilt_deg", "first_contact_s",
@@ -255,7 +263,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sensor-noise", action="store_true",
                     help="noisy, biased, one-tick-late sensors in every trial (sim3d.scenario.SENSOR_NOISE, seeded)")
     ap.add_argument("--duration", type=float, default=None,
-                    help="simulated seconds per trial (default 8 for step_obstacle, 6 for push)")
+                    help=f"simulated seconds per trial (default {scenario_class('step_obstacle').duration_s:g} for "
+                         f"step_obstacle, {scenario_class('push').duration_s:g} for push)")
     ap.add_argument("--seed", type=int, default=0, help="base seed of the sweep (default 0)")
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     ap.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
@@ -286,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
         for c in controllers:
             ControllerChoice.parse(c)
-        duration = args.duration if args.duration is not None else (8.0 if args.scenario == "step_obstacle" else 6.0)
+        duration = args.duration if args.duration is not None else scenario_class(args.scenario).duration_s
         for level in levels:  # validate every level once, before any worker starts
             make_scenario(args.scenario, level, duration).validate()
     except (ValueError, UserError) as err:

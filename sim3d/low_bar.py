@@ -25,11 +25,9 @@ import numpy as np
 from sim3d import cli
 from sim3d.fall import FallConfig
 from sim3d.physics import Box, Physics
-from sim3d.scenario import Scenario, UserError, Walker
+from sim3d.scenario import OBSTACLE_DISTANCE_MIN_MM, OBSTACLE_DISTANCE_SPAN_MM, UserError, WalkIntoBox
 
 BAR_HALF_M = (0.01, 0.3, 0.01)  # half extents: x (thickness), y (width), z
-DISTANCE_MIN_MM = 60.0
-DISTANCE_SPAN_MM = 50.0
 
 
 @functools.cache  # a property of the model in `home`: once per robot and process
@@ -42,40 +40,30 @@ def foremost_x_m(robot: str) -> float:
 
 
 @dataclass
-class LowBar(Scenario):
+class LowBar(WalkIntoBox):
+    """distance_mm: the bar's near face ahead of the robot's foremost point at the start."""
+
     name = "low_bar"
+    approach = "into the bar"
     height_mm: float | None = None  # bar centre above the floor; None = the robot's hip height in home
-    distance_mm: float | None = None
 
     def validate(self) -> None:
         super().validate()
         if self.height_mm is not None and not (math.isfinite(self.height_mm) and 20 <= self.height_mm <= 1000):
             raise UserError(f"--height must be in [20, 1000] mm, got {self.height_mm:g}")
-        if self.distance_mm is not None and not (math.isfinite(self.distance_mm) and 0 <= self.distance_mm <= 2000):
-            raise UserError(f"--distance must be in [0, 2000] mm, got {self.distance_mm:g}")
-        if self.speed_mm_s <= 0:
-            raise UserError(f"the robot must walk forward into the bar: --speed > 0, got {self.speed_mm_s:g}")
 
     def fall_config(self) -> FallConfig:
         return FallConfig(obstacle_contact_is_fall=False)
 
     def obstacles(self, spec, rng: np.random.Generator) -> tuple[Box, ...]:  # noqa: ANN001
         height_mm = self.height_mm if self.height_mm is not None else 1000.0 * spec.home_hip_height_m
-        dist = self.distance_mm if self.distance_mm is not None else rng.uniform(
-            DISTANCE_MIN_MM, DISTANCE_MIN_MM + DISTANCE_SPAN_MM)
+        dist = self.distance_drawn_mm(rng)
         face_x = foremost_x_m(spec.name) + 1e-3 * dist
         self._box = Box("bar", pos_m=(face_x + BAR_HALF_M[0], 0.0, 1e-3 * height_mm), half_size_m=BAR_HALF_M)
         self.extras.update(bar_height_mm=float(height_mm), bar_distance_mm=float(dist), first_contact_s=None,
                            contact_body=None)
         return (self._box,)
 
-    def after_tick(self, walker: Walker, k: int) -> bool:
-        if self.extras["first_contact_s"] is None:
-            touching = walker.bodies_touching(f"{self._box.name}_geom")
-            if touching:
-                body = touching[0]
-                self.extras.update(first_contact_s=walker.time_s, contact_body=body)
-        return False
 
 
 def _summary(result) -> list[str]:  # noqa: ANN001
@@ -88,11 +76,12 @@ def _summary(result) -> list[str]:  # noqa: ANN001
 
 def main(argv: list[str] | None = None) -> int:
     prog = "sim3d.low_bar"
-    ap = cli.parser(prog, __doc__, default_duration_s=8.0)
+    ap = cli.parser(prog, __doc__, default_duration_s=LowBar.duration_s)
     ap.add_argument("--height", type=float, default=None, metavar="MM",
                     help="bar centre above the floor in mm (default: the robot's hip height in home)")
     ap.add_argument("--distance", type=float, default=None, metavar="MM",
-                    help="bar ahead of the robot's foremost point at the start, mm (default: seeded U(60, 110))")
+                    help="bar ahead of the robot's foremost point at the start, mm (default: seeded "
+                         f"U({OBSTACLE_DISTANCE_MIN_MM:g}, {OBSTACLE_DISTANCE_MIN_MM + OBSTACLE_DISTANCE_SPAN_MM:g}))")
     args = ap.parse_args(argv)
     return cli.run_cli(prog, args, lambda: LowBar(height_mm=args.height, distance_mm=args.distance), _summary)
 

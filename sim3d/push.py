@@ -42,6 +42,7 @@ def parse_direction(text: str) -> float:
 @dataclass
 class Push(Scenario):
     name = "push"
+    duration_s: float = 6.0
     speed_mm_s: float = 0.0
     impulse_ns: float = 1.0
     direction_deg: float = 180.0
@@ -100,7 +101,7 @@ def _summary(result) -> list[str]:  # noqa: ANN001
 
 def main(argv: list[str] | None = None) -> int:
     prog = "sim3d.push"
-    ap = cli.parser(prog, __doc__, default_duration_s=6.0)
+    ap = cli.parser(prog, __doc__, default_duration_s=Push.duration_s)
     ap.add_argument("--impulse", type=float, default=1.0, metavar="N_S", help="impulse in N s (default 1.0)")
     ap.add_argument("--direction", default="backward",
                     help="forward, backward (default), left, right, or an angle in degrees (0 forward, 90 left)")

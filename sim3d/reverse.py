@@ -82,7 +82,7 @@ def _summary(result) -> list[str]:  # noqa: ANN001
 
 def main(argv: list[str] | None = None) -> int:
     prog = "sim3d.reverse"
-    ap = cli.parser(prog, __doc__, default_duration_s=10.0)
+    ap = cli.parser(prog, __doc__, default_duration_s=Reverse.duration_s)
     ap.add_argument("--switch-at", type=float, default=4.0, metavar="S",
                     help="earliest time of the switch to backward in s (default 4)")
     args = ap.parse_args(argv)

@@ -220,6 +220,48 @@ class Scenario:
         return False
 
 
+# the walk-into-an-obstacle scenarios (sim3d.step_obstacle, sim3d.low_bar): how far ahead the box is placed
+OBSTACLE_DISTANCE_MIN_MM = 60.0  # default: U(min, min + span) mm ahead, seeded: the gait phase at contact then
+OBSTACLE_DISTANCE_SPAN_MM = 50.0  # spreads over about two steps
+MAX_OBSTACLE_DISTANCE_MM = 2000.0  # a sanity bound on --distance: 20 s of walking at 100 mm/s
+
+
+@dataclass
+class WalkIntoBox(Scenario):
+    """Walk forward into one box `distance_mm` ahead (None: a seeded draw); `after_tick` records the first contact.
+
+    Subclasses build the box in `obstacles` (storing it in self._box, None for no box) and name the approach for
+    the error messages; `contact_extras` adds what else to record at the first contact."""
+
+    distance_mm: float | None = None
+    approach = "into the obstacle"  # for the messages: "the robot must walk forward <approach>"
+
+    def validate(self) -> None:
+        super().validate()
+        if self.distance_mm is not None and not (math.isfinite(self.distance_mm)
+                                                 and 0 <= self.distance_mm <= MAX_OBSTACLE_DISTANCE_MM):
+            raise UserError(f"--distance must be in [0, {MAX_OBSTACLE_DISTANCE_MM:g}] mm, got {self.distance_mm:g}")
+        if self.speed_mm_s <= 0:
+            raise UserError(f"the robot must walk forward {self.approach}: --speed > 0, got {self.speed_mm_s:g}")
+
+    def distance_drawn_mm(self, rng: np.random.Generator) -> float:
+        """distance_mm, or when None a draw from the scenario's stream."""
+        if self.distance_mm is not None:
+            return self.distance_mm
+        return rng.uniform(OBSTACLE_DISTANCE_MIN_MM, OBSTACLE_DISTANCE_MIN_MM + OBSTACLE_DISTANCE_SPAN_MM)
+
+    def contact_extras(self, walker: Walker) -> dict[str, Any]:
+        return {}
+
+    def after_tick(self, walker: Walker, k: int) -> bool:
+        if self._box is not None and self.extras["first_contact_s"] is None:
+            touching = walker.bodies_touching(f"{self._box.name}_geom")
+            if touching:
+                self.extras.update(first_contact_s=walker.time_s, contact_body=touching[0],
+                                   **self.contact_extras(walker))
+        return False
+
+
 @dataclass(frozen=True)
 class EpisodeResult:
     """What an episode reports; `to_dict` is the CLIs' --json object."""

@@ -25,10 +25,8 @@ import numpy as np
 
 from sim3d import cli
 from sim3d.physics import Box
-from sim3d.scenario import Scenario, UserError, Walker
+from sim3d.scenario import OBSTACLE_DISTANCE_MIN_MM, OBSTACLE_DISTANCE_SPAN_MM, UserError, Walker, WalkIntoBox
 
-DISTANCE_MIN_MM = 60.0  # default edge distance ahead of the leading toe: U(min, min + span), seeded
-DISTANCE_SPAN_MM = 50.0
 MAX_HEIGHT_MM = 100.0  # above this the "step" is a wall for robots of this size
 
 
@@ -47,25 +45,22 @@ def leading_toe_x_m(robot: str) -> float:
 
 
 @dataclass
-class StepObstacle(Scenario):
+class StepObstacle(WalkIntoBox):
+    """distance_mm: the step's near edge ahead of the leading toe at the start."""
+
     name = "step_obstacle"
+    approach = "onto the step"
     height_mm: float = 8.0
-    distance_mm: float | None = None  # edge ahead of the leading toe at the start; None = seeded draw
 
     def validate(self) -> None:
         super().validate()
         if not (math.isfinite(self.height_mm) and 0 <= self.height_mm <= MAX_HEIGHT_MM):
             raise UserError(f"--height must be in [0, {MAX_HEIGHT_MM:g}] mm (0 = flat ground), got {self.height_mm:g}")
-        if self.distance_mm is not None and not (math.isfinite(self.distance_mm) and 0 <= self.distance_mm <= 2000):
-            raise UserError(f"--distance must be in [0, 2000] mm, got {self.distance_mm:g}")
-        if self.speed_mm_s <= 0:
-            raise UserError(f"the robot must walk forward onto the step: --speed > 0, got {self.speed_mm_s:g}")
 
     def obstacles(self, spec, rng: np.random.Generator) -> tuple[Box, ...]:  # noqa: ANN001
         from sim3d.walk_check import step_box
 
-        dist = self.distance_mm if self.distance_mm is not None else rng.uniform(
-            DISTANCE_MIN_MM, DISTANCE_MIN_MM + DISTANCE_SPAN_MM)
+        dist = self.distance_drawn_mm(rng)
         edge_x = leading_toe_x_m(spec.name) + 1e-3 * dist
         self.extras.update(height_mm=float(self.height_mm), edge_distance_mm=float(dist), edge_x_m=edge_x,
                            first_contact_s=None, contact_phase_ms=None, contact_body=None)
@@ -75,14 +70,8 @@ class StepObstacle(Scenario):
         self._box = step_box(1e-3 * self.height_mm, edge_x)
         return (self._box,)
 
-    def after_tick(self, walker: Walker, k: int) -> bool:
-        if self._box is not None and self.extras["first_contact_s"] is None:
-            touching = walker.bodies_touching(f"{self._box.name}_geom")
-            if touching:
-                body = touching[0]
-                self.extras.update(first_contact_s=walker.time_s, contact_phase_ms=walker.last.t_ms,
-                                   contact_body=body)
-        return False
+    def contact_extras(self, walker: Walker) -> dict[str, float]:
+        return {"contact_phase_ms": walker.last.t_ms}
 
 
 def _summary(result) -> list[str]:  # noqa: ANN001
@@ -98,12 +87,13 @@ def _summary(result) -> list[str]:  # noqa: ANN001
 
 def main(argv: list[str] | None = None) -> int:
     prog = "sim3d.step_obstacle"
-    ap = cli.parser(prog, __doc__, default_duration_s=8.0)
+    ap = cli.parser(prog, __doc__, default_duration_s=StepObstacle.duration_s)
     ap.add_argument("--height", type=float, required=True, metavar="MM",
-                    help="step height in mm, [0, 100] (0 = flat ground)")
+                    help=f"step height in mm, [0, {MAX_HEIGHT_MM:g}] (0 = flat ground)")
     ap.add_argument("--distance", type=float, default=None, metavar="MM",
                     help=f"near edge of the step ahead of the leading toe at the start, mm "
-                         f"(default: seeded U({DISTANCE_MIN_MM:g}, {DISTANCE_MIN_MM + DISTANCE_SPAN_MM:g}))")
+                         f"(default: seeded U({OBSTACLE_DISTANCE_MIN_MM:g}, "
+                         f"{OBSTACLE_DISTANCE_MIN_MM + OBSTACLE_DISTANCE_SPAN_MM:g}))")
     args = ap.parse_args(argv)
     return cli.run_cli(prog, args, lambda: StepObstacle(height_mm=args.height, distance_mm=args.distance), _summary)
 

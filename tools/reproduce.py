@@ -994,8 +994,9 @@ def write_report(out: Path, results: dict[str, FigureResult], run_now: list[str]
         else:
             v = r.verdict + (" (quick: not meaningful)" if r.mode == "quick" else "")
             lines.append(f"| [{name}: {r.title}](#{name}) | {r.mode} | **{v}** | {r.summary} |")
-    lines += ["", "Verdict rules are stated under each figure; they are fixed in tools/reproduce.py and were not "
-              "tuned to the results.", ""]
+    lines += ["", "Verdict rules are stated under each figure and fixed in tools/reproduce.py. One was changed after "
+              "a run: Fig 7's (its rule says why, and both numbers are reported); no other was tuned to the "
+              "results.", ""]
     for name in FIGURES:
         r = results.get(name)
         lines += [f"<a id=\"{name}\"></a>", f"## {name.replace('fig', 'Fig. ')}: "
