@@ -11,7 +11,6 @@ from pathlib import Path
 
 from sim3d.scenario import (
     CONTROLLER_CHOICES,
-    MAX_DURATION_S,
     SENSOR_NOISE,
     ControllerChoice,
     EpisodeResult,
@@ -84,8 +83,6 @@ def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
         fail(prog, f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
     if args.seed < 0:
         fail(prog, f"--seed must be >= 0, got {args.seed}")
-    if not (math.isfinite(args.duration) and 0 < args.duration <= MAX_DURATION_S):
-        fail(prog, f"--duration must be in (0, {MAX_DURATION_S:g}] s, got {args.duration}")
     if args.rrd is not None and not args.rrd.parent.exists():
         fail(prog, f"--rrd: directory {str(args.rrd.parent)!r} does not exist")
     try:

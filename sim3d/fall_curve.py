@@ -195,7 +195,8 @@ def plot(summary: list[dict], head: dict, controllers: list[str], scenario: str,
 
 
 def write_outputs(out: Path, rows: list[dict], scenario: str, robot: str, levels: list[float],
-                  controllers: list[str], seed: int) -> dict:
+                  controllers: list[str], seed: int) -> tuple[dict, list[dict]]:
+    """summary.csv, headline.json and fall_curve.png in `out`; returns (the headline, the per-point summary)."""
     import csv
 
     summary = summarise(rows, controllers, levels)
@@ -208,7 +209,7 @@ def write_outputs(out: Path, rows: list[dict], scenario: str, robot: str, levels
                 trials_per_point=int(max(s["trials"] for s in summary)))
     (out / "headline.json").write_text(json.dumps(head, indent=2, default=_json_default) + "\n")
     plot(summary, head, controllers, scenario, robot, out / "fall_curve.png")
-    return head
+    return head, summary
 
 
 def _json_default(v):  # noqa: ANN001, ANN202
@@ -318,7 +319,7 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - t0
     wanted = {s["trial_id"] for s in specs}
     rows = [r for r in read_rows(trials_csv) if r["trial_id"] in wanted]
-    head = write_outputs(args.out, rows, args.scenario, args.robot, levels, controllers, args.seed)
+    head, _ = write_outputs(args.out, rows, args.scenario, args.robot, levels, controllers, args.seed)
     unit = UNITS[args.scenario]
     print(f"{len(rows)} trials ({len(rows) - before} run now, {before} resumed) in {wall:.0f} s with {workers} "
           f"worker(s); outputs in {args.out}")

@@ -17,7 +17,9 @@ from sim3d.robots import ROBOTS
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(
+    from sim3d.cli import OneLineErrorParser
+
+    ap = OneLineErrorParser(
         prog="python -m sim3d.view",
         description="Show a robot model in mujoco.viewer, simulated in real time with its servos holding the "
         "keyframe posture (robot-agnostic: the same code runs both models).",
@@ -25,7 +27,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--robot", default="nao_like", choices=sorted(ROBOTS), help="which model (default nao_like)")
     ap.add_argument("--keyframe", default="home", help="keyframe to start from (default home)")
     ap.add_argument("--step-height-mm", type=float, default=0.0,
-                    help="add a box step of this height 0.15 m ahead of the ankles (default 0: none)")
+                    help="add the experiments' step (sim3d.walk_check.step_box) of this height, its near edge at "
+                         "world x = 0.15 m (default 0: none)")
     ap.add_argument("--paused", action="store_true", help="show the posture without simulating")
     return ap.parse_args(argv)
 
@@ -56,12 +59,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     import mujoco.viewer
 
-    from sim3d.physics import Box, Physics
+    from sim3d.physics import Physics
+    from sim3d.walk_check import step_box
 
-    obstacles = []
-    if args.step_height_mm > 0:
-        h = args.step_height_mm / 1000.0
-        obstacles.append(Box("step", pos_m=(0.15 + 0.1, 0.0, h / 2), half_size_m=(0.1, 0.3, h / 2)))
+    obstacles = [step_box(args.step_height_mm / 1000.0, 0.15)] if args.step_height_mm > 0 else []
     phys = Physics(args.robot, obstacles=obstacles)
     try:
         phys.reset(args.keyframe)

@@ -40,6 +40,7 @@ import numpy as np
 PHYSICS_DT_S = 1e-3  # the models' timestep (checked below)
 MIN_SECONDS = 0.1  # 10 control ticks: a shorter run leaves nothing to time
 TARGET_RATIO = 0.8  # issue 6: closed loop >= 0.8x bare mj_step
+LOGGING_TARGET = 1.5  # issue 6: rerun logging costs <= 1.5x
 
 
 def bare_standing_steps_per_s(robot: str, seconds: float) -> float:
@@ -284,7 +285,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  closed loop + rerun           {lg:8.0f}  ({lg * PHYSICS_DT_S:5.1f})")
     print(f"  closed / bare replay = {c / rp:.2f} whole trial, {lp / rp:.2f} tick loop only (target >= {TARGET_RATIO});"
           f"  closed / bare standing = {c / b:.2f}")
-    print(f"  logging cost = {c / lg:.2f}x  (target <= 1.5x)")
+    print(f"  logging cost = {c / lg:.2f}x  (target <= {LOGGING_TARGET}x)")
     from sim3d.robots import get_robot
 
     spec = get_robot(args.robot)

@@ -19,23 +19,16 @@ from pathlib import Path
 
 import numpy as np
 
+PROG = "fig9_estimate"  # the name in its one-line errors
+PROD_N = 4.0  # default prod: force on the torso (N) ...
+PROD_MS = 100.0  # ... for this long (ms) ...
+PROD_EVERY_S = 3.0  # ... this often (s), alternating forward / backward
+
 
 def _fail(msg: str) -> None:
-    print(f"fig9_estimate: error: {msg}", file=sys.stderr)
-    raise SystemExit(2)
+    from sim3d.cli import fail
 
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2 (argparse would also print the usage)
-        _fail(message)
-
-
-def make_gait(phys):  # noqa: ANN001, ANN201
-    """The gait helper's chosen walk for this robot (sim3d.gait.make_gait) and its parameters."""
-    from sim3d.gait import make_gait as gait_for
-
-    gait = gait_for(phys)
-    return gait, gait.p
+    fail(PROG, msg)
 
 
 def run(robot: str, seconds: float, push_n: float, push_ms: float, push_every_s: float, gain: str,
@@ -46,14 +39,15 @@ def run(robot: str, seconds: float, push_n: float, push_ms: float, push_every_s:
     from sim3d.controller import ControlLoop, SagittalController
     from sim3d.estimator import MEASURED_NOISE, LipStateEstimator
     from sim3d.fall import FallDetector
+    from sim3d.gait import make_gait
     from sim3d.observe import KinematicObserver
     from sim3d.physics import Physics
 
     rng = np.random.default_rng(seed)
     phys = Physics(robot)
     phys.reset("home", rng=rng, perturb_qpos_rad=0.005)
-    gait, params = make_gait(phys)
-    lip = replace(phys.spec.lip, period_ms=1000.0 * params.cycle_s)
+    gait = make_gait(phys)
+    lip = replace(phys.spec.lip, period_ms=1000.0 * gait.p.cycle_s)
     noise = MEASURED_NOISE.get(robot) if gain == "dare" else None  # Q, R measured from truth runs (estimator.py)
     est = LipStateEstimator(lip, gain=gain, w_source=w_source, noise=noise)
     ctl = None
@@ -65,15 +59,16 @@ def run(robot: str, seconds: float, push_n: float, push_ms: float, push_every_s:
     loop = ControlLoop(phys, gait, est, KinematicObserver(robot), ctl)
     fall = FallDetector(phys)
     torso = phys.model.body(phys.spec.torso_body).id
-    n_ticks = int(round(seconds * 100))
-    every = int(round(push_every_s * 100))
-    dur = max(1, int(round(push_ms / 10)))
+    rate_hz = round(1.0 / phys.spec.control_dt_s)  # control ticks per second (100)
+    n_ticks = int(round(seconds * rate_hz))
+    every = int(round(push_every_s * rate_hz))
+    dur = max(1, int(round(push_ms * rate_hz / 1000.0)))
     pushes, recs, fell_at = [], [], None
     sign = 1.0
     for k in tqdm(range(n_ticks), desc=f"{robot} fig9", disable=not progress, file=sys.stderr):
         phase = k % every if every > 0 else -1
         if k >= every and phase == 0:
-            pushes.append(k / 100.0)
+            pushes.append(k / rate_hz)
         if k >= every and 0 <= phase < dur:
             phys.data.xfrc_applied[torso, 0] = sign * push_n
         else:
@@ -88,12 +83,15 @@ def run(robot: str, seconds: float, push_n: float, push_ms: float, push_every_s:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = _Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    from sim3d.cli import OneLineErrorParser
+
+    ap = OneLineErrorParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="nao_like (default) or cycloid_like")
     ap.add_argument("--seconds", type=float, default=12.0, help="simulated time (s), default 12")
-    ap.add_argument("--push-n", type=float, default=4.0, help="prod force on the torso (N), default 4")
-    ap.add_argument("--push-ms", type=float, default=100.0, help="prod duration (ms), default 100")
-    ap.add_argument("--push-every-s", type=float, default=3.0, help="time between prods (s), default 3")
+    ap.add_argument("--push-n", type=float, default=PROD_N, help=f"prod force on the torso (N), default {PROD_N:g}")
+    ap.add_argument("--push-ms", type=float, default=PROD_MS, help=f"prod duration (ms), default {PROD_MS:g}")
+    ap.add_argument("--push-every-s", type=float, default=PROD_EVERY_S,
+                    help=f"time between prods (s), default {PROD_EVERY_S:g}")
     ap.add_argument("--gain", default="paper", help="estimator gain: paper (default) or dare")
     ap.add_argument("--w-source", default="kinematic",
                     help="estimator's w: kinematic (default, as sim3d.estimator), rule (x/1.2), model")

@@ -451,7 +451,6 @@ def fig4(ctx: Context) -> FigureResult:
 def fig5(ctx: Context) -> FigureResult:
     b = ctx.budget
     budgets = sorted({min(b.paper_trials, b.fig3_trials), b.fig3_trials})
-    params = None
     tables = {}
     for trials in budgets:
         for ankle_only in (True, False):
@@ -716,7 +715,7 @@ def fig7(ctx: Context) -> FigureResult:
 
 
 def fig9(ctx: Context) -> FigureResult:
-    from tools.fig9_estimate import run
+    from tools.fig9_estimate import PROD_EVERY_S, PROD_MS, PROD_N, run
 
     b = ctx.budget
     skip_s = min(1.0, 0.5 * b.fig9_seconds)
@@ -724,8 +723,8 @@ def fig9(ctx: Context) -> FigureResult:
     fig, axs = plt.subplots(len(b.fig9_robots), 1, figsize=(11, 3.6 * len(b.fig9_robots)), dpi=110, squeeze=False)
     rows, verdicts = [], []
     for i, robot in enumerate(b.fig9_robots):
-        recs, pushes, fell_at = run(robot, b.fig9_seconds, 4.0, 100.0, 3.0, "paper", True, ctx.seed + i,
-                                    progress=ctx.progress)
+        recs, pushes, fell_at = run(robot, b.fig9_seconds, push_n=PROD_N, push_ms=PROD_MS, push_every_s=PROD_EVERY_S,
+                                    gain="paper", controller=True, seed=ctx.seed + i, progress=ctx.progress)
         t = np.array([r.time_s for r in recs])
         x_est = np.array([r.x_est_mm for r in recs])
         x_true = np.array([r.x_true_mm for r in recs])
@@ -744,9 +743,10 @@ def fig9(ctx: Context) -> FigureResult:
         ax.plot(t, x_true, color="k", lw=1.4, label="true x (MuJoCo CoM - support-foot centre)")
         ax.plot(t, x_est, color="tab:red", lw=0.9, label=f"estimated x (RMS error {rms:.1f} mm, corr {corr:.2f})")
         for p in pushes:
-            ax.axvspan(p, p + 0.1, color="orange", alpha=0.3)
+            ax.axvspan(p, p + 1e-3 * PROD_MS, color="orange", alpha=0.3)
         ax.set(xlabel="time (s)", ylabel="x (mm)")
-        ax.set_title(f"Fig 9: {robot}, controller on, prodded 4 N x 100 ms every 3 s (orange)"
+        ax.set_title(f"Fig 9: {robot}, controller on, prodded {PROD_N:g} N x {PROD_MS:g} ms every {PROD_EVERY_S:g} s "
+                     "(orange)"
                      + ("" if fell_at is None else f"; fell at {fell_at:.2f} s"), fontsize=9)
         ax.legend(fontsize=7, loc="upper right")
         ax.grid(alpha=0.3)
@@ -848,7 +848,7 @@ def fig10(ctx: Context) -> FigureResult:
     label = {"on": "our shipped tables", "off": "no control"}
     if ctx.rl_path is not None:
         label[str(ctx.rl_path)] = "2011 table"
-    md, rows, pngs, verdicts, per_robot = [], [], [], {}, {}
+    md, pngs, verdicts, per_robot = [], [], {}, {}
     for robot in b.fig10_robots:
         sub = ctx.out / f"fig10_{robot}_{b.fig10_duration_s:g}s"
         sub.mkdir(parents=True, exist_ok=True)
@@ -860,13 +860,10 @@ def fig10(ctx: Context) -> FigureResult:
         wall = time.perf_counter() - t0
         wanted = {s["trial_id"] for s in specs}
         got = [r for r in read_rows(sub / "trials.csv") if r["trial_id"] in wanted]
-        head = write_outputs(sub, got, "step_obstacle", robot, levels, controllers, ctx.seed)
+        head, summary = write_outputs(sub, got, "step_obstacle", robot, levels, controllers, ctx.seed)
         png = f"fig10_{robot}.png"
         (ctx.out / png).write_bytes((sub / "fall_curve.png").read_bytes())
         pngs.append(png)
-        from sim3d.fall_curve import summarise
-
-        summary = summarise(got, controllers, levels)
         gains = {c: gain_bootstrap(summary, c, ctx.rng(10, len(robot), i)) for i, c in enumerate(controllers)
                  if c != "off"}
         per_robot[robot] = {"h50": head["h50"], "gains": gains, "wall_s": wall, "trials": len(got)}
@@ -895,7 +892,6 @@ def fig10(ctx: Context) -> FigureResult:
                 cells.append(f"{s['falls']}/{s['trials']}")
             md.append(f"| {level:g} | " + " | ".join(cells) + " |")
         md.append("")
-        rows.append(robot)
         censored = [label[c] for c in controllers if c != "off" and math.isinf(gains[c]["estimate"])]
         if censored:
             md += [f"Note: the gain of {', '.join(censored)} is +inf: its fitted P(fall) never reaches 0.5 in the "
@@ -1019,10 +1015,6 @@ def write_report(out: Path, results: dict[str, FigureResult], run_now: list[str]
 
 # ---------------------------------------------------------------------------------------------------------------
 # CLI
-
-
-
-
 
 
 def parse_only(text: str) -> list[str]:
