@@ -30,7 +30,8 @@ BASELINE = Path(__file__).resolve().parents[1] / "tests" / "fall_baseline.json"
 CI_ROBOT = "nao_like"
 CI_CONTROLLERS = ["on", "off"]
 CI_SEED = 7
-# Reference step heights, chosen after the first full sweep (out/fall_nao, 17:45) to stand for its two regimes:
+# Reference step heights, chosen after the first full Nao-like sweep (`python -m sim3d.fall_curve --robot nao_like
+# --heights 0:20:2 --trials 50`, the README's Fig 10 numbers) to stand for its two regimes:
 # below the 12 mm foot lift the toe lands on the edge (forward falls), above it the toe is stopped at the face and
 # the robot is pushed backward. The direction asserted at each is whatever the full sweep shows, favourable or not.
 REFERENCE_LEVELS_MM = [2.0, 14.0]
