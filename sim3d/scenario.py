@@ -30,6 +30,7 @@ from sim3d.fall import FallConfig, FallDetector
 from sim3d.gait import make_gait
 from sim3d.observe import KinematicObserver
 from sim3d.physics import Box, Physics
+from sim3d.robots import get_robot
 from sim3d.sensors import SensorModel, SensorRealism
 from sim3d.walk_check import PERTURB_QPOS_RAD, PERTURB_QVEL
 
@@ -301,23 +302,29 @@ def _jsonable(v: Any) -> Any:
     return v
 
 
+def make_walker(scenario: Scenario, robot: str, controller: ControllerChoice, seed: int = 0,
+                realism=None, record_truth: bool = True) -> Walker:  # noqa: ANN001 (sim3d.sensors.SensorRealism)
+    """The walker of one episode, started: the scenario's obstacles drawn and built into the scene, its start hook
+    run. run_episode's set-up; a scenario object draws its obstacles once, so use a fresh one per walker."""
+    streams = episode_streams(seed)
+    obstacles = scenario.obstacles(get_robot(robot), streams[1])  # the scenario's stream; Walker continues it
+    walker = Walker(robot, controller, obstacles, seed, realism, fall_config=scenario.fall_config(), streams=streams,
+                    record_truth=record_truth)
+    scenario.start(walker)
+    return walker
+
+
 def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, seed: int = 0,
                 log: slog.RunLog | slog.NullLog | None = None, realism=None,  # noqa: ANN001
                 progress: bool = False) -> EpisodeResult:
     """Run one episode and return its result; logs every tick to `log` if given."""
     from tqdm import tqdm
 
-    from sim3d.robots import get_robot
-
     scenario.validate()
     log = log or slog.NullLog()
-    spec = get_robot(robot)
-    streams = episode_streams(seed)
-    obstacles = scenario.obstacles(spec, streams[1])  # the scenario's stream; Walker continues it
-    walker = Walker(robot, controller, obstacles, seed, realism, fall_config=scenario.fall_config(), streams=streams,
-                    record_truth=log.enabled)  # the true x in the tick records is only for the log
+    walker = make_walker(scenario, robot, controller, seed, realism,
+                         record_truth=log.enabled)  # the true x in the tick records is only for the log
     log.log_model(walker.phys.model)
-    scenario.start(walker)
     n = int(round(scenario.duration_s / walker.spec.control_dt_s))
     t0 = time.perf_counter()
     for k in tqdm(range(n), desc=f"{scenario.name} {robot}", unit="tick", disable=not progress, leave=False):
