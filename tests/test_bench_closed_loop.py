@@ -25,8 +25,8 @@ def test_library_floor_replays_the_trial_through_its_physics_exactly():
     with bench.TargetRecorder() as rec:
         res = bench._episode("nao_like", 0.3, 8.0)
     assert len(rec.targets) == round(res.duration_s / rec.phys.spec.control_dt_s)
-    steps_per_s, same = rec.floor()
-    assert same and steps_per_s > 0
+    steps_per_s, same, alone_us = rec.floor()
+    assert same and steps_per_s > 0 and alone_us > 0
     from sim3d.physics import Physics
 
     assert Physics.set_targets_rad is rec._orig
@@ -36,7 +36,8 @@ def test_bench_runs_and_prints_every_row(capsys: pytest.CaptureFixture[str]):
     assert bench.main(["--seconds", "0.2", "--repeat", "1", "--height", "0"]) == 0
     out = capsys.readouterr().out
     for row in ("bare mj_step, standing", "trial replayed", "library floor", "closed loop, whole trial",
-                "closed loop + rerun", "0.8x the replay (tick loop) leaves it",
+                "closed loop + rerun", "0.8x the replay (tick loop) leaves it", "robot side alone",
+                "between the physics steps",
                 "observer (Pinocchio)", "the rest"):
         assert row in out
     assert "WARNING" not in out
@@ -46,3 +47,19 @@ def test_bench_rejects_bad_flags(capsys: pytest.CaptureFixture[str]):
     assert bench.main(["--seconds", "-1"]) == 2
     assert bench.main(["--robot", "asimo"]) == 2
     assert "valid: nao_like, cycloid_like" in capsys.readouterr().err
+
+
+def test_robot_side_alone_commands_the_trials_targets_exactly():
+    with bench.ReadingsRecorder() as rec:
+        res = bench._episode("nao_like", 0.3, 8.0)
+    assert len(rec.readings) == len(rec.targets) == round(res.duration_s / 0.01)
+    per_tick_us, same = rec.robot_side("nao_like", 0.3, 8.0)
+    assert same and per_tick_us > 0
+    # the check can fail: a reading changed by 10 mrad on one encoder changes the commanded targets
+    (fl, fr, acc, gyro, enc), t = rec.readings[5]
+    rec.readings[5] = ((fl, fr, acc, gyro, enc + 0.01), t)
+    _, same = rec.robot_side("nao_like", 0.3, 8.0)
+    assert not same
+    from sim3d.physics import Physics
+
+    assert (Physics.sensed, Physics.set_targets_rad) == rec._orig

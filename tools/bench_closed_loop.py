@@ -15,6 +15,11 @@ the README's main command, controller on, seed 0):
                   placements and velocity) and filterpy (steady-state predict and update). A practical floor for
                   this design in Python; the tool prints how much time per tick the rest of the tick loop (robot
                   side, fall detector, scenario hooks) takes above it, and how much 0.8x the replay would leave
+  robot side      the trial's control loop run again alone on the readings it got (a stand-in for Physics hands
+  alone           them out; it must command the same targets, or the tool says so), beside what it costs in the
+                  loop (tick loop - replay, which also holds the fall detector and the scenario's hooks). The same
+                  Python costs more between physics steps than back to back: mj_step's work displaces its code and
+                  data from the CPU caches (the tool shows this factor for the floor's library calls too)
   closed          sim3d.scenario.run_episode: sensors -> observer (Pinocchio) -> Kalman filter -> policy -> gait IK ->
                   servos at 100 Hz; timed over the whole call (model build and set-up included) and over its tick
                   loop alone
@@ -137,8 +142,9 @@ class TargetRecorder:
     def __exit__(self, *exc: object) -> None:
         self._cls.set_targets_rad = self._orig
 
-    def floor(self) -> tuple[float, bool]:
-        """(physics steps/s of the replay with the library calls, whether it ended in the trial's final state)."""
+    def floor(self) -> tuple[float, bool, float]:
+        """(physics steps/s of the replay with the library calls, whether it ended in the trial's final state, the
+        same library calls alone: us per tick with no physics in between, on the final state)."""
         import pinocchio as pin
 
         from sim3d.estimator import LipStateEstimator
@@ -157,8 +163,8 @@ class TargetRecorder:
         kf = LipStateEstimator(phys.spec.lip).kf
         u, z = np.zeros((3, 1)), np.zeros((5, 1))
         upright = (1.0, 0.0, 0.0, 0.0)
-        t0 = time.perf_counter()
-        for targets in self.targets:
+
+        def library_calls(targets: np.ndarray) -> None:
             enc = phys.sensed()[4]
             q = kin.q_from_angles(enc, base_quat_wxyz=upright)
             pin.framesForwardKinematics(m, d, q)  # the foot-flat pitch
@@ -168,10 +174,92 @@ class TargetRecorder:
             kf.predict_steadystate(u=u)
             kf.update_steadystate(z)
             phys.set_targets_rad(targets)
+
+        t0 = time.perf_counter()
+        for targets in self.targets:
+            library_calls(targets)
             phys.tick()
         wall = time.perf_counter() - t0
         same = bool(np.array_equal(phys.data.qpos, end_qpos) and np.array_equal(phys.data.qvel, end_qvel))
-        return len(self.targets) * phys.spec.control_steps / wall, same
+        t0 = time.perf_counter()
+        for targets in self.targets:  # the same calls back to back: what they cost without MuJoCo in between
+            library_calls(targets)
+        alone_us = 1e6 * (time.perf_counter() - t0) / len(self.targets)
+        return len(self.targets) * phys.spec.control_steps / wall, same, alone_us
+
+
+class _RecordedPhysics:
+    """Stands in for a trial's Physics under its ControlLoop: hands out the trial's readings one tick at a time
+    and keeps the targets it is given (the loop reads spec, sensed(), time_s, set_targets_rad and tick)."""
+
+    def __init__(self, spec, readings: list[tuple[tuple[np.ndarray, ...], float]]) -> None:  # noqa: ANN001
+        self.spec, self._readings, self._k = spec, readings, 0
+        self.targets: list[np.ndarray] = []
+
+    def sensed(self) -> tuple[np.ndarray, ...]:
+        return self._readings[self._k][0]
+
+    @property
+    def time_s(self) -> float:
+        return self._readings[self._k][1]
+
+    def set_targets_rad(self, targets: np.ndarray) -> None:
+        self.targets.append(np.array(targets, dtype=float))
+
+    def tick(self) -> None:
+        self._k += 1
+
+
+class ReadingsRecorder:
+    """Wraps sim3d.physics.Physics.sensed (the control loop's one read per tick) and set_targets_rad while one
+    episode runs; `robot_side` runs a fresh control loop of the same trial on those readings with no physics in
+    between: the robot side's own cost, without MuJoCo evicting its code and data from the CPU caches."""
+
+    def __init__(self) -> None:
+        from sim3d.physics import Physics
+
+        self._cls = Physics
+        self._orig = (Physics.sensed, Physics.set_targets_rad)
+        self.readings: list[tuple[tuple[np.ndarray, ...], float]] = []
+        self.targets: list[np.ndarray] = []
+
+    def __enter__(self) -> ReadingsRecorder:
+        sensed, set_targets = self._orig
+
+        def recording_sensed(phys):  # noqa: ANN001, ANN202
+            out = sensed(phys)  # fresh arrays at every call (views of one copy of the sensor data)
+            self.readings.append((out, phys.time_s))
+            return out
+
+        def recording_targets(phys, targets):  # noqa: ANN001, ANN202
+            self.targets.append(np.array(targets, dtype=float))
+            set_targets(phys, targets)
+
+        self._cls.sensed, self._cls.set_targets_rad = recording_sensed, recording_targets
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._cls.sensed, self._cls.set_targets_rad = self._orig
+
+    def robot_side(self, robot: str, seconds: float, height_mm: float) -> tuple[float, bool]:
+        """(us per tick of the trial's control loop on the recorded readings alone, whether it commanded exactly
+        the trial's targets). The trial must be `_episode(robot, seconds, height_mm)`."""
+        from sim3d.scenario import ControllerChoice, make_walker
+        from sim3d.step_obstacle import StepObstacle
+
+        if not self.readings:
+            raise RuntimeError("no readings were recorded: run an episode inside the recorder first")
+        walker = make_walker(StepObstacle(height_mm=height_mm, duration_s=seconds), robot, ControllerChoice("on"),
+                             seed=0, record_truth=False)
+        stand_in = walker.loop.phys = _RecordedPhysics(walker.spec, self.readings)
+        loop, forward = walker.loop, walker.forward_mm_s  # the step scenario's hooks do not change the command
+        t0 = time.perf_counter()
+        for _ in self.readings:
+            loop.tick(forward)
+        per_tick_us = 1e6 * (time.perf_counter() - t0) / len(self.readings)
+        same = len(stand_in.targets) == len(self.targets) and all(
+            np.array_equal(a, b) for a, b in zip(stand_in.targets, self.targets, strict=True))
+        return per_tick_us, same
 
 
 def stage_costs_us(robot: str, seconds: float, height_mm: float) -> tuple[Counter, int]:
@@ -254,7 +342,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(done.code or 0)
     h = args.height
     _episode(args.robot, 0.1, h)  # warm-up: numba kernels, imports
-    standing, replay, floor, closed, loop, logged = [], [], [], [], [], []
+    standing, replay, floor, closed, loop, logged, library_alone = [], [], [], [], [], [], []
     same = True
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
@@ -266,11 +354,16 @@ def main(argv: list[str] | None = None) -> int:
                 _episode(args.robot, args.seconds, h)
             r, ok = rec.replay()  # before floor(), which rewinds the trial's own data
             replay.append(r)
-            f, ok_floor = targets.floor()
+            f, ok_floor, alone_us = targets.floor()
             floor.append(f)
+            library_alone.append(alone_us)
             same = same and ok and ok_floor
             lg, _, _ = closed_steps_per_s(args.robot, args.seconds, h, Path(tmp) / f"bench{i}.rrd")
             logged.append(lg)
+    with ReadingsRecorder() as readings:
+        _episode(args.robot, args.seconds, h)
+    side = [readings.robot_side(args.robot, args.seconds, h) for _ in range(args.repeat)]
+    side_us, side_same = min(us for us, _ in side), all(ok for _, ok in side)
     stages, ticks = stage_costs_us(args.robot, args.seconds, h)
     b, rp, fl, c, lp, lg = max(standing), max(replay), max(floor), max(closed), max(loop), max(logged)
     print(f"robot {args.robot}, {h:g} mm step, {args.seconds:g} s per run ({ticks} ticks, episode "
@@ -296,6 +389,14 @@ def main(argv: list[str] | None = None) -> int:
           f"{fl / rp:.2f}x the replay), tick loop {tick_us['loop']:.0f} us: the rest of the loop takes "
           f"{tick_us['loop'] - tick_us['floor']:.0f} us; {TARGET_RATIO}x the replay (tick loop) leaves it "
           f"{budget:.0f} us")
+    lib_in_loop = tick_us["floor"] - tick_us["replay"]
+    side_in_loop = tick_us["loop"] - tick_us["replay"]
+    print(f"  out of the CPU caches: the library calls take {min(library_alone):.0f} us per tick back to back, "
+          f"{lib_in_loop:.0f} us between the physics steps (floor - replay, {lib_in_loop / min(library_alone):.1f}x)")
+    print(f"  robot side alone: the control loop on the trial's recorded readings takes {side_us:.0f} us per tick"
+          f"{'' if side_same else ' (WARNING: it did not command the trial targets)'}, {side_in_loop:.0f} us in the "
+          f"loop (tick loop - replay, also the fall detector and scenario hooks, {side_in_loop / side_us:.1f}x); "
+          f"{TARGET_RATIO}x the replay leaves it {tick_us['replay'] * (1 / TARGET_RATIO - 1):.0f} us in the loop")
     total = stages.pop("whole tick")
     print(f"  one control tick: {total:.0f} us, of which (single instrumented run)")
     for label, us in stages.most_common():
