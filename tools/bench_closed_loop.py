@@ -211,39 +211,33 @@ class _RecordedPhysics:
 
 
 class ReadingsRecorder:
-    """Wraps sim3d.physics.Physics.sensed (the control loop's one read per tick) and set_targets_rad while one
-    episode runs; `robot_side` runs a fresh control loop of the same trial on those readings with no physics in
-    between: the robot side's own cost, without MuJoCo evicting its code and data from the CPU caches."""
+    """Wraps sim3d.physics.Physics.sensed (the control loop's one read per tick) while one episode runs;
+    `robot_side` runs a fresh control loop of the same trial on those readings with no physics in between: the
+    robot side's own cost, without MuJoCo evicting its code and data from the CPU caches."""
 
     def __init__(self) -> None:
         from sim3d.physics import Physics
 
-        self._cls = Physics
-        self._orig = (Physics.sensed, Physics.set_targets_rad)
+        self._cls, self._orig = Physics, Physics.sensed
         self.readings: list[tuple[tuple[np.ndarray, ...], float]] = []
-        self.targets: list[np.ndarray] = []
 
     def __enter__(self) -> ReadingsRecorder:
-        sensed, set_targets = self._orig
-
-        def recording_sensed(phys):  # noqa: ANN001, ANN202
-            out = sensed(phys)  # fresh arrays at every call (views of one copy of the sensor data)
+        def recording(phys):  # noqa: ANN001, ANN202
+            out = self._orig(phys)  # fresh arrays at every call (views of one copy of the sensor data)
             self.readings.append((out, phys.time_s))
             return out
 
-        def recording_targets(phys, targets):  # noqa: ANN001, ANN202
-            self.targets.append(np.array(targets, dtype=float))
-            set_targets(phys, targets)
-
-        self._cls.sensed, self._cls.set_targets_rad = recording_sensed, recording_targets
+        self._cls.sensed = recording
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self._cls.sensed, self._cls.set_targets_rad = self._orig
+        self._cls.sensed = self._orig
 
-    def robot_side(self, robot: str, seconds: float, height_mm: float) -> tuple[float, bool]:
+    def robot_side(self, robot: str, seconds: float, height_mm: float,
+                   targets: list[np.ndarray]) -> tuple[float, bool]:
         """(us per tick of the trial's control loop on the recorded readings alone, whether it commanded exactly
-        the trial's targets). The trial must be `_episode(robot, seconds, height_mm)`."""
+        `targets`, the trial's: a TargetRecorder's of the same episode). The trial must be
+        `_episode(robot, seconds, height_mm)`."""
         from sim3d.scenario import ControllerChoice, make_walker
         from sim3d.step_obstacle import StepObstacle
 
@@ -257,8 +251,8 @@ class ReadingsRecorder:
         for _ in self.readings:
             loop.tick(forward)
         per_tick_us = 1e6 * (time.perf_counter() - t0) / len(self.readings)
-        same = len(stand_in.targets) == len(self.targets) and all(
-            np.array_equal(a, b) for a, b in zip(stand_in.targets, self.targets, strict=True))
+        same = len(stand_in.targets) == len(targets) and all(
+            np.array_equal(a, b) for a, b in zip(stand_in.targets, targets, strict=True))
         return per_tick_us, same
 
 
@@ -342,7 +336,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(done.code or 0)
     h = args.height
     _episode(args.robot, 0.1, h)  # warm-up: numba kernels, imports
-    standing, replay, floor, closed, loop, logged, library_alone = [], [], [], [], [], [], []
+    standing, replay, floor, closed, loop, logged, library_alone, side = [], [], [], [], [], [], [], []
     same = True
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
@@ -350,19 +344,17 @@ def main(argv: list[str] | None = None) -> int:
             c, lp, fell = closed_steps_per_s(args.robot, args.seconds, h)
             closed.append(c)
             loop.append(lp)
-            with StepRecorder() as rec, TargetRecorder() as targets:
+            with StepRecorder() as rec, TargetRecorder() as targets, ReadingsRecorder() as readings:
                 _episode(args.robot, args.seconds, h)
             r, ok = rec.replay()  # before floor(), which rewinds the trial's own data
             replay.append(r)
+            side.append(readings.robot_side(args.robot, args.seconds, h, targets.targets))
             f, ok_floor, alone_us = targets.floor()
             floor.append(f)
             library_alone.append(alone_us)
             same = same and ok and ok_floor
             lg, _, _ = closed_steps_per_s(args.robot, args.seconds, h, Path(tmp) / f"bench{i}.rrd")
             logged.append(lg)
-    with ReadingsRecorder() as readings:
-        _episode(args.robot, args.seconds, h)
-    side = [readings.robot_side(args.robot, args.seconds, h) for _ in range(args.repeat)]
     side_us, side_same = min(us for us, _ in side), all(ok for _, ok in side)
     stages, ticks = stage_costs_us(args.robot, args.seconds, h)
     b, rp, fl, c, lp, lg = max(standing), max(replay), max(floor), max(closed), max(loop), max(logged)
