@@ -208,8 +208,8 @@ _CYC_ACT = (
     + tuple(f"l_{j}" for j in LEG_JOINTS)
     + tuple(f"r_{j}" for j in LEG_JOINTS)
 )
-_DX117_RAD_S = 85 * 2 * 3.141592653589793 / 60  # 85 rpm no-load
-_AX12_RAD_S = 59 * 2 * 3.141592653589793 / 60  # 59 rpm no-load
+_DX117_RAD_S = 85 * 2 * math.pi / 60  # 85 rpm no-load
+_AX12_RAD_S = 59 * 2 * math.pi / 60  # 59 rpm no-load
 
 CYCLOID_LIKE = RobotSpec(
     name="cycloid_like",
