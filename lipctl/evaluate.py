@@ -19,7 +19,7 @@ from numba import njit
 
 from lipctl.lip import advance, lip_array
 from lipctl.mdp import TABLE_I_GRID, RewardSpec, flat_index, out_of_range, raw_nearest, reward
-from lipctl.params import LipParams
+from lipctl.params import PAPER_PERIOD_MS, LipParams
 from lipctl.policy import Policy
 
 
@@ -75,11 +75,16 @@ def _survive_kernel(c_flat, d_flat, pgrid, zero_outside, has_policy, lip, ankle_
         out_steps[i] = k
 
 
-def impulse_starts(dv_mm_s: float, n: int, rng: np.random.Generator, period_ms: float = 480.0) -> np.ndarray:
+def impulse_starts(dv_mm_s: float, n: int, rng: np.random.Generator, period_ms: float = PAPER_PERIOD_MS) -> np.ndarray:
     """(n, 4) start states (x, x-dot, w, t): upright, +-dv, random whole-ms phase."""
     sign = np.where(rng.random(n) < 0.5, -1.0, 1.0)
     t = np.floor(rng.random(n) * period_ms)
     return np.column_stack([np.zeros(n), sign * dv_mm_s, np.zeros(n), t])
+
+
+def _check_period(policy: Policy, params: LipParams) -> None:
+    if policy.meta.period_ms != params.period_ms:
+        raise ValueError(f"policy period {policy.meta.period_ms} ms != LIP period {params.period_ms} ms")
 
 
 def survival_steps(policy: Policy | None, params: LipParams, starts: np.ndarray, duration_ms: float = 3000.0,
@@ -90,7 +95,7 @@ def survival_steps(policy: Policy | None, params: LipParams, starts: np.ndarray,
     settle=True also returns, per trial, the first learner step at which x, x-dot and w are all "close to 0"
     (the balance goal's bins, lipctl.mdp; w = x in ankle-only mode), or -1 if never."""
     ankle_only = True if policy is None else policy.ankle_only
-    n_steps = int(round(duration_ms / params.action_dt_ms))
+    n_steps = params.actions_in(duration_ms)
     out = np.zeros(len(starts), dtype=np.int64)
     out_settle = np.zeros(len(starts), dtype=np.int64)
     if policy is None:
@@ -101,8 +106,7 @@ def survival_steps(policy: Policy | None, params: LipParams, starts: np.ndarray,
         c, d = policy.c.ravel(), policy.d.ravel()
         pgrid = policy.meta.grid.as_array()
         zero, has = policy.meta.outside == "zero", True
-        if policy.meta.period_ms != params.period_ms:
-            raise ValueError(f"policy period {policy.meta.period_ms} ms != LIP period {params.period_ms} ms")
+        _check_period(policy, params)
     _survive_kernel(c, d, pgrid, zero, has, lip_array(params), bool(ankle_only),
                     np.ascontiguousarray(starts, dtype=float), n_steps, TABLE_I_GRID.as_array(),
                     RewardSpec.for_goal("balance").as_array(), out, out_settle)
@@ -116,7 +120,7 @@ def impulse_table(policies: dict[str, Policy | None], params: LipParams, pushes_
     rng_for(j) draws the start states of the j-th push; every controller gets the same ones.
     Returns {name: {dv: {"survival", "median_settle_ms" (None: none settled), "settled", "n"}}}."""
     out: dict = {name: {} for name in policies}
-    full = int(round(duration_ms / params.action_dt_ms))
+    full = params.actions_in(duration_ms)
     for j, dv in enumerate(pushes_mm_s):
         starts = impulse_starts(dv, n, rng_for(j), params.period_ms)
         for name, pol in policies.items():
@@ -134,9 +138,9 @@ def walk_speed(policy: Policy, params: LipParams, n: int, rng: np.random.Generat
 
     Returns (fraction of the n runs that stay in Table I's range, mean and standard deviation over the surviving
     runs of their mean x-dot in mm/s after skip_ms)."""
+    _check_period(policy, params)
     lip = lip_array(params)
-    n_steps = int(round(duration_ms / params.action_dt_ms))
-    n_skip = int(round(skip_ms / params.action_dt_ms))
+    n_steps, n_skip = params.actions_in(duration_ms), params.actions_in(skip_ms)
     g = TABLE_I_GRID.as_array()
     speeds = []
     for t0 in np.floor(rng.random(n) * params.period_ms):

@@ -1,6 +1,6 @@
 """The paper's LIP simulator, eqs 1-7 (section II). Units: mm, mm/s, mm/s^2, ms.
 
-`pendulum_accel_mm_s2` (eq 3) is the scalar form the sim3d estimator uses for its prediction step; `advance`
+`pendulum_accel_mm_s2` (eq 3) is the exact scalar reference the tests check the simulator against; `advance`
 (numba) is one learner step of eqs 1-7 with support exchange, `step` its Python wrapper on a `LipState`.
 """
 

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from lipctl.params import PAPER_PERIOD_MS
+
 GOALS = ("balance", "forward", "backward")
 
 # Default walking speed for the forward / backward goals, mm/s. Our choice (the paper gives none): a moderate
@@ -82,14 +84,6 @@ class Axis:
     @property
     def last(self) -> float:
         return self.start + (self.n - 1) * self.step
-
-    def raw_index(self, v):
-        """Nearest-value index, NOT clipped (may be < 0 or >= n). Works on scalars and arrays."""
-        return np.floor((np.asarray(v, dtype=float) - self.start) / self.step + 0.5).astype(np.int64)
-
-    def index(self, v):
-        """Nearest-value index clipped to [0, n - 1]."""
-        return np.clip(self.raw_index(v), 0, self.n - 1)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "start": self.start, "step": self.step, "n": self.n, "unit": self.unit}
@@ -190,7 +184,8 @@ class RewardSpec:
         check_goal(self.goal)
 
     @staticmethod
-    def for_goal(goal: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S, period_ms: float = 480.0) -> RewardSpec:
+    def for_goal(goal: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
+                 period_ms: float = PAPER_PERIOD_MS) -> RewardSpec:
         """balance -> velocity 0; forward -> +speed; backward -> -speed."""
         check_goal(goal)
         v = {"balance": 0.0, "forward": abs(speed_mm_s), "backward": -abs(speed_mm_s)}[goal]

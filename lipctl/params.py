@@ -13,13 +13,16 @@ SWING_STEP_MM = 5.0  # eq 4: |d|, the change of the swing foot's w per action (t
 W_RATIO = 1.2  # section V-B: without foot placement the robots put the swing foot at w = x / 1.2
 
 
+PAPER_PERIOD_MS = 480.0  # the paper's walk cycle T (section III, the MDP instance)
+
+
 @dataclass(frozen=True)
 class LipParams:
     """Constants of the paper's linear inverted pendulum with a discretised pivot."""
 
     h_mm: float  # CoM height above the pivot (constant: a *linear* inverted pendulum)
     foot_mm: float  # support-foot length; pivots at -1/2, 0, +1/2 of it (heel, centre, toe)
-    period_ms: float = 480.0  # walk cycle T; support/swing feet exchange at T/2 and T
+    period_ms: float = PAPER_PERIOD_MS  # walk cycle T; support/swing feet exchange at T/2 and T
     physics_dt_ms: float = 1.0  # integration step of eqs 1-2
     physics_steps_per_action: int = 10  # the learner acts at 100 Hz
     swing_step_mm: float = SWING_STEP_MM  # |d|: change of w per action (eq 4)
@@ -29,6 +32,10 @@ class LipParams:
     def action_dt_ms(self) -> float:
         """Time between learner actions (10 ms at the defaults)."""
         return self.physics_dt_ms * self.physics_steps_per_action
+
+    def actions_in(self, duration_ms: float) -> int:
+        """Learner actions (steps) in duration_ms, rounded."""
+        return int(round(duration_ms / self.action_dt_ms))
 
     @property
     def pivot_mm(self) -> tuple[float, float, float]:

@@ -48,37 +48,33 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _fail(msg: str):
-    print(f"python -m lipctl.train: error: {msg}", file=sys.stderr)
-    raise SystemExit(2)
-
-
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
     try:
         params = robot_preset(args.robot)
         check_goal(args.goal)
     except (KeyError, ValueError) as err:
-        _fail(err.args[0])
+        parser.error(err.args[0])
     if args.trials < 1:
-        _fail(f"--trials must be a positive integer, got {args.trials}")
+        parser.error(f"--trials must be a positive integer, got {args.trials}")
     if args.seed < 0:
-        _fail(f"--seed must be >= 0, got {args.seed}")
+        parser.error(f"--seed must be >= 0, got {args.seed}")
     if args.goal == "balance" and args.velocity is not None:
-        _fail("--velocity applies to the forward/backward goals only")
+        parser.error("--velocity applies to the forward/backward goals only")
     speed = DEFAULT_WALK_SPEED_MM_S if args.velocity is None else args.velocity
     vmax = TABLE_I_GRID.xdot_mm_s.last
     if not 0 < speed <= vmax:
-        _fail(f"--velocity must be in (0, {vmax:g}] mm/s (the x-dot grid), got {speed:g}")
+        parser.error(f"--velocity must be in (0, {vmax:g}] mm/s (the x-dot grid), got {speed:g}")
     if args.foot_mm is not None:
         if not (math.isfinite(args.foot_mm) and args.foot_mm > 0):
-            _fail(f"--foot-mm must be positive and finite, got {args.foot_mm:g}")
+            parser.error(f"--foot-mm must be positive and finite, got {args.foot_mm:g}")
         params = params.with_foot(args.foot_mm)
     out = Path(args.out)
     parent = out.parent
     if out.is_dir() or not parent.is_dir() or not os.access(parent, os.W_OK) or (
             out.exists() and not os.access(out, os.W_OK)):
-        _fail(f"cannot write output file {out}")
+        parser.error(f"cannot write output file {out}")
     spec = RewardSpec.for_goal(args.goal, speed, params.period_ms)
 
     from tqdm import tqdm
@@ -90,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         policy.save(out, include_q=args.save_q)
     except OSError as e:
-        _fail(f"cannot write output file {out}: {e.strerror or e}")
+        parser.error(f"cannot write output file {out}: {e.strerror or e}")
     print(f"final average reward per step: {result.final_reward_per_step:.1f} (last 10% of {args.trials} trials, "
           f"{result.total_steps} learner steps); wrote {out}")
     return 0

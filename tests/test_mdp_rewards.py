@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lipctl.mdp import RL2011_GRID, TABLE_I_GRID, Grid, RewardSpec, reward_of, training_grid
+from lipctl.mdp import RL2011_GRID, TABLE_I_GRID, Grid, RewardSpec, nearest_index, reward_of, training_grid
 
 BAL = RewardSpec.for_goal("balance")
 FWD = RewardSpec.for_goal("forward", 100.0)
@@ -21,10 +21,12 @@ def test_table_i_sizes_and_ranges():
 
 
 def test_nearest_value_discretisation():
-    x = TABLE_I_GRID.x_mm
-    assert list(x.index([-50, -47.6, -47.4, 0, 2.49, 2.5, 50, 60])) == [0, 0, 1, 10, 10, 11, 20, 20]
-    t = TABLE_I_GRID.t_ms  # 24 bins of 20 ms as centres 10..470
-    assert list(t.index([0, 19.9, 20, 479])) == [0, 0, 1, 23]
+    def index(ax, values):  # the learner's and the lookup's rule, mdp.nearest_index
+        return [nearest_index(v, ax.start, ax.step, ax.n) for v in values]
+
+    assert index(TABLE_I_GRID.x_mm, [-50, -47.6, -47.4, 0, 2.49, 2.5, 50, 60]) == [0, 0, 1, 10, 10, 11, 20, 20]
+    # 24 bins of 20 ms as centres 10..470
+    assert index(TABLE_I_GRID.t_ms, [0, 19.9, 20, 479]) == [0, 0, 1, 23]
 
 
 def test_grid_dict_round_trip():

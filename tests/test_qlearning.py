@@ -35,7 +35,7 @@ def test_curve_and_greedy_tables_shapes():
     assert set(np.unique(c)) <= {-1, 0, 1} and set(np.unique(d)) <= {-1, 0, 1}
     assert res.total_steps > 250  # at least one transition per trial
     visited = np.any(res.q != 0, axis=1)
-    assert not np.all(c.ravel()[~visited] | d.ravel()[~visited])  # never-visited states: the no-op
+    assert not np.any(c.ravel()[~visited] | d.ravel()[~visited])  # never-visited states: the no-op
 
 
 def test_q_changes_only_through_visits_and_config_defaults():

@@ -7,11 +7,14 @@ For each robot's LIP (its h) at foot 40 mm and at the robot's own foot, each pus
 Table I's range for 3 s. Controllers, all on the same start states per cell:
   none      c = 0 always, swing foot mirrors the support foot (w = x)
   2011      rUNSWift 2014 controller.rl, balance goal (ankle-only, w = x, its own grid, action 0 off it)
-  ankle     our balance table, ankle-only   (robot's foot: the shipped table; 40 mm: trained here)
-  foot      our balance table, ankle + foot placement (same)
-  foot-big  ankle + foot trained with --big-trials trials (here; 0 skips it)
-Tables trained here use the paper's 100,000 trials and seed --seed. Also printed: the median time (ms) from the
-push until x, x-dot (and w) are first all in the balance goal's bins, over the trials that survive (Fig 5).
+  ankle     our balance table, ankle-only   (robot's foot: the shipped table, 100,000 trials; 40 mm: trained here)
+  foot      our balance table, ankle + foot placement (robot's foot: the shipped table, 1,000,000 trials; 40 mm:
+            trained here)
+  foot-big  ankle + foot trained with --big-trials trials (0 skips it; at the robot's foot the shipped table
+            when --big-trials and --seed are its own, 1,000,000 and 0: training again gives the same table)
+Tables trained here use --trials (default the paper's 100,000) and seed --seed. Also printed: the median time (ms)
+from the push until x, x-dot (and w) are first all in the balance goal's bins, over the trials that survive
+(Fig 5).
 """
 
 from __future__ import annotations
@@ -62,7 +65,11 @@ def main() -> int:
                 ctrls["ankle"] = trained(robot, foot, True, args.trials, args.seed)
                 ctrls["foot"] = trained(robot, foot, False, args.trials, args.seed)
             if args.big_trials > 0:
-                ctrls["foot-big"] = trained(robot, foot, False, args.big_trials, args.seed)
+                shipped = ctrls["foot"]  # at the robot's foot: the shipped table, itself this training if it matches
+                if foot == base.foot_mm and (shipped.meta.trials, shipped.meta.seed) == (args.big_trials, args.seed):
+                    ctrls["foot-big"] = shipped
+                else:
+                    ctrls["foot-big"] = trained(robot, foot, False, args.big_trials, args.seed)
             print(f"\n## {robot}: h {params.h_mm:g} mm, foot {foot:g} mm")
             print("| push mm/s | " + " | ".join(ctrls) + " |")
             print("|---" * (len(ctrls) + 1) + "|")

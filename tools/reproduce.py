@@ -185,7 +185,7 @@ def simulate(schedule: Callable[[float], object], params, duration_ms: float, an
     lip = lip_array(params)
     g = TABLE_I_GRID.as_array()
     dt = params.action_dt_ms
-    n = int(round(duration_ms / dt))
+    n = params.actions_in(duration_ms)
     x, xd, w, t = (float(v) for v in start)
     if ankle_only:
         w = x
@@ -208,10 +208,10 @@ def simulate(schedule: Callable[[float], object], params, duration_ms: float, an
 
 def settle_ms(run: dict, after_ms: float, ankle_only: bool) -> float | None:
     """Time from `after_ms` until x, x-dot (and w) first lie in the balance goal's bins (lipctl.mdp), or None."""
-    from lipctl.mdp import TABLE_I_GRID, RewardSpec, reward_of
+    from lipctl.mdp import RewardSpec, reward_of, training_grid
 
     spec = RewardSpec.for_goal("balance")
-    grid = TABLE_I_GRID.without_w() if ankle_only else TABLE_I_GRID
+    grid = training_grid(ankle_only)
     for tm, x, xd, w, t in zip(run["time_ms"], run["x"], run["xdot"], run["w"], run["t"], strict=True):
         if tm > after_ms and reward_of(x, xd, w, t, 0, 0, grid, spec)[0] > 0:
             return float(tm - after_ms)
@@ -330,13 +330,12 @@ def fig4(ctx: Context) -> FigureResult:
     b = ctx.budget
     params = robot_preset(LIP_ROBOT)
     T = params.period_ms  # noqa: N806
-    dt = params.action_dt_ms
     bal = shipped_policy(LIP_ROBOT, "balance", True)
     fwd = shipped_policy(LIP_ROBOT, "forward", True)
     bwd = shipped_policy(LIP_ROBOT, "backward", True)
     # (a) scripted impulses and random-phase impulse statistics
     script = [(500.0, 150.0), (3500.0, -200.0), (6500.0, 250.0)]  # (time ms, delta x-dot mm/s)
-    imp = {int(round(tm / dt)): dv for tm, dv in script}
+    imp = {params.actions_in(tm): dv for tm, dv in script}
     run_a = simulate(lambda _t: bal, params, 9500.0, True, imp)
     settles = [settle_ms(run_a, tm, True) if (run_a["fell_ms"] is None or run_a["fell_ms"] > tm) else None
                for tm, _ in script]
@@ -352,7 +351,7 @@ def fig4(ctx: Context) -> FigureResult:
     # (b) direction switching forward -> backward at evenly spread phases of the cycle
     t_switch0 = 5 * T  # five walk cycles forward from rest
     tail = 5 * T
-    half = int(round(0.5 * T / dt))
+    half = params.actions_in(0.5 * T)
     switches = []
     example = None
     for i in range(b.switch_runs):
@@ -480,17 +479,19 @@ def fig5(ctx: Context) -> FigureResult:
     verdict = REPRODUCED if (quicker and survives) else PARTLY if (quicker or survives) else NOT
     # example runs: the same push at the same phase for both tables
     dv_ex = b.pushes_mm_s[min(1, len(b.pushes_mm_s) - 1)]
+    t_push_ms = 500.0
     runs = {}
     for ankle_only in (True, False):
         pol = tables[(main_t, ankle_only)]
-        runs[ankle_only] = simulate(lambda _t, p=pol: p, params, 3500.0, ankle_only, {50: dv_ex})
+        runs[ankle_only] = simulate(lambda _t, p=pol: p, params, 3500.0, ankle_only,
+                                    {params.actions_in(t_push_ms): dv_ex})
     plt = _plt()
     fig, axs = plt.subplots(1, 2, figsize=(11, 3.8), dpi=110)
     for ax, ankle_only in zip(axs, (True, False), strict=True):
-        s = settle_ms(runs[ankle_only], 500.0, ankle_only)
+        s = settle_ms(runs[ankle_only], t_push_ms, ankle_only)
         _timeseries(ax, runs[ankle_only], f"{'ankle only' if ankle_only else 'ankle + foot placement'}: "
-                    f"{dv_ex:+g} mm/s at 0.5 s, settled after {_fmt(s, '.0f')} ms")
-        ax.axvline(0.5, color="orange", ls=":")
+                    f"{dv_ex:+g} mm/s at {t_push_ms / 1000:g} s, settled after {_fmt(s, '.0f')} ms")
+        ax.axvline(t_push_ms / 1000, color="orange", ls=":")
     fig.suptitle(f"Fig 5: foot {SMALL_FOOT_MM:g} mm, tables trained for {main_t:,} trials (seed {ctx.seed})",
                  fontsize=10)
     fig.tight_layout()
