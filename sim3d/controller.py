@@ -89,13 +89,6 @@ def discretise_cop(p_centre_mm: float | None, foot_mm: float, threshold_frac: fl
     return 1 if p_centre_mm > thr else -1 if p_centre_mm < -thr else 0
 
 
-def ankle_action(c: int, p: int, t_ms: float, windows: SupportWindows) -> int:
-    """Section V-B: a in units of delta_f (paper sign, + = toward the heel); 0 outside the single-support windows."""
-    if not windows.in_single_support(t_ms):
-        return 0
-    return ANKLE_TABLE[(int(c), int(p))]
-
-
 @dataclass(frozen=True)
 class ControlOutput:
     """What the controller decided this tick."""

@@ -18,13 +18,15 @@ Correction (filterpy `update_steadystate`, x <- x + K (z - H x)) with H = I (5x5
   z = (x from kinematics, xdot from kinematics, xddot from the accelerometer, w from kinematics, t).
 xdot is sim3d.observe's CoM velocity relative to the support foot (gyro + differenced encoders through the
 Pinocchio Jacobian) when the observer gives one, else the difference of successive x (the earlier observation; it
-carries the tilt filter's correction steps into xdot: 43-66 mm/s RMS error while walking, against 13-30 now).
+carries the tilt filter's correction steps into xdot: 43-66 mm/s RMS error while walking, against 8.9-39.9 mm/s
+now, tests/test_estimator_walk.py).
 The DEFAULT gain is the paper's constant gain [0.5 0.5 0.5 0 0], read as the diagonal K = diag(0.5, 0.5, 0.5, 0, 0)
 on H = I: x, xdot, xddot move halfway to their observations each tick; t is never corrected (pure prediction), w is
 set by `w_source`. It is the default because it is what the paper ran on both robots AND because the DARE gain
 from measured noise (`MEASURED_NOISE`, gain='dare' with noise=MEASURED_NOISE[robot]) was not better in the same
 runs (x RMS within 0.11 mm, xdot RMS 0.7-2.5 mm/s worse in all four robot x walk cases; replayed
-readings of 2 walks x 4 seeds x 15 s per robot). `dare_gain` gives the
+readings of 2 walks x 4 seeds x 15 s per robot; measured at commit 7f918d9, before the gait's speed calibration,
+and no tool in tools/ repeats it). `dare_gain` gives the
 steady-state gain for stated noise levels (`DareNoise`) on the (x, xdot, xddot) block only: w and t have no
 process noise and no observation in the paper's filter, so their rows stay 0 either way.
 
@@ -37,24 +39,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 import scipy.linalg
 from filterpy.kalman import KalmanFilter
 
 from lipctl.params import W_RATIO, LipParams
+from sim3d.sensors import Foot
 
 STATE_NAMES: tuple[str, ...] = ("x_mm", "xdot_mm_s", "xddot_mm_s2", "w_mm", "t_ms")
 PAPER_GAIN: tuple[float, ...] = (0.5, 0.5, 0.5, 0.0, 0.0)  # section V, diagonal on H = I
 W_SOURCES: tuple[str, ...] = ("rule", "kinematic", "model")
 
-Foot = Literal["l", "r"]
 
-
-def lip_matrices(lip: LipParams, dt_ms: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def lip_matrices(lip: LipParams) -> tuple[np.ndarray, np.ndarray]:
     """F (5x5) and B (5x3) of the linear prediction x' = F x + B u, u = (p_mm, d_mm, 1); units as STATE_NAMES."""
-    dt_ms = lip.action_dt_ms if dt_ms is None else float(dt_ms)
+    dt_ms = lip.action_dt_ms
     dt = dt_ms / 1000.0  # s: velocities are per second, accelerations per second^2
     w2 = lip.g_mm_s2 / lip.h_mm  # omega^2 (1/s^2)
     F = np.zeros((5, 5))
@@ -97,7 +97,8 @@ class DareNoise:
 
 
 # Measured (not assumed) noise, per robot: 2 walks (marking time, 100 mm/s forward) x 4 seeds x 15 s with the shipped
-# balance / forward policies on and prods (Nao-like 4 N, Cycloid-like 2 N, 100 ms every 3 s), first second left out.
+# balance / forward policies on and prods (Nao-like 4 N, Cycloid-like 2 N, 100 ms every 3 s), first second left out;
+# measured at commit 7f918d9, before the gait's speed calibration (4be536a), by a script that was not kept.
 # process_*: std of truth(k) - F truth(k-1) - B u over single-support ticks, truth = (MuJoCo x, CoM velocity, the
 #   gradient of that velocity), u the eq-9 pivot from the FSRs -- how far the robot departs from the LIP per tick;
 # meas_*: std of observation - truth for sim3d.observe.KinematicObserver's defaults (foot-flat pitch, Jacobian
@@ -110,14 +111,14 @@ MEASURED_NOISE: dict[str, DareNoise] = {
 }
 
 
-def dare_gain(lip: LipParams, noise: DareNoise | None = None, dt_ms: float | None = None) -> np.ndarray:
+def dare_gain(lip: LipParams, noise: DareNoise | None = None) -> np.ndarray:
     """Steady-state Kalman gain (5x5, on H = I) from scipy.linalg.solve_discrete_are on the (x, xdot, xddot) block.
 
     P = DARE(F^T, H^T, Q, R) is the a-priori covariance, K = P H^T (H P H^T + R)^-1 (library-notes.md section 5).
     Rows and columns of w and t are 0, as in the paper's gain.
     """
     noise = DareNoise() if noise is None else noise
-    F, _ = lip_matrices(lip, dt_ms)
+    F, _ = lip_matrices(lip)
     F3, H3 = F[:3, :3], np.eye(3)
     P = scipy.linalg.solve_discrete_are(F3.T, H3.T, noise.q(), noise.r())
     K3 = P @ H3.T @ np.linalg.inv(H3 @ P @ H3.T + noise.r())
@@ -126,7 +127,7 @@ def dare_gain(lip: LipParams, noise: DareNoise | None = None, dt_ms: float | Non
     return K
 
 
-def gain_matrix(gain: str | np.ndarray | tuple[float, ...], lip: LipParams, dt_ms: float | None = None,
+def gain_matrix(gain: str | np.ndarray | tuple[float, ...], lip: LipParams,
                 noise: DareNoise | None = None) -> np.ndarray:
     """'paper' (the default diag(0.5, 0.5, 0.5, 0, 0)), 'dare' (`dare_gain` with `noise`, default `DareNoise()`;
     e.g. noise=MEASURED_NOISE['nao_like']), a 5-vector (diagonal) or a 5x5 matrix."""
@@ -134,7 +135,7 @@ def gain_matrix(gain: str | np.ndarray | tuple[float, ...], lip: LipParams, dt_m
         if gain == "paper":
             return np.diag(PAPER_GAIN)
         if gain == "dare":
-            return dare_gain(lip, noise, dt_ms=dt_ms)
+            return dare_gain(lip, noise)
         raise ValueError(f"unknown gain {gain!r}; valid: 'paper', 'dare', a 5-vector or a 5x5 matrix")
     K = np.asarray(gain, dtype=float)
     if K.shape == (5,):
@@ -156,7 +157,7 @@ class LipStateEstimator:
         It is the default because w becomes x at every support exchange (eq 6): measured while walking (both
         robots, marking time and forward, 4 seeds), w RMS error 0.3-1.1 mm against 9.5-17 mm with 'rule', and
         x RMS error 0.4-1.1 mm against 0.9-2.4 mm.
-      'rule': the gait's hard-coded swing-foot rule, w = x / w_ratio after every update (section V-B,
+      'rule': the gait's hard-coded swing-foot rule, w = x / W_RATIO after every update (section V-B,
         w = x / 1.2). Exact only if the gait puts the swing foot there and it stays there until the exchange
         (the ControlLoop's gait plans w from its own x by default, not from this estimate).
       'model': eq 4 only (w + d from `predict`, foot placement by the policy), corrected by w_kin with K[3, 3].
@@ -166,26 +167,21 @@ class LipStateEstimator:
         self,
         lip: LipParams,
         gain: str | np.ndarray | tuple[float, ...] = "paper",
-        dt_ms: float | None = None,
         x0: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0),
         w_source: str = "kinematic",
-        w_ratio: float = W_RATIO,
         noise: DareNoise | None = None,
     ) -> None:
         self.lip = lip
-        self.dt_ms = lip.action_dt_ms if dt_ms is None else float(dt_ms)
-        F, B = lip_matrices(lip, self.dt_ms)
+        self.dt_ms = lip.action_dt_ms
+        F, B = lip_matrices(lip)
         kf = KalmanFilter(dim_x=5, dim_z=5, dim_u=3)
         kf.F, kf.B, kf.H = F, B, np.eye(5)
-        kf.K = gain_matrix(gain, lip, self.dt_ms, noise)  # filterpy's K defaults to zeros: always set it
+        kf.K = gain_matrix(gain, lip, noise)  # filterpy's K defaults to zeros: always set it
         kf.x = np.asarray(x0, dtype=float).reshape(5, 1)
         self.kf = kf
         if w_source not in W_SOURCES:
             raise ValueError(f"unknown w_source {w_source!r}; valid: {', '.join(W_SOURCES)}")
-        if not (math.isfinite(w_ratio) and w_ratio > 0):
-            raise ValueError(f"w_ratio must be positive, got {w_ratio}")
         self.w_source = w_source
-        self.w_ratio = w_ratio
         self.support: Foot = "r"  # eq 9: the right foot supports in the first half of the cycle
         self._last_pivot_mm = 0.0
         self._last_x_kin_mm: float | None = None
@@ -264,7 +260,7 @@ class LipStateEstimator:
         self.kf.update_steadystate(z.reshape(5, 1))
         self.kf.x[4, 0] = self.kf.x[4, 0] % self.lip.period_ms
         if self.w_source == "rule":  # the gait's hard-coded swing-foot rule w = x / 1.2 (section V-B)
-            self.kf.x[3, 0] = self.kf.x[0, 0] / self.w_ratio
+            self.kf.x[3, 0] = self.kf.x[0, 0] / W_RATIO
         elif self.w_source == "kinematic" and w_kin_mm is not None and math.isfinite(w_kin_mm):
             self.kf.x[3, 0] = float(w_kin_mm)
         if not np.isfinite(self.kf.x).all():  # cannot happen with finite inputs and gain; last line of defence

@@ -83,7 +83,7 @@ def clamp_to_reach(geom: LegGeometry, x_m: float, y_m: float, z_m: float, margin
     roll = math.atan2(y_m, -z_m)
     below_pitch = math.hypot(y_m, z_m) - geom.hip_roll_to_pitch_m
     leg = math.hypot(x_m, below_pitch)
-    reach = margin * (geom.thigh_m + geom.tibia_m)
+    reach = margin * geom.max_reach_m
     if leg <= reach or below_pitch <= 0:
         return (x_m, y_m, z_m), False
     k = reach / leg

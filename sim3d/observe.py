@@ -10,8 +10,8 @@ Sensed (what the filter may use):
   accelerometer's pitch (pitch_source 'imu', the filter above) sees the walk's fore-aft accelerations as tilt: its
   pitch error was 10-16 mrad RMS while walking, i.e. 2.7-3.4 mm of x over the ~250 mm lever, against 4-6 mrad
   for the foot-flat pitch (the true support-foot pitch), measured on both robots (marking time and 100 mm/s, 4 seeds,
-  prods). Roll stays from the accelerometer: the feet roll by 28-35 mrad while rocking, so foot-flat would be
-  worse there, and roll hardly changes x;
+  prods; at commit 7f918d9, before the gait's speed calibration). Roll stays from the accelerometer: the feet roll
+  by 28-35 mrad while rocking, so foot-flat would be worse there, and roll hardly changes x;
 - x_kin (mm): CoM minus support-foot centre along the walking direction, from the encoders plus that tilt through
   Pinocchio (sim3d.kinematics): the base is put at the origin with the roll/pitch above and zero yaw, the joints at
   the encoder angles; the CoM and the support foot's centre (RobotSpec.foot_centre_m) are then compared (with the
@@ -20,9 +20,9 @@ Sensed (what the filter may use):
   gyro (torso rate, body frame) and the differenced encoders (joint rates over the last tick), base linear velocity
   0 (it cancels in the difference). Differencing x_kin instead adds the tilt filter's correction steps to the
   velocity (k x tilt error / 10 ms: 0.02 x 0.1 rad / 0.01 s = 0.2 rad/s, ~50 mm/s over the lever). Measured error
-  against the true CoM velocity: 17-31 mm/s RMS, against 50-68 for the difference (most of what is left comes from
-  the encoders' 10 ms difference, ~5 mm/s with the true joint rates, and from the support exchange, when the
-  gait's support foot is already unloading);
+  against the true CoM velocity: 17-31 mm/s RMS, against 50-68 for the difference, in the same runs (most of what
+  is left comes from the encoders' 10 ms difference, ~5 mm/s with the true joint rates, and from the support
+  exchange, when the gait's support foot is already unloading);
 - w_kin (mm): swing-foot centre minus CoM, the same way;
 - xddot_imu (mm/s^2): the accelerometer rotated into the gravity-aligned frame by the estimated tilt, minus g, forward
   component (the torso's acceleration, taken as the CoM's).
@@ -135,8 +135,8 @@ class KinematicObserver:
     x_kin, as before).
     """
 
-    def __init__(self, robot: str | RobotSpec = "nao_like", tilt: ImuTiltFilter | None = None,
-                 pitch_source: str = "foot", foot_pitch_gain: float = 0.05, velocity: bool = True):
+    def __init__(self, robot: str | RobotSpec = "nao_like", pitch_source: str = "foot", foot_pitch_gain: float = 0.05,
+                 velocity: bool = True):
         import pinocchio  # only needed here (true_x_mm and friends work without it)
 
         from sim3d.kinematics import Kinematics
@@ -148,7 +148,7 @@ class KinematicObserver:
             raise ValueError(f"foot_pitch_gain must be in (0, 1], got {foot_pitch_gain}")
         self.spec = get_robot(robot)
         self.kin = Kinematics(self.spec)
-        self.tilt = ImuTiltFilter(dt_s=self.spec.control_dt_s) if tilt is None else tilt
+        self.tilt = ImuTiltFilter(dt_s=self.spec.control_dt_s)
         self.pitch_source = pitch_source
         self.foot_pitch_gain = foot_pitch_gain  # per control tick
         self.velocity = velocity

@@ -160,26 +160,22 @@ def servo_ramp(ctrl: np.ndarray, target: np.ndarray, max_step: np.ndarray, n: in
     stop (at most n of them) once every setpoint equals its target; an empty array when ctrl already does (or n <= 0).
     The ramp is worked out at the start of a tick from ctrl: if MuJoCo changed ctrl during the tick (its automatic
     reset after a diverged step, which the models' tests rule out), the remaining rows would not follow."""
-    rows = np.empty((0, ctrl.size))
-    for store in (False, True):  # count the rows, then fill them
-        c = ctrl.copy()
-        k = 0
-        while k < n:
-            moving = False
-            for j in range(c.size):
-                if abs(target[j] - c[j]) > 0.0:
-                    moving = True
-                    break
-            if not moving:
+    rows = np.empty((max(n, 0), ctrl.size))
+    c = ctrl.copy()
+    k = 0
+    while k < n:
+        moving = False
+        for j in range(c.size):
+            if abs(target[j] - c[j]) > 0.0:
+                moving = True
                 break
-            for j in range(c.size):
-                c[j] += min(max(target[j] - c[j], -max_step[j]), max_step[j])
-            if store:
-                rows[k] = c
-            k += 1
-        if not store:
-            rows = np.empty((k, ctrl.size))
-    return rows
+        if not moving:
+            break
+        for j in range(c.size):
+            c[j] += min(max(target[j] - c[j], -max_step[j]), max_step[j])
+        rows[k] = c
+        k += 1
+    return rows[:k]
 
 
 class Physics:

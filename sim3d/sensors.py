@@ -22,7 +22,8 @@ from typing import Literal
 
 import numpy as np
 
-FSR_ORDER: tuple[str, ...] = ("fl", "fr", "rl", "rr")
+from sim3d.robots import FSR_ORDER, SIDES
+
 MOV_FRAC = 0.4  # section V-A: fraction of the walk cycle each foot swings
 MIN_CONTACT_FORCE_N = 1.0  # below this total normal force a foot (or both feet) is "not in contact"
 
@@ -129,21 +130,6 @@ class SupportWindows:
         foot = self.support_foot(t_ms)
         return foot if gait_support is None or foot == gait_support else None
 
-    def in_single_support(self, t_ms: float) -> bool:
-        return self.support_foot(t_ms) is not None
-
-    def windowed_cop_mm(self, t_ms: float, cop_l_mm: float | None, cop_r_mm: float | None) -> tuple[float, float]:
-        """Eq 9: (pL, pR); each is the foot's eq-8 CoP inside its window and 0 otherwise (also 0 if no contact)."""
-        foot = self.support_foot(t_ms)
-        p_l = cop_l_mm if (foot == "l" and cop_l_mm is not None) else 0.0
-        p_r = cop_r_mm if (foot == "r" and cop_r_mm is not None) else 0.0
-        return (float(p_l), float(p_r))
-
-    def support_cop_mm(self, t_ms: float, cop_l_mm: float | None, cop_r_mm: float | None) -> float:
-        """The eq-9 pivot of the current support foot: pR in the right window, pL in the left one, else 0."""
-        p_l, p_r = self.windowed_cop_mm(t_ms, cop_l_mm, cop_r_mm)
-        return p_l + p_r  # at most one of them is non-zero
-
 
 # ----------------------------------------------------------------------------------------------------------------
 # Readings record and realism switches
@@ -223,7 +209,7 @@ class SensorRealism:
         return self == replace(SensorRealism(), seed=self.seed)
 
 
-DEAD_FSR_NAMES: tuple[str, ...] = tuple(f"{s}_{p}" for s in ("l", "r") for p in FSR_ORDER)
+DEAD_FSR_NAMES: tuple[str, ...] = tuple(f"{s}_{p}" for s in SIDES for p in FSR_ORDER)
 
 
 @dataclass

@@ -10,10 +10,8 @@ from sim3d.controller import (
     ANKLE_TABLE,
     ControllerConfig,
     SagittalController,
-    ankle_action,
     discretise_cop,
 )
-from sim3d.sensors import SupportWindows
 
 LIP = robot_preset("nao_like")  # T = 480 ms: right window [24, 216), left [264, 456)
 T_RIGHT, T_LEFT, T_DOUBLE = 100.0, 300.0, 240.0
@@ -29,16 +27,20 @@ class FakePolicy:
         return self.c, self.d
 
 
-def test_table_all_nine_cells():
+def test_table_all_nine_cells_inside_the_windows_only():
     expect = {(-1, -1): 0, (-1, 0): 1, (-1, 1): 2, (0, -1): -1, (0, 0): 0, (0, 1): 1,
               (1, -1): -2, (1, 0): -1, (1, 1): 0}
-    w = SupportWindows(480.0, 0.4)
+    cop_for_p = {-1: -50.0, 0: 0.0, 1: 50.0}  # 120 mm foot: thresholds +-30 mm from the centre
     for (c, p), a in expect.items():
         assert ANKLE_TABLE[(c, p)] == a == p - c
-        assert ankle_action(c, p, T_RIGHT, w) == a
-        assert ankle_action(c, p, T_LEFT, w) == a
+        ctl = SagittalController(FakePolicy(c), LIP)
+        cop = cop_for_p[p]
+        for t in (T_RIGHT, T_LEFT):
+            out = ctl.step(0.0, 0.0, 0.0, t, cop_l_centre_mm=cop, cop_r_centre_mm=cop)
+            assert (out.p, out.a) == (p, a)
         for t in (0.0, 23.9, 216.0, T_DOUBLE, 263.9, 456.0, 479.0):
-            assert ankle_action(c, p, t, w) == 0
+            out = ctl.step(0.0, 0.0, 0.0, t, cop_l_centre_mm=cop, cop_r_centre_mm=cop)
+            assert out.support is None and out.a == 0
 
 
 def test_discretise_cop_thresholds():

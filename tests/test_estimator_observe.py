@@ -44,8 +44,9 @@ def test_kinematic_x_matches_truth_while_standing_and_pushed_by_the_ankles(robot
         if k >= 30:
             errs.append((o.x_kin_mm - true_x_mm(ph, "l"), o.w_kin_mm - true_w_mm(ph, "l")))
     e = np.abs(np.array(errs))
-    # stated bound 5 mm (measured 3.8 Nao-like, 1.3 Cycloid-like: the complementary filter's pitch lag x h)
-    assert e.max() < 5.0
+    # measured 0.92 mm Nao-like, 0.83 Cycloid-like with the default foot-flat pitch (3.3 / 1.2 mm with
+    # pitch_source='imu', the complementary filter's pitch lag x h, for which the former 5 mm bound was set)
+    assert e.max() < 2.0
 
 
 @pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])

@@ -38,7 +38,7 @@ def test_closed_form_matches_pinocchio_within_0_1_mm(robot: str) -> None:
             hip = np.asarray(spec.hip_pos_in_torso_m(side))
             worst_pos = max(worst_pos, float(np.abs(foot.translation - hip - wanted[side]).max()))
             worst_rot = max(worst_rot, float(np.abs(foot.rotation - np.eye(3)).max()))
-    assert worst_pos < 1e-4  # 0.1 mm (the closed form is exact: ~1e-15 m in practice)
+    assert worst_pos < 1e-9  # m: the closed form is exact (~1e-15 m in practice)
     assert worst_rot < 1e-9  # feet parallel to the torso
 
 

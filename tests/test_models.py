@@ -128,6 +128,7 @@ def test_mass_and_link_lengths_match_the_spec(name):
         hx, hy, hz = g.size
         assert 2 * hx == pytest.approx(spec.foot_length_m, abs=1e-9)
         assert 2 * hy == pytest.approx(spec.foot_width_m, abs=1e-9)
+        assert 2 * m.geom(f"{s}_sole_visual").size[0] == pytest.approx(spec.sole_length_m, abs=1e-9)
         corners = {(g.pos[0] + a * hx, g.pos[1] + b * hy, g.pos[2] - hz) for a in (1, -1) for b in (1, -1)}
         fsr = {tuple(p) for p in spec.fsr_pos_m(s)}
         assert all(min(np.linalg.norm(np.subtract(c, p)) for p in fsr) < 1e-9 for c in corners)

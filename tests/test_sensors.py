@@ -62,12 +62,6 @@ def test_eq9_windows_at_the_boundaries():
     for t, foot in cases.items():
         assert w.support_foot(t) == foot, t
     assert w.support_foot(math.nan) is None
-    # pR is the right foot's CoP in the first window, pL the left's in the second; 0 elsewhere and without contact
-    assert w.windowed_cop_mm(100, cop_l_mm=7.0, cop_r_mm=-3.0) == (0.0, -3.0)
-    assert w.windowed_cop_mm(300, cop_l_mm=7.0, cop_r_mm=-3.0) == (7.0, 0.0)
-    assert w.windowed_cop_mm(240, cop_l_mm=7.0, cop_r_mm=-3.0) == (0.0, 0.0)
-    assert w.support_cop_mm(100, cop_l_mm=7.0, cop_r_mm=None) == 0.0
-    assert w.support_cop_mm(300, cop_l_mm=7.0, cop_r_mm=None) == 7.0
     with pytest.raises(ValueError):
         SupportWindows(480.0, 0.7)
 

@@ -100,14 +100,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip-s", type=float, default=1.0, help="start-up time left out of the RMS (s), default 1")
     ap.add_argument("--out", default="fig9_estimate.png", help="PNG to write")
     args = ap.parse_args(argv)
+    from sim3d.estimator import W_SOURCES
     from sim3d.robots import ROBOTS
 
     if args.robot not in ROBOTS:
         _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
     if args.gain not in ("paper", "dare"):
         _fail(f"unknown gain {args.gain!r}; valid: paper, dare")
-    if args.w_source not in ("rule", "kinematic", "model"):
-        _fail(f"unknown --w-source {args.w_source!r}; valid: rule, kinematic, model")
+    if args.w_source not in W_SOURCES:
+        _fail(f"unknown --w-source {args.w_source!r}; valid: {', '.join(W_SOURCES)}")
     if not args.seconds > args.skip_s >= 0:
         _fail(f"--seconds must exceed --skip-s >= 0, got {args.seconds} and {args.skip_s}")
     if not (args.push_n >= 0 and args.push_ms > 0 and args.push_every_s > 0):
