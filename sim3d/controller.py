@@ -98,14 +98,12 @@ class ControlOutput:
     p: int | None  # discretised measured CoP of the support foot (None: no contact / unknown)
     a: int  # section V-B action in units of delta_f (paper sign)
     support: Foot | None  # foot in its single-support window (eq 9), else None
+    delta_f_rad: float  # this tick's change of the support ankle's offset, joint sign (a x delta_f, before the clip)
     ankle_offset_l_rad: float  # add to l_ankle_pitch target (joint sign: + = toe down)
     ankle_offset_r_rad: float  # add to r_ankle_pitch target
     w_target_mm: float  # swing-foot centre relative to the CoM, forward
     goal: str
     degraded_reasons: tuple[str, ...] = ()
-
-    def ankle_offset_rad(self, foot: Foot) -> float:
-        return self.ankle_offset_l_rad if foot == "l" else self.ankle_offset_r_rad
 
 
 class SagittalController:
@@ -199,10 +197,11 @@ class SagittalController:
             else:
                 a = ANKLE_TABLE[(int(c), p)]
         step = 2.0 * cfg.delta_f_rad
+        delta_f = ANKLE_JOINT_SIGN * a * cfg.delta_f_rad
         for foot in ("l", "r"):
             off = self.offset_rad[foot]
             if foot == support:
-                off += ANKLE_JOINT_SIGN * a * cfg.delta_f_rad
+                off += delta_f
             else:  # back toward flat (parallel to the ground) once the foot leaves its window
                 off -= math.copysign(min(abs(off), step), off)
             self.offset_rad[foot] = max(-cfg.max_offset_rad, min(cfg.max_offset_rad, off))
@@ -211,7 +210,7 @@ class SagittalController:
         elif math.isfinite(x_mm):
             self.w_target_mm = x_mm / W_RATIO
         return ControlOutput(
-            c=int(c), d=int(d), p=p, a=int(a), support=support,
+            c=int(c), d=int(d), p=p, a=int(a), support=support, delta_f_rad=delta_f,
             ankle_offset_l_rad=self.offset_rad["l"], ankle_offset_r_rad=self.offset_rad["r"],
             w_target_mm=self.w_target_mm, goal=self.goal, degraded_reasons=tuple(reasons),
         )
@@ -242,7 +241,7 @@ class TickRecord:
     xddot_imu_mm_s2: float | None
     pivot_mm: float  # eq 9 pivot used for the prediction, from the support-foot centre
     control: ControlOutput | None
-    ankle_offset_rad: float  # what went to the gait
+    ankle_offset_rad: float  # what the gait added to its support foot's ankle pitch (after this tick's switch)
     degraded: tuple[str, ...]
     x_true_mm: float | None = None
     xdot_true_mm_s: float | None = None
@@ -276,6 +275,10 @@ class ControlLoop:
             raise ValueError(f"unknown w_rule_x {w_rule_x!r}; valid: {', '.join(self.W_RULE_X)}")
         self.w_rule_x = w_rule_x  # x for the swing-foot rule w = x / 1.2: the estimate, or the gait's own plan
 
+        for lip in (estimator.lip,) + ((controller.lip,) if controller is not None else ()):
+            if lip.period_ms != 1000.0 * gait.p.cycle_s:
+                raise ValueError(f"LIP period {lip.period_ms} ms != the gait's cycle {1000.0 * gait.p.cycle_s} ms: "
+                                 "build the estimator's and controller's LIP with gait.lip(...)")
         self.fsr_monitor = FsrMonitor()
         self.phys, self.gait, self.est, self.obs, self.ctl = phys, gait, estimator, observer, controller
         self.sensors = SensorModel() if sensor_model is None else sensor_model
@@ -318,11 +321,9 @@ class ControlLoop:
         x_e, xd_e, xdd_e, w_e, t_e = est.state  # this tick's estimate, on `support` (before any exchange)
         degraded = est.degraded_reasons
         out = None
-        offset = 0.0
         if self.ctl is not None:
             out = self.ctl.step(est.x_mm, est.xdot_mm_s, est.w_mm, est.t_ms, cops["l"], cops["r"],
                                 gait_support=support)
-            offset = out.ankle_offset_rad(support)
         placement = None
         self._last_d_mm = 0.0
         if out is not None and self.ctl.config.foot_placement:
@@ -330,9 +331,10 @@ class ControlLoop:
             self._last_d_mm = out.d * SWING_STEP_MM
         x_for_w = est.x_mm if self.w_rule_x == "estimate" else None  # None: the gait's planned x
         per_foot = None if out is None else (out.ankle_offset_l_rad, out.ankle_offset_r_rad)
-        cmd = WalkCommand(forward_mm_s=forward_mm_s, ankle_offset_rad=offset, x_mm=x_for_w, placement_d=placement,
+        cmd = WalkCommand(forward_mm_s=forward_mm_s, x_mm=x_for_w, placement_d=placement,
                           ankle_offsets_lr_rad=per_foot)  # the gait picks the support's after a switch
         targets = gait.step(r, cmd)
+        offset = cmd.support_offset_rad(gait.support)  # what the gait added, to the foot it now stands on
         if gait.support != support:
             est.exchange_support(gait.support)
             if self.ctl is not None:

@@ -41,13 +41,16 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from lipctl.params import SWING_STEP_MM, W_RATIO
+from lipctl.params import SWING_STEP_MM, W_RATIO, LipParams
 from sim3d.leg_ik import LegGeometry, ankle_position_m, clamp_to_reach, solve
 from sim3d.robots import G_M_S2, LEG_JOINTS, SIDES, RobotSpec
 from sim3d.sensors import MIN_CONTACT_FORCE_N, MOV_FRAC, SensorReadings, coronal_cop_mm
 
 DT_S = 0.01  # control tick (s): both robots' RobotSpec.control_dt_s, checked in make_gait
 SWING_STEP_M = SWING_STEP_MM / 1000.0  # |d| of eq 4 per tick (lipctl.params.SWING_STEP_MM, in m)
+# "mid-stride" (section IV's direction switch) as a swing-fraction window: chosen, not measured; 0.15 of the swing
+# (~190 ms on the Nao-like, ~160 ms on the Cycloid-like) is 2-3 control ticks, so every step has a tick in it
+MID_SWING_FRAC = (0.45, 0.6)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -94,6 +97,8 @@ class GaitParams:
     switch_frac: float = 0.75  # Walk2014 5.4 item 6: a CoP sign change counts after 3/4 of the step
     timeout_steps: float = 3.0  # ... or the switch is forced after 3 nominal steps
     w_ratio: float = W_RATIO  # section V-B: w = x / 1.2
+    # max_accel_m_s2, start_ramp_s, blend_s, max_x_m: design choices of the first gait (commit 0e88191), unchanged
+    # since and not fitted to any result
     max_accel_m_s2: float = 0.5  # slew limit of the commanded forward speed
     start_ramp_s: float = 1.0  # sway and lift ramp up from 0 over this time after the start
     blend_s: float = 0.05  # a target jump at a support switch is blended out over this time
@@ -270,6 +275,16 @@ class Gait:
     @property
     def w_target_mm(self) -> float:
         return 1000.0 * self.state.w_target_m
+
+    def lip(self, lip: LipParams) -> LipParams:
+        """`lip` with this gait's walk cycle T (tuned to the robot's rocking): the estimator's and the controller's
+        period, so that their eq-9 windows and t follow the gait's phase."""
+        return replace(lip, period_ms=1000.0 * self.p.cycle_s)
+
+    def in_mid_swing(self) -> bool:
+        """The swing between MID_SWING_FRAC's bounds: where a scenario switches direction "mid-stride"."""
+        lo, hi = MID_SWING_FRAC
+        return lo <= self.swing_fraction() <= hi
 
     def swing_fraction(self, tp_s: float | None = None) -> float:
         """Progress of the swing in [0, 1] (0 before, 1 after the swing window of this step)."""
@@ -514,5 +529,4 @@ def make_gait(phys, **overrides: float) -> Gait:  # noqa: ANN001 (sim3d.physics.
     if phys.spec.control_dt_s != DT_S:
         raise ValueError(f"{phys.spec.name}: control tick {phys.spec.control_dt_s} s, the gait runs at {DT_S} s")
     home = phys.model.key(phys.spec.home_keyframe).ctrl.copy()
-    first = overrides.pop("first_support", "l")
-    return Gait(GaitRobot.from_spec(phys.spec, home), gait_params(phys.spec, home, **overrides), first_support=first)
+    return Gait(GaitRobot.from_spec(phys.spec, home), gait_params(phys.spec, home, **overrides))

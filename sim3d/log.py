@@ -30,7 +30,7 @@ ROBOT = "/world/robot"
 SCENE = "/world/scene"
 COM = "/world/markers/com"  # ground truth CoM, m
 COM_GROUND = "/world/markers/com_ground"  # CoM projected on the floor, m
-COP = "/world/markers/cop"  # measured CoP of the support foot (from the FSRs), m
+COP = "/world/markers/cop"  # measured CoP over both feet (force-weighted mean of the 8 FSR sites), m
 SUPPORT_FOOT = "/world/markers/support_foot"  # sole centre of the current support foot, m
 
 X_TRUE = "/plots/x/true"  # mm, CoM relative to the support-foot centre (MuJoCo ground truth)
@@ -42,7 +42,7 @@ FSR_RIGHT = "/plots/fsr/right"  # N
 IMU_ACC = "/plots/imu/acc"  # m/s^2, x y z in the IMU frame
 IMU_GYRO = "/plots/imu/gyro"  # rad/s
 ACTION_C = "/plots/control/c"  # policy ankle action, -1 heel / 0 centre / +1 toe
-DELTA_F = "/plots/control/delta_f"  # ankle-pitch change this tick, rad
+DELTA_F = "/plots/control/delta_f"  # commanded support-ankle pitch change this tick (ControlOutput.delta_f_rad), rad
 PHASE_T = "/plots/phase/t"  # gait time t in the walk cycle, ms
 TORSO_TILT = "/plots/torso/tilt"  # deg, ground truth
 

@@ -49,8 +49,7 @@ class Reverse(Scenario):
 
     def before_tick(self, walker: Walker, k: int) -> None:
         e = self.extras
-        if e["switch_time_s"] is None and walker.time_s >= self.switch_at_s and \
-                0.45 <= walker.gait.swing_fraction() <= 0.6:
+        if e["switch_time_s"] is None and walker.time_s >= self.switch_at_s and walker.gait.in_mid_swing():
             e["switch_time_s"] = walker.time_s
             e["speed_before_mm_s"] = self._speed_mm_s(self._x, walker.spec.control_dt_s)
             walker.forward_mm_s = -self.speed_mm_s

@@ -24,14 +24,14 @@ import numpy as np
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
 from sim3d import log as slog
-from sim3d.controller import ANKLE_JOINT_SIGN, ControllerConfig, ControlLoop, SagittalController
+from sim3d.controller import ControllerConfig, ControlLoop, SagittalController
 from sim3d.estimator import LipStateEstimator
 from sim3d.fall import FallConfig, FallDetector
 from sim3d.gait import make_gait
 from sim3d.observe import KinematicObserver
 from sim3d.physics import Box, Physics
 from sim3d.robots import get_robot
-from sim3d.sensors import SensorModel, SensorRealism
+from sim3d.sensors import MIN_CONTACT_FORCE_N, SensorModel, SensorRealism
 from sim3d.walk_check import PERTURB_QPOS_RAD, PERTURB_QVEL
 
 # `--sensor-noise`: one documented set of sensor imperfections (sim3d.sensors.SensorRealism), the levels the
@@ -111,21 +111,16 @@ class Walker:
     """One robot in one scene with the whole sensing -> estimation -> control -> gait loop, at 100 Hz."""
 
     def __init__(self, robot: str, controller: ControllerChoice, obstacles: tuple[Box, ...] = (),
-                 seed: int = 0, realism=None, perturb: bool = True,  # noqa: ANN001 (sim3d.sensors.SensorRealism)
+                 seed: int = 0, realism=None,  # noqa: ANN001 (sim3d.sensors.SensorRealism)
                  fall_config: FallConfig | None = None, w_rule_x: str = "estimate",
                  streams: list[np.random.Generator] | None = None, record_truth: bool = True):
         # three independent streams from the seed: initial perturbation, the scenario's draws, sensor noise
         self.rng_init, self.rng_scenario, rng_sensors = streams or episode_streams(seed)
         self.phys = Physics(robot, obstacles=obstacles)
-        if perturb:
-            self.phys.reset("home", rng=self.rng_init, perturb_qpos_rad=PERTURB_QPOS_RAD,
-                            perturb_qvel=PERTURB_QVEL)
-        else:
-            self.phys.reset("home")
+        self.phys.reset("home", rng=self.rng_init, perturb_qpos_rad=PERTURB_QPOS_RAD, perturb_qvel=PERTURB_QVEL)
         self.spec = self.phys.spec
         self.gait = make_gait(self.phys)
-        # the LIP of this robot with the walk cycle the gait actually runs (tuned to the robot's rocking)
-        self.lip = replace(self.spec.lip, period_ms=1000.0 * self.gait.p.cycle_s)
+        self.lip = self.gait.lip(self.spec.lip)
         self.estimator = LipStateEstimator(self.lip)
         self.controller = None
         if controller.kind != "off":
@@ -177,7 +172,7 @@ class Walker:
         """Force-weighted mean of the 8 FSR sites in the world (m); NaN when no foot is loaded (for display)."""
         f = self.phys.fsr_all_n()
         total = float(np.sum(f))
-        if total < 1.0:
+        if total < MIN_CONTACT_FORCE_N:
             return np.full(3, np.nan)
         return (f[:, None] * self.phys.data.site_xpos[self._fsr_sites]).sum(axis=0) / total
 
@@ -359,7 +354,7 @@ def _log_tick(log: slog.RunLog, walker: Walker) -> None:
             slog.FSR_LEFT: phys.fsr_n("l"), slog.FSR_RIGHT: phys.fsr_n("r"),
             slog.IMU_ACC: phys.imu_acc_m_s2(), slog.IMU_GYRO: phys.imu_gyro_rad_s(),
             slog.ACTION_C: math.nan if ctl is None else ctl.c,
-            slog.DELTA_F: 0.0 if ctl is None else ANKLE_JOINT_SIGN * ctl.a * walker.controller.config.delta_f_rad,
+            slog.DELTA_F: 0.0 if ctl is None else ctl.delta_f_rad,
             slog.PHASE_T: rec.t_ms, slog.TORSO_TILT: math.degrees(truth.torso_tilt_rad()),
         },
         markers={

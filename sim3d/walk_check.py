@@ -79,8 +79,7 @@ def run_walk(robot: str, mode: str, seconds: float, seed: int, speed_mm_s: float
     last_switches = 0
     t0 = time.perf_counter()
     for _ in range(n):
-        if (mode == "reverse" and math.isnan(reversal_s) and phys.time_s >= 0.5 * seconds
-                and 0.45 <= gait.swing_fraction() <= 0.6):
+        if mode == "reverse" and math.isnan(reversal_s) and phys.time_s >= 0.5 * seconds and gait.in_mid_swing():
             speed, reversal_s = -speed_mm_s, phys.time_s
         targets = gait.step(read_sensors(phys), WalkCommand(forward_mm_s=speed))
         phys.set_targets_rad(targets)
@@ -155,14 +154,13 @@ def step_box(height_m: float, edge_x_m: float) -> Box:
 
 def run_step(robot: str, height_mm: float, seed: int, seconds: float = 7.0,
              speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S, edge_min_m: float = 0.15, **gait_overrides: float
-             ) -> tuple[WalkResult, float]:
+             ) -> WalkResult:
     """Walk forward open loop into a step of height_mm; the edge is at edge_min_m + U(0, 0.05) m (seeded), so the
-    toe meets it at a random point of the stride. Returns (result, edge_x_m); result.fell says if it toppled."""
+    toe meets it at a random point of the stride. result.fell says if it toppled."""
     rng = np.random.default_rng(10_000 + seed)
     edge = edge_min_m + float(rng.uniform(0.0, 0.05))
-    res = run_walk(robot, "forward", seconds, seed, speed_mm_s=speed_mm_s,
-                   obstacles=[step_box(1e-3 * height_mm, edge)], **gait_overrides)
-    return res, edge
+    return run_walk(robot, "forward", seconds, seed, speed_mm_s=speed_mm_s,
+                    obstacles=[step_box(1e-3 * height_mm, edge)], **gait_overrides)
 
 
 # ----------------------------------------------------------------------------------------------------------------

@@ -3,7 +3,6 @@
 Each 60 s run is 6000 control ticks (a few seconds of wall time on one core).
 """
 
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -25,7 +24,7 @@ def closed_loop(robot, controller=True, goal="balance", realism=None, seed=0):
     phys = Physics(robot)
     phys.reset("home", rng=np.random.default_rng(seed), perturb_qpos_rad=0.005)
     gait = make_gait(phys)
-    lip = replace(phys.spec.lip, period_ms=1000.0 * gait.p.cycle_s)
+    lip = gait.lip(phys.spec.lip)
     ctl = None
     if controller:
         pols = {g: shipped_policy(robot, g) for g in ("balance", "forward", "backward")}
@@ -118,3 +117,13 @@ def test_the_2011_table_closes_the_loop_with_goal_switches():
         assert any(r.control.a != 0 for r in recs)
         assert all(np.isfinite(r.x_est_mm) and np.isfinite(r.ankle_offset_rad) for r in recs)
     assert up >= 2, f"only {up} of 3 starts stayed up"
+
+
+def test_control_loop_rejects_a_lip_period_other_than_the_gaits():
+    phys = Physics("nao_like")
+    phys.reset("home")
+    gait = make_gait(phys)
+    assert phys.spec.lip.period_ms != 1000.0 * gait.p.cycle_s  # the robot's LIP keeps the paper's 480 ms
+    with pytest.raises(ValueError, match=r"gait\.lip"):
+        ControlLoop(phys, gait, LipStateEstimator(phys.spec.lip), KinematicObserver("nao_like"))
+    ControlLoop(phys, gait, LipStateEstimator(gait.lip(phys.spec.lip)), KinematicObserver("nao_like"))

@@ -79,5 +79,5 @@ def test_open_loop_gait_is_toppled_by_a_step_but_not_by_a_lower_one(robot: str, 
     from sim3d.walk_check import run_step
 
     for seed in (0, 1):
-        assert not run_step(robot, low_mm, seed)[0].fell
-    assert any(run_step(robot, high_mm, seed)[0].fell for seed in (0, 1))
+        assert not run_step(robot, low_mm, seed).fell
+    assert any(run_step(robot, high_mm, seed).fell for seed in (0, 1))

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +46,7 @@ def run(robot: str, seconds: float, push_n: float, push_ms: float, push_every_s:
     phys = Physics(robot)
     phys.reset("home", rng=rng, perturb_qpos_rad=0.005)
     gait = make_gait(phys)
-    lip = replace(phys.spec.lip, period_ms=1000.0 * gait.p.cycle_s)
+    lip = gait.lip(phys.spec.lip)
     noise = MEASURED_NOISE.get(robot) if gain == "dare" else None  # Q, R measured from truth runs (estimator.py)
     est = LipStateEstimator(lip, gain=gain, w_source=w_source, noise=noise)
     ctl = None

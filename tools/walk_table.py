@@ -162,7 +162,7 @@ def step_table(robots: list[str], heights: list[float], seeds: int, speed: float
     falls: dict[tuple[str, float], list[bool]] = {}
     dirs: dict[tuple[str, float], list[str]] = {}
     for r, h, s in tqdm(jobs, desc="step walks", file=sys.stderr):
-        res, _ = run_step(r, h, s, speed_mm_s=speed, **gait)
+        res = run_step(r, h, s, speed_mm_s=speed, **gait)
         falls.setdefault((r, h), []).append(res.fell)
         if res.fell:
             dirs.setdefault((r, h), []).append(res.fall.direction[0].upper())
