@@ -93,6 +93,9 @@ def full_sweep_section(folder: Path) -> dict:
     'on<off' / 'on>off' where Fisher's exact test gives p < 0.05, else 'none' (then nothing is asserted)."""
     rows = list(csv.DictReader((folder / "summary.csv").open()))
     head = json.loads((folder / "headline.json").read_text())
+    if (head.get("robot"), head.get("scenario")) != (CI_ROBOT, "step_obstacle"):
+        raise ValueError(f"{folder}: a {head.get('scenario')} sweep of {head.get('robot')}; the reference levels are "
+                         f"step_obstacle heights of the CI robot {CI_ROBOT}")
     refs = []
     for level in REFERENCE_LEVELS_MM:
         cell = {r["controller"]: r for r in rows if float(r["level"]) == level and r["controller"] in ("on", "off")}
@@ -118,6 +121,12 @@ def main(argv: list[str] | None = None) -> int:
         fail("sim3d.fall_regression", "--full only makes sense with --write")
     if args.full is not None and not all((args.full / f).is_file() for f in ("summary.csv", "headline.json")):
         fail("sim3d.fall_regression", f"{str(args.full)!r} lacks summary.csv or headline.json (a fall_curve folder)")
+    full = None
+    if args.full is not None:  # read before the CI sweep: a bad folder should not cost a sweep
+        try:
+            full = full_sweep_section(args.full)
+        except (ValueError, KeyError) as err:  # json.JSONDecodeError is a ValueError
+            fail("sim3d.fall_regression", f"--full: {err}")
     cells = run_ci_sweep(progress=True)
     old = json.loads(BASELINE.read_text()) if BASELINE.exists() else {}
     if not args.write:
@@ -127,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     baseline = {
         "about": "CI fall-rate baseline; regenerate with: python -m sim3d.fall_regression --write [--full DIR]",
         "robot": CI_ROBOT, "trials": CI_TRIALS_BY_SCENARIO, "seed": CI_SEED, "cells": cells,
-        "full_sweep": full_sweep_section(args.full) if args.full else old.get("full_sweep", {}),
+        "full_sweep": full if full is not None else old.get("full_sweep", {}),
     }
     BASELINE.write_text(json.dumps(baseline, indent=1) + "\n")
     print(f"wrote {BASELINE} ({len(cells)} cells)")

@@ -37,3 +37,23 @@ def test_the_check_asserts_the_full_sweeps_direction(cells):
     baseline = {"cells": cells, "full_sweep": {"scenario": "step_obstacle",
                                                "references": [{"level": level, "direction": wrong}]}}
     assert any("full sweep shows" in p for p in fr.check(cells, baseline))
+
+
+def test_write_full_rejects_a_folder_of_another_robot_before_any_sweep(tmp_path, monkeypatch, capsys):
+    (tmp_path / "summary.csv").write_text("controller,level,falls,trials\non,2.0,1,10\noff,2.0,2,10\n"
+                                          "on,14.0,1,10\noff,14.0,9,10\n")
+    (tmp_path / "headline.json").write_text(json.dumps({"robot": "cycloid_like", "scenario": "step_obstacle"}))
+
+    def no_sweep(progress=False):
+        raise AssertionError("the CI sweep ran before the folder was checked")
+
+    monkeypatch.setattr(fr, "run_ci_sweep", no_sweep)
+    monkeypatch.setattr(fr, "BASELINE", tmp_path / "baseline.json")
+    with pytest.raises(SystemExit) as done:
+        fr.main(["--write", "--full", str(tmp_path)])
+    assert done.value.code == 2
+    assert "cycloid_like" in capsys.readouterr().err and not (tmp_path / "baseline.json").exists()
+    # the same folder of the CI robot is read (and only then would the sweep run)
+    (tmp_path / "headline.json").write_text(json.dumps({"robot": "nao_like", "scenario": "step_obstacle"}))
+    section = fr.full_sweep_section(tmp_path)
+    assert [r["level"] for r in section["references"]] == fr.REFERENCE_LEVELS_MM
