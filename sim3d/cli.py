@@ -75,6 +75,18 @@ def fail(prog: str, message: str) -> None:
     raise SystemExit(2)
 
 
+def make_writable_dir(prog: str, path: Path, flag: str = "--out") -> None:
+    """Create the output folder and check that a file can be written there (else one line, exit 2), before any
+    long run starts."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write_test"
+        probe.touch()
+        probe.unlink()
+    except OSError as err:
+        fail(prog, f"{flag} {str(path)!r} is not writable: {err.strerror}")
+
+
 def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
     """Validate the shared flags; returns the controller choice. Exits 2 with one line on bad input."""
     from sim3d.robots import ROBOTS

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from sim3d import stats
-from sim3d.cli import OneLineErrorParser, fail
+from sim3d.cli import OneLineErrorParser, fail, make_writable_dir
 from sim3d.sweep import read_rows, run_sweep
 
 SCENARIOS = ("step_obstacle", "push")
@@ -75,7 +75,7 @@ def trial_worker(spec: dict) -> dict:
     try:
         choice = ControllerChoice.parse(spec["controller"], foot_placement=bool(int(spec["foot_placement"])))
         scen = make_scenario(spec["scenario"], float(spec["level"]), float(spec["duration_s"]))
-        noisy = bool(int(spec.get("sensor_noise", 0)))
+        noisy = bool(int(spec["sensor_noise"]))
         res = run_episode(scen, spec["robot"], choice, seed=int(spec["seed"]),
                           realism=SENSOR_NOISE if noisy else None)
     except Exception as err:  # noqa: BLE001 - recorded, not hidden: see the docstring
@@ -98,9 +98,27 @@ def trial_worker(spec: dict) -> dict:
     }
 
 
+MAX_TRIALS = 10_000  # trial_specs packs (seed, level index, trial) into one seed: fewer trials per level than this
+MAX_LEVELS = 1_000  # ... and fewer levels than this
+
+
+def check_levels(scenario: str, levels: list[float], duration_s: float) -> None:
+    """Before any trial runs: the level count trial_specs can pack, and each level's own scenario check
+    (ValueError, or sim3d.scenario.UserError, one line each)."""
+    if not 1 <= len(levels) < MAX_LEVELS:
+        raise ValueError(f"1 to {MAX_LEVELS - 1} levels per sweep, got {len(levels)}")
+    for level in levels:
+        make_scenario(scenario, level, duration_s).validate()
+
+
 def trial_specs(scenario: str, robot: str, levels: list[float], controllers: list[str], trials: int,
                 seed: int, duration_s: float, foot_placement: bool = False, sensor_noise: bool = False) -> list[dict]:
-    """Every trial of the sweep; trial k at level i gets seed (seed * 1000 + i) * 10000 + k for every controller."""
+    """Every trial of the sweep; trial k at level i gets seed (seed * 1000 + i) * 10000 + k for every controller.
+    The trial id names every setting of the trial (not the code, nor a policy file's contents), so a folder resumes
+    only trials of the same settings."""
+    if not (1 <= trials < MAX_TRIALS and len(levels) < MAX_LEVELS and seed >= 0):
+        raise ValueError(f"the seed packing needs 1 <= trials < {MAX_TRIALS}, fewer than {MAX_LEVELS} levels and "
+                         f"seed >= 0; got {trials} trials, {len(levels)} levels, seed {seed}")
     specs = []
     for i, level in enumerate(levels):
         for k in range(trials):
@@ -108,11 +126,21 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
             for ctl in controllers:
                 noise = "|noise" if sensor_noise else ""
                 specs.append({
-                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{level:g}|{s}{noise}",
+                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{level:g}|{s}|{duration_s:g}s{noise}",
                     "scenario": scenario, "robot": robot, "controller": ctl, "foot_placement": int(foot_placement),
                     "level": f"{level:g}", "seed": s, "duration_s": duration_s, "sensor_noise": int(sensor_noise),
                 })
     return specs
+
+
+def run_trials(specs: list[dict], out_csv: Path, workers: int | None, progress: bool, desc: str
+               ) -> tuple[list[dict], int]:
+    """The sweep's trials through sim3d.sweep.run_sweep, resuming `out_csv`: (this sweep's rows, how many of them
+    were already there)."""
+    wanted = {s["trial_id"] for s in specs}
+    resumed = sum(1 for r in read_rows(out_csv) if r["trial_id"] in wanted and not r.get("error"))
+    rows = run_sweep(specs, trial_worker, out_csv, workers=workers, progress=progress, desc=desc)
+    return rows, resumed
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -175,9 +203,8 @@ def plot(summary: list[dict], head: dict, controllers: list[str], scenario: str,
         label = {"on": "with controller", "off": "without controller"}.get(ctl, Path(ctl).name)
         line, = ax.plot(h, p, marker="o", label=label)
         ax.fill_between(h, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
-        if all("falls_backward" in s for s in sel):
-            back = np.array([s["falls_backward"] / s["trials"] if s["trials"] else np.nan for s in sel])
-            ax.plot(h, back, linestyle="--", linewidth=1, color=line.get_color(), label=f"{label}: backward falls")
+        back = np.array([s["falls_backward"] / s["trials"] if s["trials"] else np.nan for s in sel])
+        ax.plot(h, back, linestyle="--", linewidth=1, color=line.get_color(), label=f"{label}: backward falls")
         h50 = head["h50"][ctl]["estimate"]
         if math.isfinite(h50):
             ax.axvline(h50, color=line.get_color(), linestyle=":", linewidth=1)
@@ -239,8 +266,11 @@ def parse_range(text: str, what: str) -> list[float]:
     return sorted(set(vals))
 
 
+PROG = "sim3d.fall_curve"  # the name in its one-line errors
+
+
 def _fail(msg: str) -> None:
-    fail("sim3d.fall_curve", msg)
+    fail(PROG, msg)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -248,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     from sim3d.scenario import ControllerChoice, UserError
     from sim3d.sweep import default_workers
 
-    ap = OneLineErrorParser(prog="sim3d.fall_curve", description=__doc__,
+    ap = OneLineErrorParser(prog=PROG, description=__doc__,
                             formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="nao_like (default) or cycloid_like")
     ap.add_argument("--scenario", default="step_obstacle", choices=SCENARIOS,
@@ -274,8 +304,8 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.robot not in ROBOTS:
         _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
-    if not 1 <= args.trials < 10_000:  # trial_specs packs (seed, level index, trial) into one seed
-        _fail(f"--trials must be in [1, 10000), got {args.trials}")
+    if not 1 <= args.trials < MAX_TRIALS:
+        _fail(f"--trials must be in [1, {MAX_TRIALS}), got {args.trials}")
     if args.workers is not None and args.workers < 1:
         _fail(f"--workers must be >= 1, got {args.workers}")
     if args.seed < 0:
@@ -289,39 +319,27 @@ def main(argv: list[str] | None = None) -> int:
             levels = parse_range(args.heights or "0:20:2", "--heights")
         else:
             levels = parse_range(args.impulses or "0:3:0.5", "--impulses")
-        if len(levels) >= 1000:
-            raise ValueError(f"at most 999 levels per sweep, got {len(levels)}")
         controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
         if not controllers or len(set(controllers)) != len(controllers):
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
         for c in controllers:
             ControllerChoice.parse(c)
         duration = args.duration if args.duration is not None else scenario_class(args.scenario).duration_s
-        for level in levels:  # validate every level once, before any worker starts
-            make_scenario(args.scenario, level, duration).validate()
+        check_levels(args.scenario, levels, duration)
     except (ValueError, UserError) as err:
         _fail(str(err))
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / ".write_test").touch()
-        (args.out / ".write_test").unlink()
-    except OSError as err:
-        _fail(f"--out {str(args.out)!r} is not writable: {err.strerror}")
+    make_writable_dir(PROG, args.out)
 
     specs = trial_specs(args.scenario, args.robot, levels, controllers, args.trials, args.seed, duration,
                         args.foot_placement, args.sensor_noise)
     workers = default_workers() if args.workers is None else args.workers
     t0 = time.perf_counter()
-    trials_csv = args.out / "trials.csv"
-    before = len(read_rows(trials_csv))
-    run_sweep(specs, trial_worker, trials_csv, workers=workers, progress=not args.no_progress,
-              desc=f"{args.robot} {args.scenario}")
+    rows, resumed = run_trials(specs, args.out / "trials.csv", workers, not args.no_progress,
+                               f"{args.robot} {args.scenario}")
     wall = time.perf_counter() - t0
-    wanted = {s["trial_id"] for s in specs}
-    rows = [r for r in read_rows(trials_csv) if r["trial_id"] in wanted]
     head, _ = write_outputs(args.out, rows, args.scenario, args.robot, levels, controllers, args.seed)
     unit = UNITS[args.scenario]
-    print(f"{len(rows)} trials ({len(rows) - before} run now, {before} resumed) in {wall:.0f} s with {workers} "
+    print(f"{len(rows)} trials ({len(rows) - resumed} run now, {resumed} resumed) in {wall:.0f} s with {workers} "
           f"worker(s); outputs in {args.out}")
     errors = [r for r in rows if r.get("error")]
     if errors:

@@ -42,18 +42,19 @@ def run_sweep(
     progress: bool = True,
     desc: str = "trials",
 ) -> list[dict[str, str]]:
-    """Run every spec not yet in `out_csv` through `worker`; return all rows of the file afterwards."""
+    """Run every spec not yet in `out_csv` through `worker`; return the file's rows of these specs afterwards (rows
+    of other specs stay in the file)."""
     out_csv = Path(out_csv)
     out_csv.parent.mkdir(parents=True, exist_ok=True)
     specs = list(specs)
     ids = [s[ID] for s in specs]
     if len(set(ids)) != len(ids):
         raise ValueError("trial ids in a sweep must be unique")
-    done = {r[ID] for r in read_rows(out_csv) if not r.get("error")}  # an errored trial is run again
+    writer = _RowWriter(out_csv)
+    done = {r[ID] for r in writer.kept}  # an errored trial is run again
     todo = [s for s in specs if s[ID] not in done]
     workers = default_workers() if workers is None else int(workers)
     bar = tqdm(total=len(specs), initial=len(specs) - len(todo), desc=desc, unit="trial", disable=not progress)
-    writer = _RowWriter(out_csv)
     try:
         if workers <= 1:
             for spec in todo:
@@ -76,7 +77,8 @@ def run_sweep(
     finally:
         writer.close()
         bar.close()
-    return read_rows(out_csv)
+    wanted = set(ids)
+    return [r for r in read_rows(out_csv) if r[ID] in wanted]
 
 
 class _RowWriter:
@@ -86,8 +88,9 @@ class _RowWriter:
         self._path = path
         existing = read_rows(path)
         self._fields = list(existing[0].keys()) if existing else None
+        self.kept = [r for r in existing if not r.get("error")]  # the rows already done
         if existing:  # drops a torn last line, and errored rows (their trials run again), before appending
-            _rewrite(path, [r for r in existing if not r.get("error")], self._fields)
+            _rewrite(path, self.kept, self._fields)
         self._file = None
         self._writer = None
 

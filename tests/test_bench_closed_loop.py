@@ -52,7 +52,7 @@ def test_bench_rejects_bad_flags(capsys: pytest.CaptureFixture[str]):
 def test_robot_side_alone_commands_the_trials_targets_exactly():
     with bench.TargetRecorder() as targets, bench.ReadingsRecorder() as rec:
         res = bench._episode("nao_like", 0.3, 8.0)
-    assert len(rec.readings) == len(targets.targets) == round(res.duration_s / 0.01)
+    assert len(rec.readings) == len(targets.targets) == round(res.duration_s / targets.phys.spec.control_dt_s)
     per_tick_us, same = rec.robot_side("nao_like", 0.3, 8.0, targets.targets)
     assert same and per_tick_us > 0
     # the check can fail: a reading changed by 10 mrad on one encoder changes the commanded targets

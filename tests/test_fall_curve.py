@@ -42,6 +42,18 @@ def test_an_episode_error_is_recorded_not_raised():
     assert set(out) == set(fc.OUTCOME_COLUMNS)
 
 
+def test_trial_ids_name_the_duration_and_the_seed_packing_is_guarded():
+    a = fc.trial_specs("step_obstacle", "nao_like", [0.0, 4.0], ["on"], 3, 0, 8.0)
+    b = fc.trial_specs("step_obstacle", "nao_like", [0.0, 4.0], ["on"], 3, 0, 5.0)
+    assert [s["seed"] for s in a] == [s["seed"] for s in b]
+    assert not {s["trial_id"] for s in a} & {s["trial_id"] for s in b}  # a folder never resumes another duration
+    for trials, levels, seed in ((fc.MAX_TRIALS, [0.0], 0), (1, [0.0] * fc.MAX_LEVELS, 0), (1, [0.0], -1)):
+        with pytest.raises(ValueError, match="seed packing"):
+            fc.trial_specs("step_obstacle", "nao_like", levels, ["on"], trials, seed, 8.0)
+    with pytest.raises(ValueError, match="height"):
+        fc.check_levels("step_obstacle", [0.0, 500.0], 8.0)
+
+
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [

@@ -46,11 +46,12 @@ def test_only_reruns_a_part_and_keeps_the_rest(quick_out):
     text = (quick_out / "report.md").read_text()
     assert "figures run now: fig7" in text
     assert all(f"## Fig. {n[3:]}:" in text for n in FIGURES)
-    assert json.loads((quick_out / "fig4.json").read_text())["summary"] == before["summary"]
+    assert json.loads((quick_out / "fig4.json").read_text()) == before  # not rerun: its finish time and wall time too
 
 
 def test_user_errors_exit_2_with_one_line(tmp_path):
     cases = (["--only", "fig8"], ["--fig10-robots", "asimo"], ["--fig10-heights", "5:1:1"], ["--trials", "0"],
+             ["--fig10-heights", "0,500"], ["--fig10-trials", "10000"],
              ["--rl-table", str(tmp_path / "missing.rl")], ["--impulse-n", "x"], ["--bogus"], [])
     for extra in cases:
         args = extra if extra == [] else ["--out", str(tmp_path / "o"), "--quick", *extra]

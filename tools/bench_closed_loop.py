@@ -62,14 +62,24 @@ def bare_standing_steps_per_s(robot: str, seconds: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
-def _episode(robot: str, seconds: float, height_mm: float, rrd: Path | None = None):  # noqa: ANN202
-    from sim3d import log as slog
-    from sim3d.scenario import ControllerChoice, run_episode
+TRIAL_SEED = 0
+
+
+def _trial(seconds: float, height_mm: float):  # noqa: ANN202
+    """The benchmark's trial: (a fresh step_obstacle scenario, the controller choice); seed TRIAL_SEED."""
+    from sim3d.scenario import ControllerChoice
     from sim3d.step_obstacle import StepObstacle
 
+    return StepObstacle(height_mm=height_mm, duration_s=seconds), ControllerChoice("on")
+
+
+def _episode(robot: str, seconds: float, height_mm: float, rrd: Path | None = None):  # noqa: ANN202
+    from sim3d import log as slog
+    from sim3d.scenario import run_episode
+
     log = slog.RunLog.open(rrd=rrd) if rrd is not None else None
-    return run_episode(StepObstacle(height_mm=height_mm, duration_s=seconds), robot, ControllerChoice("on"), seed=0,
-                       log=log)
+    scenario, choice = _trial(seconds, height_mm)
+    return run_episode(scenario, robot, choice, seed=TRIAL_SEED, log=log)
 
 
 def closed_steps_per_s(robot: str, seconds: float, height_mm: float,
@@ -238,13 +248,12 @@ class ReadingsRecorder:
         """(us per tick of the trial's control loop on the recorded readings alone, whether it commanded exactly
         `targets`, the trial's: a TargetRecorder's of the same episode). The trial must be
         `_episode(robot, seconds, height_mm)`."""
-        from sim3d.scenario import ControllerChoice, make_walker
-        from sim3d.step_obstacle import StepObstacle
+        from sim3d.scenario import make_walker
 
         if not self.readings:
             raise RuntimeError("no readings were recorded: run an episode inside the recorder first")
-        walker = make_walker(StepObstacle(height_mm=height_mm, duration_s=seconds), robot, ControllerChoice("on"),
-                             seed=0, record_truth=False)
+        scenario, choice = _trial(seconds, height_mm)
+        walker = make_walker(scenario, robot, choice, seed=TRIAL_SEED, record_truth=False)
         stand_in = walker.loop.phys = _RecordedPhysics(walker.spec, self.readings)
         loop, forward = walker.loop, walker.forward_mm_s  # the step scenario's hooks do not change the command
         t0 = time.perf_counter()

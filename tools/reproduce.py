@@ -33,7 +33,7 @@ import numpy as np
 
 from lipctl.evaluate import impulse_table
 from lipctl.rl2011 import RL_PATH
-from sim3d.cli import fail, positive_float, positive_int
+from sim3d.cli import fail, make_writable_dir, positive_float, positive_int
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_RL = RL_PATH.resolve()  # lipctl.rl2011: ../shared/reference/runswift2014-controller.rl
@@ -44,8 +44,11 @@ REPRODUCED, PARTLY, NOT = "reproduced", "partly", "not reproduced"
 XI_DEAD_MM = 10.0  # Fig 7: capture-point offsets closer to the foot centre than this are not judged
 
 
+PROG = "tools.reproduce"  # the name in its one-line errors
+
+
 def _fail(msg: str) -> None:
-    fail("tools.reproduce", msg)
+    fail(PROG, msg)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -174,8 +177,9 @@ class Context:
 
 
 def simulate(schedule: Callable[[float], object], params, duration_ms: float, ankle_only: bool,  # noqa: ANN001
-             impulses: dict[int, float] | None = None, start=(0.0, 0.0, 0.0, 0.0)) -> dict:
-    """Run the LIP (lipctl.lip.advance) under `schedule(time_ms) -> Policy or None` (None: c = 0, d = 0).
+             impulses: dict[int, float] | None = None) -> dict:
+    """Run the LIP (lipctl.lip.advance) from rest (x = x-dot = w = 0, t = 0) under `schedule(time_ms) -> Policy or
+    None` (None: c = 0, d = 0).
 
     impulses: learner step -> delta x-dot (mm/s) added before that step's action. Returns arrays per learner step
     (time_ms, x, xdot, w, t, c) and `fell_ms` (first time out of Table I's range, the run stops there) or None."""
@@ -186,9 +190,7 @@ def simulate(schedule: Callable[[float], object], params, duration_ms: float, an
     g = TABLE_I_GRID.as_array()
     dt = params.action_dt_ms
     n = params.actions_in(duration_ms)
-    x, xd, w, t = (float(v) for v in start)
-    if ankle_only:
-        w = x
+    x, xd, w, t = 0.0, 0.0, 0.0, 0.0  # w = x also holds for ankle-only mode
     rows = [(0.0, x, xd, w, t, 0)]
     fell = None
     impulses = impulses or {}
@@ -840,8 +842,7 @@ def _fig10_summary(robot: str, gains: dict, verdicts: dict, rl_path: Path | None
 
 
 def fig10(ctx: Context) -> FigureResult:
-    from sim3d.fall_curve import parse_range, trial_specs, trial_worker, write_outputs
-    from sim3d.sweep import read_rows, run_sweep
+    from sim3d.fall_curve import parse_range, run_trials, trial_specs, write_outputs
 
     b = ctx.budget
     levels = parse_range(b.fig10_heights, "--fig10-heights")
@@ -856,11 +857,8 @@ def fig10(ctx: Context) -> FigureResult:
         specs = trial_specs("step_obstacle", robot, levels, controllers, b.fig10_trials, ctx.seed,
                             b.fig10_duration_s)
         t0 = time.perf_counter()
-        run_sweep(specs, trial_worker, sub / "trials.csv", workers=b.workers, progress=ctx.progress,
-                  desc=f"fig10 {robot}")
+        got, _ = run_trials(specs, sub / "trials.csv", b.workers, ctx.progress, f"fig10 {robot}")
         wall = time.perf_counter() - t0
-        wanted = {s["trial_id"] for s in specs}
-        got = [r for r in read_rows(sub / "trials.csv") if r["trial_id"] in wanted]
         head, summary = write_outputs(sub, got, "step_obstacle", robot, levels, controllers, ctx.seed)
         png = f"fig10_{robot}.png"
         (ctx.out / png).write_bytes((sub / "fall_curve.png").read_bytes())
@@ -895,7 +893,7 @@ def fig10(ctx: Context) -> FigureResult:
         md.append("")
         censored = [label[c] for c in controllers if c != "off" and math.isinf(gains[c]["estimate"])]
         if censored:
-            md += [f"Note: the gain of {', '.join(censored)} is +inf: its fitted P(fall) never reaches 0.5 in the "
+            md += [f"Note: the gain of {', '.join(censored)} is +inf: its observed P(fall) never reaches 0.5 in the "
                    "swept range while no control's does, so the gain exceeds what the range can measure (censored); "
                    "read it with the table above.", ""]
         mono = [label[c] for c in controllers if _falls_drop(summary, c)]
@@ -937,9 +935,7 @@ RUNNERS: dict[str, Callable[[Context], FigureResult]] = {
 def _json_default(v):  # noqa: ANN001, ANN202
     if isinstance(v, np.generic):
         return v.item()
-    if isinstance(v, Path):
-        return str(v)
-    return str(v)
+    return str(v)  # Path and anything else
 
 
 def save_result(out: Path, res: FigureResult) -> None:
@@ -1069,7 +1065,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def budget_from_args(args: argparse.Namespace) -> Budget:
-    from sim3d.fall_curve import parse_range
+    from sim3d.fall_curve import MAX_TRIALS, check_levels, parse_range
     from sim3d.robots import ROBOTS
 
     b = QUICK if args.quick else FULL
@@ -1094,9 +1090,12 @@ def budget_from_args(args: argparse.Namespace) -> Budget:
         "fig10_robots": robots(args.fig10_robots, b.fig10_robots, "--fig10-robots"),
     }
     b = replace(b, **{k: v for k, v in over.items() if v is not None})
-    parse_range(b.fig10_heights, "--fig10-heights")  # ValueError with a clear message
+    levels = parse_range(b.fig10_heights, "--fig10-heights")  # ValueError with a clear message
     if b.fig10_duration_s < 2.0:
         raise ValueError(f"--fig10-duration must be >= 2 s to reach a step, got {b.fig10_duration_s:g}")
+    if not b.fig10_trials < MAX_TRIALS:
+        raise ValueError(f"--fig10-trials must be below {MAX_TRIALS}, got {b.fig10_trials}")
+    check_levels("step_obstacle", levels, b.fig10_duration_s)  # each height's own limits, before any figure runs
     if b.fig9_seconds < 1.0:
         raise ValueError(f"--fig9-seconds must be >= 1, got {b.fig9_seconds:g}")
     return b
@@ -1128,13 +1127,7 @@ def main(argv: list[str] | None = None) -> int:
             load_policy(rl_path, "balance")
         except PolicyError as err:
             _fail(str(err))
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
-        probe = args.out / ".write_test"
-        probe.touch()
-        probe.unlink()
-    except OSError as err:
-        _fail(f"--out {str(args.out)!r} is not writable: {err.strerror}")
+    make_writable_dir(PROG, args.out)
     ctx = Context(args.out, budget, args.seed, rl_path, progress=not args.no_progress)
     t_all = time.perf_counter()
     for name in only:

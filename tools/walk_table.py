@@ -40,7 +40,9 @@ from sim3d.robots import ROBOTS
 from sim3d.walk_check import (
     CALIBRATION_SECONDS,
     CALIBRATION_SEEDS,
+    CALIBRATION_TOLERANCE,
     MODES,
+    SETTLE_S,
     WalkResult,
     calibrate_speed,
     run_step,
@@ -112,12 +114,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     a.robot_list = [r.strip() for r in a.robots.split(",") if r.strip()]
     bad = [r for r in a.robot_list if r not in ROBOTS]
     if bad or not a.robot_list:
-        p.exit(2, f"walk_table: unknown robot(s) {', '.join(bad) or '(none)'}; valid: {', '.join(sorted(ROBOTS))}\n")
+        p.error(f"unknown robot(s) {', '.join(bad) or '(none)'}; valid: {', '.join(sorted(ROBOTS))}")
     for name in ("mark_seconds", "walk_seconds"):
-        if getattr(a, name) <= 1.0:
-            p.exit(2, f"walk_table: --{name.replace('_', '-')} must exceed the 1 s settling time\n")
+        if getattr(a, name) <= SETTLE_S:
+            p.error(f"--{name.replace('_', '-')} must exceed the {SETTLE_S:g} s settling time")
     if a.no_steps and a.steps_only:
-        p.exit(2, "walk_table: --no-steps and --steps-only exclude each other\n")
+        p.error("--no-steps and --steps-only exclude each other")
     return a
 
 
@@ -219,9 +221,10 @@ def calibration_table(robots: list[str], speed: float, gait: dict[str, float]) -
         for i, rd in enumerate(c.rounds):
             lines.append(f"{c.robot:13s} {i:5d} {rd.scale_forward:9.3f} {rd.speed_forward_mm_s:8.1f} "
                          f"{rd.scale_backward:9.3f} {rd.speed_backward_mm_s:8.1f} {rd.falls:5d}")
+    missed = f"   (NOT within {100 * CALIBRATION_TOLERANCE:g} % after the last round)"
     for c in cals:
         lines.append(f"{c.robot}: speed_scale_forward={c.scale_forward:.3f}, speed_scale_backward="
-                     f"{c.scale_backward:.3f}" + ("" if c.converged else "   (NOT within 5 % after the last round)"))
+                     f"{c.scale_backward:.3f}" + ("" if c.converged else missed))
     return lines
 
 
