@@ -155,11 +155,13 @@ class LipStateEstimator:
       'kinematic' (default): w = w_kin, the swing-foot centre measured from the encoders + tilt (the same
         observation chain as x_kin), whenever it is finite; otherwise the prediction. Equivalent to gain 1 on w.
         It is the default because w becomes x at every support exchange (eq 6): measured while walking (both
-        robots, marking time and forward, 4 seeds), w RMS error 0.3-1.1 mm against 9.5-17 mm with 'rule', and
-        x RMS error 0.4-1.1 mm against 0.9-2.4 mm.
+        robots, marking time and forward, 4 seeds; at commit 7f918d9, before the gait's speed calibration, when
+        the ControlLoop's gait still planned w from its own x), w RMS error 0.3-1.1 mm against 9.5-17 mm with
+        'rule', and x RMS error 0.4-1.1 mm against 0.9-2.4 mm.
       'rule': the gait's hard-coded swing-foot rule, w = x / W_RATIO after every update (section V-B,
         w = x / 1.2). Exact only if the gait puts the swing foot there and it stays there until the exchange
-        (the ControlLoop's gait plans w from its own x by default, not from this estimate).
+        (the ControlLoop's gait aims the swing foot at w = x / 1.2 from this estimate's x by default, w_rule_x
+        'estimate', with foot placement off; the foot gets there only at the end of its swing).
       'model': eq 4 only (w + d from `predict`, foot placement by the policy), corrected by w_kin with K[3, 3].
     """
 

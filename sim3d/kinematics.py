@@ -76,7 +76,7 @@ class Kinematics:
 
     # -- configurations --------------------------------------------------------------------------------------
     def neutral(self) -> np.ndarray:
-        return pin.neutral(self.model)
+        return self._neutral.copy()
 
     def q_idx(self, joint: str) -> int:
         try:

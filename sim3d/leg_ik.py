@@ -77,7 +77,9 @@ def clamp_to_reach(geom: LegGeometry, x_m: float, y_m: float, z_m: float, margin
                    ) -> tuple[tuple[float, float, float], bool]:
     """The ankle target moved onto the reachable workspace if it lies beyond it: the hip-to-ankle line in the leg
     plane keeps its direction and is shortened to margin x (thigh + tibia), like a servo stopping at full leg
-    extension. Returns ((x, y, z), clamped). Points above the hip are not handled here (solve raises)."""
+    extension. Returns ((x, y, z), clamped). Points above the hip are not handled here (solve raises).
+    margin 0.995 is a design choice: the target stops 0.5 % short of a straight leg, away from the knee's
+    straight-leg singularity, and rounding cannot carry it past solve's reach check."""
     if not z_m < 0:
         return (x_m, y_m, z_m), False
     roll = math.atan2(y_m, -z_m)

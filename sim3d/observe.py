@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim3d.robots import RobotSpec, get_robot
+from sim3d.robots import SIDES, RobotSpec, get_robot
 from sim3d.sensors import SensorReadings
 
 
@@ -152,8 +152,8 @@ class KinematicObserver:
         self.pitch_source = pitch_source
         self.foot_pitch_gain = foot_pitch_gain  # per control tick
         self.velocity = velocity
-        self._foot_fid = {s: self.kin.frame_id(self.spec.foot_body(s)) for s in ("l", "r")}
-        self._centre = {s: np.asarray(self.spec.foot_centre_m(s), dtype=float) for s in ("l", "r")}
+        self._foot_fid = {s: self.kin.frame_id(self.spec.foot_body(s)) for s in SIDES}
+        self._centre = {s: np.asarray(self.spec.foot_centre_m(s), dtype=float) for s in SIDES}
         self._pitch_foot: float | None = None  # rad, the 'foot' pitch filter's state
         self._prev_enc: np.ndarray | None = None  # last finite encoder reading, for the joint rates
 
@@ -165,8 +165,9 @@ class KinematicObserver:
     def foot_flat_pitch_rad(self, encoders_rad: np.ndarray, support: str) -> float:
         """Torso pitch (rad, the Ry of rot_rp) that puts the support foot's sole flat, from the encoders alone."""
         q = self.kin.q_from_angles(np.asarray(encoders_rad, dtype=float))  # base at the origin, upright
-        self._pin.framesForwardKinematics(self.kin.model, self.kin.data, q)
-        r_base = self.kin.data.oMf[self._foot_fid[support]].rotation.T  # base in a flat-foot frame (any yaw)
+        pin, m, d = self._pin, self.kin.model, self.kin.data
+        pin.forwardKinematics(m, d, q)  # the joints, then only the support foot's frame
+        r_base = pin.updateFramePlacement(m, d, self._foot_fid[support]).rotation.T  # base in a flat-foot frame
         return -math.asin(max(-1.0, min(1.0, float(r_base[2, 0]))))
 
     def _pitch(self, enc: np.ndarray | None, gyro: np.ndarray | None, roll: float, imu_pitch: float,
@@ -184,15 +185,9 @@ class KinematicObserver:
             self._pitch_foot += self.foot_pitch_gain * (ref - self._pitch_foot)
         return self._pitch_foot
 
-    def foot_centres_and_com_m(self, encoders_rad: np.ndarray, roll: float, pitch: float):
-        """(centres {side: (3,)}, com (3,)) in the gravity-aligned, zero-yaw frame of the torso (base at origin)."""
-        quat = _quat_wxyz_from_rp(roll, pitch)
-        q = self.kin.q_from_angles(np.asarray(encoders_rad, dtype=float), base_quat_wxyz=quat)
-        self.kin.forward(q)
-        return self._centres_and_com()
-
     def _centres_and_com(self):
-        """The feet's centres and the CoM from the frames and CoM Pinocchio last computed."""
+        """The feet's centres and the CoM from the frames and CoM Pinocchio last computed: (centres {side: (3,)},
+        com (3,)), in the frame of q's base (the gravity-aligned, zero-yaw torso frame at the origin in `observe`)."""
         data = self.kin.data
         return {s: data.oMf[f].act(self._centre[s]) for s, f in self._foot_fid.items()}, data.com[0].copy()
 
@@ -220,16 +215,16 @@ class KinematicObserver:
         x_kin = w_kin = xdot_kin = None
         if enc_ok:
             prev, self._prev_enc = self._prev_enc, enc.copy()
+            q = self.kin.q_from_angles(enc, base_quat_wxyz=_quat_wxyz_from_rp(roll, pitch))
+            vrel = None
             if self.velocity and prev is not None and gyro_ok:
-                q = self.kin.q_from_angles(enc, base_quat_wxyz=_quat_wxyz_from_rp(roll, pitch))
                 v = np.zeros(self.kin.model.nv)
                 v[3:6] = gyro  # Pinocchio's free-flyer angular velocity is in the body frame, as the gyro's
                 v[self.kin.actuator_v_idx] = (enc - prev) / self.tilt.dt_s
                 vrel = self.com_vel_rel_support_m_s(q, v, support)
-                centres, com = self._centres_and_com()
             else:
-                centres, com = self.foot_centres_and_com_m(enc, roll, pitch)
-                vrel = None
+                self.kin.forward(q)
+            centres, com = self._centres_and_com()
             heading = _heading(self.kin.data.oMf[self._foot_fid[support]].rotation)
             x_kin = 1000.0 * float(np.dot(com[:2] - centres[support][:2], heading))
             w_kin = 1000.0 * float(np.dot(centres[swing][:2] - com[:2], heading))

@@ -278,11 +278,6 @@ class FsrMonitor:
         self.zero_run = [0] * 8  # loaded ticks in a row at <= 0 N, per sensor (DEAD_FSR_NAMES order: 'l_fl' ... 'r_rr')
         self.dead_flags = [False] * 8
 
-    @property
-    def dead(self) -> set[str]:
-        """Names of the sensors declared dead."""
-        return {name for name, dead in zip(DEAD_FSR_NAMES, self.dead_flags, strict=True) if dead}
-
     def update(self, r: SensorReadings) -> list[str]:
         problems = []
         run, dead = self.zero_run, self.dead_flags

@@ -11,7 +11,9 @@ from tools import bench_closed_loop as bench
 def test_replay_repeats_the_trials_physics_exactly():
     with bench.StepRecorder() as rec:
         res = bench._episode("nao_like", 0.3, 8.0)
-    assert rec.calls and sum(n for _, n in rec.calls) == round(res.duration_s / bench.PHYSICS_DT_S)
+    from sim3d.robots import get_robot
+
+    assert rec.calls and sum(n for _, n in rec.calls) == round(res.duration_s / get_robot("nao_like").physics_dt_s)
     steps_per_s, same = rec.replay()
     assert same and steps_per_s > 0
     # the recorder only wraps while it is active

@@ -6,7 +6,9 @@ import pytest
 
 from sim3d.scenario import ControllerChoice, Walker
 
-PROD_N = {"nao_like": 4.0, "cycloid_like": 2.0}  # 100 ms on the torso, as tools/fig9_estimate.py prods
+# 100 ms on the torso; the forces of the runs that measured sim3d.estimator.MEASURED_NOISE (tools/fig9_estimate.py
+# prods 4 N on both robots by default)
+PROD_N = {"nao_like": 4.0, "cycloid_like": 2.0}
 
 
 def walk_errors(robot: str, forward_mm_s: float, seconds: float = 6.0, seed: int = 0):

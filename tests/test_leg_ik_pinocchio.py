@@ -13,7 +13,7 @@ from sim3d.walk_check import com_height_profile
 
 
 @pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])
-def test_closed_form_matches_pinocchio_within_0_1_mm(robot: str) -> None:
+def test_closed_form_matches_pinocchio_to_1e_9_m(robot: str) -> None:
     spec = get_robot(robot)
     kin = Kinematics(spec)
     geom = LegGeometry(spec.thigh_m, spec.tibia_m)

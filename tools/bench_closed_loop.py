@@ -42,7 +42,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-PHYSICS_DT_S = 1e-3  # the models' timestep (checked below)
 MIN_SECONDS = 0.1  # 10 control ticks: a shorter run leaves nothing to time
 TARGET_RATIO = 0.8  # issue 6: closed loop >= 0.8x bare mj_step
 LOGGING_TARGET = 1.5  # issue 6: rerun logging costs <= 1.5x
@@ -52,8 +51,6 @@ def bare_standing_steps_per_s(robot: str, seconds: float) -> float:
     from sim3d.physics import Physics
 
     phys = Physics(robot)
-    if phys.model.opt.timestep != PHYSICS_DT_S:
-        raise RuntimeError(f"{robot}: timestep {phys.model.opt.timestep} s, this tool assumes {PHYSICS_DT_S}")
     phys.reset("home")
     phys.data.ctrl[:] = phys.model.key(phys.spec.home_keyframe).ctrl
     n = int(round(seconds / phys.model.opt.timestep))
@@ -85,16 +82,18 @@ def _episode(robot: str, seconds: float, height_mm: float, rrd: Path | None = No
 def closed_steps_per_s(robot: str, seconds: float, height_mm: float,
                        rrd: Path | None = None) -> tuple[float, float, bool]:
     """(steps/s over the whole run_episode call, steps/s over its tick loop, fell)."""
+    from sim3d.robots import get_robot
+
+    dt = get_robot(robot).physics_dt_s
     t0 = time.perf_counter()
     res = _episode(robot, seconds, height_mm, rrd)
     wall = time.perf_counter() - t0
-    steps = res.duration_s / PHYSICS_DT_S
-    return steps / wall, res.rtf / PHYSICS_DT_S, res.fell
+    return res.duration_s / dt / wall, res.rtf / dt, res.fell
 
 
 class StepRecorder:
-    """Wraps mujoco.mj_step while one episode runs: the model, a copy of the data at the first call, and every
-    call's (ctrl, nstep); `replay` makes the same calls on that copy and nothing else."""
+    """Wraps mujoco.mj_step while one episode runs: the model, a copy of the data at the first call and at the
+    end, and every call's (ctrl, nstep); `replay` makes the same calls on a copy of the first and nothing else."""
 
     def __init__(self) -> None:
         self.model = self.start = self.end = None
@@ -113,6 +112,8 @@ class StepRecorder:
 
     def __exit__(self, *exc: object) -> None:
         mujoco.mj_step = self._orig
+        if self.end is not None:  # the trial's final state, kept from whatever later rewinds its data
+            self.end = copy.copy(self.end)
 
     def replay(self) -> tuple[float, bool]:
         """(physics steps/s, whether the replay ended in the recorded final state exactly)."""
@@ -163,7 +164,7 @@ class TargetRecorder:
         if self.phys is None:
             raise RuntimeError("no targets were recorded: run an episode inside the recorder first")
         phys = self.phys
-        # this overwrites the trial's data in place (a StepRecorder of the same episode must replay first)
+        # this overwrites the trial's data in place
         end_qpos, end_qvel = phys.data.qpos.copy(), phys.data.qvel.copy()
         mujoco.mj_copyData(phys.data, phys.model, self.start)
         kin = KinematicObserver(phys.spec).kin
@@ -177,7 +178,8 @@ class TargetRecorder:
         def library_calls(targets: np.ndarray) -> None:
             enc = phys.sensed()[4]
             q = kin.q_from_angles(enc, base_quat_wxyz=upright)
-            pin.framesForwardKinematics(m, d, q)  # the foot-flat pitch
+            pin.forwardKinematics(m, d, q)  # the foot-flat pitch
+            pin.updateFramePlacement(m, d, foot)
             pin.centerOfMass(m, d, q, v, False)  # the CoM, its velocity and the frames' motion
             pin.updateFramePlacements(m, d)
             pin.getFrameVelocity(m, d, foot, pin.LOCAL_WORLD_ALIGNED)
@@ -200,10 +202,11 @@ class TargetRecorder:
 
 class _RecordedPhysics:
     """Stands in for a trial's Physics under its ControlLoop: hands out the trial's readings one tick at a time
-    and keeps the targets it is given (the loop reads spec, sensed(), time_s, set_targets_rad and tick)."""
+    and keeps the targets it is given (after its set-up the loop reads sensed(), time_s, set_targets_rad and
+    tick)."""
 
-    def __init__(self, spec, readings: list[tuple[tuple[np.ndarray, ...], float]]) -> None:  # noqa: ANN001
-        self.spec, self._readings, self._k = spec, readings, 0
+    def __init__(self, readings: list[tuple[tuple[np.ndarray, ...], float]]) -> None:
+        self._readings, self._k = readings, 0
         self.targets: list[np.ndarray] = []
 
     def sensed(self) -> tuple[np.ndarray, ...]:
@@ -221,9 +224,10 @@ class _RecordedPhysics:
 
 
 class ReadingsRecorder:
-    """Wraps sim3d.physics.Physics.sensed (the control loop's one read per tick) while one episode runs;
-    `robot_side` runs a fresh control loop of the same trial on those readings with no physics in between: the
-    robot side's own cost, without MuJoCo evicting its code and data from the CPU caches."""
+    """Wraps sim3d.physics.Physics.sensed (the control loop's one read per tick; run the episode unlogged, as the
+    rerun log reads it again) while one episode runs; `robot_side` runs a fresh control loop of the same trial on
+    those readings with no physics in between: the robot side's own cost, without MuJoCo evicting its code and
+    data from the CPU caches."""
 
     def __init__(self) -> None:
         from sim3d.physics import Physics
@@ -254,7 +258,7 @@ class ReadingsRecorder:
             raise RuntimeError("no readings were recorded: run an episode inside the recorder first")
         scenario, choice = _trial(seconds, height_mm)
         walker = make_walker(scenario, robot, choice, seed=TRIAL_SEED, record_truth=False)
-        stand_in = walker.loop.phys = _RecordedPhysics(walker.spec, self.readings)
+        stand_in = walker.loop.phys = _RecordedPhysics(self.readings)
         loop, forward = walker.loop, walker.forward_mm_s  # the step scenario's hooks do not change the command
         t0 = time.perf_counter()
         for _ in self.readings:
@@ -323,9 +327,9 @@ def _parse(argv: list[str] | None):  # noqa: ANN202 (argparse.Namespace)
                     help=f"simulated seconds per measurement, {MIN_SECONDS:g} to {MAX_DURATION_S:g} (default 8)")
     ap.add_argument("--repeat", type=positive_int, default=3,
                     help="repetitions; the best of each is reported (default 3)")
-    ap.add_argument("--height", type=float, default=8.0,
+    ap.add_argument("--height", type=float, default=StepObstacle.height_mm,
                     help=f"step height (mm) of the trial, 0 to {MAX_HEIGHT_MM:g}; 0 = flat ground, a trial that "
-                         "does not fall (default 8)")
+                         f"does not fall (default {StepObstacle.height_mm:g})")
     args = ap.parse_args(argv)
     if not MIN_SECONDS <= args.seconds <= MAX_DURATION_S:
         fail(prog, f"--seconds must be in [{MIN_SECONDS:g}, {MAX_DURATION_S:g}], got {args.seconds:g}")
@@ -343,8 +347,11 @@ def main(argv: list[str] | None = None) -> int:
         args = _parse(argv)
     except SystemExit as done:  # --help, or bad flags (already reported): the status for callers of main()
         return int(done.code or 0)
-    h = args.height
-    _episode(args.robot, 0.1, h)  # warm-up: numba kernels, imports
+    from sim3d.robots import get_robot
+
+    spec, h = get_robot(args.robot), args.height
+    dt = spec.physics_dt_s
+    _episode(args.robot, MIN_SECONDS, h)  # warm-up: numba kernels, imports
     standing, replay, floor, closed, loop, logged, library_alone, side = [], [], [], [], [], [], [], []
     same = True
     with tempfile.TemporaryDirectory() as tmp:
@@ -355,7 +362,7 @@ def main(argv: list[str] | None = None) -> int:
             loop.append(lp)
             with StepRecorder() as rec, TargetRecorder() as targets, ReadingsRecorder() as readings:
                 _episode(args.robot, args.seconds, h)
-            r, ok = rec.replay()  # before floor(), which rewinds the trial's own data
+            r, ok = rec.replay()
             replay.append(r)
             side.append(readings.robot_side(args.robot, args.seconds, h, targets.targets))
             f, ok_floor, alone_us = targets.floor()
@@ -369,20 +376,17 @@ def main(argv: list[str] | None = None) -> int:
     b, rp, fl, c, lp, lg = max(standing), max(replay), max(floor), max(closed), max(loop), max(logged)
     print(f"robot {args.robot}, {h:g} mm step, {args.seconds:g} s per run ({ticks} ticks, episode "
           f"{'fell' if fell else 'survived'}), best of {args.repeat}; physics steps/s (real-time factor)")
-    print(f"  bare mj_step, standing        {b:8.0f}  ({b * PHYSICS_DT_S:5.1f})")
-    print(f"  bare mj_step, trial replayed  {rp:8.0f}  ({rp * PHYSICS_DT_S:5.1f})"
+    print(f"  bare mj_step, standing        {b:8.0f}  ({b * dt:5.1f})")
+    print(f"  bare mj_step, trial replayed  {rp:8.0f}  ({rp * dt:5.1f})"
           f"{'' if same else '  WARNING: a replay did not end in the trial state'}")
-    print(f"  library floor                 {fl:8.0f}  ({fl * PHYSICS_DT_S:5.1f})  replayed through Physics + only the "
+    print(f"  library floor                 {fl:8.0f}  ({fl * dt:5.1f})  replayed through Physics + only the "
           "sensor gather, Pinocchio and filterpy calls")
-    print(f"  closed loop, whole trial      {c:8.0f}  ({c * PHYSICS_DT_S:5.1f})")
-    print(f"  closed loop, tick loop only   {lp:8.0f}  ({lp * PHYSICS_DT_S:5.1f})")
-    print(f"  closed loop + rerun           {lg:8.0f}  ({lg * PHYSICS_DT_S:5.1f})")
+    print(f"  closed loop, whole trial      {c:8.0f}  ({c * dt:5.1f})")
+    print(f"  closed loop, tick loop only   {lp:8.0f}  ({lp * dt:5.1f})")
+    print(f"  closed loop + rerun           {lg:8.0f}  ({lg * dt:5.1f})")
     print(f"  closed / bare replay = {c / rp:.2f} whole trial, {lp / rp:.2f} tick loop only (target >= {TARGET_RATIO});"
           f"  closed / bare standing = {c / b:.2f}")
     print(f"  logging cost = {c / lg:.2f}x  (target <= {LOGGING_TARGET}x)")
-    from sim3d.robots import get_robot
-
-    spec = get_robot(args.robot)
     tick_us = {k: 1e6 * spec.control_steps / v for k, v in (("replay", rp), ("floor", fl), ("loop", lp))}
     budget = tick_us["replay"] / TARGET_RATIO - tick_us["floor"]
     print(f"  per {1000 * spec.control_dt_s:g} ms tick: replay {tick_us['replay']:.0f} us, "

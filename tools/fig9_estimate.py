@@ -47,7 +47,8 @@ def run(robot: str, seconds: float, push_n: float, push_ms: float, push_every_s:
     phys.reset("home", rng=rng, perturb_qpos_rad=0.005)
     gait = make_gait(phys)
     lip = gait.lip(phys.spec.lip)
-    noise = MEASURED_NOISE.get(robot) if gain == "dare" else None  # Q, R measured from truth runs (estimator.py)
+    # Q, R measured from truth runs (estimator.py); only the 'dare' gain uses them
+    noise = MEASURED_NOISE[robot] if gain == "dare" else None
     est = LipStateEstimator(lip, gain=gain, w_source=w_source, noise=noise)
     ctl = None
     if controller:
