@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from lipctl.lip import advance, lip_array
-from lipctl.mdp import TABLE_I_GRID, RewardSpec, flat_index, out_of_range, raw_nearest, reward
+from lipctl.mdp import TABLE_I_GRID, RewardSpec, flat_index, nearest_index, out_of_range, raw_nearest, reward
 from lipctl.params import PAPER_PERIOD_MS, LipParams
 from lipctl.policy import Policy
 
@@ -26,13 +26,12 @@ from lipctl.policy import Policy
 @njit
 def _axis_index(v, pgrid, k, zero_outside):
     """Axis k's nearest index of v; off the grid the edge (clip) or -1 (zero_outside)."""
-    n = int(pgrid[k, 2])
-    i = raw_nearest(v, pgrid[k, 0], pgrid[k, 1])
-    if i < 0 or i >= n:
-        if zero_outside:
+    if zero_outside:
+        i = raw_nearest(v, pgrid[k, 0], pgrid[k, 1])
+        if i < 0 or i >= int(pgrid[k, 2]):
             return -1
-        i = 0 if i < 0 else n - 1
-    return i
+        return i
+    return nearest_index(v, pgrid[k, 0], pgrid[k, 1], pgrid[k, 2])
 
 
 @njit

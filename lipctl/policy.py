@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lipctl.mdp import GOALS, Grid, RewardSpec, action_tables, check_goal
+from lipctl.mdp import GOALS, Grid, RewardSpec, action_tables, check_goal, raw_nearest
 from lipctl.params import LipParams, robot_preset
 
 FORMAT_VERSION = 1
@@ -112,7 +112,7 @@ class Policy:
 
     def _index(self, k: int, v: float) -> int | None:
         start, step, n = self._ax[k]
-        i = math.floor((v - start) / step + 0.5)
+        i = raw_nearest.py_func(v, start, step)  # the module's rule, uncompiled (no numba compile in the sim)
         if 0 <= i < n:
             return i
         if self._zero_outside:

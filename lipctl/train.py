@@ -16,7 +16,10 @@ from lipctl.params import DEFAULT_ROBOT, ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy
 from lipctl.qlearning import train
 
-PAPER_TRIALS = 100_000
+PAPER_TRIALS = 100_000  # the paper's trials (section III); the shipped ankle-only tables' meta "trials"
+# the shipped ankle + foot tables' meta "trials": 10x the paper's, until their learning curve settles
+# (tools/train_all.py explains why)
+FOOT_TRIALS = 1_000_000
 
 
 class _Parser(argparse.ArgumentParser):

@@ -9,7 +9,8 @@ Per control tick (100 Hz):
    outside the windows the action is 0;
 4. the action is accumulated into the support ankle's pitch offset (clipped to +-`max_offset_rad`), which the gait
    adds to that ankle's pitch target;
-5. the swing-foot target is w = x / 1.2 (section V-B) or, with foot placement on, the policy's d steps of 5 mm.
+5. with foot placement on, the policy's d goes to the gait, which moves the swing-foot target by d x 5 mm (eq 4);
+   otherwise the gait keeps its own rule w = x / 1.2 (section V-B, sim3d.gait).
 
 Sign convention. The paper's table gives a in units of delta_f with a > 0 moving the CoP toward the heel (c = -1,
 p = 0 -> a = +delta_f). The models' ankle pitch rotates about +y (y left), so a positive angle turns the foot's +x
@@ -42,12 +43,12 @@ from typing import Protocol
 
 import numpy as np
 
-from lipctl.params import SWING_STEP_MM, W_RATIO, LipParams
+from lipctl.mdp import GOALS
+from lipctl.params import SWING_STEP_MM, LipParams
 from sim3d.gait import WalkCommand
 from sim3d.observe import true_x_mm, true_xdot_mm_s
 from sim3d.sensors import MOV_FRAC, Foot, FsrMonitor, SensorModel, SupportWindows, foot_cop_mm, read_sensors
 
-GOALS: tuple[str, ...] = ("balance", "forward", "backward")
 ANKLE_JOINT_SIGN = -1.0  # joint offset change = ANKLE_JOINT_SIGN * a * delta_f (see the module docstring)
 
 # Section V-B, a in units of delta_f (positive = CoP toward the heel), keyed by (c, p)
@@ -70,7 +71,7 @@ class ControllerConfig:
     max_offset_rad: float = math.radians(6.0)  # bound of the accumulated ankle offset
     cop_threshold_frac: float = 0.25  # |p| > frac * foot length (from the foot centre) -> back / front
     mov_frac: float = MOV_FRAC  # eq 9 windows (sim3d.sensors.MOV_FRAC)
-    foot_placement: bool = False  # True: w from the policy's d (SWING_STEP_MM per tick, eq 4), else w = x / W_RATIO
+    foot_placement: bool = False  # True: the gait moves w by the policy's d (SWING_STEP_MM per tick, eq 4), else x/1.2
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.delta_f_rad) and self.delta_f_rad >= 0):
@@ -101,7 +102,6 @@ class ControlOutput:
     delta_f_rad: float  # this tick's change of the support ankle's offset, joint sign (a x delta_f, before the clip)
     ankle_offset_l_rad: float  # add to l_ankle_pitch target (joint sign: + = toe down)
     ankle_offset_r_rad: float  # add to r_ankle_pitch target
-    w_target_mm: float  # swing-foot centre relative to the CoM, forward
     goal: str
     degraded_reasons: tuple[str, ...] = ()
 
@@ -158,9 +158,8 @@ class SagittalController:
         return t_ms * float(t_pol) / self.lip.period_ms
 
     def reset(self) -> None:
-        """Ankle offsets (rad) and the swing-foot target back to 0."""
+        """Ankle offsets (rad) back to 0."""
         self.offset_rad: dict[str, float] = {"l": 0.0, "r": 0.0}
-        self.w_target_mm = 0.0
 
     def step(
         self,
@@ -205,21 +204,11 @@ class SagittalController:
             else:  # back toward flat (parallel to the ground) once the foot leaves its window
                 off -= math.copysign(min(abs(off), step), off)
             self.offset_rad[foot] = max(-cfg.max_offset_rad, min(cfg.max_offset_rad, off))
-        if cfg.foot_placement:
-            self.w_target_mm += d * SWING_STEP_MM
-        elif math.isfinite(x_mm):
-            self.w_target_mm = x_mm / W_RATIO
         return ControlOutput(
             c=int(c), d=int(d), p=p, a=int(a), support=support, delta_f_rad=delta_f,
             ankle_offset_l_rad=self.offset_rad["l"], ankle_offset_r_rad=self.offset_rad["r"],
-            w_target_mm=self.w_target_mm, goal=self.goal, degraded_reasons=tuple(reasons),
+            goal=self.goal, degraded_reasons=tuple(reasons),
         )
-
-    def exchange_support(self, w_mm: float) -> None:
-        """When the support foot switches, the foot-placement target restarts from the new swing foot's w (eq 7:
-        w = -x of the old support foot; pass the estimator's w after its own exchange)."""
-        if self.config.foot_placement and math.isfinite(w_mm):
-            self.w_target_mm = float(w_mm)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -255,7 +244,7 @@ class ControlLoop:
     -> `LipStateEstimator` predict (eq 9 pivot) + update -> `SagittalController` (None = open loop, ankle offset 0)
     -> the gait's WalkCommand (ankle offset of the support foot, the estimated x for w = x / 1.2, or the policy's d
     when the controller's foot placement is on) -> servo targets.
-    When the gait switches the support foot, the estimator and controller are told (eqs 6-7).
+    When the gait switches the support foot, the estimator is told (eqs 6-7; the gait restarts w itself).
     Ground truth is only read when `record_truth` is True, into the record, never into the loop.
 
     w_rule_x: which x the swing-foot rule w = x / 1.2 uses (foot placement off): "estimate" (default) - the Kalman
@@ -286,7 +275,9 @@ class ControlLoop:
         spec = phys.spec
         self._fsr_x_mm = {s: np.array([1000.0 * p[0] for p in spec.fsr_pos_m(s)]) for s in ("l", "r")}
         self._centre_x_mm = {s: 1000.0 * spec.foot_centre_m(s)[0] for s in ("l", "r")}
-        self.windows = SupportWindows(estimator.lip.period_ms, (controller.config.mov_frac if controller else MOV_FRAC))
+        # eq 9 windows of the pivot: the controller's own (its period equals the estimator's, checked above)
+        self.windows = (controller.windows if controller is not None
+                        else SupportWindows(estimator.lip.period_ms, MOV_FRAC))
         self.estimator_synced = False
         self._last_d_mm = 0.0
 
@@ -337,8 +328,6 @@ class ControlLoop:
         offset = cmd.support_offset_rad(gait.support)  # what the gait added, to the foot it now stands on
         if gait.support != support:
             est.exchange_support(gait.support)
-            if self.ctl is not None:
-                self.ctl.exchange_support(est.w_mm)
         x_true = xdot_true = None
         if self.record_truth:
             x_true, xdot_true = true_x_mm(self.phys, support), true_xdot_mm_s(self.phys, support)

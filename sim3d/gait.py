@@ -20,12 +20,13 @@ What it does each control tick (`Gait.step(readings, command) -> joint targets`)
    Walk2014 5.1) and moves sagittally along a parabolic step towards its target.
 4. Sagittal: the hips move at the commanded speed over the support foot (Walk2014 5.3.1: constant velocity), times a
    per-robot, per-direction calibration factor (speed_scale_forward / _backward, Walk2014 5.4 item 1.6: the robot
-   slips, so the feet must be driven faster than the command for the CoM to reach it); the speed is slew-limited
-   (`max_accel_m_s2`) and may change at any tick, even mid-stride. The swing-foot
-   target follows the paper's default rule w = x / 1.2 (section V-B), where x (CoM minus support-foot centre) is the
-   estimator's value if the command carries one and otherwise the kinematic value from the encoders; with foot
-   placement on (command.placement_d in {-1, 0, 1}) w moves instead by d * 5 mm per tick (eq 4), starting each step
-   from the foot's actual place (eq 7).
+   covers less ground than the feet are driven for -- measured here, the swing foot lands short of its target, see
+   GAIT_PRESETS -- so the feet must be driven faster than the command for the CoM to reach it); the speed is
+   slew-limited (`max_accel_m_s2`) and may change at any tick, even mid-stride. The swing-foot target follows the
+   paper's default rule w = x / 1.2 (section V-B), where x (CoM minus support-foot centre) is the estimator's value
+   if the command carries one and otherwise the kinematic value from the encoders; with foot placement on
+   (command.placement_d in {-1, 0, 1}) w moves instead by d * 5 mm per tick (eq 4), starting each step from the
+   foot's actual place (eq 7).
 5. Closed-form IK (sim3d.leg_ik) for both legs, torso upright, feet parallel to the ground, hip yaw 0; the ankle-pitch
    offset of the command (the controller's delta-f, rad) is added to the support foot's ankle pitch.
 
@@ -105,7 +106,8 @@ class GaitParams:
     com_x_rel_hip_m: float = 0.0  # CoM minus hip joint, forward, in the walk posture (calibrated, kinematics.py)
     max_x_m: float = 0.06  # |x| and |w| are kept below this (foot placement limit)
     # Walk2014 5.4 item 1.6: the commanded speed is multiplied by these before it drives the feet, so that the robot,
-    # which slips, reaches the commanded speed (measured per robot: sim3d.walk_check.calibrate_speed)
+    # whose swing foot lands short of its target (not ground slip: see GAIT_PRESETS), reaches the commanded speed
+    # (measured per robot: sim3d.walk_check.calibrate_speed)
     speed_scale_forward: float = 1.0  # for forward_mm_s > 0
     speed_scale_backward: float = 1.0  # for forward_mm_s < 0
 
@@ -171,16 +173,14 @@ class GaitRobot:
 class WalkCommand:
     """One tick's command. forward_mm_s: walk speed (0 = mark time, < 0 backwards), mm/s.
 
-    ankle_offset_rad: added to the support foot's ankle pitch (the controller's delta-f; + = toes down).
     x_mm: the estimator's x (CoM minus support-foot centre, mm) for the w = x/1.2 rule; None = use kinematics.
     placement_d: the policy's d in {-1, 0, 1} (w changes by d * 5 mm per tick, eq 4); None = the w = x/1.2 rule.
-    ankle_offsets_lr_rad: per-foot offsets (left, right); if given, the support foot's entry is used instead of
-      ankle_offset_rad, chosen AFTER this tick's support switch (a switch never hands one foot's offset to the
-      other).
+    ankle_offsets_lr_rad: per-foot offsets (left, right) added to the support foot's ankle pitch (the controller's
+      delta-f; + = toes down); the support foot's entry is chosen AFTER this tick's support switch (a switch never
+      hands one foot's offset to the other). None = no offset.
     """
 
     forward_mm_s: float = 0.0
-    ankle_offset_rad: float = 0.0
     x_mm: float | None = None
     placement_d: int | None = None
     ankle_offsets_lr_rad: tuple[float, float] | None = None
@@ -188,7 +188,7 @@ class WalkCommand:
     def support_offset_rad(self, support: str) -> float:
         """The ankle-pitch offset for the given support foot."""
         if self.ankle_offsets_lr_rad is None:
-            return self.ankle_offset_rad
+            return 0.0
         return float(self.ankle_offsets_lr_rad[0 if support == "l" else 1])
 
     def __post_init__(self) -> None:
@@ -327,7 +327,7 @@ class Gait:
                 st.timeouts += 1
             self._switch()
 
-        # 2. commanded speed, calibrated against slip (Walk2014 5.4 item 1.6), slew-limited
+        # 2. commanded speed, calibrated for the distance lost per step (Walk2014 5.4 item 1.6), slew-limited
         v_cmd = p.feet_speed_m_s(command.forward_mm_s)
         dv = p.max_accel_m_s2 * DT_S
         st.speed_m_s += min(dv, max(-dv, v_cmd - st.speed_m_s))

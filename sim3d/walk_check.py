@@ -184,7 +184,6 @@ class CalibrationRound:
 @dataclass(frozen=True)
 class SpeedCalibration:
     robot: str
-    command_mm_s: float
     rounds: tuple[CalibrationRound, ...]  # in order; the last one's scales are the result
     converged: bool
 
@@ -209,21 +208,22 @@ def _mean_speed(robot: str, mode: str, scales: dict[str, float], speed_mm_s: flo
 
 def calibrate_speed(robot: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
                     seeds: Sequence[int] = CALIBRATION_SEEDS, seconds: float = CALIBRATION_SECONDS,
-                    start: tuple[float, float] = (1.0, 1.0), tolerance: float = CALIBRATION_TOLERANCE,
+                    tolerance: float = CALIBRATION_TOLERANCE,
                     max_rounds: int = CALIBRATION_MAX_ROUNDS, on_run=None,  # noqa: ANN001
                     **gait_overrides: float) -> SpeedCalibration:
     """Measure the speed scales of GaitParams (speed_scale_forward / _backward) for one robot.
 
-    Procedure: walk open loop forward and backward at +-speed_mm_s for `seconds` from each seed with the scales
-    `start` (default 1 = uncalibrated), take the mean CoM speed reached over the seeds, and set each scale to
-    scale * command / achieved; measure again with the new scales and from then on take the secant step through
-    the last two measurements (see _next_scale); stop when both directions are within `tolerance` of the command,
-    after at most `max_rounds` measurements (`converged` says which). on_run() is called after
-    every walk (progress). Falls are counted, never hidden: a round with a fall is reported as such.
+    Procedure: walk open loop forward and backward at +-speed_mm_s for `seconds` from each seed with both scales
+    1 (uncalibrated; a speed_scale_* in gait_overrides is replaced by the scales being measured), take the mean
+    CoM speed reached over the seeds, and set each scale to scale * command / achieved; measure again with the new
+    scales and from then on take the secant step through the last two measurements (see _next_scale); stop when
+    both directions are within `tolerance` of the command, after at most `max_rounds` measurements (`converged`
+    says which). on_run() is called after every walk (progress). Falls are counted, never hidden: a round with a
+    fall is reported as such.
     """
     if not speed_mm_s > 0:
         raise ValueError(f"speed_mm_s must be positive, got {speed_mm_s}")
-    scale = {"forward": start[0], "backward": start[1]}
+    scale = {"forward": 1.0, "backward": 1.0}
     seen: dict[str, list[tuple[float, float]]] = {"forward": [], "backward": []}  # (scale, |speed| reached)
     rounds = []
     converged = False
@@ -242,13 +242,13 @@ def calibrate_speed(robot: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
             seen[d].append((scale[d], reached[d]))
             if abs(reached[d] / speed_mm_s - 1.0) > tolerance:
                 scale[d] = _next_scale(seen[d], speed_mm_s)
-    return SpeedCalibration(robot, speed_mm_s, tuple(rounds), converged)
+    return SpeedCalibration(robot, tuple(rounds), converged)
 
 
 def _next_scale(seen: list[tuple[float, float]], target_mm_s: float) -> float:
     """The next scale: scale * command / achieved after one measurement; then the secant through the last two
-    (the speed reached is not proportional to the scale: the robot drifts forward while marking time and slips
-    more at larger steps), falling back to the ratio if the two do not rise with the scale."""
+    (the speed reached is not proportional to the scale: the robot drifts forward while marking time and falls
+    shorter of its target at larger steps), falling back to the ratio if the two do not rise with the scale."""
     s1, v1 = seen[-1]
     if len(seen) >= 2:
         s0, v0 = seen[-2]

@@ -101,21 +101,11 @@ def test_policy_on_estimate_and_goal_switch():
         ctl.set_goal("sideways")
 
 
-def test_swing_target_rule_and_foot_placement():
-    ctl = SagittalController(FakePolicy(0, d=1), LIP)
-    assert ctl.step(12.0, 0.0, 0.0, T_RIGHT, None, 0.0).w_target_mm == pytest.approx(10.0)
-    ctl = SagittalController(FakePolicy(0, d=1), LIP, ControllerConfig(foot_placement=True))
-    ctl.exchange_support(-8.0)
-    for _ in range(3):
-        out = ctl.step(12.0, 0.0, 0.0, T_RIGHT, None, 0.0)
-    assert out.w_target_mm == pytest.approx(-8.0 + 15.0)
-
-
 def test_bad_inputs_never_nan():
     ctl = SagittalController(FakePolicy(1), LIP)
     out = ctl.step(math.nan, 0.0, 0.0, T_RIGHT, None, math.nan)
     assert out.c == 0 and out.a == 0 and out.p is None and out.degraded_reasons
-    assert all(math.isfinite(v) for v in (out.ankle_offset_l_rad, out.ankle_offset_r_rad, out.w_target_mm))
+    assert all(math.isfinite(v) for v in (out.ankle_offset_l_rad, out.ankle_offset_r_rad))
 
 
 def test_the_2011_table_runs_through_the_same_path():
@@ -151,14 +141,7 @@ def test_policy_time_is_rescaled_to_the_policy_period():
 
 def test_no_ankle_action_on_the_swing_foot_when_a_step_outlasts_its_window():
     """The eq-9 window of t names the left foot, but the gait still stands on the right (a long step): no action."""
-    from lipctl.params import robot_preset
-    from sim3d.controller import SagittalController
-
-    class AlwaysToe:
-        def action(self, x_mm, xdot_mm_s, w_mm, t_ms):
-            return 1, 0
-
-    ctl = SagittalController(AlwaysToe(), robot_preset("nao_like"))
+    ctl = SagittalController(FakePolicy(1), LIP)  # always c = +1 (toe), d = 0
     t_left_window = 0.75 * ctl.lip.period_ms  # inside [T/2 + D/4, T - D/4)
     assert ctl.windows.support_foot(t_left_window) == "l"
     out = ctl.step(0.0, 0.0, 0.0, t_left_window, 0.0, 0.0, gait_support="r")

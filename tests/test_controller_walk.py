@@ -84,7 +84,7 @@ def test_dead_fsr_and_nan_readings_never_give_nan_and_say_so(robot):
     recs = run(phys, loop, fall, 5.0)
     for r in recs:
         vals = (r.x_est_mm, r.xdot_est_mm_s, r.xddot_est_mm_s2, r.w_est_mm, r.t_ms, r.ankle_offset_rad,
-                r.control.ankle_offset_l_rad, r.control.ankle_offset_r_rad, r.control.w_target_mm)
+                r.control.ankle_offset_l_rad, r.control.ankle_offset_r_rad)
         assert np.all(np.isfinite(vals)), r
     reasons = " ".join(" ".join(r.degraded) for r in recs)
     assert "nan" in reasons.lower()
@@ -96,7 +96,8 @@ def test_the_2011_table_closes_the_loop_with_goal_switches():
     balance 4 s, forward 6 s, backward 6 s, from three perturbed starts (seeds 0-2 of the initial perturbation).
     It must run every goal and act; it need not be invulnerable: measured, seed 0 falls walking backward (at
     ~11.5 s), seeds 1 and 2 stay up (and seeds 0-3 of sim3d.scenario.Walker's larger perturbation all stay up).
-    Asserted: at least 2 of the 3 starts stay up."""
+    Asserted: at least 2 of the 3 starts stay up, and each start that stays up ran every goal for its whole span
+    (400 / 600 / 600 control ticks, in that order)."""
     from lipctl.policy import load_policy
     from lipctl.rl2011 import RL_PATH
 
@@ -113,7 +114,8 @@ def test_the_2011_table_closes_the_loop_with_goal_switches():
         loop.ctl.set_goal("backward")
         recs += run(phys, loop, fall, 6.0, -SPEED_MM_S["nao_like"])
         up += not fall.fallen
-        assert {r.control.goal for r in recs} >= {"balance", "forward"}
+        if not fall.fallen:  # every tick of each span on its own goal: 4 s balance, 6 s forward, 6 s backward
+            assert [r.control.goal for r in recs] == ["balance"] * 400 + ["forward"] * 600 + ["backward"] * 600
         assert any(r.control.a != 0 for r in recs)
         assert all(np.isfinite(r.x_est_mm) and np.isfinite(r.ankle_offset_rad) for r in recs)
     assert up >= 2, f"only {up} of 3 starts stayed up"

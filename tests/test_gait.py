@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from lipctl.params import W_RATIO
 from sim3d.gait import (
     DT_S,
     Gait,
@@ -159,7 +160,7 @@ def test_mark_time_keeps_the_feet_under_the_hips_and_lifts_the_swing_foot() -> N
 def test_ankle_offset_goes_to_the_support_ankle_only() -> None:
     g0, g1 = Gait(ROBOT, PARAMS), Gait(ROBOT, PARAMS)
     a = g0.step(readings(g0, "both"), WalkCommand())
-    b = g1.step(readings(g1, "both"), WalkCommand(ankle_offset_rad=0.05))
+    b = g1.step(readings(g1, "both"), WalkCommand(ankle_offsets_lr_rad=(0.05, 0.05)))
     diff = b - a
     sup = NAMES.index(f"{g1.support}_ankle_pitch")
     assert diff[sup] == pytest.approx(0.05)
@@ -174,6 +175,16 @@ def test_per_foot_offsets_follow_the_support_after_a_switch() -> None:
     base = g.targets_for(g.last_foot_targets)  # same feet, no offset
     assert tg[NAMES.index("r_ankle_pitch")] - base[NAMES.index("r_ankle_pitch")] == pytest.approx(0.03)
     assert tg[NAMES.index("l_ankle_pitch")] == pytest.approx(base[NAMES.index("l_ankle_pitch")])
+
+
+def test_swing_target_is_the_commanded_x_over_1_2() -> None:
+    """Section V-B's rule w = x / W_RATIO on the x the command carries (the estimator's): 12 mm -> 10 mm."""
+    g = Gait(ROBOT, PARAMS, first_support="l")
+    g.step(readings(g, "l"), WalkCommand(x_mm=12.0))
+    assert g.support == "l"  # no switch on the first tick
+    assert 1e-3 * 12.0 / W_RATIO < PARAMS.max_x_m  # the foot-placement limit does not bite
+    assert g.state.w_target_m == pytest.approx(1e-3 * 12.0 / W_RATIO)
+    assert g.w_target_mm == pytest.approx(10.0)
 
 
 def test_policy_d_moves_the_swing_target_by_5_mm_per_tick() -> None:

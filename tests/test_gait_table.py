@@ -9,7 +9,8 @@ from tools import walk_table
 
 @pytest.mark.parametrize("argv", [["--robots", "foo"], ["--seeds", "0"], ["--step-heights", "a"],
                                   ["--gait", "nope=1"], ["--speed-table", "x"],
-                                  ["--mark-seconds", "0.5"], ["--no-steps", "--steps-only"]])
+                                  ["--mark-seconds", "0.5"], ["--no-steps", "--steps-only"],
+                                  ["--calibrate", "--gait", "speed_scale_forward=1.2"]])
 def test_bad_arguments_exit_2_with_one_line(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as e:
         walk_table.main(argv)
@@ -27,7 +28,7 @@ def test_tiny_table_prints_every_mode_and_the_step_row(capsys: pytest.CaptureFix
     assert "lowest toppling" in out and "0/1" in out
 
 
-def test_speed_table_prints_the_command_and_the_ratio(capsys: pytest.CaptureFixture[str]) -> None:
-    assert walk_table.main(["--robots", "nao_like", "--speed-table", "100"]) == 0
-    out = capsys.readouterr().out
+def test_speed_table_prints_the_command_and_the_ratio() -> None:
+    # the table `--robots nao_like --speed-table 100` prints, from one seed x 2 s instead of the calibration's 3 x 10 s
+    out = "\n".join(walk_table.speed_table(["nao_like"], [100.0], {}, seeds=(0,), seconds=2.0))
     assert "ratio" in out and "    100 " in out and "   -100 " in out

@@ -8,12 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lipctl.evaluate import impulse_starts, lookup, survival_steps
+from lipctl.evaluate import impulse_table, lookup
 from lipctl.mdp import GOALS, RewardSpec
 from lipctl.params import ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy, PolicyError, load_policy, shipped_policy
 from lipctl.qlearning import train
 from lipctl.rl2011 import RL_PATH, load_rl
+from lipctl.train import PAPER_TRIALS
 
 NAO = robot_preset("nao_like")
 RL = RL_PATH  # ../shared/reference/runswift2014-controller.rl beside the checkout (not shipped in the repo)
@@ -162,7 +163,7 @@ def test_shipped_policies_load(robot):
             p = shipped_policy(robot, goal, ankle_only)
             assert p.meta.robot == robot and p.meta.goal == goal and p.meta.ankle_only == ankle_only
             assert p.meta.foot_mm == ROBOT_PRESETS[robot].foot_mm and p.meta.h_mm == ROBOT_PRESETS[robot].h_mm
-            assert p.meta.trials >= 100_000 and p.meta.seed == 0
+            assert p.meta.trials >= PAPER_TRIALS and p.meta.seed == 0
             assert p.meta.velocity_mm_s == {"balance": 0.0, "forward": 100.0, "backward": -100.0}[goal]
 
 
@@ -170,11 +171,10 @@ def test_shipped_policies_load(robot):
 def test_shipped_balance_recovers_from_pushes_far_more_often_than_no_control(robot):
     params = robot_preset(robot)
     policy = shipped_policy(robot, "balance", True)
-    rate = {}
-    for dv in (150.0, 200.0):
-        starts = impulse_starts(dv, 200, np.random.default_rng(5))
-        rate[dv] = ((survival_steps(policy, params, starts) >= 300).mean(),
-                    (survival_steps(None, params, starts) >= 300).mean())
+    # 200 trials of 3 s per push, both controllers on the same start states (a fresh default_rng(5) per push)
+    table = impulse_table({"policy": policy, "none": None}, params, (150.0, 200.0), 200,
+                          lambda j: np.random.default_rng(5))
+    rate = {dv: (table["policy"][dv]["survival"], table["none"][dv]["survival"]) for dv in (150.0, 200.0)}
     # c = 0 with the mirrored swing foot (w = x) survives many 150 mm/s pushes (the LIP walks off);
     # the policy must survive at least as often there, and far more often at 200 mm/s
     assert rate[150.0][0] >= 0.95 and rate[150.0][0] >= rate[150.0][1], rate

@@ -31,6 +31,7 @@ from lipctl.params import ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy, shipped_policy
 from lipctl.qlearning import train
 from lipctl.rl2011 import RL_PATH, load_rl
+from lipctl.train import FOOT_TRIALS, PAPER_TRIALS
 
 PUSHES_MM_S = (100.0, 150.0, 200.0, 250.0)
 
@@ -46,8 +47,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=200, help="trials per cell (default 200)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--trials", type=int, default=100_000, help="training trials for the 40 mm tables")
-    ap.add_argument("--big-trials", type=int, default=1_000_000, help="trials of the foot-big column (0: skip)")
+    ap.add_argument("--trials", type=int, default=PAPER_TRIALS, help="training trials for the 40 mm tables")
+    ap.add_argument("--big-trials", type=int, default=FOOT_TRIALS, help="trials of the foot-big column (0: skip)")
     args = ap.parse_args()
     t_start = time.perf_counter()
     rl = load_rl(RL_PATH, "balance")

@@ -18,13 +18,14 @@ from tqdm import tqdm
 from lipctl.mdp import RewardSpec
 from lipctl.params import DEFAULT_ROBOT, robot_preset
 from lipctl.qlearning import train
+from lipctl.train import PAPER_TRIALS
 
 FEET_MM = (20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0)
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--trials", type=int, default=100_000)
+    ap.add_argument("--trials", type=int, default=PAPER_TRIALS)
     ap.add_argument("--robot", default=DEFAULT_ROBOT)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--plot", default=None, help="also save both figures to this image file")

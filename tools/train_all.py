@@ -24,28 +24,28 @@ from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, RewardSpec
 from lipctl.params import ROBOT_PRESETS, robot_preset
 from lipctl.policy import POLICY_DIR, Policy, shipped_name
 from lipctl.qlearning import train
+from lipctl.train import FOOT_TRIALS, PAPER_TRIALS
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--trials", type=int, default=100_000)
-    ap.add_argument("--foot-trials", type=int, default=1_000_000,
-                    help="trials for the ankle + foot tables (default 1,000,000: see above)")
+    ap.add_argument("--trials", type=int, default=PAPER_TRIALS)
+    ap.add_argument("--foot-trials", type=int, default=FOOT_TRIALS,
+                    help=f"trials for the ankle + foot tables (default {FOOT_TRIALS:,}: see above)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out-dir", type=Path, default=POLICY_DIR)
     args = ap.parse_args(argv)
-    foot_trials = args.foot_trials
-    if args.trials < 1 or foot_trials < 1:
+    if args.trials < 1 or args.foot_trials < 1:
         ap.error("--trials and --foot-trials must be positive")
     args.out_dir.mkdir(parents=True, exist_ok=True)
     jobs = [(r, g, a) for r in sorted(ROBOT_PRESETS) for g in GOALS for a in (True, False)]
     t0 = time.perf_counter()
-    total = sum(args.trials if a else foot_trials for _, _, a in jobs)
+    total = sum(args.trials if a else args.foot_trials for _, _, a in jobs)
     with tqdm(total=total, unit="trial", file=sys.stderr) as bar:
         for robot, goal, ankle_only in jobs:
             params = robot_preset(robot)
             spec = RewardSpec.for_goal(goal, DEFAULT_WALK_SPEED_MM_S, params.period_ms)
-            n = args.trials if ankle_only else foot_trials
+            n = args.trials if ankle_only else args.foot_trials
             res = train(params, spec, ankle_only, n, args.seed, progress=bar.update)
             path = args.out_dir / shipped_name(robot, goal, ankle_only)
             Policy.from_training(res, robot, spec, params).save(path)

@@ -120,6 +120,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             p.error(f"--{name.replace('_', '-')} must exceed the {SETTLE_S:g} s settling time")
     if a.no_steps and a.steps_only:
         p.error("--no-steps and --steps-only exclude each other")
+    if a.calibrate and any(name.startswith("speed_scale_") for name, _ in a.gait):
+        p.error("--calibrate measures speed_scale_forward / _backward from 1: a --gait speed_scale_* would be ignored")
     return a
 
 
@@ -228,12 +230,15 @@ def calibration_table(robots: list[str], speed: float, gait: dict[str, float]) -
     return lines
 
 
-def speed_table(robots: list[str], speeds: list[float], gait: dict[str, float]) -> list[str]:
-    jobs = [(r, v, m, s) for r in robots for v in speeds for m in ("forward", "backward") for s in CALIBRATION_SEEDS]
+def speed_table(robots: list[str], speeds: list[float], gait: dict[str, float],
+                seeds: tuple[int, ...] = CALIBRATION_SEEDS, seconds: float = CALIBRATION_SECONDS) -> list[str]:
+    """Speed reached at +-each commanded speed, `seeds` x `seconds` per robot, speed and direction (the CLI uses
+    the calibration's seeds and length)."""
+    jobs = [(r, v, m, s) for r in robots for v in speeds for m in ("forward", "backward") for s in seeds]
     res: dict[tuple[str, float, str], list[WalkResult]] = {}
     for r, v, m, s in tqdm(jobs, desc="speed tracking", file=sys.stderr):
-        res.setdefault((r, v, m), []).append(run_walk(r, m, CALIBRATION_SECONDS, s, speed_mm_s=v, **gait))
-    lines = [f"Speed reached vs commanded ({len(CALIBRATION_SEEDS)} seeds x {CALIBRATION_SECONDS:g} s, CoM over the "
+        res.setdefault((r, v, m), []).append(run_walk(r, m, seconds, s, speed_mm_s=v, **gait))
+    lines = [f"Speed reached vs commanded ({len(seeds)} seeds x {seconds:g} s, CoM over the "
              "second half)" + (f"; gait overrides {gait}" if gait else ""),
              f"{'robot':13s} {'scale f/b':>11s} {'command':>8s} {'reached (min..max)':>26s} {'ratio':>6s} "
              f"{'falls':>5s}"]
