@@ -1,4 +1,7 @@
-"""What the scenario CLIs share: common flags, one-line user errors (exit 2), the summary or --json output."""
+"""What the scenario CLIs share: common flags, one-line user errors (exit 2), the summary or --json output.
+
+sim3d.scenario (MuJoCo, rerun, numba, ...) is imported only where an episode is set up, so that the tools which
+only take this module's parser helpers start fast on --help or a bad flag."""
 
 from __future__ import annotations
 
@@ -8,16 +11,10 @@ import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from sim3d.scenario import (
-    CONTROLLER_CHOICES,
-    SENSOR_NOISE,
-    ControllerChoice,
-    EpisodeResult,
-    Scenario,
-    UserError,
-    run_episode,
-)
+if TYPE_CHECKING:
+    from sim3d.scenario import ControllerChoice, EpisodeResult, Scenario
 
 
 def positive_int(text: str) -> int:
@@ -50,6 +47,8 @@ class OneLineErrorParser(argparse.ArgumentParser):
 
 
 def parser(prog: str, description: str, default_duration_s: float) -> argparse.ArgumentParser:
+    from sim3d.scenario import CONTROLLER_CHOICES
+
     ap = OneLineErrorParser(prog=prog, description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="robot model: nao_like (default) or cycloid_like")
     ap.add_argument("--controller", default="on", metavar="on|off|PATH",
@@ -90,6 +89,7 @@ def make_writable_dir(prog: str, path: Path, flag: str = "--out") -> None:
 def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
     """Validate the shared flags; returns the controller choice. Exits 2 with one line on bad input."""
     from sim3d.robots import ROBOTS
+    from sim3d.scenario import ControllerChoice, UserError
 
     if args.robot not in ROBOTS:
         fail(prog, f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
@@ -107,6 +107,7 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
             summary: Callable[[EpisodeResult], list[str]]) -> int:
     """Build the scenario, run it, print the summary lines (or --json). Returns the exit status (0)."""
     from sim3d import log as slog
+    from sim3d.scenario import SENSOR_NOISE, UserError, run_episode
 
     choice = check_common(prog, args)
     try:

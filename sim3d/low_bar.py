@@ -25,7 +25,7 @@ import numpy as np
 from sim3d import cli
 from sim3d.fall import FallConfig
 from sim3d.physics import Box, Physics
-from sim3d.scenario import OBSTACLE_DISTANCE_MIN_MM, OBSTACLE_DISTANCE_SPAN_MM, UserError, WalkIntoBox
+from sim3d.scenario import OBSTACLE_DISTANCE_DEFAULT_HELP, UserError, WalkIntoBox
 
 BAR_HALF_M = (0.01, 0.3, 0.01)  # half extents: x (thickness), y (width), z
 
@@ -59,11 +59,8 @@ class LowBar(WalkIntoBox):
         height_mm = self.height_mm if self.height_mm is not None else 1000.0 * spec.home_hip_height_m
         dist = self.distance_drawn_mm(rng)
         face_x = foremost_x_m(spec.name) + 1e-3 * dist
-        self._box = Box("bar", pos_m=(face_x + BAR_HALF_M[0], 0.0, 1e-3 * height_mm), half_size_m=BAR_HALF_M)
-        self.extras.update(bar_height_mm=float(height_mm), bar_distance_mm=float(dist), first_contact_s=None,
-                           contact_body=None)
-        return (self._box,)
-
+        bar = Box("bar", pos_m=(face_x + BAR_HALF_M[0], 0.0, 1e-3 * height_mm), half_size_m=BAR_HALF_M)
+        return self.place(bar, bar_height_mm=float(height_mm), bar_distance_mm=float(dist))
 
 
 def _summary(result) -> list[str]:  # noqa: ANN001
@@ -80,8 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--height", type=float, default=None, metavar="MM",
                     help="bar centre above the floor in mm (default: the robot's hip height in home)")
     ap.add_argument("--distance", type=float, default=None, metavar="MM",
-                    help="bar ahead of the robot's foremost point at the start, mm (default: seeded "
-                         f"U({OBSTACLE_DISTANCE_MIN_MM:g}, {OBSTACLE_DISTANCE_MIN_MM + OBSTACLE_DISTANCE_SPAN_MM:g}))")
+                    help=f"bar ahead of the robot's foremost point at the start, mm (default: "
+                         f"{OBSTACLE_DISTANCE_DEFAULT_HELP})")
     args = ap.parse_args(argv)
     return cli.run_cli(prog, args, lambda: LowBar(height_mm=args.height, distance_mm=args.distance), _summary)
 

@@ -102,13 +102,16 @@ def _summary(result) -> list[str]:  # noqa: ANN001
 def main(argv: list[str] | None = None) -> int:
     prog = "sim3d.push"
     ap = cli.parser(prog, __doc__, default_duration_s=Push.duration_s)
-    ap.add_argument("--impulse", type=float, default=1.0, metavar="N_S", help="impulse in N s (default 1.0)")
+    ap.add_argument("--impulse", type=float, default=Push.impulse_ns, metavar="N_S",
+                    help=f"impulse in N s (default {Push.impulse_ns:g})")
     ap.add_argument("--direction", default="backward",
                     help="forward, backward (default), left, right, or an angle in degrees (0 forward, 90 left)")
     ap.add_argument("--phase", type=float, default=None, metavar="MS",
                     help="gait phase t (ms into the walk cycle) at which the push starts (default: seeded U(0, T))")
-    ap.add_argument("--at", type=float, default=2.0, metavar="S", help="earliest push time in s (default 2)")
-    ap.add_argument("--push-ms", type=float, default=50.0, help="duration of the push in ms (default 50)")
+    ap.add_argument("--at", type=float, default=Push.at_s, metavar="S",
+                    help=f"earliest push time in s (default {Push.at_s:g})")
+    ap.add_argument("--push-ms", type=float, default=Push.push_ms,
+                    help=f"duration of the push in ms (default {Push.push_ms:g})")
     args = ap.parse_args(argv)
 
     def make() -> Push:

@@ -82,8 +82,8 @@ def _summary(result) -> list[str]:  # noqa: ANN001
 def main(argv: list[str] | None = None) -> int:
     prog = "sim3d.reverse"
     ap = cli.parser(prog, __doc__, default_duration_s=Reverse.duration_s)
-    ap.add_argument("--switch-at", type=float, default=4.0, metavar="S",
-                    help="earliest time of the switch to backward in s (default 4)")
+    ap.add_argument("--switch-at", type=float, default=Reverse.switch_at_s, metavar="S",
+                    help=f"earliest time of the switch to backward in s (default {Reverse.switch_at_s:g})")
     args = ap.parse_args(argv)
     return cli.run_cli(prog, args, lambda: Reverse(switch_at_s=args.switch_at), _summary)
 

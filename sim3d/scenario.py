@@ -34,10 +34,10 @@ from sim3d.robots import get_robot
 from sim3d.sensors import MIN_CONTACT_FORCE_N, SensorModel, SensorRealism
 from sim3d.walk_check import PERTURB_QPOS_RAD, PERTURB_QVEL
 
-# `--sensor-noise`: one documented set of sensor imperfections (sim3d.sensors.SensorRealism), the levels the
-# estimator was checked against (encoders 1 mrad, gyro 0.01 rad/s noise and 0.01 rad/s pitch-rate bias,
-# accelerometer 0.1 m/s^2, FSRs 0.5 N = 2 % of the Nao FSR's 25 N range) plus one control tick of latency.
-# They are plausible magnitudes for the Nao's sensors, not measurements of a particular robot.
+# `--sensor-noise`: one documented set of sensor imperfections (sim3d.sensors.SensorRealism): encoders 1 mrad,
+# gyro 0.01 rad/s noise and 0.01 rad/s pitch-rate bias, accelerometer 0.1 m/s^2, FSRs 0.5 N (2 % of the Nao FSR's
+# 25 N range), plus one control tick of latency. They are plausible magnitudes for the Nao's sensors, not
+# measurements of a particular robot.
 SENSOR_NOISE = SensorRealism(fsr_noise_n=0.5, imu_acc_noise_m_s2=0.1, imu_gyro_noise_rad_s=0.01,
                              encoder_noise_rad=0.001, imu_gyro_bias_rad_s=(0.0, 0.01, 0.0), latency_ticks=1)
 
@@ -220,17 +220,21 @@ class Scenario:
 OBSTACLE_DISTANCE_MIN_MM = 60.0  # default: U(min, min + span) mm ahead, seeded: the gait phase at contact then
 OBSTACLE_DISTANCE_SPAN_MM = 50.0  # spreads over about two steps
 MAX_OBSTACLE_DISTANCE_MM = 2000.0  # a sanity bound on --distance: 20 s of walking at 100 mm/s
+OBSTACLE_DISTANCE_DEFAULT_HELP = (  # the --distance default, for the CLIs' help
+    f"seeded U({OBSTACLE_DISTANCE_MIN_MM:g}, {OBSTACLE_DISTANCE_MIN_MM + OBSTACLE_DISTANCE_SPAN_MM:g})")
 
 
 @dataclass
 class WalkIntoBox(Scenario):
     """Walk forward into one box `distance_mm` ahead (None: a seeded draw); `after_tick` records the first contact.
 
-    Subclasses build the box in `obstacles` (storing it in self._box, None for no box) and name the approach for
-    the error messages; `contact_extras` adds what else to record at the first contact."""
+    Subclasses build the box in `obstacles` and hand it to `place` (None for no box) with what to report about its
+    placement, and name the approach for the error messages; `contact_extras` adds what else to record at the
+    first contact."""
 
     distance_mm: float | None = None
     approach = "into the obstacle"  # for the messages: "the robot must walk forward <approach>"
+    _box = None  # the box `after_tick` watches (set by `place`; None: no box)
 
     def validate(self) -> None:
         super().validate()
@@ -245,6 +249,13 @@ class WalkIntoBox(Scenario):
         if self.distance_mm is not None:
             return self.distance_mm
         return rng.uniform(OBSTACLE_DISTANCE_MIN_MM, OBSTACLE_DISTANCE_MIN_MM + OBSTACLE_DISTANCE_SPAN_MM)
+
+    def place(self, box: Box | None, **placement: Any) -> tuple[Box, ...]:
+        """Record the box (None: none) and `placement` in the extras, with the first contact still to come; returns
+        the obstacles."""
+        self._box = box
+        self.extras.update(placement, first_contact_s=None, contact_body=None)
+        return () if box is None else (box,)
 
     def contact_extras(self, walker: Walker) -> dict[str, Any]:
         return {}
@@ -346,16 +357,16 @@ def _log_tick(log: slog.RunLog, walker: Walker) -> None:
     rec, phys, truth = walker.last, walker.phys, walker.phys.truth
     ctl = rec.control
     com = truth.com_m()
+    fsr_l, fsr_r, acc, gyro, _ = phys.sensed()
     log.tick(
         phys.time_s, phys.data,
         series={
             slog.X_TRUE: _nan(rec.x_true_mm), slog.X_EST: rec.x_est_mm,
             slog.XDOT_TRUE: _nan(rec.xdot_true_mm_s), slog.XDOT_EST: rec.xdot_est_mm_s,
-            slog.FSR_LEFT: phys.fsr_n("l"), slog.FSR_RIGHT: phys.fsr_n("r"),
-            slog.IMU_ACC: phys.imu_acc_m_s2(), slog.IMU_GYRO: phys.imu_gyro_rad_s(),
+            slog.FSR_LEFT: fsr_l, slog.FSR_RIGHT: fsr_r, slog.IMU_ACC: acc, slog.IMU_GYRO: gyro,
             slog.ACTION_C: math.nan if ctl is None else ctl.c,
             slog.DELTA_F: 0.0 if ctl is None else ctl.delta_f_rad,
-            slog.PHASE_T: rec.t_ms, slog.TORSO_TILT: math.degrees(truth.torso_tilt_rad()),
+            slog.PHASE_T: rec.t_ms, slog.TORSO_TILT: walker.fall.tilt_deg,  # measured by the referee this tick
         },
         markers={
             slog.COM: com, slog.COM_GROUND: np.array([com[0], com[1], 0.0]),

@@ -25,7 +25,7 @@ import numpy as np
 
 from sim3d import cli
 from sim3d.physics import Box
-from sim3d.scenario import OBSTACLE_DISTANCE_MIN_MM, OBSTACLE_DISTANCE_SPAN_MM, UserError, Walker, WalkIntoBox
+from sim3d.scenario import OBSTACLE_DISTANCE_DEFAULT_HELP, UserError, Walker, WalkIntoBox
 
 MAX_HEIGHT_MM = 100.0  # above this the "step" is a wall for robots of this size
 
@@ -62,13 +62,10 @@ class StepObstacle(WalkIntoBox):
 
         dist = self.distance_drawn_mm(rng)
         edge_x = leading_toe_x_m(spec.name) + 1e-3 * dist
-        self.extras.update(height_mm=float(self.height_mm), edge_distance_mm=float(dist), edge_x_m=edge_x,
-                           first_contact_s=None, contact_phase_ms=None, contact_body=None)
-        if self.height_mm == 0:  # the flat-ground baseline of a sweep: no step at all
-            self._box = None
-            return ()
-        self._box = step_box(1e-3 * self.height_mm, edge_x)
-        return (self._box,)
+        # height 0: the flat-ground baseline of a sweep, no step at all
+        box = None if self.height_mm == 0 else step_box(1e-3 * self.height_mm, edge_x)
+        return self.place(box, height_mm=float(self.height_mm), edge_distance_mm=float(dist), edge_x_m=edge_x,
+                          contact_phase_ms=None)
 
     def contact_extras(self, walker: Walker) -> dict[str, float]:
         return {"contact_phase_ms": walker.last.t_ms}
@@ -92,8 +89,7 @@ def main(argv: list[str] | None = None) -> int:
                     help=f"step height in mm, [0, {MAX_HEIGHT_MM:g}] (0 = flat ground)")
     ap.add_argument("--distance", type=float, default=None, metavar="MM",
                     help=f"near edge of the step ahead of the leading toe at the start, mm "
-                         f"(default: seeded U({OBSTACLE_DISTANCE_MIN_MM:g}, "
-                         f"{OBSTACLE_DISTANCE_MIN_MM + OBSTACLE_DISTANCE_SPAN_MM:g}))")
+                         f"(default: {OBSTACLE_DISTANCE_DEFAULT_HELP})")
     args = ap.parse_args(argv)
     return cli.run_cli(prog, args, lambda: StepObstacle(height_mm=args.height, distance_mm=args.distance), _summary)
 

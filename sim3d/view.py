@@ -30,7 +30,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                     help="add the experiments' step (sim3d.walk_check.step_box) of this height, its near edge at "
                          "world x = 0.15 m (default 0: none)")
     ap.add_argument("--paused", action="store_true", help="show the posture without simulating")
-    return ap.parse_args(argv)
+    args = ap.parse_args(argv)
+    if args.step_height_mm < 0:
+        ap.error(f"--step-height-mm must be >= 0, got {args.step_height_mm}")
+    return args
 
 
 def has_display() -> bool:
@@ -51,9 +54,6 @@ def has_display() -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    if args.step_height_mm < 0:
-        print(f"error: --step-height-mm must be >= 0, got {args.step_height_mm}", file=sys.stderr)
-        return 2
     if not has_display():
         print("error: no usable display (DISPLAY/WAYLAND_DISPLAY): mujoco.viewer cannot open here", file=sys.stderr)
         return 2
