@@ -31,7 +31,7 @@ import numpy as np
 
 from sim3d import stats
 from sim3d.cli import OneLineErrorParser, fail, make_writable_dir
-from sim3d.sweep import read_rows, run_sweep
+from sim3d.sweep import ERROR, ResumeError, run_sweep
 
 SCENARIOS = ("step_obstacle", "push")
 UNITS = {"step_obstacle": "mm", "push": "N s"}
@@ -61,7 +61,7 @@ def make_scenario(scenario: str, level: float, duration_s: float):  # noqa: ANN2
 
 
 OUTCOME_COLUMNS = ("fell", "fall_time_s", "fall_reason", "fall_direction", "max_tilt_deg", "first_contact_s",
-                   "contact_phase_ms", "obstacle_distance_mm", "push_phase_ms", "wall_s", "error")
+                   "contact_phase_ms", "obstacle_distance_mm", "push_phase_ms", "wall_s", ERROR)
 
 
 def trial_worker(spec: dict) -> dict:
@@ -80,7 +80,7 @@ def trial_worker(spec: dict) -> dict:
                           realism=SENSOR_NOISE if noisy else None)
     except Exception as err:  # noqa: BLE001 - recorded, not hidden: see the docstring
         out = dict.fromkeys(OUTCOME_COLUMNS, "")
-        out.update(error=f"{type(err).__name__}: {err}"[:300], wall_s=round(time.perf_counter() - t0, 3))
+        out.update({ERROR: f"{type(err).__name__}: {err}"[:300], "wall_s": round(time.perf_counter() - t0, 3)})
         return out
     e = res.extras
     return {
@@ -94,7 +94,7 @@ def trial_worker(spec: dict) -> dict:
         "obstacle_distance_mm": round(e["edge_distance_mm"], 2) if "edge_distance_mm" in e else "",
         "push_phase_ms": round(e["phase_ms"], 1) if "phase_ms" in e else "",
         "wall_s": round(time.perf_counter() - t0, 3),
-        "error": "",
+        ERROR: "",
     }
 
 
@@ -120,11 +120,11 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
         raise ValueError(f"the seed packing needs 1 <= trials < {MAX_TRIALS}, fewer than {MAX_LEVELS} levels and "
                          f"seed >= 0; got {trials} trials, {len(levels)} levels, seed {seed}")
     specs = []
+    noise = "|noise" if sensor_noise else ""
     for i, level in enumerate(levels):
         for k in range(trials):
             s = (seed * 1000 + i) * 10000 + k
             for ctl in controllers:
-                noise = "|noise" if sensor_noise else ""
                 specs.append({
                     "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{level:g}|{s}|{duration_s:g}s{noise}",
                     "scenario": scenario, "robot": robot, "controller": ctl, "foot_placement": int(foot_placement),
@@ -136,11 +136,9 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
 def run_trials(specs: list[dict], out_csv: Path, workers: int | None, progress: bool, desc: str
                ) -> tuple[list[dict], int]:
     """The sweep's trials through sim3d.sweep.run_sweep, resuming `out_csv`: (this sweep's rows, how many of them
-    were already there)."""
-    wanted = {s["trial_id"] for s in specs}
-    resumed = sum(1 for r in read_rows(out_csv) if r["trial_id"] in wanted and not r.get("error"))
-    rows = run_sweep(specs, trial_worker, out_csv, workers=workers, progress=progress, desc=desc)
-    return rows, resumed
+    were already there). sim3d.sweep.ResumeError, before any trial runs, if `out_csv` lacks some of its columns."""
+    return run_sweep(specs, trial_worker, out_csv, workers=workers, progress=progress, desc=desc,
+                     columns=OUTCOME_COLUMNS)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -334,17 +332,20 @@ def main(argv: list[str] | None = None) -> int:
                         args.foot_placement, args.sensor_noise)
     workers = default_workers() if args.workers is None else args.workers
     t0 = time.perf_counter()
-    rows, resumed = run_trials(specs, args.out / "trials.csv", workers, not args.no_progress,
-                               f"{args.robot} {args.scenario}")
+    try:
+        rows, resumed = run_trials(specs, args.out / "trials.csv", workers, not args.no_progress,
+                                   f"{args.robot} {args.scenario}")
+    except ResumeError as err:
+        _fail(str(err))
     wall = time.perf_counter() - t0
     head, _ = write_outputs(args.out, rows, args.scenario, args.robot, levels, controllers, args.seed)
     unit = UNITS[args.scenario]
     print(f"{len(rows)} trials ({len(rows) - resumed} run now, {resumed} resumed) in {wall:.0f} s with {workers} "
           f"worker(s); outputs in {args.out}")
-    errors = [r for r in rows if r.get("error")]
+    errors = [r for r in rows if r.get(ERROR)]
     if errors:
-        print(f"  {len(errors)} trial(s) raised an error and are left out of the rates (column 'error' of "
-              f"trials.csv), e.g. {errors[0]['error']}")
+        print(f"  {len(errors)} trial(s) raised an error and are left out of the rates (column '{ERROR}' of "
+              f"trials.csv), e.g. {errors[0][ERROR]}")
     for ctl in controllers:
         h = head["h50"][ctl]
         lo, hi = h["ci95"]

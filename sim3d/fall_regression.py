@@ -24,6 +24,7 @@ from sim3d import stats
 from sim3d.cli import OneLineErrorParser, fail
 from sim3d.fall_curve import summarise, trial_specs, trial_worker
 
+PROG = "sim3d.fall_regression"  # the name in its one-line errors and re-baseline hints
 BASELINE = Path(__file__).resolve().parents[1] / "tests" / "fall_baseline.json"
 
 # The CI sweep: seconds of CPU, fixed seeds. (scenario, levels, duration_s)
@@ -55,14 +56,15 @@ def run_ci_sweep(progress: bool = False) -> list[dict]:
 
 
 def check(cells: list[dict], baseline: dict) -> list[str]:
-    """Problems (empty = pass): a rate outside the baseline's 95 % Wilson interval, a missing cell, or the
-    direction of the controller's effect opposite to the one the full sweep showed."""
+    """Problems (empty = pass): a rate outside the baseline's 95 % Wilson interval, a cell missing from the baseline
+    or from the CI sweep, or the direction of the controller's effect opposite to the one the full sweep showed."""
     problems = []
     base = {(c["scenario"], c["controller"], float(c["level"])): c for c in baseline["cells"]}
+    swept = {(c["scenario"], c["controller"], float(c["level"])) for c in cells}
     for c in cells:
         key = (c["scenario"], c["controller"], float(c["level"]))
         if key not in base:
-            problems.append(f"{key}: not in the baseline (re-baseline: python -m sim3d.fall_regression --write)")
+            problems.append(f"{key}: not in the baseline (re-baseline: python -m {PROG} --write)")
             continue
         b = base[key]
         if c["trials"] != b["trials"]:
@@ -73,6 +75,8 @@ def check(cells: list[dict], baseline: dict) -> list[str]:
         if not interval.low - 1e-12 <= p <= interval.high + 1e-12:
             problems.append(f"{key}: P(fall) {c['falls']}/{c['trials']} left the baseline's interval "
                             f"[{interval.low:.2f}, {interval.high:.2f}] (baseline {b['falls']}/{b['trials']})")
+    problems += [f"{key}: in the baseline but not in the CI sweep (re-baseline: python -m {PROG} --write)"
+                 for key in base if key not in swept]
     full = baseline.get("full_sweep", {})
     for ref in full.get("references", []):
         direction, level = ref["direction"], float(ref["level"])
@@ -111,30 +115,33 @@ def full_sweep_section(folder: Path) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = OneLineErrorParser(prog="sim3d.fall_regression", description=__doc__,
+    ap = OneLineErrorParser(prog=PROG, description=__doc__,
                             formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--write", action="store_true", help="run the CI sweep and write the baseline")
     ap.add_argument("--full", type=Path, default=None, metavar="DIR",
                     help="a sim3d.fall_curve output folder whose summary.csv sets the full-sweep section")
     args = ap.parse_args(argv)
     if args.full is not None and not args.write:
-        fail("sim3d.fall_regression", "--full only makes sense with --write")
+        fail(PROG, "--full only makes sense with --write")
     if args.full is not None and not all((args.full / f).is_file() for f in ("summary.csv", "headline.json")):
-        fail("sim3d.fall_regression", f"{str(args.full)!r} lacks summary.csv or headline.json (a fall_curve folder)")
+        fail(PROG, f"{str(args.full)!r} lacks summary.csv or headline.json (a fall_curve folder)")
     full = None
     if args.full is not None:  # read before the CI sweep: a bad folder should not cost a sweep
         try:
             full = full_sweep_section(args.full)
         except (ValueError, KeyError) as err:  # json.JSONDecodeError is a ValueError
-            fail("sim3d.fall_regression", f"--full: {err}")
-    cells = run_ci_sweep(progress=True)
+            fail(PROG, f"--full: {err}")
     old = json.loads(BASELINE.read_text()) if BASELINE.exists() else {}
+    if not args.write and not old:  # nothing to check against: no sweep
+        print("no baseline yet: run with --write")
+        return 1
+    cells = run_ci_sweep(progress=True)
     if not args.write:
-        problems = check(cells, old) if old else ["no baseline yet: run with --write"]
+        problems = check(cells, old)
         print("\n".join(problems) if problems else "fall rates match the baseline")
         return 1 if problems else 0
     baseline = {
-        "about": "CI fall-rate baseline; regenerate with: python -m sim3d.fall_regression --write [--full DIR]",
+        "about": f"CI fall-rate baseline; regenerate with: python -m {PROG} --write [--full DIR]",
         "robot": CI_ROBOT, "trials": CI_TRIALS_BY_SCENARIO, "seed": CI_SEED, "cells": cells,
         "full_sweep": full if full is not None else old.get("full_sweep", {}),
     }

@@ -42,8 +42,9 @@ def height_at_half(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray
     (`bootstrap_height_at_half`) shows by how much.
 
     (An isotonic fit was used first; it was dropped because the testbed's curves are not monotone - P(fall) falls
-    again once the step is higher than the foot lift - and pooling the falling tail hid a crossing at 4 mm
-    altogether: Cycloid-like, controller on, 64 % falls at 4 mm gave "never reaches 0.5".)
+    again once the step is higher than the foot lift - and pooling the falling tail hides a crossing altogether:
+    in the README's Fig. 10 table, Cycloid-like with the controller falls 36/50 = 72 % at 4 mm, but the isotonic
+    fit pools 4-20 mm into one level of 0.498 and so "never reaches 0.5".)
     """
     order = np.argsort(heights_mm)
     h = np.asarray(heights_mm, dtype=float)[order]

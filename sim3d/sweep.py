@@ -3,7 +3,9 @@
 A sweep is a list of trial specs (dicts with a unique ``trial_id``) and a worker function (importable, top level)
 that maps a spec to a result dict. Results are written row by row by the parent process as they arrive, so an
 interrupted sweep loses no finished trial; running the same sweep again skips every ``trial_id`` already in the
-file. Workers are separate processes ("spawn" start method: each builds its own MuJoCo model).
+file with an empty ``error`` column (an errored trial runs again). A file whose header lacks one of the new rows'
+columns (written by older code) is refused before any trial runs. Workers are separate processes ("spawn" start
+method: each builds its own MuJoCo model).
 """
 
 from __future__ import annotations
@@ -11,13 +13,18 @@ from __future__ import annotations
 import csv
 import multiprocessing as mp
 import os
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
 from tqdm import tqdm
 
 ID = "trial_id"
+ERROR = "error"  # a result column: non-empty when the trial raised (the trial is run again on resume)
+
+
+class ResumeError(ValueError):
+    """An existing results CSV this sweep cannot append to: its header lacks some of the rows' columns."""
 
 
 def read_rows(path: Path) -> list[dict[str, str]]:
@@ -28,6 +35,25 @@ def read_rows(path: Path) -> list[dict[str, str]]:
     with path.open(newline="") as f:
         rows = list(csv.DictReader(f))
     return [r for r in rows if r.get(ID) and None not in r.values()]
+
+
+def finished(rows: Iterable[dict]) -> list[dict]:
+    """The rows whose trial is done: those without an error (an errored trial runs again on resume)."""
+    return [r for r in rows if not r.get(ERROR)]
+
+
+def check_resumable(out_csv: Path, specs: list[dict], columns: Sequence[str] = ()) -> None:
+    """Before any trial runs: raise ResumeError if `out_csv` exists with a header that lacks a column the new rows
+    will have (the specs' keys and the worker's result `columns`): appending them would fail mid-sweep."""
+    path = Path(out_csv)
+    if not path.exists():
+        return
+    with path.open(newline="") as f:
+        header = next(csv.reader(f), [])
+    missing = [c for c in [*(specs[0] if specs else {}), *columns] if header and c not in header]
+    if missing:
+        raise ResumeError(f"{path}: its header lacks the column(s) {', '.join(missing)} this sweep writes (written "
+                          "by other code), so it cannot be resumed; use a new folder")
 
 
 def default_workers() -> int:
@@ -41,17 +67,22 @@ def run_sweep(
     workers: int | None = None,
     progress: bool = True,
     desc: str = "trials",
-) -> list[dict[str, str]]:
-    """Run every spec not yet in `out_csv` through `worker`; return the file's rows of these specs afterwards (rows
-    of other specs stay in the file)."""
+    columns: Sequence[str] = (),
+) -> tuple[list[dict[str, str]], int]:
+    """Run every spec not yet finished in `out_csv` through `worker`; return the file's rows of these specs
+    afterwards (rows of other specs stay in the file) and how many of these specs were finished before.
+
+    columns: the keys of the worker's result dicts, if known: a resumed file's header must hold them and the specs'
+    keys (else ResumeError before any trial runs)."""
     out_csv = Path(out_csv)
     out_csv.parent.mkdir(parents=True, exist_ok=True)
     specs = list(specs)
     ids = [s[ID] for s in specs]
     if len(set(ids)) != len(ids):
         raise ValueError("trial ids in a sweep must be unique")
+    check_resumable(out_csv, specs, columns)
     writer = _RowWriter(out_csv)
-    done = {r[ID] for r in writer.kept}  # an errored trial is run again
+    done = {r[ID] for r in writer.kept}
     todo = [s for s in specs if s[ID] not in done]
     workers = default_workers() if workers is None else int(workers)
     bar = tqdm(total=len(specs), initial=len(specs) - len(todo), desc=desc, unit="trial", disable=not progress)
@@ -78,7 +109,7 @@ def run_sweep(
         writer.close()
         bar.close()
     wanted = set(ids)
-    return [r for r in read_rows(out_csv) if r[ID] in wanted]
+    return [r for r in read_rows(out_csv) if r[ID] in wanted], len(specs) - len(todo)
 
 
 class _RowWriter:
@@ -88,7 +119,7 @@ class _RowWriter:
         self._path = path
         existing = read_rows(path)
         self._fields = list(existing[0].keys()) if existing else None
-        self.kept = [r for r in existing if not r.get("error")]  # the rows already done
+        self.kept = finished(existing)  # the rows already done
         if existing:  # drops a torn last line, and errored rows (their trials run again), before appending
             _rewrite(path, self.kept, self._fields)
         self._file = None

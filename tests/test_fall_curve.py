@@ -25,6 +25,8 @@ def test_tiny_sweep_writes_every_output_and_resumes(tmp_path, capsys):
     assert "8 trials (8 run now, 0 resumed)" in first
     for name in ("trials.csv", "summary.csv", "headline.json", "fall_curve.png"):
         assert (tmp_path / name).is_file(), name
+    header = next(csv.reader((tmp_path / "trials.csv").open()))
+    assert header[-len(fc.OUTCOME_COLUMNS):] == list(fc.OUTCOME_COLUMNS)  # a finished trial's keys, in order
     rows = list(csv.DictReader((tmp_path / "summary.csv").open()))
     assert {(r["controller"], float(r["level"])) for r in rows} == {(c, h) for c in ("on", "off") for h in (0, 4)}
     assert all(int(r["trials"]) == 2 for r in rows)
@@ -72,6 +74,23 @@ def test_bad_flags_exit_2(argv, needle, tmp_path, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0]
+
+
+def test_a_folder_written_before_a_column_was_added_exits_2_before_any_trial(tmp_path, monkeypatch, capsys):
+    spec = fc.trial_specs("step_obstacle", "nao_like", [0.0], ["on"], 1, 0, 1.5)[0]
+    old = [c for c in [*spec, *fc.OUTCOME_COLUMNS] if c not in ("sensor_noise", "fall_direction", "error")]
+    (tmp_path / "trials.csv").write_text(",".join(old) + "\n")
+
+    def no_trial(spec):
+        raise AssertionError("a trial ran before the folder was checked")
+
+    monkeypatch.setattr(fc, "trial_worker", no_trial)
+    with pytest.raises(SystemExit) as exc:
+        fc.main(["--heights", "0", "--trials", "1", "--duration", "1.5", "--workers", "1", "--no-progress",
+                 "--out", str(tmp_path)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "fall_direction, error" in err[0] and "new folder" in err[0]
 
 
 def test_mujoco_trials_are_identical_with_one_or_two_workers(tmp_path):

@@ -28,6 +28,14 @@ def test_the_check_catches_a_changed_rate(cells):
     assert fr.check(cells, {"cells": [moved, *baseline["cells"][1:]]})
 
 
+def test_the_check_reports_a_cell_missing_on_either_side():
+    on = {"scenario": "push", "controller": "on", "level": 0.5, "falls": 1, "trials": 5}
+    off = dict(on, controller="off", falls=3)
+    assert fr.check([on, off], {"cells": [on, off]}) == []
+    assert [p for p in fr.check([on, off], {"cells": [on]}) if "not in the baseline" in p]
+    assert [p for p in fr.check([on], {"cells": [on, off]}) if "not in the CI sweep" in p]
+
+
 def test_the_check_asserts_the_full_sweeps_direction(cells):
     level = fr.REFERENCE_LEVELS_MM[-1]
     got = {c["controller"]: c["falls"] for c in cells if c["scenario"] == "step_obstacle" and c["level"] == level}

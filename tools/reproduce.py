@@ -31,12 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lipctl.evaluate import impulse_table
-from lipctl.rl2011 import RL_PATH
-from sim3d.cli import fail, make_writable_dir, positive_float, positive_int
+from sim3d.cli import OneLineErrorParser, fail, make_writable_dir, positive_float, positive_int
 
 REPO = Path(__file__).resolve().parents[1]
-DEFAULT_RL = RL_PATH.resolve()  # lipctl.rl2011: ../shared/reference/runswift2014-controller.rl
 FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig9", "fig10")
 LIP_ROBOT = "nao_like"  # the pendulum of the LIP figures (h = 300 mm)
 SMALL_FOOT_MM = 40.0  # the paper's foot in Figs 3 and 5
@@ -51,9 +48,12 @@ def _fail(msg: str) -> None:
     fail(PROG, msg)
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2
-        _fail(message)
+def default_rl() -> Path:
+    """lipctl.rl2011.RL_PATH, resolved: ../shared/reference/runswift2014-controller.rl (imported here: lipctl.rl2011
+    loads numba)."""
+    from lipctl.rl2011 import RL_PATH
+
+    return RL_PATH.resolve()
 
 
 def _log(msg: str) -> None:
@@ -326,6 +326,7 @@ def fig3(ctx: Context) -> FigureResult:
 
 
 def fig4(ctx: Context) -> FigureResult:
+    from lipctl.evaluate import impulse_table
     from lipctl.params import robot_preset
     from lipctl.policy import shipped_policy
 
@@ -457,6 +458,7 @@ def fig5(ctx: Context) -> FigureResult:
         for ankle_only in (True, False):
             pol = ctx.policy(SMALL_FOOT_MM, ankle_only, trials)
             tables[(trials, ankle_only)] = pol
+    from lipctl.evaluate import impulse_table
     from lipctl.params import robot_preset
 
     params = robot_preset(LIP_ROBOT).with_foot(SMALL_FOOT_MM)
@@ -539,6 +541,14 @@ def _fig6_series(ctx: Context, trials: int) -> dict:
     return out
 
 
+def fig6_delta(series: dict, feet: tuple[float, ...]) -> tuple[np.ndarray, float]:
+    """delta(f) = reward(ankle + foot) - reward(ankle only) of one series over `feet`, and its least-squares slope
+    over foot length (NaN for a single foot)."""
+    delta = np.array([series[(f, False)] - series[(f, True)] for f in feet])
+    slope = float(np.polyfit(feet, delta, 1)[0]) if len(feet) >= 2 else float("nan")
+    return delta, slope
+
+
 def fig6_verdict(delta: np.ndarray, slope: float) -> str:
     """delta: ankle + foot minus ankle-only reward per step over increasing foot lengths."""
     if not delta[0] > 0:
@@ -551,18 +561,19 @@ def fig6_verdict(delta: np.ndarray, slope: float) -> str:
 
 
 def fig6(ctx: Context) -> FigureResult:
+    from lipctl.params import ROBOT_PRESETS
+
     b = ctx.budget
     feet = b.fig6_feet_mm
     series = {b.paper_trials: _fig6_series(ctx, b.paper_trials)}
     if b.fig6_long_trials > 0:
         series[b.fig6_long_trials] = _fig6_series(ctx, b.fig6_long_trials)
     main = series[b.paper_trials]
-    delta = np.array([main[(f, False)] - main[(f, True)] for f in feet])
-    slope = float(np.polyfit(feet, delta, 1)[0]) if len(feet) >= 2 else float("nan")
+    deltas = {t: fig6_delta(s, feet) for t, s in series.items()}
+    delta, slope = deltas[b.paper_trials]
     verdict = fig6_verdict(delta, slope)
-    others = {t: fig6_verdict(np.array([s[(f, False)] - s[(f, True)] for f in feet]),
-                              float(np.polyfit(feet, [s[(f, False)] - s[(f, True)] for f in feet], 1)[0]))
-              for t, s in series.items() if t != b.paper_trials}
+    others = {t: fig6_verdict(*d) for t, d in deltas.items() if t != b.paper_trials}
+    robot_foot = {"Cycloid": ROBOT_PRESETS["cycloid_like"].foot_mm, "Nao": ROBOT_PRESETS["nao_like"].foot_mm}
     ankle = np.array([main[(f, True)] for f in feet])
     i_max = int(np.argmax(ankle))
     drop = i_max < len(feet) - 1 and ankle[-1] < ankle[i_max] - 0.05 * abs(ankle[i_max])
@@ -573,9 +584,8 @@ def fig6(ctx: Context) -> FigureResult:
         ax1.plot(feet, [ser[(f, True)] for f in feet], "o" + ls, color="tab:blue", label=f"ankle only, {trials:,}")
         ax1.plot(feet, [ser[(f, False)] for f in feet], "s" + ls, color="tab:orange",
                  label=f"ankle + foot, {trials:,}")
-        ax2.plot(feet, [ser[(f, False)] - ser[(f, True)] for f in feet], "d" + ls, color="k",
-                 label=f"{trials:,} trials")
-    for f_robot, name in ((106.0, "Cycloid"), (120.0, "Nao")):
+        ax2.plot(feet, deltas[trials][0], "d" + ls, color="k", label=f"{trials:,} trials")
+    for name, f_robot in robot_foot.items():
         for ax in (ax1, ax2):
             ax.axvline(f_robot, color="grey", ls=":", lw=0.8)
         ax1.text(f_robot, ax1.get_ylim()[1], name, fontsize=7, ha="center", va="top")
@@ -604,9 +614,10 @@ def fig6(ctx: Context) -> FigureResult:
     md.append(f"The paper's \"surprising drop in average reward with increase in foot size\" (ankle only, "
               f"{b.paper_trials:,} trials): {'seen' if drop else 'not seen'} - the reward {shape} (rule: seen if the "
               "peak is at a smaller foot than the largest and the largest foot earns > 5 % less).")
-    robot_feet = [f for f in feet if f in (106.0, 120.0)]
+    robot_feet = [f for f in feet if f in robot_foot.values()]
     if robot_feet:
-        md.append("At the robots' feet (Cycloid 106 mm, Nao 120 mm) the advantage is " + ", ".join(
+        named = ", ".join(f"{name} {f:g} mm" for name, f in robot_foot.items())
+        md.append(f"At the robots' feet ({named}) the advantage is " + ", ".join(
             f"{main[(f, False)] - main[(f, True)]:+.1f} at {f:g} mm" for f in robot_feet)
             + f" after {b.paper_trials:,} trials.")
     return FigureResult(
@@ -685,7 +696,8 @@ def fig7(ctx: Context) -> FigureResult:
     fig.savefig(ctx.out / "fig7.png")
     plt.close(fig)
     frac = {name: {v: float(np.mean(c == v)) for v in (-1, 0, 1)} for name, c in maps.items()}
-    md = ["| table | sign(c) = sign(xi) where c != 0, abs(xi) > 10 mm | corr(c, xi) | share heel / centre / toe |",
+    md = [f"| table | sign(c) = sign(xi) where c != 0, abs(xi) > {XI_DEAD_MM:g} mm | corr(c, xi) | share heel / centre "
+          "/ toe |",
           "|---|---|---|---|"]
     md += [f"| {name} | {agree[name]:.2f} (of {n_agree[name]} states) | {corr[name]:+.2f} | {frac[name][-1]:.2f} / "
            f"{frac[name][0]:.2f} / {frac[name][1]:.2f} |" for name in maps]
@@ -841,21 +853,46 @@ def _fig10_summary(robot: str, gains: dict, verdicts: dict, rl_path: Path | None
     return text
 
 
-def fig10(ctx: Context) -> FigureResult:
-    from sim3d.fall_curve import parse_range, run_trials, trial_specs, write_outputs
+def fig10_sweeps(ctx: Context) -> tuple[list[float], list[str], dict[str, tuple[Path, list[dict]]]]:
+    """Fig 10's heights, its controllers (on, off and the 2011 table if there is one) and, per robot, its
+    sim3d.fall_curve folder and trial specs."""
+    from sim3d.fall_curve import parse_range, trial_specs
 
     b = ctx.budget
     levels = parse_range(b.fig10_heights, "--fig10-heights")
     controllers = ["on", "off"] + ([str(ctx.rl_path)] if ctx.rl_path is not None else [])
+    sweeps = {robot: (ctx.out / f"fig10_{robot}_{b.fig10_duration_s:g}s",
+                      trial_specs("step_obstacle", robot, levels, controllers, b.fig10_trials, ctx.seed,
+                                  b.fig10_duration_s))
+              for robot in b.fig10_robots}
+    return levels, controllers, sweeps
+
+
+def check_fig10_folders(ctx: Context) -> None:
+    """Before any figure runs: each Fig 10 folder's trials.csv, if there is one, can be resumed (one line, exit 2, if
+    it lacks a column this code writes)."""
+    from sim3d.fall_curve import OUTCOME_COLUMNS
+    from sim3d.sweep import ResumeError, check_resumable
+
+    for sub, specs in fig10_sweeps(ctx)[2].values():
+        try:
+            check_resumable(sub / "trials.csv", specs, OUTCOME_COLUMNS)
+        except ResumeError as err:
+            _fail(str(err))
+
+
+def fig10(ctx: Context) -> FigureResult:
+    from sim3d.fall_curve import run_trials, write_outputs
+
+    b = ctx.budget
+    levels, controllers, sweeps = fig10_sweeps(ctx)
     label = {"on": "our shipped tables", "off": "no control"}
     if ctx.rl_path is not None:
         label[str(ctx.rl_path)] = "2011 table"
     md, pngs, verdicts, per_robot = [], [], {}, {}
     for robot in b.fig10_robots:
-        sub = ctx.out / f"fig10_{robot}_{b.fig10_duration_s:g}s"
+        sub, specs = sweeps[robot]
         sub.mkdir(parents=True, exist_ok=True)
-        specs = trial_specs("step_obstacle", robot, levels, controllers, b.fig10_trials, ctx.seed,
-                            b.fig10_duration_s)
         t0 = time.perf_counter()
         got, _ = run_trials(specs, sub / "trials.csv", b.workers, ctx.progress, f"fig10 {robot}")
         wall = time.perf_counter() - t0
@@ -987,9 +1024,11 @@ def write_report(out: Path, results: dict[str, FigureResult], run_now: list[str]
         else:
             v = r.verdict + (" (quick: not meaningful)" if r.mode == "quick" else "")
             lines.append(f"| [{name}: {r.title}](#{name}) | {r.mode} | **{v}** | {r.summary} |")
-    lines += ["", "Verdict rules are stated under each figure and fixed in tools/reproduce.py. One was changed after "
-              "a run: Fig 7's (its rule says why, and both numbers are reported); no other was tuned to the "
-              "results.", ""]
+    lines += ["", "Verdict rules are stated under each figure and fixed in tools/reproduce.py. Two were changed after "
+              "a run: Fig 6's (no advantage at the smallest foot was first partly if delta still fell and is now not "
+              "reproduced; an advantage reversed beyond minus half its smallest-foot value at the largest foot was "
+              "first reproduced and is now partly; a longer series got its own verdict) and Fig 7's (its rule says "
+              "why, and both numbers are reported); no other was tuned to the results.", ""]
     for name in FIGURES:
         r = results.get(name)
         lines += [f"<a id=\"{name}\"></a>", f"## {name.replace('fig', 'Fig. ')}: "
@@ -1031,14 +1070,13 @@ def parse_only(text: str) -> list[str]:
 
 def build_parser() -> argparse.ArgumentParser:
     full = FULL
-    ap = _Parser(prog="python -m tools.reproduce", description=__doc__,
-                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = OneLineErrorParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
     ap.add_argument("--quick", action="store_true", help="tiny budgets for CI (verdicts not meaningful)")
     ap.add_argument("--only", default=None, metavar="LIST", help=f"comma list of figures to run ({','.join(FIGURES)})")
     ap.add_argument("--seed", type=int, default=0, help="seed of every random draw and training run (default 0)")
     ap.add_argument("--rl-table", type=Path, default=None, metavar="PATH",
-                    help=f"the 2011 controller.rl (default {DEFAULT_RL}; its curves are skipped with a note if the "
+                    help=f"the 2011 controller.rl (default {default_rl()}; its curves are skipped with a note if the "
                          "default file is absent)")
     ap.add_argument("--workers", type=positive_int, default=None, help="Fig 10 worker processes (default: all cores)")
     ap.add_argument("--trials", type=positive_int, default=None,
@@ -1117,9 +1155,10 @@ def main(argv: list[str] | None = None) -> int:
             _fail(f"--rl-table {str(args.rl_table)!r}: no such file")
         rl_path = args.rl_table.resolve()
     else:
-        rl_path = DEFAULT_RL if DEFAULT_RL.is_file() else None
+        default = default_rl()
+        rl_path = default if default.is_file() else None
         if rl_path is None:
-            _log(f"note: the 2011 table {DEFAULT_RL} is absent; its curves are skipped")
+            _log(f"note: the 2011 table {default} is absent; its curves are skipped")
     if rl_path is not None:
         from lipctl.policy import PolicyError, load_policy
 
@@ -1129,6 +1168,8 @@ def main(argv: list[str] | None = None) -> int:
             _fail(str(err))
     make_writable_dir(PROG, args.out)
     ctx = Context(args.out, budget, args.seed, rl_path, progress=not args.no_progress)
+    if "fig10" in only:
+        check_fig10_folders(ctx)
     t_all = time.perf_counter()
     for name in only:
         _log(f"{name} ({budget.mode} mode) ...")
