@@ -74,7 +74,8 @@ def parser(prog: str, description: str, default_duration_s: float) -> argparse.A
     ap.add_argument("--speed", type=float, default=None, metavar="MM_PER_S",
                     help="walk speed command in mm/s (default: the shipped walk policies' 100 mm/s)")
     ap.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a rerun recording (headless)")
-    ap.add_argument("--spawn", action="store_true", help="open the rerun viewer and stream the run to it")
+    ap.add_argument("--spawn", action="store_true", help="open the rerun viewer and stream the run to it (needs a screen, or a "
+                         "viewer already listening on port 9876; else use --rrd)")
     ap.add_argument("--sensor-noise", action="store_true",
                     help="noisy, biased, one-tick-late sensors (sim3d.scenario.SENSOR_NOISE; default: ideal sensors)")
     ap.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
@@ -135,6 +136,12 @@ def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
         fail(prog, f"--seed must be >= 0, got {args.seed}")
     if args.rrd is not None:  # checked here, before rerun: its own failure comes with a log warning on stderr
         check_writable_file(prog, args.rrd, "--rrd")
+    if args.spawn:
+        from sim3d.log import spawn_problem
+
+        problem = spawn_problem()
+        if problem is not None:
+            fail(prog, f"--spawn: {problem}")
     try:
         return ControllerChoice.parse(args.controller, foot_placement=args.foot_placement)
     except UserError as err:

@@ -14,6 +14,9 @@ Quaternions: MuJoCo stores (w, x, y, z), rerun wants (x, y, z, w); the conversio
 
 from __future__ import annotations
 
+import os
+import socket
+import sys
 from collections import defaultdict
 from collections.abc import Mapping
 from pathlib import Path
@@ -24,6 +27,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 TIMELINE = "sim_time"  # seconds of simulated time (rerun duration timeline)
+VIEWER_PORT = 9876  # rerun 0.41's default gRPC port: spawn() uses a viewer listening there, else starts one
 
 WORLD = "/world"
 ROBOT = "/world/robot"
@@ -139,6 +143,24 @@ def _geom_archetype(model: mujoco.MjModel, g: int):
     return None
 
 
+def spawn_problem(port: int | None = None) -> str | None:
+    """Why a spawned viewer could not show a run on this machine, or None when it can (as far as can be told).
+
+    On Linux with neither DISPLAY nor WAYLAND_DISPLAY set (a container, an ssh session) the viewer that spawn()
+    starts cannot open a window: the run itself goes on, but rerun drops the data and waits about 15 s on exit.
+    A viewer already listening on `port` (one started by hand, or forwarded from another machine) is used instead
+    of a new one, so that case is fine. port: None = VIEWER_PORT, the one RunLog.open spawns on."""
+    port = VIEWER_PORT if port is None else port
+    if not sys.platform.startswith("linux") or os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+        return None
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.settimeout(0.2)
+        if s.connect_ex(("127.0.0.1", port)) == 0:
+            return None
+    return (f"no display for the rerun viewer (DISPLAY and WAYLAND_DISPLAY are unset) and no viewer listening on "
+            f"port {port}; write a recording with --rrd FILE and open it with `rerun FILE` where there is a screen")
+
+
 class RunLog:
     """Logs one run to a rerun recording (a file, a spawned viewer, or both)."""
 
@@ -170,7 +192,7 @@ class RunLog:
         if rrd is not None:
             rec.save(str(rrd), default_blueprint=blueprint())
         if spawn:
-            rec.spawn(default_blueprint=blueprint(), connect=True)
+            rec.spawn(port=VIEWER_PORT, default_blueprint=blueprint(), connect=True)
         return cls(rec)
 
     @property

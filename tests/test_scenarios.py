@@ -130,3 +130,43 @@ def test_unwritable_rrd_and_ankle_only_table_with_foot_placement_exit_2(tmp_path
     with pytest.raises(SystemExit) as exc:
         step_obstacle.main(["--height", "8", "--controller", str(table), "--foot-placement"])
     assert exc.value.code == 2 and "ankle-only" in capfd.readouterr().err
+
+
+LINUX_ONLY = pytest.mark.skipif(not sys.platform.startswith("linux"),
+                                reason="the display check reads Linux's DISPLAY / WAYLAND_DISPLAY")
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@LINUX_ONLY
+def test_spawn_without_a_display_or_viewer_exits_2_before_the_run(monkeypatch, capfd):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(slog, "VIEWER_PORT", _free_port())  # nothing listens there
+    with pytest.raises(SystemExit) as exc:
+        step_obstacle.main(["--height", "8", "--spawn"])
+    err = capfd.readouterr().err
+    assert exc.value.code == 2 and err.startswith("sim3d.step_obstacle: error: --spawn: no display") and \
+        err.count("\n") == 1
+
+
+@LINUX_ONLY
+def test_spawn_is_allowed_with_a_display_or_a_listening_viewer(monkeypatch):
+    import socket
+
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setenv("DISPLAY", ":0")
+    assert slog.spawn_problem(_free_port()) is None
+    monkeypatch.delenv("DISPLAY")
+    port = _free_port()
+    assert slog.spawn_problem(port) is not None
+    with socket.socket() as viewer:  # stands in for a viewer already running (or forwarded) on that port
+        viewer.bind(("127.0.0.1", port))
+        viewer.listen()
+        assert slog.spawn_problem(port) is None
