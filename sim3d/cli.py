@@ -59,7 +59,9 @@ class OneLineErrorParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def parser(prog: str, description: str, default_duration_s: float) -> argparse.ArgumentParser:
+def parser(prog: str, description: str, default_duration_s: float,
+           default_speed_mm_s: float) -> argparse.ArgumentParser:
+    """The scenario CLIs' shared flags; the defaults shown are the scenario's own (its dataclass fields)."""
     from sim3d.scenario import CONTROLLER_CHOICES
 
     ap = OneLineErrorParser(prog=prog, description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -72,10 +74,11 @@ def parser(prog: str, description: str, default_duration_s: float) -> argparse.A
     ap.add_argument("--duration", type=float, default=default_duration_s,
                     help=f"simulated seconds (default {default_duration_s:g})")
     ap.add_argument("--speed", type=float, default=None, metavar="MM_PER_S",
-                    help="walk speed command in mm/s (default: the shipped walk policies' 100 mm/s)")
+                    help=f"walk speed command in mm/s (default {default_speed_mm_s:g})")
     ap.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a rerun recording (headless)")
-    ap.add_argument("--spawn", action="store_true", help="open the rerun viewer and stream the run to it (needs a screen, or a "
-                         "viewer already listening on port 9876; else use --rrd)")
+    ap.add_argument("--spawn", action="store_true",
+                    help="open the rerun viewer and stream the run to it (needs a screen, or a viewer already "
+                         "listening on port 9876; else use --rrd)")
     ap.add_argument("--sensor-noise", action="store_true",
                     help="noisy, biased, one-tick-late sensors (sim3d.scenario.SENSOR_NOISE; default: ideal sensors)")
     ap.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
@@ -163,8 +166,7 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
         scenario.validate()
         try:
             log = slog.RunLog.open(rrd=args.rrd, spawn=args.spawn,
-                                   application_id=f"biped_feet_{prog.split('.')[-1]}",
-                                   recording_id=f"{prog}-{args.robot}-{choice.label}-seed{args.seed}")
+                                   application_id=f"biped_feet_{prog.split('.')[-1]}")
         except (RuntimeError, OSError) as err:  # rerun could not create the file or start the viewer
             raise UserError(f"--rrd/--spawn: {err}") from None
         result = run_episode(scenario, args.robot, choice, seed=args.seed, log=log,

@@ -47,7 +47,16 @@ from lipctl.mdp import GOALS
 from lipctl.params import SWING_STEP_MM, LipParams
 from sim3d.gait import WalkCommand
 from sim3d.observe import true_x_mm, true_xdot_mm_s
-from sim3d.sensors import MOV_FRAC, Foot, FsrMonitor, SensorModel, SupportWindows, foot_cop_mm, read_sensors
+from sim3d.sensors import (
+    MOV_FRAC,
+    Foot,
+    FsrMonitor,
+    SensorModel,
+    SensorReadings,
+    SupportWindows,
+    foot_cop_mm,
+    read_sensors,
+)
 
 ANKLE_JOINT_SIGN = -1.0  # joint offset change = ANKLE_JOINT_SIGN * a * delta_f (see the module docstring)
 
@@ -281,6 +290,7 @@ class ControlLoop:
                         else SupportWindows(estimator.lip.period_ms, MOV_FRAC))
         self.estimator_synced = False
         self._last_d_mm = 0.0
+        self.last_readings: SensorReadings | None = None  # what the loop got last tick (after the sensor model)
 
     def foot_cops_centre_mm(self, readings) -> dict[str, float | None]:  # noqa: ANN001
         """Eq 8 per foot, moved from the ankle origin to the foot centre (mm); None = no contact."""
@@ -292,7 +302,7 @@ class ControlLoop:
 
     def tick(self, forward_mm_s: float = 0.0) -> TickRecord:
         est, gait = self.est, self.gait
-        r = self.sensors.apply(read_sensors(self.phys))
+        r = self.last_readings = self.sensors.apply(read_sensors(self.phys))
         support = gait.support
         if not self.estimator_synced:  # first tick: the estimator starts on the gait's support foot and time
             est.reset((0.0, 0.0, 0.0, 0.0, gait.t_ms), support=support)

@@ -3,9 +3,12 @@
 A run is logged as follows:
 - the robot's and the scene's geometry once, static: one entity per MuJoCo body under ``/world/robot/<body>``
   (the world body's geoms - floor, obstacles - under ``/world/scene``), each geom a child with its local pose;
-- every control tick, each body's world pose (``Transform3D``) and the 3-D markers (CoM, CoP, support foot);
-- time series under ``/plots/...`` (true and estimated x and x-dot, FSR forces, IMU, the policy action c and the
-  ankle change delta-f as step-style lines, the gait phase t).
+- every control tick, each body's world pose (``Transform3D``) and the 3-D markers (CoM, CoP, support foot), at
+  the simulated time after the tick (the state the physics reached);
+- time series under ``/plots/...`` (true and estimated x and x-dot, the FSR forces and IMU the robot sensed, the
+  policy action c and the ankle change delta-f as step-style lines, the walk-cycle time t) at the time of the
+  readings the control loop decided them from, one control tick before the state above (the torso tilt, a
+  property of that state, goes with it).
 
 Per-tick values are buffered in numpy arrays and written with ``send_columns`` every ``flush_every`` ticks, so a
 tick costs a few array copies; ``NullLog`` has the same methods and does nothing (logging off costs nothing).
@@ -34,20 +37,21 @@ ROBOT = "/world/robot"
 SCENE = "/world/scene"
 COM = "/world/markers/com"  # ground truth CoM, m
 COM_GROUND = "/world/markers/com_ground"  # CoM projected on the floor, m
-COP = "/world/markers/cop"  # measured CoP over both feet (force-weighted mean of the 8 FSR sites), m
-SUPPORT_FOOT = "/world/markers/support_foot"  # sole centre of the current support foot, m
+COP = "/world/markers/cop"  # CoP over both feet: the 8 FSR sites weighted by their simulated (noise-free) forces, m
+SUPPORT_FOOT = "/world/markers/support_foot"  # centre of the gait's support foot (RobotSpec.foot_centre_m), true, m
 
 X_TRUE = "/plots/x/true"  # mm, CoM relative to the support-foot centre (MuJoCo ground truth)
 X_EST = "/plots/x/estimate"  # mm, Kalman estimate
 XDOT_TRUE = "/plots/xdot/true"  # mm/s
 XDOT_EST = "/plots/xdot/estimate"  # mm/s
-FSR_LEFT = "/plots/fsr/left"  # N, order fl, fr, rl, rr
+FSR_LEFT = "/plots/fsr/left"  # N, order fl, fr, rl, rr, as the control loop got them (after any sensor model)
 FSR_RIGHT = "/plots/fsr/right"  # N
-IMU_ACC = "/plots/imu/acc"  # m/s^2, x y z in the IMU frame
-IMU_GYRO = "/plots/imu/gyro"  # rad/s
+IMU_ACC = "/plots/imu/acc"  # m/s^2, x y z in the IMU frame, as the control loop got them
+IMU_GYRO = "/plots/imu/gyro"  # rad/s, as the control loop got them
 ACTION_C = "/plots/control/c"  # policy ankle action, -1 heel / 0 centre / +1 toe
 DELTA_F = "/plots/control/delta_f"  # commanded support-ankle pitch change this tick (ControlOutput.delta_f_rad), rad
-PHASE_T = "/plots/phase/t"  # gait time t in the walk cycle, ms
+PHASE_T = "/plots/phase/t"  # t, the time in the walk cycle (the estimator's: the policy's input, re-synchronised
+#                             to the gait's at each support switch), ms
 TORSO_TILT = "/plots/torso/tilt"  # deg, ground truth
 
 # Static series styling: names per component and whether the series is piecewise constant.
@@ -73,6 +77,11 @@ _MARKER_COLOURS = {
 }
 
 
+def parent_path(path: str) -> str:
+    """The entity path one level up (a view's origin from one of its series)."""
+    return path.rsplit("/", 1)[0]
+
+
 def body_path(name: str) -> str:
     """Entity path of a moving MuJoCo body (the robot's)."""
     return f"{ROBOT}/{name}"
@@ -83,23 +92,30 @@ def scene_path(name: str) -> str:
     return f"{SCENE}/{name}"
 
 
+def geom_path(parent: str, geom: str) -> str:
+    """Entity path of a geom under its body's path (or SCENE for the world body's own geoms)."""
+    return f"{parent}/{geom}"
+
+
 def blueprint() -> rrb.Blueprint:
-    """The default layout: the 3-D scene on the left, the time series in three columns on the right."""
+    """The default layout: the 3-D scene on the left, the time series in three columns on the right. c (-1..1) and
+    delta-f (~0.01 rad) get a view each: on one axis delta-f would be a flat line."""
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(name="scene", origin=WORLD),
             rrb.Vertical(
-                rrb.TimeSeriesView(name="x (mm)", origin="/plots/x"),
-                rrb.TimeSeriesView(name="x-dot (mm/s)", origin="/plots/xdot"),
-                rrb.TimeSeriesView(name="torso tilt (deg)", origin="/plots/torso"),
+                rrb.TimeSeriesView(name="x (mm)", origin=parent_path(X_TRUE)),
+                rrb.TimeSeriesView(name="x-dot (mm/s)", origin=parent_path(XDOT_TRUE)),
+                rrb.TimeSeriesView(name="torso tilt (deg)", origin=parent_path(TORSO_TILT)),
             ),
             rrb.Vertical(
-                rrb.TimeSeriesView(name="FSR (N)", origin="/plots/fsr"),
-                rrb.TimeSeriesView(name="IMU", origin="/plots/imu"),
+                rrb.TimeSeriesView(name="FSR (N)", origin=parent_path(FSR_LEFT)),
+                rrb.TimeSeriesView(name="IMU", origin=parent_path(IMU_ACC)),
             ),
             rrb.Vertical(
-                rrb.TimeSeriesView(name="control: c, delta-f (rad)", origin="/plots/control"),
-                rrb.TimeSeriesView(name="gait phase t (ms)", origin="/plots/phase"),
+                rrb.TimeSeriesView(name="policy action c (-1 heel, 0 centre, 1 toe)", origin=ACTION_C),
+                rrb.TimeSeriesView(name="ankle change delta-f (rad)", origin=DELTA_F),
+                rrb.TimeSeriesView(name="walk-cycle time t (ms)", origin=parent_path(PHASE_T)),
             ),
             column_shares=[3, 2, 2, 2],
         ),
@@ -161,14 +177,22 @@ def spawn_problem(port: int | None = None) -> str | None:
             f"port {port}; write a recording with --rrd FILE and open it with `rerun FILE` where there is a screen")
 
 
+def _viewer_sink(port: int) -> rr.GrpcSink:
+    """Start a viewer on `port` (rerun starts none when one already listens there) and return a sink to it."""
+    rr.spawn(port=port, connect=False)
+    return rr.GrpcSink(f"rerun+http://127.0.0.1:{port}/proxy")
+
+
 class RunLog:
     """Logs one run to a rerun recording (a file, a spawned viewer, or both)."""
 
     def __init__(self, rec: rr.RecordingStream, flush_every: int = 500):
         self._rec = rec
         self._flush_every = int(flush_every)
-        self._times: list[float] = []
+        self._times: list[float] = []  # s, the state after each tick (poses, markers, `series`)
+        self._loop_times: list[float] = []  # s, the readings each tick's `loop_series` was decided from
         self._columns: dict[str, list[np.ndarray]] = defaultdict(list)
+        self._loop_columns: dict[str, list[np.ndarray]] = defaultdict(list)
         self._body_names: list[str] = []
         self._moving: list[int] = []  # bodies not welded to the world: their poses are logged every tick
         self._xpos: list[np.ndarray] = []
@@ -185,14 +209,15 @@ class RunLog:
         application_id: str = "biped_feet",
         recording_id: str | None = None,
     ) -> RunLog | NullLog:
-        """A RunLog writing to `rrd` and/or a spawned viewer; a NullLog when neither is asked for."""
+        """A RunLog writing to `rrd` and/or a spawned viewer (both get everything); a NullLog when neither is asked
+        for. recording_id: None = a new random one (rerun merges recordings that share an id)."""
         if rrd is None and not spawn:
             return NullLog()
         rec = rr.RecordingStream(application_id, recording_id=recording_id)
-        if rrd is not None:
-            rec.save(str(rrd), default_blueprint=blueprint())
+        sinks = [rr.FileSink(str(rrd))] if rrd is not None else []
         if spawn:
-            rec.spawn(port=VIEWER_PORT, default_blueprint=blueprint(), connect=True)
+            sinks.append(_viewer_sink(VIEWER_PORT))
+        rec.set_sinks(*sinks, default_blueprint=blueprint())  # one sink each: save() and spawn() replace each other
         return cls(rec)
 
     @property
@@ -224,12 +249,12 @@ class RunLog:
                 parent = scene_path(self._body_names[b])
             else:
                 parent = body_path(self._body_names[b])
-            path = f"{parent}/{gname}"
+            path = geom_path(parent, gname)
             rec.log(path, rr.Transform3D(translation=model.geom_pos[g], quaternion=_xyzw(model.geom_quat[g])),
                     static=True)
             rec.log(path, arch, static=True)
-        for path, colour in _MARKER_COLOURS.items():
-            rec.log(path, rr.Points3D([[0.0, 0.0, 0.0]], radii=[0.008], colors=[colour]), static=True)
+        for path, colour in _MARKER_COLOURS.items():  # the style only: static positions would hide the per-tick ones
+            rec.log(path, rr.Points3D.from_fields(radii=[0.008], colors=[colour]), static=True)
 
     def tick(
         self,
@@ -237,13 +262,20 @@ class RunLog:
         data: mujoco.MjData,
         series: Mapping[str, float | np.ndarray] | None = None,
         markers: Mapping[str, np.ndarray] | None = None,
+        loop_time_s: float | None = None,
+        loop_series: Mapping[str, float | np.ndarray] | None = None,
     ) -> None:
-        """Buffer one control tick: body poses from `data`, scalar `series` and 3-D `markers` by entity path."""
+        """Buffer one control tick, by entity path: body poses from `data`, scalar `series` and 3-D `markers`, all
+        of the state at `time_s`; `loop_series`, what the control loop decided from the readings it took at
+        `loop_time_s` (default time_s), stamped with that time."""
         self._times.append(float(time_s))
+        self._loop_times.append(float(time_s if loop_time_s is None else loop_time_s))
         self._xpos.append(data.xpos.copy())
         self._xquat.append(data.xquat.copy())
         for path, value in (series or {}).items():
             self._columns[path].append(np.atleast_1d(np.asarray(value, dtype=np.float64)))
+        for path, value in (loop_series or {}).items():
+            self._loop_columns[path].append(np.atleast_1d(np.asarray(value, dtype=np.float64)))
         for path, value in (markers or {}).items():
             self._columns[path].append(np.asarray(value, dtype=np.float64).reshape(3))
         if len(self._times) >= self._flush_every:
@@ -255,6 +287,7 @@ class RunLog:
             return
         rec = self._rec
         index = [rr.TimeColumn(TIMELINE, duration=np.asarray(self._times))]
+        loop_index = [rr.TimeColumn(TIMELINE, duration=np.asarray(self._loop_times))]
         n = len(self._times)
         xpos, xquat = np.stack(self._xpos), _xyzw(np.stack(self._xquat))
         for b in self._moving if self._body_names else range(1, xpos.shape[1]):
@@ -263,18 +296,17 @@ class RunLog:
                 indexes=index,
                 columns=rr.Transform3D.columns(translation=xpos[:, b], quaternion=xquat[:, b]),
             )
-        for path, values in self._columns.items():
-            if len(values) != n:
-                raise ValueError(f"{path}: {len(values)} values for {n} ticks (log it every tick)")
-            arr = np.stack(values)
-            if path in _MARKER_COLOURS:
-                rec.send_columns(path, indexes=index, columns=rr.Points3D.columns(positions=arr))
-            else:
-                rec.send_columns(path, indexes=index, columns=rr.Scalars.columns(scalars=arr))
-        self._times.clear()
-        self._xpos.clear()
-        self._xquat.clear()
-        self._columns.clear()
+        for columns, idx in ((self._columns, index), (self._loop_columns, loop_index)):
+            for path, values in columns.items():
+                if len(values) != n:
+                    raise ValueError(f"{path}: {len(values)} values for {n} ticks (log it every tick)")
+                arr = np.stack(values)
+                if path in _MARKER_COLOURS:
+                    rec.send_columns(path, indexes=idx, columns=rr.Points3D.columns(positions=arr))
+                else:
+                    rec.send_columns(path, indexes=idx, columns=rr.Scalars.columns(scalars=arr))
+        for buffer in (self._times, self._loop_times, self._xpos, self._xquat, self._columns, self._loop_columns):
+            buffer.clear()
 
     def close(self) -> None:
         """Flush and write the file footer (needed before the recording can be read back)."""
@@ -292,7 +324,7 @@ class NullLog:
     def log_model(self, model: mujoco.MjModel) -> None:
         pass
 
-    def tick(self, time_s, data, series=None, markers=None) -> None:
+    def tick(self, time_s, data, series=None, markers=None, loop_time_s=None, loop_series=None) -> None:
         pass
 
     def flush(self) -> None:

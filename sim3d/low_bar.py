@@ -73,7 +73,8 @@ def _summary(result) -> list[str]:  # noqa: ANN001
 
 def main(argv: list[str] | None = None) -> int:
     prog = "sim3d.low_bar"
-    ap = cli.parser(prog, __doc__, default_duration_s=LowBar.duration_s)
+    ap = cli.parser(prog, __doc__, default_duration_s=LowBar.duration_s,
+                    default_speed_mm_s=LowBar.speed_mm_s)
     ap.add_argument("--height", type=float, default=None, metavar="MM",
                     help="bar centre above the floor in mm (default: the robot's hip height in home)")
     ap.add_argument("--distance", type=float, default=None, metavar="MM",

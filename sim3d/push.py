@@ -101,7 +101,8 @@ def _summary(result) -> list[str]:  # noqa: ANN001
 
 def main(argv: list[str] | None = None) -> int:
     prog = "sim3d.push"
-    ap = cli.parser(prog, __doc__, default_duration_s=Push.duration_s)
+    ap = cli.parser(prog, __doc__, default_duration_s=Push.duration_s,
+                    default_speed_mm_s=Push.speed_mm_s)
     ap.add_argument("--impulse", type=float, default=Push.impulse_ns, metavar="N_S",
                     help=f"impulse in N s (default {Push.impulse_ns:g})")
     ap.add_argument("--direction", default="backward",

@@ -81,7 +81,8 @@ def _summary(result) -> list[str]:  # noqa: ANN001
 
 def main(argv: list[str] | None = None) -> int:
     prog = "sim3d.reverse"
-    ap = cli.parser(prog, __doc__, default_duration_s=Reverse.duration_s)
+    ap = cli.parser(prog, __doc__, default_duration_s=Reverse.duration_s,
+                    default_speed_mm_s=Reverse.speed_mm_s)
     ap.add_argument("--switch-at", type=float, default=Reverse.switch_at_s, metavar="S",
                     help=f"earliest time of the switch to backward in s (default {Reverse.switch_at_s:g})")
     args = ap.parse_args(argv)

@@ -28,7 +28,7 @@ from sim3d.controller import ControllerConfig, ControlLoop, SagittalController
 from sim3d.estimator import LipStateEstimator
 from sim3d.fall import FallConfig, FallDetector
 from sim3d.gait import make_gait
-from sim3d.observe import KinematicObserver
+from sim3d.observe import KinematicObserver, true_foot_centre_m
 from sim3d.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Box, Physics
 from sim3d.robots import get_robot
 from sim3d.sensors import MIN_CONTACT_FORCE_N, SensorModel, SensorRealism
@@ -169,7 +169,8 @@ class Walker:
         return out
 
     def measured_cop_world_m(self) -> np.ndarray:
-        """Force-weighted mean of the 8 FSR sites in the world (m); NaN when no foot is loaded (for display)."""
+        """Force-weighted mean of the 8 FSR sites in the world (m), from the simulated forces (no sensor model);
+        NaN when no foot is loaded (for display)."""
         f = self.phys.fsr_all_n()
         total = float(np.sum(f))
         if total < MIN_CONTACT_FORCE_N:
@@ -330,18 +331,20 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
     log = log or slog.NullLog()
     walker = make_walker(scenario, robot, controller, seed, realism,
                          record_truth=log.enabled)  # the true x in the tick records is only for the log
-    log.log_model(walker.phys.model)
     n = int(round(scenario.duration_s / walker.spec.control_dt_s))
-    t0 = time.perf_counter()
-    for k in tqdm(range(n), desc=f"{scenario.name} {robot}", unit="tick", disable=not progress, leave=False):
-        scenario.before_tick(walker, k)
-        fallen = walker.tick()
-        if log.enabled:
-            _log_tick(log, walker)
-        if scenario.after_tick(walker, k) or fallen:
-            break
-    wall = time.perf_counter() - t0
-    log.close()
+    try:
+        log.log_model(walker.phys.model)
+        t0 = time.perf_counter()
+        for k in tqdm(range(n), desc=f"{scenario.name} {robot}", unit="tick", disable=not progress, leave=False):
+            scenario.before_tick(walker, k)
+            fallen = walker.tick()
+            if log.enabled:
+                _log_tick(log, walker)
+            if scenario.after_tick(walker, k) or fallen:
+                break
+        wall = time.perf_counter() - t0
+    finally:  # a recording cut short by an error still gets its footer (it can be read back)
+        log.close()
     f = walker.fall.fall
     return EpisodeResult(
         scenario=scenario.name, robot=robot, controller=controller.label,
@@ -354,23 +357,28 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
 
 
 def _log_tick(log: slog.RunLog, walker: Walker) -> None:
-    rec, phys, truth = walker.last, walker.phys, walker.phys.truth
-    ctl = rec.control
-    com = truth.com_m()
-    fsr_l, fsr_r, acc, gyro, _ = phys.sensed()
+    """One tick: the state the physics reached (poses, markers, tilt) at its time, and what the control loop
+    decided (and the truth it is compared with, and the readings it got) at the time of its readings."""
+    rec, phys = walker.last, walker.phys
+    ctl, sensed = rec.control, walker.loop.last_readings
+    com = phys.truth.com_m()
     log.tick(
         phys.time_s, phys.data,
-        series={
-            slog.X_TRUE: _nan(rec.x_true_mm), slog.X_EST: rec.x_est_mm,
-            slog.XDOT_TRUE: _nan(rec.xdot_true_mm_s), slog.XDOT_EST: rec.xdot_est_mm_s,
-            slog.FSR_LEFT: fsr_l, slog.FSR_RIGHT: fsr_r, slog.IMU_ACC: acc, slog.IMU_GYRO: gyro,
-            slog.ACTION_C: math.nan if ctl is None else ctl.c,
-            slog.DELTA_F: 0.0 if ctl is None else ctl.delta_f_rad,
-            slog.PHASE_T: rec.t_ms, slog.TORSO_TILT: walker.fall.tilt_deg,  # measured by the referee this tick
-        },
+        series={slog.TORSO_TILT: walker.fall.tilt_deg},  # measured by the referee on this state
         markers={
             slog.COM: com, slog.COM_GROUND: np.array([com[0], com[1], 0.0]),
-            slog.COP: walker.measured_cop_world_m(), slog.SUPPORT_FOOT: truth.sole_pos_m(rec.support),
+            slog.COP: walker.measured_cop_world_m(),
+            slog.SUPPORT_FOOT: true_foot_centre_m(phys, walker.gait.support),  # after this tick's switch, if any
+        },
+        loop_time_s=rec.time_s,
+        loop_series={
+            slog.X_TRUE: _nan(rec.x_true_mm), slog.X_EST: rec.x_est_mm,
+            slog.XDOT_TRUE: _nan(rec.xdot_true_mm_s), slog.XDOT_EST: rec.xdot_est_mm_s,
+            slog.FSR_LEFT: sensed.fsr_l_n, slog.FSR_RIGHT: sensed.fsr_r_n,
+            slog.IMU_ACC: sensed.imu_acc_m_s2, slog.IMU_GYRO: sensed.imu_gyro_rad_s,
+            slog.ACTION_C: math.nan if ctl is None else ctl.c,
+            slog.DELTA_F: 0.0 if ctl is None else ctl.delta_f_rad,
+            slog.PHASE_T: rec.t_ms,
         },
     )
 

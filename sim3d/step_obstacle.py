@@ -84,7 +84,8 @@ def _summary(result) -> list[str]:  # noqa: ANN001
 
 def main(argv: list[str] | None = None) -> int:
     prog = "sim3d.step_obstacle"
-    ap = cli.parser(prog, __doc__, default_duration_s=StepObstacle.duration_s)
+    ap = cli.parser(prog, __doc__, default_duration_s=StepObstacle.duration_s,
+                    default_speed_mm_s=StepObstacle.speed_mm_s)
     ap.add_argument("--height", type=float, required=True, metavar="MM",
                     help=f"step height in mm, [0, {MAX_HEIGHT_MM:g}] (0 = flat ground)")
     ap.add_argument("--distance", type=float, default=None, metavar="MM",

@@ -3,6 +3,7 @@
 import mujoco
 import numpy as np
 import pytest
+import rerun as rr
 from rerun.chunk import RrdReader
 
 from sim3d import log as slog
@@ -47,9 +48,9 @@ def test_rrd_round_trip(tmp_path):
     log.close()
     chunks = _entities(rrd)
     paths = set(chunks)
-    for expected in (slog.body_path("torso"), slog.body_path("leg"), f"{slog.SCENE}/step",
-                     f"{slog.scene_path('bar')}/bar_geom", f"{slog.body_path('torso')}/torso_geom", slog.X_TRUE,
-                     slog.FSR_LEFT, slog.COM):
+    for expected in (slog.body_path("torso"), slog.body_path("leg"), slog.geom_path(slog.SCENE, "step"),
+                     slog.geom_path(slog.scene_path("bar"), "bar_geom"),
+                     slog.geom_path(slog.body_path("torso"), "torso_geom"), slog.X_TRUE, slog.FSR_LEFT, slog.COM):
         assert expected in paths, expected
     moving = [c for c in chunks[slog.body_path("torso")] if not c.is_static]
     assert sum(c.to_record_batch().num_rows for c in moving) == n
@@ -75,3 +76,42 @@ def test_series_must_be_logged_every_tick(tmp_path):
     log.tick(0.01, data)
     with pytest.raises(ValueError, match="every tick"):
         log.flush()
+
+
+def _times(chunks, path):
+    return [t.total_seconds() for c in chunks[path] if not c.is_static
+            for t in c.to_record_batch().column("sim_time").to_pylist()]
+
+
+def test_loop_series_carry_their_own_time_and_markers_are_not_pinned(tmp_path):
+    model = mujoco.MjModel.from_xml_string(_XML)
+    data = mujoco.MjData(model)
+    rrd = tmp_path / "run.rrd"
+    log = slog.RunLog.open(rrd=rrd)
+    log.log_model(model)
+    for k in range(5):
+        mujoco.mj_step(model, data)
+        log.tick(data.time, data, series={slog.TORSO_TILT: 1.0}, markers={slog.COM: [0.1 * k, 0.0, 0.3]},
+                 loop_time_s=data.time - 0.5, loop_series={slog.X_EST: float(k)})
+    log.close()
+    chunks = _entities(rrd)
+    t_world = _times(chunks, slog.TORSO_TILT)
+    assert _times(chunks, slog.X_EST) == pytest.approx([t - 0.5 for t in t_world])
+    static = [c.to_record_batch().schema.names for c in chunks[slog.COM] if c.is_static]
+    assert static and not any("Points3D:positions" in names for names in static)  # the style only
+    assert len(_times(chunks, slog.COM)) == 5
+
+
+def test_rrd_and_viewer_both_get_the_whole_run(tmp_path, monkeypatch):
+    viewer = tmp_path / "viewer.rrd"  # a file stands in for the viewer's gRPC sink
+    monkeypatch.setattr(slog, "_viewer_sink", lambda port: rr.FileSink(str(viewer)))
+    model = mujoco.MjModel.from_xml_string(_XML)
+    data = mujoco.MjData(model)
+    log = slog.RunLog.open(rrd=tmp_path / "run.rrd", spawn=True)
+    log.log_model(model)
+    for _ in range(7):
+        mujoco.mj_step(model, data)
+        log.tick(data.time, data, series={slog.X_TRUE: 0.0})
+    log.close()
+    for path in (tmp_path / "run.rrd", viewer):
+        assert len(_times(_entities(path), slog.body_path("torso"))) == 7, path

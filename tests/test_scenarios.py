@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
@@ -63,14 +64,46 @@ def test_rrd_recording_has_the_expected_entities(tmp_path, capsys):
     chunks = {}
     for c in RrdReader(str(rrd)).stream().to_chunks():
         chunks.setdefault(c.entity_path, []).append(c)
-    for path in (slog.body_path("torso"), slog.body_path("l_foot"), f"{slog.scene_path('step')}/step_geom",
-                 slog.COM, slog.COP, slog.SUPPORT_FOOT, slog.X_TRUE, slog.X_EST, slog.XDOT_EST, slog.FSR_LEFT,
-                 slog.IMU_ACC, slog.ACTION_C, slog.DELTA_F, slog.PHASE_T):
+    step_geom = slog.geom_path(slog.scene_path("step"), "step_geom")
+    for path in (slog.body_path("torso"), slog.body_path("l_foot"), step_geom, slog.geom_path(slog.SCENE, "floor"),
+                 slog.COM, slog.COM_GROUND, slog.COP, slog.SUPPORT_FOOT, slog.X_TRUE, slog.X_EST, slog.XDOT_TRUE,
+                 slog.XDOT_EST, slog.FSR_LEFT, slog.FSR_RIGHT, slog.IMU_ACC, slog.IMU_GYRO, slog.ACTION_C,
+                 slog.DELTA_F, slog.PHASE_T, slog.TORSO_TILT):
         assert path in chunks, path
     torso_rows = sum(c.to_record_batch().num_rows for c in chunks[slog.body_path("torso")] if not c.is_static)
     assert torso_rows == 100  # 1 s at 100 Hz
-    assert all(c.is_static for c in chunks[f"{slog.scene_path('step')}/step_geom"])
+    assert all(c.is_static for c in chunks[step_geom])
     assert len(RrdReader(str(rrd)).blueprints()) == 1
+
+    def temporal(path, column):
+        batches = [c.to_record_batch() for c in chunks[path] if not c.is_static]
+        times = [t.total_seconds() for b in batches for t in b.column("sim_time").to_pylist()]
+        return times, [v for b in batches for v in b.column(column).to_pylist()]
+
+    for marker in (slog.COM, slog.COP, slog.SUPPORT_FOOT):  # static data would hide the per-tick positions
+        assert not any("Points3D:positions" in c.to_record_batch().schema.names
+                       for c in chunks[marker] if c.is_static), marker
+        times, positions = temporal(marker, "Points3D:positions")
+        assert len(times) == 100 and len({tuple(p[0]) for p in positions}) > 1, marker  # it moves
+    # the support-foot marker is one foot's centre (RobotSpec.foot_centre_m in that foot's logged pose), every tick
+    from scipy.spatial.transform import Rotation
+
+    from sim3d.robots import get_robot
+
+    spec = get_robot("nao_like")
+    centres = []
+    for side in ("l", "r"):
+        _, trans = temporal(slog.body_path(spec.foot_body(side)), "Transform3D:translation")
+        _, quat = temporal(slog.body_path(spec.foot_body(side)), "Transform3D:quaternion")
+        trans, quat = np.asarray(trans)[:, 0], np.asarray(quat)[:, 0]  # one instance per row (xyzw)
+        centres.append(trans + Rotation.from_quat(quat).apply(spec.foot_centre_m(side)))
+    marker = np.asarray([p[0] for p in temporal(slog.SUPPORT_FOOT, "Points3D:positions")[1]])
+    gap = np.minimum(*(np.linalg.norm(marker - c, axis=1) for c in centres))
+    assert gap.max() < 1e-6, gap.max()
+    # what the loop decided is stamped with its readings' time, one tick before the state the physics then reached
+    est_t, _ = temporal(slog.X_EST, "Scalars:scalars")
+    tilt_t, _ = temporal(slog.TORSO_TILT, "Scalars:scalars")
+    assert est_t[0] == 0.0 and tilt_t[0] == pytest.approx(0.01) and est_t[1:] == pytest.approx(tilt_t[:-1])
 
 
 @pytest.mark.parametrize(
@@ -170,3 +203,17 @@ def test_spawn_is_allowed_with_a_display_or_a_listening_viewer(monkeypatch):
         viewer.bind(("127.0.0.1", port))
         viewer.listen()
         assert slog.spawn_problem(port) is None
+
+
+def test_rrd_plots_the_readings_the_loop_got(tmp_path, capsys):
+    """With --sensor-noise (one tick of latency among others) the logged FSR and IMU are what the loop received: the
+    first reading twice, then each one tick late -- not the simulator's own values."""
+    rrd = tmp_path / "noisy.rrd"
+    step_obstacle.main(["--height", "8", "--duration", "0.3", "--sensor-noise", "--rrd", str(rrd), "--json"])
+    capsys.readouterr()
+    rows = {}
+    for c in RrdReader(str(rrd)).stream().to_chunks():
+        if c.entity_path in (slog.FSR_LEFT, slog.IMU_ACC) and not c.is_static:
+            rows.setdefault(c.entity_path, []).extend(c.to_record_batch().column("Scalars:scalars").to_pylist())
+    for path, values in rows.items():
+        assert values[0] == values[1] and values[1] != values[2], path
