@@ -282,7 +282,7 @@ def _fail(msg: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     from sim3d.robots import ROBOTS
-    from sim3d.scenario import ControllerChoice, UserError
+    from sim3d.scenario import ControllerChoice, UserError, load_policies
     from sim3d.sweep import default_workers
 
     ap = OneLineErrorParser(prog=PROG, description=__doc__,
@@ -297,7 +297,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trials", type=int, default=50, help="trials per level and controller (default 50)")
     ap.add_argument("--controller", default="on,off", metavar="LIST",
                     help="comma list of on, off, or policy files (.npz / the 2011 .rl); default on,off")
-    ap.add_argument("--foot-placement", action="store_true", help="ankle + foot placement tables for 'on'")
+    ap.add_argument("--foot-placement", action="store_true",
+                    help="ankle + swing-foot placement tables: the shipped ones for 'on'; a policy file in the list "
+                         "must have them (the 2011 .rl table has none)")
     ap.add_argument("--sensor-noise", action="store_true",
                     help="noisy, biased, one-tick-late sensors in every trial (sim3d.scenario.SENSOR_NOISE, seeded)")
     ap.add_argument("--duration", type=float, default=None,
@@ -329,8 +331,10 @@ def main(argv: list[str] | None = None) -> int:
         controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
         if not controllers or len(set(controllers)) != len(controllers):
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
-        for c in controllers:
-            ControllerChoice.parse(c)
+        for c in controllers:  # load every table now: a file that is no usable policy fails here, not per trial
+            choice = ControllerChoice.parse(c, foot_placement=args.foot_placement)
+            if choice.kind != "off":
+                load_policies(choice, args.robot)
         duration = args.duration if args.duration is not None else scenario_class(args.scenario).duration_s
         check_levels(args.scenario, levels, duration)
     except (ValueError, UserError) as err:

@@ -119,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
                             formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--write", action="store_true", help="run the CI sweep and write the baseline")
     ap.add_argument("--full", type=Path, default=None, metavar="DIR",
-                    help="a sim3d.fall_curve output folder whose summary.csv sets the full-sweep section")
+                    help="a sim3d.fall_curve output folder (its summary.csv and headline.json) that sets "
+                         "the full-sweep section")
     args = ap.parse_args(argv)
     if args.full is not None and not args.write:
         fail(PROG, "--full only makes sense with --write")

@@ -78,8 +78,9 @@ class ControllerChoice:
         return ControllerChoice("file", path, foot_placement)
 
 
-def _policies(choice: ControllerChoice, robot: str) -> dict:
-    """goal -> Policy for every goal the choice provides."""
+def load_policies(choice: ControllerChoice, robot: str) -> dict:
+    """goal -> Policy for every goal the choice provides (not for 'off'); UserError (one line) for a file that is not
+    a usable policy, or that lacks the swing-foot action the choice asks for."""
     from lipctl.policy import PolicyError, load_policy, shipped_policy
     from sim3d.controller import GOALS
 
@@ -125,7 +126,7 @@ class Walker:
         self.controller = None
         if controller.kind != "off":
             cfg = ControllerConfig(foot_placement=controller.foot_placement)
-            self.controller = SagittalController(_policies(controller, robot), self.lip, cfg,
+            self.controller = SagittalController(load_policies(controller, robot), self.lip, cfg,
                                                  foot_length_mm=1000.0 * self.spec.foot_length_m)
         if realism is None:
             sensor_model = SensorModel()

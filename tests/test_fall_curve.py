@@ -105,3 +105,21 @@ def test_mujoco_trials_are_identical_with_one_or_two_workers(tmp_path):
         run_sweep(specs, fc.trial_worker, tmp_path / f"w{workers}.csv", workers=workers, progress=False)
         runs.append(sorted(tuple(r[k] for k in keys) for r in read_rows(tmp_path / f"w{workers}.csv")))
     assert runs[0] == runs[1]
+
+
+def test_an_unusable_policy_file_is_refused_before_the_sweep(tmp_path, capsys):
+    """A file that is no policy, or an ankle-only table with --foot-placement, used to run the whole sweep with every
+    trial of it an `error` row (exit 0); now one line, exit 2, and nothing is written."""
+    from lipctl.policy import POLICY_DIR
+
+    not_a_policy = tmp_path / "notes.txt"
+    not_a_policy.write_text("not a table")
+    ankle_only = str(POLICY_DIR / "nao_like_forward_ankle.npz")
+    for extra, needle in ((["--controller", f"on,{not_a_policy}"], "not a policy file"),
+                          (["--controller", ankle_only, "--foot-placement"], "ankle-only")):
+        out = tmp_path / "sweep"
+        with pytest.raises(SystemExit) as exc:
+            fc.main(["--heights", "0", "--trials", "1", "--out", str(out), *extra])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert exc.value.code == 2 and len(err) == 1 and needle in err[0], err
+        assert not out.exists()

@@ -67,7 +67,7 @@ def _log(msg: str) -> None:
 @dataclass(frozen=True)
 class Budget:
     mode: str  # "full" or "quick"
-    fig3_trials: int  # learning-curve length at 40 mm (the paper trains "until the reward settles")
+    fig3_trials: int  # Fig 3's learning-curve length at 40 mm and Fig 5's main tables (paper: "until the reward settles")
     paper_trials: int  # the paper's budget (Fig 6: "after 100000 trials"), also marked on Fig 3
     fig6_feet_mm: tuple[float, ...]
     fig6_long_trials: int  # a second, longer Fig 6 series (0: skip)
@@ -1084,7 +1084,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "with a note if the default file is absent)")
     ap.add_argument("--workers", type=positive_int, default=None, help="Fig 10 worker processes (default: all cores)")
     ap.add_argument("--trials", type=positive_int, default=None,
-                    help=f"Fig 3 learning-curve length (full {full.fig3_trials:,})")
+                    help=f"Fig 3 learning-curve length and Fig 5's main tables (full {full.fig3_trials:,})")
     ap.add_argument("--paper-trials", type=positive_int, default=None,
                     help=f"the paper's budget: Fig 6, marked on Fig 3, Fig 5's second tables (full "
                          f"{full.paper_trials:,})")

@@ -2,8 +2,8 @@
 
     python tools/train_all.py [--trials 100000] [--foot-trials 1000000] [--seed 0] [--out-dir lipctl/policies]
 
-Each table: the robot's h and foot, Table I bins, seed 0, walking speed lipctl.mdp.DEFAULT_WALK_SPEED_MM_S
-(forward +, backward -). Greedy tables only (int8, compressed), no Q.
+Each table: the robot's h and foot, Table I bins, seed --seed (default 0), walking speed
+lipctl.mdp.DEFAULT_WALK_SPEED_MM_S (forward +, backward -). Greedy tables only (int8, compressed), no Q.
 
 Trials: the ankle-only tables use the paper's 100,000. The ankle + foot tables have a 3x larger action space
 (9 actions, not 3) and a 21x larger state space (w); at 100,000 trials their learning curve is still climbing
