@@ -10,8 +10,9 @@ bins ([0, 20) -> 10, [20, 40) -> 30, ...). The 2011 rUNSWift table's time grid i
 
 "Close to" a target (the one definition of the paper's "close to zero", "at the desired velocity", "near T/4"):
 the value's grid index equals the target's grid index, i.e. both fall in the same bin. With Table I that is
-|x| < 2.5 mm, |x-dot - v| < 12.5 mm/s (for v on the grid), |w| < 2.5 mm, and t in the 20 ms bin containing T/4 or
-3T/4 ([120, 140) and [360, 380) ms).
+-2.5 <= x < 2.5 mm (a value half-way between grid values goes to the upper one), |x-dot - v| < 12.5 mm/s (for v on
+the grid, the same tie rule), -2.5 <= w < 2.5 mm, and t in the 20 ms bin containing T/4 or 3T/4 ([120, 140) and
+[360, 380) ms: both fall on a bin edge, and the tie rule puts them at the start of the later bin).
 
 Rewards per transition, on the state reached: -1000 on leaving the range (the trial ends; no goal reward);
 otherwise +1000 when the goal's "close" conditions all hold; plus -1 if c != 0 (toe or heel pressure) and -10 if

@@ -21,7 +21,11 @@ class LipParams:
     """Constants of the paper's linear inverted pendulum with a discretised pivot."""
 
     h_mm: float  # CoM height above the pivot (constant: a *linear* inverted pendulum)
-    foot_mm: float  # support-foot length; pivots at -1/2, 0, +1/2 of it (heel, centre, toe)
+    # support-foot length; pivots at -1/2, 0, +1/2 of it (heel, centre, toe). Read as the heel-to-toe pivot span:
+    # the paper's "foot sizes ... 120mm and 106mm" (section IV) match the Nao's +75 / -45 mm CoP lever arms from
+    # the ankle (robot-parameters.md), i.e. +-60 mm about the foot centre. Table I's "c: -40 to 40mm" is then the
+    # instance of an 80 mm foot; Figs 3 and 5 use a 40 mm foot (+-20 mm)
+    foot_mm: float
     period_ms: float = PAPER_PERIOD_MS  # walk cycle T; support/swing feet exchange at T/2 and T
     physics_dt_ms: float = 1.0  # integration step of eqs 1-2
     physics_steps_per_action: int = 10  # the learner acts at 100 Hz

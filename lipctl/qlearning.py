@@ -42,7 +42,9 @@ class LearnerConfig:
     gamma: float = 0.9  # discount (paper)
     alpha: float = 0.05  # learning rate (paper)
     lam: float = 0.9  # trace decay lambda (our choice)
-    epsilon: float = 0.2  # exploration: greedy 80 % of the time (paper)
+    # exploration (paper: "executes the latest best policy 80% of the time"): 20 % of actions are drawn uniformly
+    # from all n_a actions, the greedy one included, so it is taken 80 % + 20 %/n_a of the time (86.7 % ankle-only)
+    epsilon: float = 0.2
     steps_per_trial: int = 100  # transitions per trial (paper)
 
     def as_array(self) -> np.ndarray:

@@ -33,7 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="python -m lipctl.train",
         description="Learn the paper's LIP ankle (and optionally swing-foot) policy with Watkins's Q(lambda) "
-        "(gamma 0.9, alpha 0.05, lambda 0.9, 80 % greedy, 100-transition trials from random states) and write "
+        "(gamma 0.9, alpha 0.05, lambda 0.9, epsilon 0.2: the greedy action 80 % of the time plus its share of "
+        "the random 20 %, 100-transition trials from random states) and write "
         "the greedy table as a .npz policy file.",
     )
     p.add_argument("--robot", default=DEFAULT_ROBOT, help=f"robot preset: {', '.join(sorted(ROBOT_PRESETS))} "

@@ -30,8 +30,10 @@ the CoM then accelerates backward and the CoP follows it back within ~200 ms -- 
 - cop_threshold_frac = 0.25: p is the nearest of the three pivot positions (-L/2, 0, +L/2) the policy was trained
   with, i.e. thresholds midway at +-L/4 of the foot length it is given (sim3d.scenario passes the sensing span:
   +-25 mm for the Nao-like's 100 mm).
-- A foot outside its own single-support window returns its offset to 0 at 2 delta_f per tick, so the swing foot is
-  parallel to the ground again (section V: "the swing foot is kept parallel to the ground").
+- A foot outside its own single-support window has its offset returned toward 0 at 2 delta_f per tick, so that it
+  starts its next support phase near flat. The gait adds the offset to the support foot only: the swing foot's
+  ankle target is flat from the tick it stops supporting (section V: "the swing foot is kept parallel to the
+  ground"), a change of up to max_offset in one tick that the servos' speed limit (sim3d.physics) ramps.
 """
 
 from __future__ import annotations

@@ -209,9 +209,15 @@ class LipStateEstimator:
         return self.kf.K.copy()
 
     def reset(self, x0: tuple[float, float, float, float, float], support: Foot = "r") -> None:
+        """Start again from x0 on `support`: the state, the held pivot and the fault record as after construction."""
         self.kf.x = np.asarray(x0, dtype=float).reshape(5, 1)
         self.support = support
+        self._last_pivot_mm = 0.0
         self._last_x_kin_mm = None
+        self.degraded = False
+        self.degraded_reasons = ()
+        self._reasons = []
+        self.degraded_ticks = 0
 
     def note_degraded(self, reason: str) -> None:
         """Record a fault found outside the filter (e.g. a dead FSR) for this tick."""

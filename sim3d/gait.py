@@ -322,7 +322,8 @@ class Gait:
         cop = self.coronal_cop_mm(readings)
         st.cop_y_mm = cop
         on_other_foot = cop is not None and (cop < 0.0 if st.support == "l" else cop > 0.0)
-        if (on_other_foot and st.tp_s >= p.switch_frac * ts) or st.tp_s >= p.timeout_steps * ts:
+        switched = (on_other_foot and st.tp_s >= p.switch_frac * ts) or st.tp_s >= p.timeout_steps * ts
+        if switched:
             if not on_other_foot:
                 st.timeouts += 1
             self._switch()
@@ -339,8 +340,8 @@ class Gait:
         in_air = s_prev < 1.0 and s_now > 0.0
         if command.placement_d is not None:
             st.w_target_m += command.placement_d * SWING_STEP_M
-        else:
-            x_for_w = st.x_m if command.x_mm is None else 1e-3 * command.x_mm
+        else:  # on a switch tick the command's x is still measured from the old support foot: use the gait's own
+            x_for_w = st.x_m if command.x_mm is None or switched else 1e-3 * command.x_mm
             st.w_target_m = x_for_w / p.w_ratio
         st.w_target_m = min(p.max_x_m, max(-p.max_x_m, st.w_target_m))
         if in_air:

@@ -130,6 +130,18 @@ def test_nan_and_missing_readings_never_give_nan_and_flag_degraded():
     assert not est.degraded and est.degraded_ticks == 21
 
 
+def test_reset_forgets_the_held_pivot_and_the_fault_record():
+    est = LipStateEstimator(LIP, w_source="rule")
+    est.step(30.0, x_kin_mm=1.0)
+    est.step(None)  # holds the 30 mm pivot, degraded
+    est.note_degraded("sensor: l_fl dead")  # noted for the next tick
+    est.reset((0.0, 0.0, 0.0, 0.0, 0.0))
+    fresh = LipStateEstimator(LIP, w_source="rule")
+    assert est.degraded_ticks == 0 and not est.degraded and est.degraded_reasons == ()
+    est.step(None), fresh.step(None)  # no pivot yet: both hold the same (initial) one
+    assert np.array_equal(est.state, fresh.state) and est.degraded_reasons == fresh.degraded_reasons
+
+
 def test_dead_fsr_gives_finite_pivot_and_estimate():
     x_mm = np.array([70.25, 70.25, -30.25, -29.65])
     forces = np.array([0.0, 8.0, 9.0, 9.0])  # front-left sensor dead (reads 0)

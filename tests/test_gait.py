@@ -187,6 +187,19 @@ def test_swing_target_is_the_commanded_x_over_1_2() -> None:
     assert g.w_target_mm == pytest.approx(10.0)
 
 
+def test_on_a_switch_tick_the_swing_target_comes_from_the_gaits_own_x() -> None:
+    """The command's x (the estimator's) is still measured from the old support foot on the tick the gait switches;
+    the new swing foot's target then follows the gait's own x in the new frame (eqs 6-7: x = -w), not that x."""
+    g = Gait(ROBOT, PARAMS, first_support="l")
+    cmd = WalkCommand(x_mm=30.0)
+    while g.support == "l":
+        g.step(readings(g, "r"), cmd)
+    assert g.state.w_target_m == pytest.approx(g.state.x_m / W_RATIO)
+    assert g.state.w_target_m != pytest.approx(1e-3 * 30.0 / W_RATIO)
+    g.step(readings(g, "r"), cmd)  # the next tick: the command's x again
+    assert g.state.w_target_m == pytest.approx(1e-3 * 30.0 / W_RATIO)
+
+
 def test_policy_d_moves_the_swing_target_by_5_mm_per_tick() -> None:
     g = Gait(ROBOT, PARAMS)
     g.step(readings(g, "l"), WalkCommand(placement_d=0))

@@ -67,7 +67,7 @@ def _log(msg: str) -> None:
 @dataclass(frozen=True)
 class Budget:
     mode: str  # "full" or "quick"
-    fig3_trials: int  # Fig 3's learning-curve length at 40 mm and Fig 5's main tables (paper: "until the reward settles")
+    fig3_trials: int  # Fig 3's learning-curve length at 40 mm, and Fig 5's main tables ("until the reward settles")
     paper_trials: int  # the paper's budget (Fig 6: "after 100000 trials"), also marked on Fig 3
     fig6_feet_mm: tuple[float, ...]
     fig6_long_trials: int  # a second, longer Fig 6 series (0: skip)
