@@ -93,7 +93,7 @@ def trial_worker(spec: dict) -> dict:
         "first_contact_s": "" if e.get("first_contact_s") is None else round(e["first_contact_s"], 3),
         "contact_phase_ms": "" if e.get("contact_phase_ms") is None else round(e["contact_phase_ms"], 1),
         "obstacle_distance_mm": round(e["edge_distance_mm"], 2) if "edge_distance_mm" in e else "",
-        "push_phase_ms": round(e["phase_ms"], 1) if "phase_ms" in e else "",
+        "push_phase_ms": "" if e.get("push_phase_ms") is None else round(e["push_phase_ms"], 1),  # as pushed
         "wall_s": round(time.perf_counter() - t0, 3),
         ERROR: "",
     }

@@ -4,7 +4,10 @@ The robot marks time with the balance policy (or walks, with --speed and the wal
 passed, receives a horizontal impulse of --impulse N s on the torso's centre of mass, spread over --push-ms ms
 (force = impulse / duration), starting at the first control tick at which the gait phase t reaches --phase ms.
 Direction: forward, backward, left, right, or an angle in degrees (0 = forward, 90 = left).
-The phase is drawn from U(0, T) with the seed when --phase is not given (T: the gait's walk cycle).
+The phase is drawn from U(0, T) with the seed when --phase is not given (T: the gait's walk cycle). The gait's t
+moves in 10 ms ticks and jumps at each support switch (to T/2 or 0): a step that ends at the CoP crossing before
+its nominal T/2 skips the phases up to it, and a phase there is reached at the switch. So the run reports both the
+asked phase (phase_ms) and the gait phase at the push's first tick (push_phase_ms).
 
 Examples:
     python -m sim3d.push --impulse 1.0 --direction backward
@@ -37,6 +40,17 @@ def parse_direction(text: str) -> float:
     if not math.isfinite(deg):
         raise UserError(f"--direction angle must be finite, got {text!r}")
     return deg
+
+
+PHASE_TOL_MS = 1e-6  # the gait's t sums 10 ms ticks in floating point: 120 ms may read 119.99999999999999
+
+
+def phase_reached(phase_ms: float, prev_t_ms: float, t_ms: float) -> bool:
+    """Whether the gait's t, moving from prev_t to t this tick, reached `phase` (in (prev_t, t], or across the
+    wrap / a support switch's jump when t < prev_t), with PHASE_TOL_MS of slack for the summed ticks."""
+    if t_ms >= prev_t_ms:
+        return prev_t_ms + PHASE_TOL_MS < phase_ms <= t_ms + PHASE_TOL_MS
+    return phase_ms > prev_t_ms + PHASE_TOL_MS or phase_ms <= t_ms + PHASE_TOL_MS
 
 
 @dataclass
@@ -77,16 +91,14 @@ class Push(Scenario):
         self._prev_t = None
         self.extras.update(impulse_ns=self.impulse_ns, direction_deg=self.direction_deg, phase_ms=self.phase_ms,
                            push_ms=self._ticks * 1000 * walker.spec.control_dt_s, push_force_n=self._force_n,
-                           push_time_s=None)
+                           push_time_s=None, push_phase_ms=None)
 
     def before_tick(self, walker: Walker, k: int) -> None:
         t = walker.gait.t_ms
         if self._start_k is None and walker.time_s >= self.at_s and self._prev_t is not None:
-            crossed = self._prev_t <= self.phase_ms < t or (t < self._prev_t and (self.phase_ms >= self._prev_t
-                                                                                  or self.phase_ms < t))
-            if crossed:
+            if phase_reached(self.phase_ms, self._prev_t, t):
                 self._start_k = k
-                self.extras["push_time_s"] = walker.time_s
+                self.extras.update(push_time_s=walker.time_s, push_phase_ms=t)
         self._prev_t = t
         on = self._start_k is not None and k < self._start_k + self._ticks
         walker.phys.data.xfrc_applied[self._torso, :3] = self._force_n * self._dir if on else 0.0
@@ -94,9 +106,12 @@ class Push(Scenario):
 
 def _summary(result) -> list[str]:  # noqa: ANN001
     e = result.extras
-    when = "never (run longer)" if e["push_time_s"] is None else f"at t = {e['push_time_s']:.2f} s"
+    if e["push_time_s"] is None:
+        when = "never (run longer)"
+    else:
+        when = f"at t = {e['push_time_s']:.2f} s, gait phase {e['push_phase_ms']:.0f} ms"
     return [f"push {e['impulse_ns']:g} N s toward {e['direction_deg']:g} deg ({e['push_force_n']:.1f} N for "
-            f"{e['push_ms']:.0f} ms), gait phase {e['phase_ms']:.0f} ms, {when}"]
+            f"{e['push_ms']:.0f} ms) at phase {e['phase_ms']:.0f} ms: {when}"]
 
 
 def main(argv: list[str] | None = None) -> int:

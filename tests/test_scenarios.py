@@ -28,7 +28,7 @@ def run_json(main, argv, capsys):
         (step_obstacle.main, ["--height", "8", "--duration", "2.5"],
          {"height_mm", "edge_distance_mm", "first_contact_s", "contact_phase_ms", "contact_body"}),
         (push.main, ["--impulse", "0.5", "--duration", "2.5", "--at", "1.0"],
-         {"impulse_ns", "direction_deg", "phase_ms", "push_time_s", "push_force_n"}),
+         {"impulse_ns", "direction_deg", "phase_ms", "push_time_s", "push_force_n", "push_phase_ms"}),
         (low_bar.main, ["--duration", "2.0", "--controller", "off"], {"bar_height_mm", "first_contact_s"}),
         (reverse.main, ["--duration", "3.0", "--switch-at", "1.5"],
          {"switch_time_s", "time_to_reverse_s", "speed_before_mm_s", "speed_end_mm_s"}),
@@ -217,3 +217,18 @@ def test_rrd_plots_the_readings_the_loop_got(tmp_path, capsys):
             rows.setdefault(c.entity_path, []).extend(c.to_record_batch().column("Scalars:scalars").to_pylist())
     for path, values in rows.items():
         assert values[0] == values[1] and values[1] != values[2], path
+
+
+def test_a_push_starts_on_the_tick_its_phase_is_reached():
+    """The gait's t sums 10 ms ticks (120 ms reads 119.99999999999999): 120 is reached on that tick, not the next;
+    0 is reached when t wraps to exactly 0; a phase skipped by an early switch is reached at the switch."""
+    assert push.phase_reached(120.0, 109.99999999999999, 119.99999999999999)
+    assert not push.phase_reached(130.0, 109.99999999999999, 119.99999999999999)
+    assert push.phase_reached(0.0, 470.0, 0.0) and not push.phase_reached(0.0, 0.0, 10.0)
+    assert push.phase_reached(230.0, 220.0, 241.7)  # left support starts at T/2: 230 was skipped
+    assert push.phase_reached(475.0, 470.0, 0.0) and not push.phase_reached(465.0, 470.0, 0.0)
+
+
+def test_push_reports_the_phase_it_happened_at(capsys):
+    out = run_json(push.main, ["--impulse", "0.5", "--duration", "2.5", "--at", "1.0", "--phase", "120"], capsys)
+    assert out["phase_ms"] == 120.0 and out["push_phase_ms"] == pytest.approx(120.0)
