@@ -2,12 +2,14 @@
 object such as a chair or low bar, but fall over otherwise").
 
 The robot walks forward with the forward policy into a rigid horizontal bar (20 x 20 mm section, 600 mm wide) across
-its path at --height mm above the floor (default: the robot's hip height in `home`, where the bar meets the
-pelvis / upper thighs). The bar stops the body while the gait keeps stepping. Touching the bar is not a fall;
-falling over is (sim3d.fall: a body on the floor, torso tilt > 45 deg, or a collapsed torso height).
+its path at --height mm above the floor (default: the robot's hip height in `home`; there the first part to meet
+it is a hand on the Nao-like, a forearm on the Cycloid-like: the arms hang ahead of the hips). The bar stops the
+body while the gait keeps stepping. Touching the bar is not a fall; falling over is (sim3d.fall: a body on the
+floor, torso tilt > 45 deg, or a collapsed torso height).
 
-The bar's near face lies --distance mm ahead of the robot's foremost point at the start (default: seeded
-U(60, 110) mm). Reported: whether it fell, first contact time with the bar and the body part that touched it.
+The bar's near face lies --distance mm ahead of the robot's foremost colliding point (at any height) in `home`
+(default: seeded U(60, 110) mm). Reported: whether it fell, first contact time with the bar and the body part
+that touched it.
 
 Examples:
     python -m sim3d.low_bar
@@ -20,6 +22,7 @@ import functools
 import math
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from sim3d import cli
@@ -30,13 +33,28 @@ from sim3d.scenario import OBSTACLE_DISTANCE_DEFAULT_HELP, UserError, WalkIntoBo
 BAR_HALF_M = (0.01, 0.3, 0.01)  # half extents: x (thickness), y (width), z
 
 
+def _geom_front_x_m(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
+    """World x of geom g's foremost point: exact for spheres, capsules and boxes, else its rotated local AABB's."""
+    pos, rot, size = d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
+    kind = m.geom_type[g]
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return float(pos[0] + size[0])
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:  # segment of half-length size[1] along the local z, radius size[0]
+        return float(pos[0] + abs(rot[0, 2]) * size[1] + size[0])
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        return float(pos[0] + np.abs(rot[0]) @ size[:3])
+    centre, half = m.geom_aabb[g][:3], m.geom_aabb[g][3:]
+    return float(pos[0] + rot[0] @ centre + np.abs(rot[0]) @ half)
+
+
 @functools.cache  # a property of the model in `home`: once per robot and process
 def foremost_x_m(robot: str) -> float:
-    """World x of the robot's foremost geom point in `home` (bounding spheres of its geoms), m."""
+    """World x of the robot's foremost colliding point in `home`, m (geoms that cannot touch the bar, such as
+    visual-only soles and shells, do not count)."""
     phys = Physics(robot)
     m, d = phys.model, phys.data
-    robot_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0]
-    return float(max(d.geom_xpos[g][0] + m.geom_rbound[g] for g in robot_geoms))
+    colliding = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0 and (m.geom_contype[g] or m.geom_conaffinity[g])]
+    return max(_geom_front_x_m(m, d, g) for g in colliding)
 
 
 @dataclass

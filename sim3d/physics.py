@@ -33,8 +33,13 @@ class Box:
     name: str
     pos_m: tuple[float, float, float]
     half_size_m: tuple[float, float, float]
-    friction: float = 0.7
     rgba: tuple[float, float, float, float] = (0.6, 0.45, 0.3, 1.0)
+
+
+# An obstacle's friction, the floor's (scene.xml). It never decides a contact with the robot: a foot's contacts
+# take the foot geom's own friction (priority 1 in the models), and any other takes the larger of the two geoms'
+# (MuJoCo's mixing rule), the robot geom's default 1 here.
+OBSTACLE_FRICTION = (0.7, 0.005, 0.0001)
 
 
 STEP_LENGTH_M = 0.4  # the step is a platform this long (x) ...
@@ -64,7 +69,7 @@ def build_spec(robot: str | RobotSpec, obstacles: Sequence[Box] = ()) -> mujoco.
         body = spec.worldbody.add_body(name=ob.name, pos=list(ob.pos_m))
         body.add_geom(
             name=f"{ob.name}_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(ob.half_size_m),
-            contype=1, conaffinity=1, condim=3, friction=[ob.friction, 0.005, 0.0001], rgba=list(ob.rgba),
+            contype=1, conaffinity=1, condim=3, friction=list(OBSTACLE_FRICTION), rgba=list(ob.rgba),
         )
     return spec
 

@@ -4,9 +4,10 @@ The robot walks forward at --speed mm/s with the forward policy; after --switch-
 the swing foot is half-way through its swing (mid-stride), the walk command becomes -speed and the controller
 switches to the backward policy (with --controller off only the command changes).
 
-Time to reverse: from the switch until the CoM's forward velocity (ground truth), averaged over one walk cycle,
-first becomes negative. Also reported: the mean CoM speeds over the last cycle before the switch and over the
-last second of the run.
+Time to reverse: from the switch until the CoM's forward velocity (ground truth), averaged over the trailing walk
+cycle (so up to one cycle of the motion before the switch is still in it), first becomes negative. A run that falls
+backward also "reverses": read it with `fell`. Also reported: the mean CoM speeds over the last cycle before the
+switch and over the last second of the run.
 
 Examples:
     python -m sim3d.reverse

@@ -7,7 +7,10 @@ whether it survived or fell, when it fell, the largest torso tilt, and whether t
 The step is a platform 400 mm long and 600 mm wide (both feet step up onto it) added to the scene through MjSpec.
 Its near edge lies --distance mm ahead of the leading toe at the start; by default that distance is drawn from
 U(60, 110) mm with the episode's seed, which spreads the gait phase at which the toe meets the edge over about two
-steps. The gait phase and the time of the first contact with the step are reported.
+steps. Reported: the time of the first contact with the step and the body that made it (contacts are looked for
+once per 10 ms control tick), and the walk-cycle time t at that tick (the estimator's t, the policy's input).
+Any robot part but a foot touching the step counts as a fall (sim3d.fall), as on the floor: on a step higher than
+a shin's lowest point in `home` (35 mm Nao-like, 32 mm Cycloid-like) that includes a shin stopped by the riser.
 
 Examples:
     python -m sim3d.step_obstacle --height 8
@@ -78,7 +81,7 @@ def _summary(result) -> list[str]:  # noqa: ANN001
         lines.append("the robot never touched the step (walk longer: --duration)")
     else:
         lines.append(f"first contact with the step at t = {e['first_contact_s']:.2f} s by {e['contact_body']} "
-                     f"(gait phase t = {e['contact_phase_ms']:.0f} ms)")
+                     f"(walk-cycle time t = {e['contact_phase_ms']:.0f} ms)")
     return lines
 
 

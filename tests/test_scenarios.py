@@ -232,3 +232,22 @@ def test_a_push_starts_on_the_tick_its_phase_is_reached():
 def test_push_reports_the_phase_it_happened_at(capsys):
     out = run_json(push.main, ["--impulse", "0.5", "--duration", "2.5", "--at", "1.0", "--phase", "120"], capsys)
     assert out["phase_ms"] == 120.0 and out["push_phase_ms"] == pytest.approx(120.0)
+
+
+def test_the_bar_distance_is_measured_from_the_foremost_colliding_point():
+    """At --distance 0 the bar (at hip height, where the Nao-like's hands are its foremost point) almost touches the
+    robot: the distance used to count the visual-only geoms' bounding spheres too, 24 mm more."""
+    import mujoco
+
+    from sim3d.physics import Physics
+    from sim3d.robots import get_robot
+
+    bar = low_bar.LowBar(distance_mm=0.0).obstacles(get_robot("nao_like"), np.random.default_rng(0))
+    phys = Physics("nao_like", obstacles=bar)
+    phys.reset("home")
+    m, d = phys.model, phys.data
+    bar_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0 and m.body_weldid[m.geom_bodyid[g]] == 0]
+    robot_geoms = [g for g in range(m.ngeom) if m.body_weldid[m.geom_bodyid[g]] != 0
+                   and (m.geom_contype[g] or m.geom_conaffinity[g])]
+    gap = min(mujoco.mj_geomDistance(m, d, b, g, 0.1, None) for b in bar_geoms for g in robot_geoms)
+    assert 0.0 <= gap < 0.002, gap
