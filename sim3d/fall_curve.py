@@ -112,6 +112,13 @@ def check_levels(scenario: str, levels: list[float], duration_s: float) -> None:
         make_scenario(scenario, level, duration_s).validate()
 
 
+def level_text(level: float) -> str:
+    """A level as trials.csv and the trial ids write it: '%g' (older folders resume), or the exact repr when '%g'
+    would round it (0.333333333 -> '0.333333' matched no trial and ran a different level)."""
+    short = f"{level:g}"
+    return short if float(short) == level else repr(float(level))
+
+
 def trial_specs(scenario: str, robot: str, levels: list[float], controllers: list[str], trials: int,
                 seed: int, duration_s: float, foot_placement: bool = False, sensor_noise: bool = False) -> list[dict]:
     """Every trial of the sweep; trial k at level i gets seed (seed * 1000 + i) * 10000 + k for every controller.
@@ -123,13 +130,14 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
     specs = []
     noise = "|noise" if sensor_noise else ""
     for i, level in enumerate(levels):
+        text = level_text(level)
         for k in range(trials):
             s = (seed * 1000 + i) * 10000 + k
             for ctl in controllers:
                 specs.append({
-                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{level:g}|{s}|{duration_s:g}s{noise}",
+                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{text}|{s}|{duration_s:g}s{noise}",
                     "scenario": scenario, "robot": robot, "controller": ctl, "foot_placement": int(foot_placement),
-                    "level": f"{level:g}", "seed": s, "duration_s": duration_s, "sensor_noise": int(sensor_noise),
+                    "level": text, "seed": s, "duration_s": duration_s, "sensor_noise": int(sensor_noise),
                 })
     return specs
 
@@ -169,7 +177,7 @@ def headline(summary: list[dict], controllers: list[str], rng: np.random.Generat
         k = np.array([s["falls"] for s in sel])
         n = np.array([s["trials"] for s in sel])
         est, lo, hi = stats.bootstrap_height_at_half(h, k, n, rng, n_boot=n_boot)
-        res["h50"][ctl] = {"estimate": est, "ci95": [lo, hi]}
+        res["h50"][ctl] = {"estimate": est, "ci95": [lo, hi], "between": list(stats.crossing_bracket(h, k, n))}
     if "off" in res["h50"]:
         off = res["h50"]["off"]["estimate"]
         for ctl in controllers:
@@ -362,11 +370,15 @@ def main(argv: list[str] | None = None) -> int:
     for ctl in controllers:
         h = head["h50"][ctl]
         lo, hi = h["ci95"]
-        print(f"  {ctl:>8}: P(fall) = 0.5 at {_fmt_level(h['estimate'], unit)} "
-              f"(95 % bootstrap {_fmt_level(lo, unit)} .. {_fmt_level(hi, unit)})")
+        a, b = h["between"]
+        print(f"  {ctl:>8}: P(fall) = 0.5 at {_fmt_level(h['estimate'], unit)}, first crossed between the swept "
+              f"{_fmt_level(a, unit)} and {_fmt_level(b, unit)} (95 % bootstrap of the rates "
+              f"{_fmt_level(lo, unit)} .. {_fmt_level(hi, unit)})")
     for ctl, g in head["gain_percent_vs_off"].items():
-        print(f"  gain of {ctl} over off: " + ("not defined (a level is outside the swept range)"
-                                                if not math.isfinite(g) else f"{g:+.0f} %") + " (paper: +72 %)")
+        text = ("not defined (no control's crossing is outside the swept range)" if math.isnan(g)
+                else "above what the range measures" if g == math.inf
+                else "below what the range measures" if g == -math.inf else f"{g:+.0f} %")
+        print(f"  gain of {ctl} over off: {text} (paper: +72 %)")
     return 0
 
 

@@ -5,6 +5,14 @@ falls and trials of the run that made it, and optionally a full sweep's numbers 
 (REFERENCE_LEVELS_MM, which the CI sweep includes), from which the direction of the controller's effect at each
 of them is taken: asserted only where the full sweep shows a significant one (Fisher's exact test, p < 0.05).
 
+What it can and cannot see. A cell passes while its falls stay inside the baseline's 95 % Wilson interval: with 6
+trials, 0/6 accepts 0-2, 2/6 accepts 1-4, 6/6 accepts 4-6 (5 trials for the pushes). On one machine the sweep is
+deterministic and reproduces the baseline exactly; the slack is for what changes only the rounding (another CPU's
+BLAS kernels, a reordered sum), after which each trial is a fresh draw at the same rate. So it catches a cell that
+flips (none to most falls, or back) and a controller effect reversed at a reference height, but not a moderate
+change of rate: 2/6 -> a true 0.74 still passes about half the time (binomial). Rates are measured by the full
+sweep (sim3d.fall_curve, 50 trials per point), not here.
+
 Re-baseline on purpose, after a change that is meant to change behaviour:
 
     python -m sim3d.fall_regression --write                # CI sweep only; keeps the stored full-sweep section

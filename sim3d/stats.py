@@ -65,6 +65,25 @@ def height_at_half(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray
     return float(h0 + (0.5 - p0) * (h1 - h0) / (p1 - p0))
 
 
+def crossing_bracket(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray) -> tuple[float, float]:
+    """The two swept heights between which `height_at_half`'s first crossing lies (mm): all the data say about
+    it, since the interpolation between them is an assumption. (-inf, lowest) when P(fall) >= 0.5 at the lowest
+    height, (highest, +inf) when it never reaches 0.5, (nan, nan) with no trials."""
+    order = np.argsort(heights_mm)
+    h = np.asarray(heights_mm, dtype=float)[order]
+    n = np.asarray(trials, dtype=float)[order]
+    k = np.asarray(falls, dtype=float)[order]
+    keep = n > 0
+    h, p = h[keep], k[keep] / n[keep]
+    if h.size == 0:
+        return float("nan"), float("nan")
+    above = np.nonzero(p >= 0.5)[0]
+    if above.size == 0:
+        return float(h[-1]), float("inf")
+    i = above[0]
+    return (float("-inf"), float(h[0])) if i == 0 else (float(h[i - 1]), float(h[i]))
+
+
 def bootstrap_height_at_half(
     heights_mm: np.ndarray,
     falls: np.ndarray,
@@ -76,7 +95,9 @@ def bootstrap_height_at_half(
     """(estimate, low, high) of `height_at_half` with a parametric bootstrap percentile interval.
 
     Each replicate redraws the falls at every height from Binomial(trials, observed rate). Censored replicates
-    (+-inf) take part in the percentiles, so an interval may be open-ended (inf) - report it as such.
+    (+-inf) take part in the percentiles, so an interval may be open-ended (inf) - report it as such. The interval
+    covers the rates' sampling noise only, not the straight line assumed between swept heights: a height swept
+    at 0/n or n/n never varies, so with a coarse grid it can be much narrower than `crossing_bracket`.
     """
     heights_mm, falls, trials = (np.asarray(a) for a in (heights_mm, falls, trials))
     est = height_at_half(heights_mm, falls, trials)
@@ -90,7 +111,13 @@ def bootstrap_height_at_half(
 
 
 def gain_percent(h50_with_mm: float, h50_without_mm: float) -> float:
-    """Relative increase of the P(fall) = 0.5 height with the controller, in % (the paper reports +72 %)."""
-    if not np.isfinite(h50_with_mm) or not np.isfinite(h50_without_mm) or h50_without_mm <= 0:
+    """Relative increase of the P(fall) = 0.5 height with the controller, in % (the paper reports +72 %).
+
+    Censored, when the crossing without control lies inside the range (finite, > 0): +inf if the controller's curve
+    never reaches 0.5 (a gain beyond what the range measures), -inf if it is at 0.5 already at the lowest height (a
+    loss at least that large). Undefined (NaN) when the crossing without control is outside the range or <= 0."""
+    if not np.isfinite(h50_without_mm) or h50_without_mm <= 0 or np.isnan(h50_with_mm):
         return float("nan")
+    if np.isinf(h50_with_mm):
+        return float(h50_with_mm)
     return 100.0 * (h50_with_mm / h50_without_mm - 1.0)

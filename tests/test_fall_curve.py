@@ -123,3 +123,13 @@ def test_an_unusable_policy_file_is_refused_before_the_sweep(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert exc.value.code == 2 and len(err) == 1 and needle in err[0], err
         assert not out.exists()
+
+
+def test_a_level_that_g_would_round_keeps_its_exact_value():
+    """'%g' wrote 0.333333333 as 0.333333: the trial ran at that level and matched none of the summary's."""
+    assert fc.level_text(2.0) == "2" and fc.level_text(0.5) == "0.5"  # ids of older folders unchanged
+    specs = fc.trial_specs("step_obstacle", "nao_like", [0.333333333], ["on"], 1, 0, 1.0)
+    assert float(specs[0]["level"]) == 0.333333333
+    rows = [{**specs[0], "fell": "1", "fall_direction": "forward"}]
+    (cell,) = fc.summarise(rows, ["on"], [0.333333333])
+    assert cell["trials"] == 1 and cell["falls"] == 1

@@ -28,6 +28,16 @@ def test_the_check_catches_a_changed_rate(cells):
     assert fr.check(cells, {"cells": [moved, *baseline["cells"][1:]]})
 
 
+def test_the_band_the_docstring_states():
+    """2/6 accepts 1-4 of 6; 0/6 accepts 0-2; 6/6 accepts 4-6 (fall_regression's docstring)."""
+    def passes(base_falls, falls):  # noqa: ANN001, ANN202
+        cell = {"scenario": "step_obstacle", "controller": "on", "level": 2.0, "trials": 6}
+        return not fr.check([dict(cell, falls=falls)], {"cells": [dict(cell, falls=base_falls)]})
+
+    for base, accepted in ((2, {1, 2, 3, 4}), (0, {0, 1, 2}), (6, {4, 5, 6})):
+        assert {k for k in range(7) if passes(base, k)} == accepted, base
+
+
 def test_the_check_reports_a_cell_missing_on_either_side():
     on = {"scenario": "push", "controller": "on", "level": 0.5, "falls": 1, "trials": 5}
     off = dict(on, controller="off", falls=3)

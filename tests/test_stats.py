@@ -52,6 +52,19 @@ def test_bootstrap_interval_contains_estimate_and_shrinks_with_trials():
     assert widths[1] < widths[0] / 2
 
 
-def test_gain_percent():
+def test_gain_percent_and_its_censored_values():
     assert stats.gain_percent(17.2, 10.0) == pytest.approx(72.0)
-    assert np.isnan(stats.gain_percent(np.inf, 10.0))
+    # the controller's curve outside the range while no control crosses inside it: censored, in the right direction
+    assert stats.gain_percent(np.inf, 10.0) == np.inf and stats.gain_percent(-np.inf, 10.0) == -np.inf
+    for off in (np.inf, -np.inf, 0.0, np.nan):  # no control's own crossing outside the range: undefined
+        assert np.isnan(stats.gain_percent(17.2, off))
+
+
+def test_crossing_bracket_is_the_two_swept_heights_around_the_first_crossing():
+    h, n = np.array([0.0, 2.0, 4.0, 6.0]), np.full(4, 50)
+    assert stats.crossing_bracket(h, np.array([0, 43, 49, 50]), n) == (0.0, 2.0)  # README's Nao-like 'on' row
+    assert stats.crossing_bracket(h, np.array([0, 22, 46, 47]), n) == (2.0, 4.0)
+    assert stats.crossing_bracket(h, np.array([30, 40, 45, 50]), n) == (-np.inf, 0.0)
+    assert stats.crossing_bracket(h, np.array([0, 1, 2, 3]), n) == (6.0, np.inf)
+    a, b = stats.crossing_bracket(h, np.array([0, 43, 49, 50]), n)
+    assert a <= stats.height_at_half(h, np.array([0, 43, 49, 50]), n) <= b

@@ -24,6 +24,7 @@ import json
 import math
 import sys
 import time
+import zlib
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from datetime import UTC, datetime
@@ -802,8 +803,9 @@ def fig9(ctx: Context) -> FigureResult:
 def gain_bootstrap(summary: list[dict], ctl: str, rng: np.random.Generator, n_boot: int = 2000) -> dict:
     """Parametric bootstrap of the h50 gain of `ctl` over 'off' (%): both curves' falls redrawn per height.
 
-    A replicate whose 'off' crossing is outside the range is undefined (NaN, left out of the percentiles and
-    counted); one whose `ctl` curve never reaches 0.5 while 'off' does counts as +inf (a gain beyond the range)."""
+    sim3d.stats.gain_percent's rule: a replicate whose 'off' crossing is outside the range is undefined (NaN, left
+    out of the percentiles and counted); one whose `ctl` curve never reaches 0.5 while 'off' does counts as +inf
+    (a gain beyond the range), one whose `ctl` curve is at 0.5 already at the lowest height as -inf."""
     from sim3d import stats
 
     def arrays(c):  # noqa: ANN001, ANN202
@@ -815,13 +817,7 @@ def gain_bootstrap(summary: list[dict], ctl: str, rng: np.random.Generator, n_bo
     h_off, k_off, n_off = arrays("off")
     p_on, p_off = k_on / np.maximum(n_on, 1), k_off / np.maximum(n_off, 1)
 
-    def gain(h50_on: float, h50_off: float) -> float:
-        if not math.isfinite(h50_off) or h50_off <= 0:
-            return float("nan")
-        if h50_on == math.inf:
-            return math.inf
-        return stats.gain_percent(h50_on, h50_off)
-
+    gain = stats.gain_percent
     est = gain(stats.height_at_half(h_on, k_on, n_on), stats.height_at_half(h_off, k_off, n_off))
     reps = np.array([gain(stats.height_at_half(h_on, rng.binomial(n_on, p_on), n_on),
                           stats.height_at_half(h_off, rng.binomial(n_off, p_off), n_off)) for _ in range(n_boot)])
@@ -900,18 +896,20 @@ def fig10(ctx: Context) -> FigureResult:
         png = f"fig10_{robot}.png"
         (ctx.out / png).write_bytes((sub / "fall_curve.png").read_bytes())
         pngs.append(png)
-        gains = {c: gain_bootstrap(summary, c, ctx.rng(10, len(robot), i)) for i, c in enumerate(controllers)
-                 if c != "off"}
+        gains = {c: gain_bootstrap(summary, c, ctx.rng(10, zlib.crc32(robot.encode()), i))
+                 for i, c in enumerate(controllers) if c != "off"}
         per_robot[robot] = {"h50": head["h50"], "gains": gains, "wall_s": wall, "trials": len(got)}
         for c, g in gains.items():
             verdicts[(robot, c)] = fig10_verdict(g)
         md += [f"**{robot}** ({len(got)} trials, {b.fig10_trials} per point, {wall:.0f} s of sweep; folder "
                f"`{sub.name}/`):", "",
-               "| controller | h50 mm (95 % bootstrap) | gain vs off % (95 % bootstrap) | verdict |",
-               "|---|---|---|---|"]
+               "| controller | h50 mm (95 % bootstrap) | first crossed between (mm) | gain vs off % (95 % bootstrap) "
+               "| verdict |",
+               "|---|---|---|---|---|"]
         for c in controllers:
             h = head["h50"][c]
-            cell_h = f"{_fmt(h['estimate'], '.2f')} ({_fmt(h['ci95'][0], '.2f')} .. {_fmt(h['ci95'][1], '.2f')})"
+            cell_h = (f"{_fmt(h['estimate'], '.2f')} ({_fmt(h['ci95'][0], '.2f')} .. {_fmt(h['ci95'][1], '.2f')}) | "
+                      f"{_fmt(h['between'][0], 'g')} .. {_fmt(h['between'][1], 'g')}")
             if c == "off":
                 md.append(f"| {label[c]} | {cell_h} | - | - |")
             else:
@@ -943,7 +941,10 @@ def fig10(ctx: Context) -> FigureResult:
     notes = [f"Scenario sim3d.step_obstacle: {b.fig10_duration_s:g} s walks toward a step; heights "
              f"{b.fig10_heights} mm (0 = flat ground); the same seeds for every controller (common random numbers).",
              "h50 = the lowest height where the observed P(fall) reaches 0.5, interpolated at its first upward "
-             "crossing (sim3d.stats); +-inf = outside the swept range, which makes a gain undefined."]
+             "crossing (sim3d.stats); +-inf = outside the swept range, which makes a gain undefined. The data only "
+             "place that crossing between two swept heights (the 'first crossed between' column): the straight line "
+             "between them is an assumption, and the bootstrap intervals cover the rates' sampling noise, not it, "
+             "so with a coarse grid they are narrower than that bracket."]
     if ctx.rl_path is None:
         notes.append("The 2011 table was not found, so its curve is skipped (pass --rl-table PATH).")
     return FigureResult(
