@@ -99,6 +99,9 @@ def total_mass(b: Body) -> float:
     return b.mass + sum(total_mass(c) for c in b.children)
 
 
+FSR_CONTACTS = 4  # contacts each FSR sensor reports (a sole corner on the floor makes 1; a step's edge a few more)
+
+
 def deg(a: float, b: float) -> tuple[float, float]:
     return (math.radians(a), math.radians(b))
 
@@ -451,13 +454,23 @@ def robot_xml(r: dict, keyframe: str = "") -> str:
                   ' solref="0.002 1"/>', '  </equality>']
     lines.append('  <actuator>')
     for j in joints:
-        fr = f' forcerange="{fmt((-j.torque_nm, j.torque_nm))}"' if j.torque_nm else ""
-        lines.append(f'    <position name="{j.name}" joint="{j.name}" class="{j.cls}"{fr}/>')
+        over = ""
+        if j.torque_nm:  # a joint's own torque limit: kp and kv follow it by the class's rule (same 0.16 rad, speed)
+            cls = r["motors"][j.cls]
+            k = j.torque_nm / cls.torque_nm
+            over = (f' kp="{fmt(k * cls.kp)}" kv="{fmt(k * cls.kv)}"'
+                    f' forcerange="{fmt((-j.torque_nm, j.torque_nm))}"')
+        lines.append(f'    <position name="{j.name}" joint="{j.name}" class="{j.cls}"{over}/>')
     lines.append('  </actuator>')
     lines.append('  <sensor>')
     for s in ("l", "r"):
         for k in ("fl", "fr", "rl", "rr"):
-            lines.append(f'    <touch name="{s}_fsr_{k}" site="{s}_fsr_{k}"/>')
+            # the foot's 4 strongest contacts inside the site: force (contact frame, N) and normal (world, toward the
+            # foot); sim3d.physics reads the normal forces' components along the sole's normal, as a force-sensing
+            # resistor under the sole does (a touch sensor would add the whole normal force of any contact there,
+            # e.g. a step's riser pushing on the toe)
+            lines.append(f'    <contact name="{s}_fsr_{k}" site="{s}_fsr_{k}" body2="{s}_foot" data="force normal" '
+                         f'reduce="maxforce" num="{FSR_CONTACTS}"/>')
     lines += ['    <accelerometer name="imu_acc" site="imu"/>', '    <gyro name="imu_gyro" site="imu"/>']
     for j in joints:
         lines.append(f'    <jointpos name="{j.name}_pos" joint="{j.name}"/>')

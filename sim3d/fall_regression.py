@@ -6,7 +6,7 @@ falls and trials of the run that made it, and optionally a full sweep's numbers 
 of them is taken: asserted only where the full sweep shows a significant one (Fisher's exact test, p < 0.05).
 
 What it can and cannot see. A cell passes while its falls stay inside the baseline's 95 % Wilson interval: with 6
-trials, 0/6 accepts 0-2, 2/6 accepts 1-4, 6/6 accepts 4-6 (5 trials for the pushes). On one machine the sweep is
+trials, 0/6 accepts 0-2, 2/6 accepts 1-4, 6/6 accepts 4-6 (the pushes too). On one machine the sweep is
 deterministic and reproduces the baseline exactly; the slack is for what changes only the rounding (another CPU's
 BLAS kernels, a reordered sum), after which each trial is a fresh draw at the same rate. So it catches a cell that
 flips (none to most falls, or back) and a controller effect reversed at a reference height, but not a moderate
@@ -44,8 +44,12 @@ CI_SEED = 7
 # below the 12 mm foot lift the toe lands on the edge (forward falls), above it the toe is stopped at the face and
 # the robot is pushed backward. The direction asserted at each is whatever the full sweep shows, favourable or not.
 REFERENCE_LEVELS_MM = [2.0, 14.0]
-CI_SWEEPS = [("step_obstacle", [0.0, *REFERENCE_LEVELS_MM], 8.0), ("push", [0.5, 1.0], 5.0)]
-CI_TRIALS_BY_SCENARIO = {"step_obstacle": 6, "push": 5}
+# The push level: where P(fall) turns from 0 to 1 (measured: `python -m sim3d.fall_curve --scenario push --impulses
+# 1.1,1.2,1.25,1.3,1.4 --trials 12`: falls with / without the controller 1/0, 3/0, 8/0, 6/0, 10/7 of 12; at 0.5 and
+# 1.0 N s, the levels used before, none fell either way, so those cells could not tell the controllers apart)
+CI_PUSH_NS = 1.25
+CI_SWEEPS = [("step_obstacle", [0.0, *REFERENCE_LEVELS_MM], 8.0), ("push", [CI_PUSH_NS], 5.0)]
+CI_TRIALS_BY_SCENARIO = {"step_obstacle": 6, "push": 6}
 
 
 def run_ci_sweep(progress: bool = False) -> list[dict]:

@@ -215,11 +215,21 @@ class Physics:
         names = [m.actuator(i).name for i in range(m.nu)]
         if tuple(names) != self.spec.actuator_names:
             raise RuntimeError(f"{self.spec.name}: model actuators {names} differ from the spec")
-        self._fsr_adr = {s: np.array([m.sensor(n).adr[0] for n in self.spec.fsr_sensors(s)]) for s in SIDES}
+        # each FSR sensor: the foot's strongest contacts inside its site, (force in the contact frame, normal in the
+        # world) each, read as the normal forces' components along the sole's normal: see `_fsr_from`
+        dims = {int(m.sensor(n).dim[0]) for s in SIDES for n in self.spec.fsr_sensors(s)}
+        kinds = {int(m.sensor(n).type[0]) for s in SIDES for n in self.spec.fsr_sensors(s)}
+        if kinds != {int(mujoco.mjtSensor.mjSENS_CONTACT)} or len(dims) != 1 or dims.pop() % 6:
+            raise RuntimeError(f"{self.spec.name}: the FSR sensors must be contact sensors of (force, normal) rows")
+        self._fsr_dim = int(m.sensor(self.spec.fsr_sensors("l")[0]).dim[0])
+        self._fsr_adr = {s: np.array([m.sensor(n).adr[0] + np.arange(self._fsr_dim)
+                                      for n in self.spec.fsr_sensors(s)]).ravel() for s in SIDES}
+        self._foot_xmat_z = [m.body(self.spec.foot_body(s)).id for s in SIDES]  # bodies whose z axis is the normal
+        self._fsr_sites = [m.site(n).id for s in SIDES for n in self.spec.fsr_sensors(s)]  # at the sole corners
         self._acc_adr = m.sensor(self.spec.imu_acc_sensor).adr[0]
         self._gyro_adr = m.sensor(self.spec.imu_gyro_sensor).adr[0]
         self._enc_adr = np.array([m.sensor(n).adr[0] for n in self.spec.encoder_sensors])
-        # everything the robot senses in one gather: fsr l (4), fsr r (4), acc (3), gyro (3), encoders
+        # everything the robot senses in one gather: fsr contacts l (4 sensors), r (4), acc (3), gyro (3), encoders
         self._sensed_adr = np.concatenate([self._fsr_adr["l"], self._fsr_adr["r"],
                                            self._acc_adr + np.arange(3), self._gyro_adr + np.arange(3), self._enc_adr])
         self._max_step_rad = np.asarray(self.spec.actuator_speed_rad_s) * m.opt.timestep
@@ -250,9 +260,32 @@ class Physics:
                 raise ValueError("a perturbed reset needs an explicit rng (numpy.random.Generator)")
             d.qpos[7:] += rng.uniform(-perturb_qpos_rad, perturb_qpos_rad, m.nq - 7)
             d.qvel[:] += rng.uniform(-perturb_qvel, perturb_qvel, m.nv)
+            self._hold_joint_couplings()
+            self._put_lowest_sole_corner_on_the_floor()
         mujoco.mj_forward(m, d)
         self._target = d.ctrl.copy() if keyframe is not None else self.encoders_rad()
         d.ctrl[:] = self._target
+
+    def _hold_joint_couplings(self) -> None:
+        """Joint equalities (the Nao-like's HipYawPitch, l_hip_yaw == r_hip_yaw) made exact again after a perturbed
+        reset: MuJoCo's joint1 - its qpos0 = polynomial (eq_data[:5]) of joint2 - its qpos0 (a constant without
+        joint2). Otherwise the constraint snaps them together in the first steps."""
+        m, d = self.model, self.data
+        for e in range(m.neq):
+            if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT or not m.eq_active0[e]:
+                continue
+            a1 = m.jnt_qposadr[m.eq_obj1id[e]]
+            j2 = m.eq_obj2id[e]
+            x = d.qpos[m.jnt_qposadr[j2]] - m.qpos0[m.jnt_qposadr[j2]] if j2 >= 0 else 0.0
+            d.qpos[a1] = m.qpos0[a1] + sum(c * x**i for i, c in enumerate(m.eq_data[e, :5]))
+
+    def _put_lowest_sole_corner_on_the_floor(self) -> None:
+        """Move the base up or down so that the lowest of the 8 sole corners (the FSR sites) is at z = 0 after a
+        perturbed reset (perturbed hinges left a sole up to ~1.4 mm in the floor or above it: an impact at the
+        start instead of the intended small offset)."""
+        m, d = self.model, self.data
+        mujoco.mj_kinematics(m, d)
+        d.qpos[2] -= float(d.site_xpos[self._fsr_sites, 2].min())
 
     # -- control --------------------------------------------------------------------------------------------
     def set_targets_rad(self, targets: np.ndarray) -> None:
@@ -288,19 +321,36 @@ class Physics:
         return float(self.data.time)
 
     # -- what the robot senses ------------------------------------------------------------------------------
+    def _fsr_from(self, raw: np.ndarray) -> np.ndarray:
+        """(2, 4) FSR readings (N) from the 8 sensors' contact rows (each: force in the contact frame, normal in the
+        world pointing into the foot): the sum of the contacts' normal forces times the cosine between their normal
+        and the foot's sole normal (its z axis), i.e. the load pressing the sole. A force-sensing resistor under the
+        sole feels that, not a push across the sole (a step's riser on the toe: normal along the sole, cosine 0)
+        nor the friction of such a contact (not sensed)."""
+        rows = raw.reshape(2, 4, -1, 6)  # side, sensor, contact, (fn, ft1, ft2, nx, ny, nz)
+        soles = self.data.xmat[self._foot_xmat_z][:, 2::3]  # (2, 3): each foot's z axis in the world
+        cos = np.einsum("sicj,sj->sic", rows[..., 3:6], soles)
+        return np.einsum("sic,sic->si", rows[..., 0], np.maximum(cos, 0.0))
+
     def fsr_n(self, side: str) -> np.ndarray:
-        """The 4 normal forces (N) of one foot in FSR order fl, fr, rl, rr."""
-        return self.data.sensordata[self._fsr_adr[side]].copy()
+        """The 4 FSR readings (N) of one foot in FSR order fl, fr, rl, rr: the load along the sole's normal."""
+        if side not in SIDES:
+            raise KeyError(f"unknown side {side!r}; valid: {', '.join(SIDES)}")
+        i = 4 * SIDES.index(side)
+        return self.fsr_all_n()[i:i + 4]
 
     def sensed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(fsr_n("l"), fsr_n("r"), imu_acc_m_s2(), imu_gyro_rad_s(), encoders_rad()) from one copy of the
-        sensor data (the per-tick read)."""
+        sensor data (the per-tick read). Like all of MuJoCo's sensor data after mj_step, they describe the state at
+        the start of the last physics step, 1 ms before `time_s` and qpos (a 1 ms sensing delay, not corrected)."""
         v = self.data.sensordata[self._sensed_adr]
-        return v[0:4], v[4:8], v[8:11], v[11:14], v[14:]
+        k = 8 * self._fsr_dim
+        fsr = self._fsr_from(v[:k])
+        return fsr[0], fsr[1], v[k:k + 3], v[k + 3:k + 6], v[k + 6:]
 
     def fsr_all_n(self) -> np.ndarray:
         """All 8: left (fl, fr, rl, rr) then right."""
-        return np.concatenate([self.fsr_n("l"), self.fsr_n("r")])
+        return self._fsr_from(self.data.sensordata[self._sensed_adr[:8 * self._fsr_dim]]).ravel()
 
     def imu_acc_m_s2(self) -> np.ndarray:
         """Accelerometer (IMU site frame): +g along z when upright and still."""

@@ -118,7 +118,7 @@ class RobotSpec:
         return f"{_check_side(side)}_sole"
 
     def fsr_sensors(self, side: str) -> tuple[str, ...]:
-        """Touch-sensor names of one foot in FSR_ORDER (sites have the same names)."""
+        """FSR sensor names of one foot in FSR_ORDER (contact-force sensors; their sites have the same names)."""
         return tuple(f"{_check_side(side)}_fsr_{k}" for k in FSR_ORDER)
 
     def fsr_pos_m(self, side: str) -> tuple[tuple[float, float, float], ...]:

@@ -14,8 +14,8 @@ def test_replay_repeats_the_trials_physics_exactly():
     from sim3d.robots import get_robot
 
     assert rec.calls and sum(n for _, n in rec.calls) == round(res.duration_s / get_robot("nao_like").physics_dt_s)
-    steps_per_s, same = rec.replay()
-    assert same and steps_per_s > 0
+    _, same = rec.replay()  # (a speed: not asserted)
+    assert same
     # the recorder only wraps while it is active
     import mujoco
 
@@ -27,8 +27,8 @@ def test_library_floor_replays_the_trial_through_its_physics_exactly():
     with bench.TargetRecorder() as rec:
         res = bench._episode("nao_like", 0.3, 8.0)
     assert len(rec.targets) == round(res.duration_s / rec.phys.spec.control_dt_s)
-    steps_per_s, same, alone_us = rec.floor()
-    assert same and steps_per_s > 0 and alone_us > 0
+    _, same, _ = rec.floor()
+    assert same
     from sim3d.physics import Physics
 
     assert Physics.set_targets_rad is rec._orig
@@ -55,8 +55,8 @@ def test_robot_side_alone_commands_the_trials_targets_exactly():
     with bench.TargetRecorder() as targets, bench.ReadingsRecorder() as rec:
         res = bench._episode("nao_like", 0.3, 8.0)
     assert len(rec.readings) == len(targets.targets) == round(res.duration_s / targets.phys.spec.control_dt_s)
-    per_tick_us, same = rec.robot_side("nao_like", 0.3, 8.0, targets.targets)
-    assert same and per_tick_us > 0
+    _, same = rec.robot_side("nao_like", 0.3, 8.0, targets.targets)
+    assert same
     # the check can fail: every encoder reading of one tick shifted by 10 mrad changes the commanded targets
     (fl, fr, acc, gyro, enc), t = rec.readings[5]
     rec.readings[5] = ((fl, fr, acc, gyro, enc + 0.01), t)

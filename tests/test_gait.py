@@ -49,6 +49,17 @@ def readings(gait: Gait, on: str) -> SensorReadings:
     )
 
 
+def step_until_switch(g: Gait, on: str, cmd: WalkCommand | None = None, max_ticks: int = 500):
+    """Step with the weight on `on` until the support foot changes; (ticks taken, the last targets). Fails (never
+    hangs) when no switch comes within max_ticks (5 s, beyond the 3-step timeout)."""
+    start = g.support
+    for n in range(1, max_ticks + 1):
+        targets = g.step(readings(g, on), cmd or WalkCommand())
+        if g.support != start:
+            return n, targets
+    raise AssertionError(f"no support switch within {max_ticks} ticks")
+
+
 def test_profiles_start_and_end_at_rest() -> None:
     assert parabolic_step(0.0) == 0.0 and parabolic_step(1.0) == 1.0 and parabolic_step(0.5) == 0.5
     assert parabolic_return(0.0) == 0.0 and parabolic_return(1.0) == 0.0 and parabolic_return(0.5) == 1.0
@@ -80,10 +91,7 @@ def test_switch_waits_for_three_quarters_then_follows_the_cop() -> None:
     g = Gait(ROBOT, PARAMS, first_support="l")
     ts = PARAMS.step_s
     # the CoP is on the right foot from the first tick: the switch must wait for 3/4 of the step
-    n = 0
-    while g.support == "l":
-        g.step(readings(g, "r"), WalkCommand())
-        n += 1
+    n, _ = step_until_switch(g, "r")
     assert n * DT_S == pytest.approx(math.ceil(0.75 * ts / DT_S - 1e-9) * DT_S)
     assert g.t_ms == pytest.approx(0.0)  # right support starts the cycle: t re-synchronised to 0
     # a late crossing: support lasts until the CoP moves, t clamps below T/2
@@ -97,10 +105,7 @@ def test_switch_waits_for_three_quarters_then_follows_the_cop() -> None:
 
 def test_timeout_forces_a_switch_when_stuck_on_one_foot() -> None:
     g = Gait(ROBOT, PARAMS, first_support="l")
-    n = 0
-    while g.support == "l":
-        g.step(readings(g, "l"), WalkCommand())
-        n += 1
+    n, _ = step_until_switch(g, "l")
     assert n * DT_S == pytest.approx(PARAMS.timeout_steps * PARAMS.step_s, abs=DT_S * 1.01)
     assert g.state.timeouts == 1
 
@@ -170,8 +175,7 @@ def test_ankle_offset_goes_to_the_support_ankle_only() -> None:
 def test_per_foot_offsets_follow_the_support_after_a_switch() -> None:
     g = Gait(ROBOT, PARAMS, first_support="l")
     cmd = WalkCommand(ankle_offsets_lr_rad=(0.01, 0.03))
-    while g.support == "l":
-        tg = g.step(readings(g, "r"), cmd)
+    _, tg = step_until_switch(g, "r", cmd)
     base = g.targets_for(g.last_foot_targets)  # same feet, no offset
     assert tg[NAMES.index("r_ankle_pitch")] - base[NAMES.index("r_ankle_pitch")] == pytest.approx(0.03)
     assert tg[NAMES.index("l_ankle_pitch")] == pytest.approx(base[NAMES.index("l_ankle_pitch")])
@@ -192,8 +196,7 @@ def test_on_a_switch_tick_the_swing_target_comes_from_the_gaits_own_x() -> None:
     the new swing foot's target then follows the gait's own x in the new frame (eqs 6-7: x = -w), not that x."""
     g = Gait(ROBOT, PARAMS, first_support="l")
     cmd = WalkCommand(x_mm=30.0)
-    while g.support == "l":
-        g.step(readings(g, "r"), cmd)
+    step_until_switch(g, "r", cmd)
     assert g.state.w_target_m == pytest.approx(g.state.x_m / W_RATIO)
     assert g.state.w_target_m != pytest.approx(1e-3 * 30.0 / W_RATIO)
     g.step(readings(g, "r"), cmd)  # the next tick: the command's x again

@@ -17,7 +17,7 @@ OFFSET = LegGeometry(thigh_m=0.075, tibia_m=0.075, hip_roll_to_pitch_m=0.01)
 def test_ik_then_fk_round_trip_over_the_walking_range(geom: LegGeometry) -> None:
     rng = np.random.default_rng(0)
     reach = geom.max_reach_m + geom.hip_roll_to_pitch_m
-    worst_pos, worst_rot = 0.0, 0.0
+    worst_pos, worst_rot, solved = 0.0, 0.0, 0
     for _ in range(2000):
         # the gait's range: 70-97 % leg extension, +-35 % of the reach forward/back, +-20 % sideways
         z = -rng.uniform(0.70, 0.97) * reach
@@ -32,6 +32,8 @@ def test_ik_then_fk_round_trip_over_the_walking_range(geom: LegGeometry) -> None
         worst_rot = max(worst_rot, float(np.abs(r - np.eye(3)).max()))
         assert ang.knee >= 0.0
         assert ang.hip_yaw == 0.0
+        solved += 1
+    assert solved > 1500  # the skipped (unreachable) samples are few: the check above really ran
     assert worst_pos < 1e-12
     assert worst_rot < 1e-12
 

@@ -41,8 +41,12 @@ def test_scene_compiles_with_the_contract_names(name):
             m.joint(j)
         m.body(spec.foot_body(s))
         m.site(spec.sole_site(s))
-        for n in spec.fsr_sensors(s):
-            assert m.sensor(n).type == mujoco.mjtSensor.mjSENS_TOUCH
+        for n in spec.fsr_sensors(s):  # the force on the foot inside the FSR's site (sim3d.physics projects it)
+            assert m.sensor(n).type == mujoco.mjtSensor.mjSENS_CONTACT and m.sensor(n).dim % 6 == 0
+            sensor = m.sensor(n)
+            assert sensor.objtype[0] == mujoco.mjtObj.mjOBJ_SITE and m.site(int(sensor.objid[0])).name == n
+            assert sensor.reftype[0] == mujoco.mjtObj.mjOBJ_BODY and m.body(int(sensor.refid[0])).name == \
+                spec.foot_body(s)  # forces on the foot, whichever geom MuJoCo lists first in the contact
     assert m.sensor(spec.imu_acc_sensor).type == mujoco.mjtSensor.mjSENS_ACCELEROMETER
     assert m.sensor(spec.imu_gyro_sensor).type == mujoco.mjtSensor.mjSENS_GYRO
     imu = m.site(spec.imu_site)
@@ -203,20 +207,21 @@ def test_servo_speeds_are_the_generators_motor_speeds(name):
     assert [motors[classes[a]].speed_rad_s for a in spec.actuator_names] == list(spec.actuator_speed_rad_s)
 
 
-def test_view_cli_help_and_no_display_exit_2():
+def test_view_cli_help_and_no_display_exit_2(tmp_path):
     import os
     import subprocess
     import sys
 
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    out = subprocess.run([sys.executable, "-m", "sim3d.view", "--help"], capture_output=True, text=True, env=env)
+    out = subprocess.run([sys.executable, "-m", "sim3d.view", "--help"], capture_output=True, text=True, env=env,
+                         cwd=tmp_path, timeout=120)
     assert out.returncode == 0 and "--robot" in out.stdout
     out = subprocess.run([sys.executable, "-m", "sim3d.view", "--robot", "nao_like"], capture_output=True, text=True,
-                         env=env)
+                         env=env, cwd=tmp_path, timeout=120)
     assert out.returncode == 2
     assert len(out.stderr.strip().splitlines()) == 1 and "display" in out.stderr
     out = subprocess.run([sys.executable, "-m", "sim3d.view", "--robot", "asimo"], capture_output=True, text=True,
-                         env=env)
+                         env=env, cwd=tmp_path, timeout=120)
     assert out.returncode == 2 and "Traceback" not in out.stderr
 
 

@@ -138,3 +138,39 @@ def test_truth_com_and_feet_at_home():
         phys.tick()
     f = sum(phys.truth.foot_contact_force_n(s) for s in "lr")
     assert f[2] == pytest.approx(phys.spec.mass_kg * G_M_S2, rel=1e-3)
+
+
+def test_fsrs_read_the_load_on_the_sole_not_a_riser_pushing_on_the_toe():
+    """Toes 0.5 mm into a 4 mm step's riser: the riser pushes on each toe face, inside the FSR sites. The FSRs read
+    the normal forces of the floor's contacts on the soles; a touch sensor added the riser's normal force too."""
+    import mujoco
+
+    from sim3d.physics import step_box
+    from sim3d.step_obstacle import leading_toe_x_m
+
+    phys = Physics("nao_like", obstacles=[step_box(0.004, leading_toe_x_m("nao_like") - 0.0005)])
+    phys.reset("home")
+    m, d = phys.model, phys.data
+    for _ in range(3):
+        phys.tick()
+    floor, riser, f6 = 0.0, 0.0, np.zeros(6)
+    for i in range(d.ncon):
+        mujoco.mj_contactForce(m, d, i, f6)
+        names = {m.geom(d.contact[i].geom1).name, m.geom(d.contact[i].geom2).name}
+        if "floor" in names:
+            floor += f6[0]
+        elif "step_geom" in names:
+            riser += f6[0]
+    assert riser > 2.0  # the riser pushes the toes
+    assert phys.fsr_all_n().sum() == pytest.approx(floor, abs=0.01)  # (times cos(foot tilt): within 1e-3 N)
+
+
+def test_a_perturbed_reset_keeps_the_hip_coupling_and_stands_on_the_floor():
+    phys = Physics("nao_like")
+    m, d = phys.model, phys.data
+    for seed in range(3):
+        phys.reset("home", rng=np.random.default_rng(seed), perturb_qpos_rad=0.01, perturb_qvel=0.01)
+        yaw = [d.qpos[m.jnt_qposadr[m.joint(j).id]] for j in ("l_hip_yaw", "r_hip_yaw")]
+        assert yaw[0] == yaw[1]  # the equality constraint holds from the start
+        corners = d.site_xpos[[m.site(n).id for s in ("l", "r") for n in phys.spec.fsr_sensors(s)], 2]
+        assert corners.min() == pytest.approx(0.0, abs=1e-12) and corners.max() > 1e-4  # one on, others above

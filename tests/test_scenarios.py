@@ -23,29 +23,35 @@ def run_json(main, argv, capsys):
 
 
 @pytest.mark.parametrize(
-    ("main", "argv", "extra_keys"),
+    ("main", "argv", "extra_keys", "values"),
     [
         (step_obstacle.main, ["--height", "8", "--duration", "2.5"],
-         {"height_mm", "edge_distance_mm", "first_contact_s", "contact_phase_ms", "contact_body"}),
+         {"height_mm", "edge_distance_mm", "first_contact_s", "contact_phase_ms", "contact_body"},
+         lambda o: o["height_mm"] == 8.0 and 60 <= o["edge_distance_mm"] <= 110),
         (push.main, ["--impulse", "0.5", "--duration", "2.5", "--at", "1.0"],
-         {"impulse_ns", "direction_deg", "phase_ms", "push_time_s", "push_force_n", "push_phase_ms"}),
-        (low_bar.main, ["--duration", "2.0", "--controller", "off"], {"bar_height_mm", "first_contact_s"}),
+         {"impulse_ns", "direction_deg", "phase_ms", "push_time_s", "push_force_n", "push_phase_ms"},
+         lambda o: o["impulse_ns"] == 0.5 and o["push_time_s"] >= 1.0 and o["direction_deg"] == 180.0),
+        (low_bar.main, ["--duration", "2.0", "--controller", "off"], {"bar_height_mm", "first_contact_s"},
+         lambda o: o["bar_height_mm"] == pytest.approx(230.0) and o["controller_on"] is False),
         (reverse.main, ["--duration", "3.0", "--switch-at", "1.5"],
-         {"switch_time_s", "time_to_reverse_s", "speed_before_mm_s", "speed_end_mm_s"}),
+         {"switch_time_s", "time_to_reverse_s", "speed_before_mm_s", "speed_end_mm_s"},
+         lambda o: 1.5 <= o["switch_time_s"] < 2.0 and o["speed_before_mm_s"] > 0),
     ],
 )
-def test_cli_json_schema(main, argv, extra_keys, capsys):
+def test_cli_json_schema(main, argv, extra_keys, values, capsys):
     out = run_json(main, argv, capsys)
     assert COMMON_KEYS | extra_keys <= set(out)
     assert isinstance(out["fell"], bool)
     assert out["duration_s"] > 0
     assert (out["fall_time_s"] is None) == (not out["fell"])
+    assert values(out), out
 
 
 def test_step_obstacle_reports_controller_state(capsys):
     on = run_json(step_obstacle.main, ["--height", "4", "--duration", "1.0"], capsys)
     off = run_json(step_obstacle.main, ["--height", "4", "--duration", "1.0", "--controller", "off"], capsys)
     assert on["controller_on"] is True and off["controller_on"] is False
+    assert on["max_tilt_deg"] != off["max_tilt_deg"]  # the flag is not only reported: the ankle acted
 
 
 def test_same_seed_gives_identical_json(capsys):
@@ -55,6 +61,27 @@ def test_same_seed_gives_identical_json(capsys):
     c = run_json(step_obstacle.main, ["--height", "8", "--duration", "2.5", "--seed", "4"], capsys)
     assert a == b
     assert a["edge_distance_mm"] != c["edge_distance_mm"]
+
+
+@pytest.mark.parametrize(("main", "argv"), [(low_bar.main, ["--duration", "1.5"]),
+                                            (reverse.main, ["--duration", "2.5", "--switch-at", "1.2"])])
+def test_same_seed_gives_identical_json_for_the_bar_and_the_reversal(main, argv, capsys):
+    a = run_json(main, [*argv, "--seed", "2"], capsys)
+    assert a == run_json(main, [*argv, "--seed", "2"], capsys)
+    assert a != run_json(main, [*argv, "--seed", "5"], capsys)
+
+
+@pytest.mark.parametrize(("main", "argv", "needle"), [
+    (push.main, ["--at", "9", "--duration", "6"], "--at"),
+    (push.main, ["--push-ms", "5"], "--push-ms"),
+    (reverse.main, ["--switch-at", "0.5"], "--switch-at"),
+    (low_bar.main, ["--height", "5"], "--height"),
+])
+def test_scenario_specific_bad_input_exits_2_with_one_line(main, argv, needle, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exc.value.code == 2 and len(err) == 1 and needle in err[0], err
 
 
 def test_rrd_recording_has_the_expected_entities(tmp_path, capsys):
@@ -215,6 +242,7 @@ def test_rrd_plots_the_readings_the_loop_got(tmp_path, capsys):
     for c in RrdReader(str(rrd)).stream().to_chunks():
         if c.entity_path in (slog.FSR_LEFT, slog.IMU_ACC) and not c.is_static:
             rows.setdefault(c.entity_path, []).extend(c.to_record_batch().column("Scalars:scalars").to_pylist())
+    assert set(rows) == {slog.FSR_LEFT, slog.IMU_ACC}
     for path, values in rows.items():
         assert values[0] == values[1] and values[1] != values[2], path
 

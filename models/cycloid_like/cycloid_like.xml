@@ -209,14 +209,14 @@
     <position name="r_ankle_roll" joint="r_ankle_roll" class="dx117"/>
   </actuator>
   <sensor>
-    <touch name="l_fsr_fl" site="l_fsr_fl"/>
-    <touch name="l_fsr_fr" site="l_fsr_fr"/>
-    <touch name="l_fsr_rl" site="l_fsr_rl"/>
-    <touch name="l_fsr_rr" site="l_fsr_rr"/>
-    <touch name="r_fsr_fl" site="r_fsr_fl"/>
-    <touch name="r_fsr_fr" site="r_fsr_fr"/>
-    <touch name="r_fsr_rl" site="r_fsr_rl"/>
-    <touch name="r_fsr_rr" site="r_fsr_rr"/>
+    <contact name="l_fsr_fl" site="l_fsr_fl" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="l_fsr_fr" site="l_fsr_fr" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="l_fsr_rl" site="l_fsr_rl" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="l_fsr_rr" site="l_fsr_rr" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="r_fsr_fl" site="r_fsr_fl" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="r_fsr_fr" site="r_fsr_fr" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="r_fsr_rl" site="r_fsr_rl" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="r_fsr_rr" site="r_fsr_rr" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
     <accelerometer name="imu_acc" site="imu"/>
     <gyro name="imu_gyro" site="imu"/>
     <jointpos name="waist_yaw_pos" joint="waist_yaw"/>

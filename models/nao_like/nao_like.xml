@@ -206,13 +206,13 @@
   <actuator>
     <position name="head_yaw" joint="head_yaw" class="arm_150"/>
     <position name="head_pitch" joint="head_pitch" class="arm_173"/>
-    <position name="l_shoulder_pitch" joint="l_shoulder_pitch" class="arm_150" forcerange="-1.329 1.329"/>
-    <position name="l_shoulder_roll" joint="l_shoulder_roll" class="arm_173" forcerange="-1.7835 1.7835"/>
+    <position name="l_shoulder_pitch" joint="l_shoulder_pitch" class="arm_150" kp="8.30625" kv="0.160741" forcerange="-1.329 1.329"/>
+    <position name="l_shoulder_roll" joint="l_shoulder_roll" class="arm_173" kp="11.1469" kv="0.247913" forcerange="-1.7835 1.7835"/>
     <position name="l_elbow_yaw" joint="l_elbow_yaw" class="arm_150"/>
     <position name="l_elbow_roll" joint="l_elbow_roll" class="arm_173"/>
     <position name="l_wrist_yaw" joint="l_wrist_yaw" class="wrist"/>
-    <position name="r_shoulder_pitch" joint="r_shoulder_pitch" class="arm_150" forcerange="-1.329 1.329"/>
-    <position name="r_shoulder_roll" joint="r_shoulder_roll" class="arm_173" forcerange="-1.7835 1.7835"/>
+    <position name="r_shoulder_pitch" joint="r_shoulder_pitch" class="arm_150" kp="8.30625" kv="0.160741" forcerange="-1.329 1.329"/>
+    <position name="r_shoulder_roll" joint="r_shoulder_roll" class="arm_173" kp="11.1469" kv="0.247913" forcerange="-1.7835 1.7835"/>
     <position name="r_elbow_yaw" joint="r_elbow_yaw" class="arm_150"/>
     <position name="r_elbow_roll" joint="r_elbow_roll" class="arm_173"/>
     <position name="r_wrist_yaw" joint="r_wrist_yaw" class="wrist"/>
@@ -230,14 +230,14 @@
     <position name="r_ankle_roll" joint="r_ankle_roll" class="leg_201"/>
   </actuator>
   <sensor>
-    <touch name="l_fsr_fl" site="l_fsr_fl"/>
-    <touch name="l_fsr_fr" site="l_fsr_fr"/>
-    <touch name="l_fsr_rl" site="l_fsr_rl"/>
-    <touch name="l_fsr_rr" site="l_fsr_rr"/>
-    <touch name="r_fsr_fl" site="r_fsr_fl"/>
-    <touch name="r_fsr_fr" site="r_fsr_fr"/>
-    <touch name="r_fsr_rl" site="r_fsr_rl"/>
-    <touch name="r_fsr_rr" site="r_fsr_rr"/>
+    <contact name="l_fsr_fl" site="l_fsr_fl" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="l_fsr_fr" site="l_fsr_fr" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="l_fsr_rl" site="l_fsr_rl" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="l_fsr_rr" site="l_fsr_rr" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="r_fsr_fl" site="r_fsr_fl" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="r_fsr_fr" site="r_fsr_fr" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="r_fsr_rl" site="r_fsr_rl" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="r_fsr_rr" site="r_fsr_rr" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
     <accelerometer name="imu_acc" site="imu"/>
     <gyro name="imu_gyro" site="imu"/>
     <jointpos name="head_yaw_pos" joint="head_yaw"/>
