@@ -115,9 +115,12 @@ def survival_steps(policy: Policy | None, params: LipParams, starts: np.ndarray,
 def impulse_table(policies: dict[str, Policy | None], params: LipParams, pushes_mm_s: tuple[float, ...], n: int,
                   rng_for: Callable[[int], np.random.Generator], duration_ms: float = 3000.0) -> dict:
     """Per controller (name -> policy, None = no control) and push dv: the survival fraction over n impulse trials
-    of duration_ms (see the module docstring) and the median settle time (ms) of the survivors that settle.
+    of duration_ms (see the module docstring), the median settle time (ms) of the survivors that settle, and the
+    median settle time over all n trials with a fall or a trial that never settles counted as never settled (the
+    same trials for every controller, whereas two controllers' survivors can be different, easier or harder, sets).
     rng_for(j) draws the start states of the j-th push; every controller gets the same ones.
-    Returns {name: {dv: {"survival", "median_settle_ms" (None: none settled), "settled", "n"}}}."""
+    Returns {name: {dv: {"survival", "median_settle_ms" (None: none settled), "median_settle_all_ms" (None: at
+    least half never settle), "settled", "n"}}}."""
     out: dict = {name: {} for name in policies}
     full = params.actions_in(duration_ms)
     for j, dv in enumerate(pushes_mm_s):
@@ -126,8 +129,11 @@ def impulse_table(policies: dict[str, Policy | None], params: LipParams, pushes_
             steps, settle = survival_steps(pol, params, starts, duration_ms, settle=True)
             ok = steps >= full
             st = settle[ok & (settle >= 0)] * params.action_dt_ms
+            every = np.where(ok & (settle >= 0), settle * params.action_dt_ms, np.inf)
+            med_all = float(np.median(every))
             out[name][dv] = {"survival": float(ok.mean()), "median_settle_ms": float(np.median(st)) if len(st)
-                             else None, "settled": int(len(st)), "n": int(n)}
+                             else None, "median_settle_all_ms": med_all if np.isfinite(med_all) else None,
+                             "settled": int(len(st)), "n": int(n)}
     return out
 
 

@@ -41,6 +41,17 @@ def nonnegative_int(text: str) -> int:
     return _int_at_least(text, 0)
 
 
+def training_trials(text: str) -> int:
+    """argparse type: a learner's trial count, 1 .. lipctl.qlearning.MAX_TRIALS."""
+    from lipctl.qlearning import MAX_TRIALS
+
+    v = _int_at_least(text, 1)
+    if v > MAX_TRIALS:
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_TRIALS:,} (the learner keeps 16 bytes per trial), "
+                                         f"got {text!r}")
+    return v
+
+
 def positive_float(text: str) -> float:
     """argparse type: a finite number > 0."""
     try:

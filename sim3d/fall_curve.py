@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -31,7 +32,7 @@ import numpy as np
 
 from sim3d import stats
 from sim3d.cli import OneLineErrorParser, fail, make_writable_dir
-from sim3d.sweep import ERROR, ResumeError, run_sweep
+from sim3d.sweep import ERROR, ResumeError, SweepStopped, run_sweep
 
 SCENARIOS = ("step_obstacle", "push")
 UNITS = {"step_obstacle": "mm", "push": "N s"}
@@ -129,13 +130,14 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
                          f"seed >= 0; got {trials} trials, {len(levels)} levels, seed {seed}")
     specs = []
     noise = "|noise" if sensor_noise else ""
+    seconds = level_text(duration_s)  # exact (8 -> '8', as before; 8.0000001 no longer resumes 8 s trials)
     for i, level in enumerate(levels):
         text = level_text(level)
         for k in range(trials):
             s = (seed * 1000 + i) * 10000 + k
             for ctl in controllers:
                 specs.append({
-                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{text}|{s}|{duration_s:g}s{noise}",
+                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{text}|{s}|{seconds}s{noise}",
                     "scenario": scenario, "robot": robot, "controller": ctl, "foot_placement": int(foot_placement),
                     "level": text, "seed": s, "duration_s": duration_s, "sensor_noise": int(sensor_noise),
                 })
@@ -291,7 +293,7 @@ def _fail(msg: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     from sim3d.robots import ROBOTS
     from sim3d.scenario import ControllerChoice, UserError, load_policies
-    from sim3d.sweep import default_workers
+    from sim3d.sweep import MAX_WORKERS, default_workers
 
     ap = OneLineErrorParser(prog=PROG, description=__doc__,
                             formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -315,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
                          f"step_obstacle, {scenario_class('push').duration_s:g} for push)")
     ap.add_argument("--seed", type=int, default=0, help="base seed of the sweep (default 0)")
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
-    ap.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
+    ap.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
 
@@ -323,8 +325,11 @@ def main(argv: list[str] | None = None) -> int:
         _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
     if not 1 <= args.trials < MAX_TRIALS:
         _fail(f"--trials must be in [1, {MAX_TRIALS}), got {args.trials}")
-    if args.workers is not None and args.workers < 1:
-        _fail(f"--workers must be >= 1, got {args.workers}")
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        _fail(f"--workers must be in [1, {MAX_WORKERS}] (4 per core), got {args.workers}")
+    if not args.out.strip():
+        _fail("--out needs a folder for this sweep's files, got an empty path")
+    args.out = Path(args.out)
     if args.seed < 0:
         _fail(f"--seed must be >= 0, got {args.seed}")
     if args.scenario == "step_obstacle" and args.impulses is not None:
@@ -333,9 +338,9 @@ def main(argv: list[str] | None = None) -> int:
         _fail("--heights belongs to --scenario step_obstacle; use --impulses for push")
     try:
         if args.scenario == "step_obstacle":
-            levels = parse_range(args.heights or "0:20:2", "--heights")
+            levels = parse_range("0:20:2" if args.heights is None else args.heights, "--heights")
         else:
-            levels = parse_range(args.impulses or "0:3:0.5", "--impulses")
+            levels = parse_range("0:3:0.5" if args.impulses is None else args.impulses, "--impulses")
         controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
         if not controllers or len(set(controllers)) != len(controllers):
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
@@ -358,6 +363,9 @@ def main(argv: list[str] | None = None) -> int:
                                    f"{args.robot} {args.scenario}")
     except ResumeError as err:
         _fail(str(err))
+    except SweepStopped as err:  # Ctrl-C or a dead worker: the finished trials are saved
+        print(f"{PROG}: {err}", file=sys.stderr)
+        return err.status
     wall = time.perf_counter() - t0
     head, _ = write_outputs(args.out, rows, args.scenario, args.robot, levels, controllers, args.seed)
     unit = UNITS[args.scenario]

@@ -37,7 +37,8 @@ def test_library_floor_replays_the_trial_through_its_physics_exactly():
 def test_bench_runs_and_prints_every_row(capsys: pytest.CaptureFixture[str]):
     assert bench.main(["--seconds", "0.2", "--repeat", "1", "--height", "0"]) == 0
     out = capsys.readouterr().out
-    for row in ("bare mj_step, standing", "trial replayed", "library floor", "closed loop, whole trial",
+    for row in ("bare mj_step, standing", "trial replayed", "replayed through Physics", "library floor",
+                "closed loop, whole trial",
                 "closed loop + rerun", "0.8x the replay (tick loop) leaves it", "robot side alone",
                 "between the physics steps",
                 "observer (Pinocchio)", "the rest"):

@@ -12,13 +12,14 @@ from tools import walk_table
                                   ["--mark-seconds", "0.5"], ["--no-steps", "--steps-only"],
                                   ["--calibrate", "--gait", "speed_scale_forward=1.2"],
                                   ["--gait", "cycle_s=nan"], ["--gait", "cycle_s=-1"], ["--gait", "mov_frac=0.9"],
-                                  ["--speed-table", "1e9"], ["--speed", "301"], ["--walk-seconds", "1e9"]])
+                                  ["--speed-table", "1e9"], ["--speed", "301"], ["--walk-seconds", "1e9"],
+                                  ["--step-heights", "1e9"], ["--calibrate", "--speed-table", "50"]])
 def test_bad_arguments_exit_2_with_one_line(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as e:
         walk_table.main(argv)
     assert e.value.code == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("walk_table:") and "\n" not in err
+    assert err.startswith("walk_table: error: ") and "\n" not in err
 
 
 def test_tiny_table_prints_every_mode_and_the_step_row(capsys: pytest.CaptureFixture[str]) -> None:

@@ -53,7 +53,8 @@ def test_user_errors_exit_2_with_one_line(tmp_path):
     cases = (["--only", "fig8"], ["--fig10-robots", "asimo"], ["--fig10-heights", "5:1:1"], ["--trials", "0"],
              ["--fig10-heights", "0,500"], ["--fig10-trials", "10000"],
              ["--rl-table", str(tmp_path / "missing.rl")], ["--impulse-n", "x"], ["--bogus"], [],
-             ["--seed", "-1"], ["--fig6-long-trials", "-2"])
+             ["--seed", "-1"], ["--fig6-long-trials", "-2"], ["--fig9-seconds", "1e300"], ["--impulse-n", "10000000"],
+             ["--workers", "100000"], ["--trials", "100000000000000000000"], ["--fig6-long-trials", "200000000"])
     for extra in cases:
         args = extra if extra == [] else ["--out", str(tmp_path / "o"), "--quick", *extra]
         p = _run(*args, timeout=60)

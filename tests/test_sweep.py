@@ -88,3 +88,75 @@ def test_a_file_lacking_columns_is_refused_before_any_trial(tmp_path):
         sweep.run_sweep([{**s, "spec_only": 1} for s in specs], worker, out, workers=1, progress=False)
     assert out.read_text() == before  # the file is left as it was
     sweep.check_resumable(out, specs, ("value", "noise"))  # the matching columns pass
+
+
+def crash_worker(spec):
+    if spec["x"] == 3:
+        import os
+
+        os._exit(1)  # the worker process dies (as in a crash inside MuJoCo)
+    return square_worker(spec)
+
+
+def test_a_torn_first_row_or_a_duplicate_leaves_a_well_formed_file(tmp_path):
+    out = tmp_path / "trials.csv"
+    specs = [{"trial_id": f"t{i}", "x": i, "seed": i} for i in range(3)]
+    out.write_text("trial_id,x,seed,value,noise\nt0,0")  # killed while writing the first row
+    rows, resumed = sweep.run_sweep(specs, square_worker, out, workers=1, progress=False)
+    assert resumed == 0 and [r["trial_id"] for r in rows] == ["t0", "t1", "t2"]
+    assert out.read_text().count("trial_id") == 1  # one header (a second one was appended onto the torn text)
+    with out.open("a") as f:  # the same trial written twice (two runs racing, before the lock)
+        f.write("t1,1,1,1,0.5\n")
+    assert [r["trial_id"] for r in sweep.read_rows(out)] == ["t0", "t1", "t2"]
+    assert {r["trial_id"]: r["noise"] for r in sweep.read_rows(out)}["t1"] == "0.5"  # the last one counts
+
+
+@pytest.mark.parametrize("content", ["dir", b"\xff\xfe\x00binary", "trial_id,x,seed,value,noise,other\n"])
+def test_an_unreadable_or_foreign_file_is_refused_in_one_line(tmp_path, content):
+    out = tmp_path / "trials.csv"
+    if content == "dir":
+        out.mkdir()
+    elif isinstance(content, bytes):
+        out.write_bytes(content)
+    else:
+        out.write_text(content)  # a column this sweep does not write
+    specs = [{"trial_id": "t0", "x": 0, "seed": 0}]
+    with pytest.raises(sweep.ResumeError, match="trials.csv"):
+        sweep.run_sweep(specs, square_worker, out, workers=1, progress=False, columns=("value", "noise"))
+
+
+def test_a_second_sweep_on_the_same_file_is_refused(tmp_path):
+    out = tmp_path / "trials.csv"
+    held = sweep._lock(out)  # another sweep holds the file
+    try:
+        with pytest.raises(sweep.ResumeError, match="another sweep is writing it"):
+            sweep.run_sweep([{"trial_id": "t0", "x": 0, "seed": 0}], square_worker, out, workers=1, progress=False)
+    finally:
+        held.close()
+    sweep.run_sweep([{"trial_id": "t0", "x": 0, "seed": 0}], square_worker, out, workers=1, progress=False)
+
+
+def test_ctrl_c_stops_with_the_finished_trials_saved(tmp_path):
+    out = tmp_path / "trials.csv"
+    specs = [{"trial_id": f"t{i}", "x": i, "seed": i} for i in range(5)]
+
+    def interrupted(spec):
+        if spec["x"] == 2:
+            raise KeyboardInterrupt
+        return square_worker(spec)
+
+    with pytest.raises(sweep.SweepStopped, match="interrupted: 2 trial") as exc:
+        sweep.run_sweep(specs, interrupted, out, workers=1, progress=False)
+    assert exc.value.status == 130 and [r["trial_id"] for r in sweep.read_rows(out)] == ["t0", "t1"]
+
+
+def test_a_dead_worker_stops_the_sweep_with_the_arrived_results_saved(tmp_path):
+    out = tmp_path / "trials.csv"
+    specs = [{"trial_id": f"t{i}", "x": i, "seed": i} for i in range(6)]
+    with pytest.raises(sweep.SweepStopped, match="a worker process died") as exc:
+        sweep.run_sweep(specs, crash_worker, out, workers=2, progress=False)
+    assert exc.value.status == 1
+    saved = {r["trial_id"] for r in sweep.read_rows(out)}
+    assert "t3" not in saved
+    rows, resumed = sweep.run_sweep(specs[:3] + specs[4:], square_worker, out, workers=1, progress=False)
+    assert resumed == len(saved) and len(rows) == 5  # a rerun resumes them

@@ -11,6 +11,8 @@ CASES = [
     ("lip_impulse_eval", ["--n", "-3"], "--n: must be >= 1"),
     ("lip_impulse_eval", ["--seed", "-1"], "--seed: must be >= 0"),
     ("lip_impulse_eval", ["--trials", "0"], "--trials: must be >= 1"),
+    ("lip_impulse_eval", ["--trials", "100000000000000000000"], "--trials: must be at most 100,000,000"),
+    ("train_all", ["--foot-trials", "200000000"], "--foot-trials: must be at most 100,000,000"),
     ("lip_walk_eval", ["--n", "0"], "--n: must be >= 1"),
     ("lip_walk_eval", ["--seed", "x"], "expected a whole number"),
     ("bench_learner", ["--robot", "asimo"], "invalid choice: 'asimo'"),

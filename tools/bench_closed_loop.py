@@ -9,6 +9,9 @@ the README's main command, controller on, seed 0):
                   work as the trial (the replay must end in the trial's final state, or the tool says so), so
                   closed (tick loop) / replay is the cost of the Python robot side alone; the whole-trial
                   ratio also counts the set-up
+  wrapper replay  the trial's targets replayed through its Physics wrapper (set_targets_rad, the servo ramp and its
+                  mj_step calls), nothing else: what the wrapper adds to the bare replay, and the base the two
+                  rows below are measured from
   library floor   the trial replayed through its Physics wrapper (the same targets, servo ramp and mj_step calls)
                   with, at every control tick, only the library calls this observer and filter design makes: the
                   sensor gather, Pinocchio (the observer's two forward kinematics, CoM and its velocity, frame
@@ -17,9 +20,10 @@ the README's main command, controller on, seed 0):
                   side, fall detector, scenario hooks) takes above it, and how much 0.8x the replay would leave
   robot side      the trial's control loop run again alone on the readings it got (a stand-in for Physics hands
   alone           them out; it must command the same targets, or the tool says so), beside what it costs in the
-                  loop (tick loop - replay, which also holds the fall detector and the scenario's hooks). The same
-                  Python costs more between physics steps than back to back: mj_step's work displaces its code and
-                  data from the CPU caches (the tool shows this factor for the floor's library calls too)
+                  loop (tick loop - wrapper replay, which also holds the fall detector and the scenario's hooks).
+                  The same Python costs more between physics steps than back to back, which the tool puts down to
+                  mj_step's work displacing its code and data from the CPU caches (it shows this factor for the
+                  floor's library calls too: floor - wrapper replay against the same calls back to back)
   closed          sim3d.scenario.run_episode: sensors -> observer (Pinocchio) -> Kalman filter -> policy -> gait IK ->
                   servos at 100 Hz; timed over the whole call (model build and set-up included) and over its tick
                   loop alone
@@ -153,9 +157,10 @@ class TargetRecorder:
     def __exit__(self, *exc: object) -> None:
         self._cls.set_targets_rad = self._orig
 
-    def floor(self) -> tuple[float, bool, float]:
+    def floor(self, library: bool = True) -> tuple[float, bool, float]:
         """(physics steps/s of the replay with the library calls, whether it ended in the trial's final state, the
-        same library calls alone: us per tick with no physics in between, on the final state)."""
+        same library calls alone: us per tick with no physics in between, on the final state). library=False: the
+        replay through Physics alone (targets, servo ramp, mj_step calls), the third value then 0."""
         import pinocchio as pin
 
         from sim3d.estimator import LipStateEstimator
@@ -187,12 +192,15 @@ class TargetRecorder:
             kf.update_steadystate(z)
             phys.set_targets_rad(targets)
 
+        call = library_calls if library else phys.set_targets_rad
         t0 = time.perf_counter()
         for targets in self.targets:
-            library_calls(targets)
+            call(targets)
             phys.tick()
         wall = time.perf_counter() - t0
         same = bool(np.array_equal(phys.data.qpos, end_qpos) and np.array_equal(phys.data.qvel, end_qvel))
+        if not library:
+            return len(self.targets) * phys.spec.control_steps / wall, same, 0.0
         t0 = time.perf_counter()
         for targets in self.targets:  # the same calls back to back: what they cost without MuJoCo in between
             library_calls(targets)
@@ -352,7 +360,7 @@ def main(argv: list[str] | None = None) -> int:
     spec, h = get_robot(args.robot), args.height
     dt = spec.physics_dt_s
     _episode(args.robot, MIN_SECONDS, h)  # warm-up: numba kernels, imports
-    standing, replay, floor, closed, loop, logged, library_alone, side = [], [], [], [], [], [], [], []
+    standing, replay, wrapper, floor, closed, loop, logged, library_alone, side = [], [], [], [], [], [], [], [], []
     same = True
     with StepRecorder() as rec, TargetRecorder() as targets, ReadingsRecorder() as readings:
         _episode(args.robot, args.seconds, h)  # the trial recorded once (it is seeded); each repeat replays it
@@ -368,17 +376,22 @@ def main(argv: list[str] | None = None) -> int:
             f, ok_floor, alone_us = targets.floor()
             floor.append(f)
             library_alone.append(alone_us)
-            same = same and ok and ok_floor
+            w, ok_wrapper, _ = targets.floor(library=False)
+            wrapper.append(w)
+            same = same and ok and ok_floor and ok_wrapper
             lg, _, _ = closed_steps_per_s(args.robot, args.seconds, h, Path(tmp) / f"bench{i}.rrd")
             logged.append(lg)
     side_us, side_same = min(us for us, _ in side), all(ok for _, ok in side)
     stages, ticks = stage_costs_us(args.robot, args.seconds, h)
-    b, rp, fl, c, lp, lg = max(standing), max(replay), max(floor), max(closed), max(loop), max(logged)
+    b, rp, wr, fl = max(standing), max(replay), max(wrapper), max(floor)
+    c, lp, lg = max(closed), max(loop), max(logged)
     print(f"robot {args.robot}, {h:g} mm step, {args.seconds:g} s per run ({ticks} ticks, episode "
           f"{'fell' if fell else 'survived'}), best of {args.repeat}; physics steps/s (real-time factor)")
     print(f"  bare mj_step, standing        {b:8.0f}  ({b * dt:5.1f})")
     print(f"  bare mj_step, trial replayed  {rp:8.0f}  ({rp * dt:5.1f})"
           f"{'' if same else '  WARNING: a replay did not end in the trial state'}")
+    print(f"  replayed through Physics      {wr:8.0f}  ({wr * dt:5.1f})  the same targets through the wrapper "
+          "(servo ramp, its mj_step calls), nothing else")
     print(f"  library floor                 {fl:8.0f}  ({fl * dt:5.1f})  replayed through Physics + only the "
           "sensor gather, Pinocchio and filterpy calls")
     print(f"  closed loop, whole trial      {c:8.0f}  ({c * dt:5.1f})")
@@ -387,21 +400,26 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  closed / bare replay = {c / rp:.2f} whole trial, {lp / rp:.2f} tick loop only (target >= {TARGET_RATIO});"
           f"  closed / bare standing = {c / b:.2f}")
     print(f"  logging cost = {c / lg:.2f}x  (target <= {LOGGING_TARGET}x)")
-    tick_us = {k: 1e6 * spec.control_steps / v for k, v in (("replay", rp), ("floor", fl), ("loop", lp))}
+    tick_us = {k: 1e6 * spec.control_steps / v for k, v in (("replay", rp), ("wrapper", wr), ("floor", fl),
+                                                             ("loop", lp))}
     budget = tick_us["replay"] / TARGET_RATIO - tick_us["floor"]
     print(f"  per {1000 * spec.control_dt_s:g} ms tick: replay {tick_us['replay']:.0f} us, "
           f"floor {tick_us['floor']:.0f} us (ceiling "
           f"{fl / rp:.2f}x the replay), tick loop {tick_us['loop']:.0f} us: the rest of the loop takes "
           f"{tick_us['loop'] - tick_us['floor']:.0f} us; {TARGET_RATIO}x the replay (tick loop) leaves it "
           f"{budget:.0f} us")
-    lib_in_loop = tick_us["floor"] - tick_us["replay"]
-    side_in_loop = tick_us["loop"] - tick_us["replay"]
+    lib_in_loop = tick_us["floor"] - tick_us["wrapper"]
+    side_in_loop = tick_us["loop"] - tick_us["wrapper"]
+    print(f"  the wrapper (servo ramp, Python mj_step calls) adds {tick_us['wrapper'] - tick_us['replay']:.0f} us per "
+          "tick to the replay")
     print(f"  out of the CPU caches: the library calls take {min(library_alone):.0f} us per tick back to back, "
-          f"{lib_in_loop:.0f} us between the physics steps (floor - replay, {lib_in_loop / min(library_alone):.1f}x)")
+          f"{lib_in_loop:.0f} us between the physics steps (floor - wrapper replay, "
+          f"{lib_in_loop / min(library_alone):.1f}x)")
     print(f"  robot side alone: the control loop on the trial's recorded readings takes {side_us:.0f} us per tick"
           f"{'' if side_same else ' (WARNING: it did not command the trial targets)'}, {side_in_loop:.0f} us in the "
-          f"loop (tick loop - replay, also the fall detector and scenario hooks, {side_in_loop / side_us:.1f}x); "
-          f"{TARGET_RATIO}x the replay leaves it {tick_us['replay'] * (1 / TARGET_RATIO - 1):.0f} us in the loop")
+          f"loop (tick loop - wrapper replay, also the fall detector and scenario hooks, "
+          f"{side_in_loop / side_us:.1f}x); {TARGET_RATIO}x the replay leaves the wrapper and it "
+          f"{tick_us['replay'] * (1 / TARGET_RATIO - 1):.0f} us in the loop")
     total = stages.pop("whole tick")
     print(f"  one control tick: {total:.0f} us, of which (single instrumented run)")
     for label, us in stages.most_common():

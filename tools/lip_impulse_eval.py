@@ -43,12 +43,12 @@ def trained(robot: str, foot_mm: float, ankle_only: bool, trials: int, seed: int
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sim3d.cli import OneLineErrorParser, nonnegative_int, positive_int
+    from sim3d.cli import OneLineErrorParser, nonnegative_int, positive_int, training_trials
 
     ap = OneLineErrorParser(prog="lip_impulse_eval", description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=positive_int, default=200, help="trials per cell (default 200)")
     ap.add_argument("--seed", type=nonnegative_int, default=0)
-    ap.add_argument("--trials", type=positive_int, default=PAPER_TRIALS, help="training trials for the 40 mm tables")
+    ap.add_argument("--trials", type=training_trials, default=PAPER_TRIALS, help="training trials for the 40 mm tables")
     ap.add_argument("--big-trials", type=nonnegative_int, default=FOOT_TRIALS,
                     help="trials of the foot-big column (0: skip)")
     args = ap.parse_args(argv)

@@ -24,11 +24,11 @@ FEET_MM = (20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0)
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sim3d.cli import OneLineErrorParser, check_writable_file, nonnegative_int, positive_int
+    from sim3d.cli import OneLineErrorParser, check_writable_file, nonnegative_int, training_trials
 
     prog = "lip_learning_curves"
     ap = OneLineErrorParser(prog=prog, description=__doc__.split("\n")[0])
-    ap.add_argument("--trials", type=positive_int, default=PAPER_TRIALS,
+    ap.add_argument("--trials", type=training_trials, default=PAPER_TRIALS,
                     help=f"training trials per cell (default {PAPER_TRIALS:,})")
     ap.add_argument("--robot", default=DEFAULT_ROBOT, choices=sorted(ROBOT_PRESETS))
     ap.add_argument("--seed", type=nonnegative_int, default=0)

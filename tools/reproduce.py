@@ -32,9 +32,19 @@ from pathlib import Path
 
 import numpy as np
 
-from sim3d.cli import OneLineErrorParser, fail, make_writable_dir, nonnegative_int, positive_float, positive_int
+from sim3d.cli import (
+    OneLineErrorParser,
+    fail,
+    make_writable_dir,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+    training_trials,
+)
+from sim3d.sweep import SweepStopped
 
 REPO = Path(__file__).resolve().parents[1]
+MAX_IMPULSE_TRIALS = 1_000_000  # --impulse-n's bound (LIP episodes per push size; the full run takes 200)
 FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig9", "fig10")
 LIP_ROBOT = "nao_like"  # the pendulum of the LIP figures (h = 300 mm)
 SMALL_FOOT_MM = 40.0  # the paper's foot in Figs 3 and 5
@@ -141,7 +151,9 @@ class Context:
 
     def train(self, foot_mm: float, ankle_only: bool, trials: int, curve_block: int | None = None):  # noqa: ANN201
         """lipctl.qlearning.train on the balance goal, cached; the same seed gives the same first trials."""
-        key = (foot_mm, ankle_only, trials)  # the curve's block size does not change the table
+        # the curve's block size does not change the table, but the final reward per step averages the last 10 % of
+        # the blocks: a run with other blocks is another result
+        key = (foot_mm, ankle_only, trials, curve_block)
         if key not in self._trained:
             from tqdm import tqdm
 
@@ -162,7 +174,8 @@ class Context:
     def policy(self, foot_mm: float, ankle_only: bool, trials: int):  # noqa: ANN201
         from lipctl.policy import Policy
 
-        res, params, spec = self.train(foot_mm, ankle_only, trials)
+        done = [k for k in self._trained if k[:3] == (foot_mm, ankle_only, trials)]  # any curve blocks: same table
+        res, params, spec = self._trained[done[0]] if done else self.train(foot_mm, ankle_only, trials)
         return Policy.from_training(res, LIP_ROBOT, spec, params)
 
     def rl_policy(self, goal: str = "balance"):  # noqa: ANN201
@@ -222,8 +235,9 @@ def settle_ms(run: dict, after_ms: float, ankle_only: bool) -> float | None:
 
 
 def _cell(d: dict) -> str:
-    """'survival (median settle ms)' of one impulse-table entry."""
-    return f"{d['survival']:.2f} ({_fmt(d['median_settle_ms'], '.0f')})"
+    """'survival (median settle ms of the survivors / of all trials)' of one impulse-table entry."""
+    return (f"{d['survival']:.2f} ({_fmt(d['median_settle_ms'], '.0f')} / "
+            f"{_fmt(d['median_settle_all_ms'], '.0f', none='never')})")
 
 
 def _fmt(v, spec: str = ".1f", none: str = "-") -> str:  # noqa: ANN001
@@ -474,14 +488,25 @@ def fig5(ctx: Context) -> FigureResult:
     for name in ("ankle only", "ankle + foot"):
         surv = float(np.mean([r[name][dv]["survival"] for dv in b.pushes_mm_s]))
         meds = [r[name][dv]["median_settle_ms"] for dv in b.pushes_mm_s]
-        pooled[name] = (surv, meds)
-    faster = [(a is not None and f is not None and f < a) for a, f in zip(pooled["ankle only"][1],
-                                                                          pooled["ankle + foot"][1], strict=True)]
-    comparable = [(a is not None and f is not None) for a, f in zip(pooled["ankle only"][1],
-                                                                    pooled["ankle + foot"][1], strict=True)]
-    quicker = bool(any(comparable)) and sum(faster) > 0.5 * sum(comparable)
+        every = [r[name][dv]["median_settle_all_ms"] for dv in b.pushes_mm_s]
+        pooled[name] = (surv, meds, every)
+    never = math.inf
+
+    def sooner(k: int) -> tuple[list[bool], list[bool]]:  # per push: (ankle + foot faster, comparable)
+        pairs = list(zip(pooled["ankle only"][k], pooled["ankle + foot"][k], strict=True))
+        if k == 1:  # the first rule: survivors' medians, where both have settled trials
+            return [a is not None and f is not None and f < a for a, f in pairs], \
+                [a is not None and f is not None for a, f in pairs]
+        pairs = [(never if a is None else a, never if f is None else f) for a, f in pairs]
+        return [f < a for a, f in pairs], [a < never or f < never for a, f in pairs]
+
     survives = pooled["ankle + foot"][0] >= pooled["ankle only"][0]
-    verdict = REPRODUCED if (quicker and survives) else PARTLY if (quicker or survives) else NOT
+    verdicts = {}
+    for k in (1, 2):
+        faster, comparable = sooner(k)
+        quicker = bool(any(comparable)) and sum(faster) > 0.5 * sum(comparable)
+        verdicts[k] = REPRODUCED if (quicker and survives) else PARTLY if (quicker or survives) else NOT
+    verdict, first_rule = verdicts[2], verdicts[1]
     # example runs: the same push at the same phase for both tables
     dv_ex = b.pushes_mm_s[min(1, len(b.pushes_mm_s) - 1)]
     t_push_ms = 500.0
@@ -505,7 +530,8 @@ def fig5(ctx: Context) -> FigureResult:
     md = []
     for trials in budgets:
         md += [f"Tables trained for {trials:,} trials; {b.impulse_n} random-phase impulse trials per push "
-               "(fraction in range for 3 s; median settle time ms of the survivors):", "",
+               "(fraction in range for 3 s; median settle time ms of the survivors / of all trials, a fall or no "
+               "settling counting as never):", "",
                "| push mm/s | ankle only | ankle + foot |", "|---|---|---|"]
         for dv in b.pushes_mm_s:
             cells = [_cell(results[trials][n][dv]) for n in ("ankle only", "ankle + foot")]
@@ -515,14 +541,22 @@ def fig5(ctx: Context) -> FigureResult:
         "fig5", "Impulse response with and without foot placement, 40 mm foot",
         claim="\"For small feet, ankle control alone takes longer (and several steps) to rebalance the robot\"; "
               "with swing-foot placement the robot is rebalanced sooner (40 mm foot).",
-        rule=f"on the tables trained for {main_t:,} trials: (a) ankle + foot settles sooner (median settle time) at "
-             "more than half of the push sizes where both have settled trials, (b) its survival fraction pooled over "
-             "push sizes is at least ankle-only's; reproduced if (a) and (b), partly if one, not reproduced if "
-             "neither.",
+        rule=f"on the tables trained for {main_t:,} trials: (a) ankle + foot settles sooner at more than half of "
+             "the push sizes where either settles: the median settle time over all trials, the same start states "
+             "for both, a fall or no settling counting as never; (b) its survival fraction pooled over push sizes "
+             "is at least ankle-only's; reproduced if (a) and (b), partly if one, not reproduced if neither. (This "
+             "rule replaced a first one after a run: (a) on the medians of each table's own survivors, where both "
+             "have settled trials. An audit noted that those compare different trials - at 250 mm/s 40 survivors "
+             "of 200 against 164 - so the table that loses its hard trials looks quicker; the summary gives the "
+             "first rule's verdict too.)",
         verdict=verdict,
-        summary=f"median settle ms ankle {', '.join(_fmt(v, '.0f') for v in pooled['ankle only'][1])} vs ankle+foot "
-                f"{', '.join(_fmt(v, '.0f') for v in pooled['ankle + foot'][1])}; survival "
-                f"{pooled['ankle only'][0]:.2f} vs {pooled['ankle + foot'][0]:.2f}",
+        summary=f"median settle ms over all trials ankle "
+                f"{', '.join(_fmt(v, '.0f', none='never') for v in pooled['ankle only'][2])} vs ankle+foot "
+                f"{', '.join(_fmt(v, '.0f', none='never') for v in pooled['ankle + foot'][2])} (survivors: "
+                f"{', '.join(_fmt(v, '.0f') for v in pooled['ankle only'][1])} vs "
+                f"{', '.join(_fmt(v, '.0f') for v in pooled['ankle + foot'][1])}); survival "
+                f"{pooled['ankle only'][0]:.2f} vs {pooled['ankle + foot'][0]:.2f}; {first_rule} under the first "
+                "rule",
         measured_md=md, pngs=["fig5.png"],
         notes=["Tables are the Fig 3 runs (same seed); settle = x, x-dot (and w) all in the balance goal's bins."],
         data={"results": {str(t): {n: {str(dv): v for dv, v in d.items()} for n, d in rr.items()}
@@ -674,6 +708,7 @@ def fig7(ctx: Context) -> FigureResult:
         n_agree[name] = int(m.sum())
     r = agree["ankle only"]
     verdict = REPRODUCED if r >= 0.75 else PARTLY if r > 0.55 else NOT
+    first_rule = REPRODUCED if corr["ankle only"] >= 0.5 else PARTLY if corr["ankle only"] > 0 else NOT
     plt = _plt()
     from matplotlib import cm
 
@@ -711,18 +746,21 @@ def fig7(ctx: Context) -> FigureResult:
              "capture-point offset xi = x + x-dot/omega (omega = sqrt(g/h)). Over the x, x-dot grid of the "
              f"ankle-only table, among the states with c != 0 and abs(xi) > {XI_DEAD_MM:g} mm: reproduced if "
              "sign(c) = sign(xi) in >= 75 % of them, partly if > 55 %, not reproduced otherwise (chance: 50 %). "
-             "(This rule replaced a first one, corr(c, xi) >= 0.5, after a quick run showed that a 3-valued c with "
-             "a centre band cannot reach a high linear correlation even when its signs are right; both numbers "
-             "are reported.)",
+             "(This rule replaced a first one - reproduced if corr(c, xi) >= 0.5, partly if > 0 - after a run gave "
+             "corr 0.47, i.e. partly. The reason then given, that a 3-valued c with a centre band cannot reach a "
+             "high correlation even with the right signs, is wrong: c = sign(xi) on this grid correlates at 0.82, "
+             "0.88 with a +-10 mm centre band. So under the first rule this figure is partly reproduced; the "
+             "summary gives both verdicts.)",
         verdict=verdict,
         summary=f"sign(c) follows the capture point in {agree['ankle only']:.0%} of the ankle-only states "
-                f"({agree['ankle + foot (w = x slice)']:.0%} ankle+foot, w = x)",
+                f"({agree['ankle + foot (w = x slice)']:.0%} ankle+foot, w = x); corr(c, xi) "
+                f"{corr['ankle only']:.2f}: {first_rule} under the first rule",
         measured_md=md, pngs=["fig7.png"],
         notes=["Tables: the shipped nao_like balance tables (ankle-only 100,000 trials; ankle + foot 1,000,000). "
                "Lookups through Policy.action (nearest bin; t = 360 ms falls on a bin edge of the 20 ms grid and "
                "maps to the 370 ms bin). Many grid corners are rarely visited in training, so their entries are "
                "noisy."],
-        data={"corr": corr, "sign_agreement": agree,
+        data={"corr": corr, "sign_agreement": agree, "first_rule_verdict": first_rule,
               "shares": {n: {str(k): v for k, v in f.items()} for n, f in frac.items()}})
 
 
@@ -1025,13 +1063,16 @@ def write_report(out: Path, results: dict[str, FigureResult], run_now: list[str]
         else:
             v = r.verdict + (" (quick: not meaningful)" if r.mode == "quick" else "")
             lines.append(f"| [{name}: {r.title}](#{name}) | {r.mode} | **{v}** | {r.summary} |")
-    lines += ["", "Verdict rules are stated under each figure and fixed in tools/reproduce.py. Three rules were "
-              "changed after a run: Fig 6's (no advantage at the smallest foot was first partly if delta still fell "
+    lines += ["", "Verdict rules are stated under each figure and fixed in tools/reproduce.py. Four rules were "
+              "changed after a run: Fig 5's (a) (the survivors' median settle times, which compare different trials, "
+              "replaced by the median over all trials with a fall counting as never settled; its summary gives both "
+              "verdicts), Fig 6's (no advantage at the smallest foot was first partly if delta still fell "
               "and is now not reproduced; an advantage reversed beyond minus half its smallest-foot value at the "
               "largest foot was first reproduced and is now partly; a longer series got its own verdict), Fig 7's "
-              "(its rule says why, and both numbers are reported) and Fig 10's h50 (the crossing of an isotonic fit "
-              "until a run showed that fit hiding a 4 mm crossing on the non-monotone curves; now the observed "
-              "curve's first upward crossing); no other was tuned to the results.", ""]
+              "(a correlation >= 0.5 replaced by sign agreement on a wrong reason, its rule says; partly under the "
+              "first rule, reproduced under the second: its summary gives both) and Fig 10's h50 (the crossing "
+              "of an isotonic fit until a run showed that fit hiding a 4 mm crossing on the non-monotone curves; "
+              "now the observed curve's first upward crossing); no other was tuned to the results.", ""]
     for name in FIGURES:
         r = results.get(name)
         lines += [f"<a id=\"{name}\"></a>", f"## {name.replace('fig', 'Fig. ')}: "
@@ -1084,9 +1125,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "../shared/reference/runswift2014-controller.rl beside the checkout; its curves are skipped "
                          "with a note if the default file is absent)")
     ap.add_argument("--workers", type=positive_int, default=None, help="Fig 10 worker processes (default: all cores)")
-    ap.add_argument("--trials", type=positive_int, default=None,
+    ap.add_argument("--trials", type=training_trials, default=None,
                     help=f"Fig 3 learning-curve length and Fig 5's main tables (full {full.fig3_trials:,})")
-    ap.add_argument("--paper-trials", type=positive_int, default=None,
+    ap.add_argument("--paper-trials", type=training_trials, default=None,
                     help=f"the paper's budget: Fig 6, marked on Fig 3, Fig 5's second tables (full "
                          f"{full.paper_trials:,})")
     ap.add_argument("--fig6-long-trials", type=nonnegative_int, default=None,
@@ -1108,8 +1149,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def budget_from_args(args: argparse.Namespace) -> Budget:
+    from lipctl.qlearning import MAX_TRIALS as LEARNER_MAX_TRIALS
     from sim3d.fall_curve import MAX_TRIALS, check_levels, parse_range
     from sim3d.robots import ROBOTS
+    from sim3d.scenario import MAX_DURATION_S
+    from sim3d.sweep import MAX_WORKERS
 
     b = QUICK if args.quick else FULL
 
@@ -1137,8 +1181,14 @@ def budget_from_args(args: argparse.Namespace) -> Budget:
     if not b.fig10_trials < MAX_TRIALS:
         raise ValueError(f"--fig10-trials must be below {MAX_TRIALS}, got {b.fig10_trials}")
     check_levels("step_obstacle", levels, b.fig10_duration_s)  # each height's own limits, before any figure runs
-    if b.fig9_seconds < 1.0:
-        raise ValueError(f"--fig9-seconds must be >= 1, got {b.fig9_seconds:g}")
+    if not 1.0 <= b.fig9_seconds <= MAX_DURATION_S:
+        raise ValueError(f"--fig9-seconds must be in [1, {MAX_DURATION_S:g}], got {b.fig9_seconds:g}")
+    if b.fig6_long_trials > LEARNER_MAX_TRIALS:
+        raise ValueError(f"--fig6-long-trials must be at most {LEARNER_MAX_TRIALS:,}, got {b.fig6_long_trials}")
+    if b.impulse_n > MAX_IMPULSE_TRIALS:
+        raise ValueError(f"--impulse-n must be at most {MAX_IMPULSE_TRIALS:,}, got {b.impulse_n}")
+    if b.workers is not None and b.workers > MAX_WORKERS:
+        raise ValueError(f"--workers must be at most {MAX_WORKERS} (4 per core), got {b.workers}")
     return b
 
 
@@ -1176,7 +1226,11 @@ def main(argv: list[str] | None = None) -> int:
         _log(f"{name} ({budget.mode} mode) ...")
         t0 = time.perf_counter()
         code = git_state()  # the code the figure runs (workers import it at the start)
-        res = RUNNERS[name](ctx)
+        try:
+            res = RUNNERS[name](ctx)
+        except SweepStopped as err:  # Fig 10's sweep: Ctrl-C or a dead worker; its finished trials are saved
+            print(f"{PROG}: {name}: {err}", file=sys.stderr)
+            return err.status
         res.mode = budget.mode
         res.budget = {k: v for k, v in asdict(budget).items() if k in BUDGET_KEYS[name]} | {"seed": args.seed}
         res.wall_s = time.perf_counter() - t0

@@ -28,13 +28,13 @@ from lipctl.train import FOOT_TRIALS, PAPER_TRIALS
 
 
 def main(argv=None) -> int:
-    from sim3d.cli import OneLineErrorParser, make_writable_dir, nonnegative_int, positive_int
+    from sim3d.cli import OneLineErrorParser, make_writable_dir, nonnegative_int, training_trials
 
     prog = "train_all"
     ap = OneLineErrorParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--trials", type=positive_int, default=PAPER_TRIALS,
+    ap.add_argument("--trials", type=training_trials, default=PAPER_TRIALS,
                     help=f"trials for the ankle-only tables (default {PAPER_TRIALS:,})")
-    ap.add_argument("--foot-trials", type=positive_int, default=FOOT_TRIALS,
+    ap.add_argument("--foot-trials", type=training_trials, default=FOOT_TRIALS,
                     help=f"trials for the ankle + foot tables (default {FOOT_TRIALS:,}: see Trials above)")
     ap.add_argument("--seed", type=nonnegative_int, default=0)
     ap.add_argument("--out-dir", type=Path, default=POLICY_DIR, help="folder for the 12 tables (created)")

@@ -63,7 +63,7 @@ def _heights(text: str) -> list[float]:
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit status 2 (the project's CLI rule)
-        self.exit(2, f"walk_table: {message}\n")
+        self.exit(2, f"walk_table: error: {message}\n")
 
 
 def _agg(fn, values) -> float:  # noqa: ANN001
@@ -128,6 +128,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             p.error(f"--speed / --speed-table: at most {MAX_SPEED_MM_S:g} mm/s (the policies' x-dot grid), got {v:g}")
     if a.no_steps and a.steps_only:
         p.error("--no-steps and --steps-only exclude each other")
+    modes = [flag for flag, on in (("--calibrate", a.calibrate), ("--speed-table", a.speed_table is not None),
+                                   ("--cycle-factors", a.cycle_factors is not None)) if on]
+    if len(modes) > 1:
+        p.error(f"{' and '.join(modes)} each print their own table: give one")
+    from sim3d.step_obstacle import MAX_HEIGHT_MM
+
+    if max(a.step_heights) > MAX_HEIGHT_MM:
+        p.error(f"--step-heights: at most {MAX_HEIGHT_MM:g} mm, got {max(a.step_heights):g}")
     if a.calibrate and any(name.startswith("speed_scale_") for name, _ in a.gait):
         p.error("--calibrate measures speed_scale_forward / _backward from 1: a --gait speed_scale_* would be ignored")
     for r in a.robot_list if a.gait else ():  # GaitParams' own checks, before any run starts
