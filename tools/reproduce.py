@@ -928,7 +928,7 @@ def fig10(ctx: Context) -> FigureResult:
         sub, specs = sweeps[robot]
         sub.mkdir(parents=True, exist_ok=True)
         t0 = time.perf_counter()
-        got, _ = run_trials(specs, sub / "trials.csv", b.workers, ctx.progress, f"fig10 {robot}")
+        got, resumed = run_trials(specs, sub / "trials.csv", b.workers, ctx.progress, f"fig10 {robot}")
         wall = time.perf_counter() - t0
         head, summary = write_outputs(sub, got, "step_obstacle", robot, levels, controllers, ctx.seed)
         png = f"fig10_{robot}.png"
@@ -936,11 +936,11 @@ def fig10(ctx: Context) -> FigureResult:
         pngs.append(png)
         gains = {c: gain_bootstrap(summary, c, ctx.rng(10, zlib.crc32(robot.encode()), i))
                  for i, c in enumerate(controllers) if c != "off"}
-        per_robot[robot] = {"h50": head["h50"], "gains": gains, "wall_s": wall, "trials": len(got)}
+        per_robot[robot] = {"h50": head["h50"], "gains": gains, "wall_s": wall, "trials": len(got), "resumed": resumed}
         for c, g in gains.items():
             verdicts[(robot, c)] = fig10_verdict(g)
-        md += [f"**{robot}** ({len(got)} trials, {b.fig10_trials} per point, {wall:.0f} s of sweep; folder "
-               f"`{sub.name}/`):", "",
+        md += [f"**{robot}** ({len(got)} trials, {b.fig10_trials} per point, {len(got) - resumed} run now in "
+               f"{wall:.0f} s and {resumed} resumed from the folder; folder `{sub.name}/`):", "",
                "| controller | h50 mm (95 % bootstrap) | first crossed between (mm) | gain vs off % (95 % bootstrap) "
                "| verdict |",
                "|---|---|---|---|---|"]
