@@ -176,6 +176,27 @@ class Truth:
 
 
 @njit(cache=True)
+def fsr_readings(raw: np.ndarray, xmat: np.ndarray, foot_bodies: np.ndarray) -> np.ndarray:
+    """(2, 4) FSR readings (N), left then right foot, from the 8 FSR sensors' contact rows (raw: for each sensor,
+    its contacts' (fn, ft1, ft2, nx, ny, nz): force in the contact frame, normal in the world pointing into the
+    foot; xmat: MjData.xmat): the sum of the contacts' normal forces fn times the cosine between their normal and
+    the foot's sole normal (the foot body's z axis), floored at 0 - the load pressing the sole. A force-sensing
+    resistor under the sole feels that, not a push across the sole (a step's riser on the toe: cosine 0) nor the
+    friction of such a contact."""
+    contacts = raw.size // (8 * 6)
+    out = np.zeros((2, 4))
+    for side in range(2):
+        zx, zy, zz = xmat[foot_bodies[side], 2], xmat[foot_bodies[side], 5], xmat[foot_bodies[side], 8]
+        for i in range(4):
+            for c in range(contacts):
+                k = ((side * 4 + i) * contacts + c) * 6
+                cos = raw[k + 3] * zx + raw[k + 4] * zy + raw[k + 5] * zz
+                if cos > 0.0:
+                    out[side, i] += raw[k] * cos
+    return out
+
+
+@njit(cache=True)
 def servo_ramp(ctrl: np.ndarray, target: np.ndarray, max_step: np.ndarray, n: int) -> np.ndarray:
     """The setpoints of the next physics steps while they ramp towards `target` (rad), at most `max_step` (rad per
     step) per joint: row k is ctrl after k + 1 steps of ctrl += clip(target - ctrl, -max_step, max_step). The rows
@@ -224,7 +245,7 @@ class Physics:
         self._fsr_dim = int(m.sensor(self.spec.fsr_sensors("l")[0]).dim[0])
         self._fsr_adr = {s: np.array([m.sensor(n).adr[0] + np.arange(self._fsr_dim)
                                       for n in self.spec.fsr_sensors(s)]).ravel() for s in SIDES}
-        self._foot_xmat_z = [m.body(self.spec.foot_body(s)).id for s in SIDES]  # bodies whose z axis is the normal
+        self._foot_bodies = np.array([m.body(self.spec.foot_body(s)).id for s in SIDES])  # z axis: the sole normal
         self._fsr_sites = [m.site(n).id for s in SIDES for n in self.spec.fsr_sensors(s)]  # at the sole corners
         self._acc_adr = m.sensor(self.spec.imu_acc_sensor).adr[0]
         self._gyro_adr = m.sensor(self.spec.imu_gyro_sensor).adr[0]
@@ -239,6 +260,7 @@ class Physics:
         self.truth = Truth(self)
         self.reset()
         servo_ramp(self.data.ctrl, self._target, self._max_step_rad, 1)  # numba loads the kernel here (~0.2 s, once)
+        self.fsr_all_n()  # and this one
 
     # -- set-up ---------------------------------------------------------------------------------------------
     def reset(self, keyframe: str | None = "home", rng: np.random.Generator | None = None,
@@ -322,15 +344,8 @@ class Physics:
 
     # -- what the robot senses ------------------------------------------------------------------------------
     def _fsr_from(self, raw: np.ndarray) -> np.ndarray:
-        """(2, 4) FSR readings (N) from the 8 sensors' contact rows (each: force in the contact frame, normal in the
-        world pointing into the foot): the sum of the contacts' normal forces times the cosine between their normal
-        and the foot's sole normal (its z axis), i.e. the load pressing the sole. A force-sensing resistor under the
-        sole feels that, not a push across the sole (a step's riser on the toe: normal along the sole, cosine 0)
-        nor the friction of such a contact (not sensed)."""
-        rows = raw.reshape(2, 4, -1, 6)  # side, sensor, contact, (fn, ft1, ft2, nx, ny, nz)
-        soles = self.data.xmat[self._foot_xmat_z][:, 2::3]  # (2, 3): each foot's z axis in the world
-        cos = np.einsum("sicj,sj->sic", rows[..., 3:6], soles)
-        return np.einsum("sic,sic->si", rows[..., 0], np.maximum(cos, 0.0))
+        """(2, 4) FSR readings (N) from the 8 sensors' contact rows: see `fsr_readings`."""
+        return fsr_readings(raw, self.data.xmat, self._foot_bodies)
 
     def fsr_n(self, side: str) -> np.ndarray:
         """The 4 FSR readings (N) of one foot in FSR order fl, fr, rl, rr: the load along the sole's normal."""

@@ -34,6 +34,7 @@ def test_a_big_push_knocks_the_robot_over_and_is_detected(robot: str) -> None:
     assert det.fallen
     assert det.fall.reason == "tilt"  # the tilt criterion fires first, before the body lands
     assert 0.3 < det.fall.time_s < 1.0
+    assert det.fall.direction == "left"  # pushed along +y, the robot's left (+roll = leaning right)
     # with the tilt and height criteria off, the body on the floor is caught by the contact criterion, later
     late = stand_and_push(robot, force_n=2.0 * weight_n, config=FallConfig(max_tilt_deg=179, min_height_frac=0.01))
     assert late.fallen and late.fall.reason == "contact"

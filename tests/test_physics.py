@@ -174,3 +174,22 @@ def test_a_perturbed_reset_keeps_the_hip_coupling_and_stands_on_the_floor():
         assert yaw[0] == yaw[1]  # the equality constraint holds from the start
         corners = d.site_xpos[[m.site(n).id for s in ("l", "r") for n in phys.spec.fsr_sensors(s)], 2]
         assert corners.min() == pytest.approx(0.0, abs=1e-12) and corners.max() > 1e-4  # one on, others above
+
+
+def test_fsr_readings_are_the_normal_forces_times_the_cosine_to_the_sole_normal():
+    """The kernel against the formula in numpy, on random contact rows and foot orientations (a negative cosine: a
+    contact pulling the sole from above is not pressed on it, counts 0)."""
+    from scipy.spatial.transform import Rotation
+
+    from sim3d.physics import fsr_readings
+
+    rng = np.random.default_rng(3)
+    contacts = 4
+    raw = rng.normal(size=8 * contacts * 6)
+    xmat = Rotation.random(3, random_state=4).as_matrix().reshape(3, 9)
+    feet = np.array([2, 0])
+    rows = raw.reshape(2, 4, contacts, 6)
+    soles = xmat[feet][:, 2::3]
+    cos = np.einsum("sicj,sj->sic", rows[..., 3:6], soles)
+    expected = np.einsum("sic,sic->si", rows[..., 0], np.maximum(cos, 0.0))
+    np.testing.assert_allclose(fsr_readings(raw, xmat, feet), expected, rtol=1e-12, atol=1e-12)

@@ -188,3 +188,48 @@ def test_shipped_policy_bad_names():
         shipped_policy("asimo", "balance")
     with pytest.raises(ValueError, match="valid goals"):
         shipped_policy("nao_like", "dance")
+
+
+def _synthetic_rl(path, action=lambda goal, x, xd, t: (goal - 1) if t % 40 else int(np.sign(x))):  # noqa: ANN001
+    """A complete table in the 2011 format (comments, the dimension line, every state once), written fresh: the
+    parser's coverage does not depend on ../shared (absent beside a clean clone)."""
+    lines = ["// synthetic table in the controller.rl format", "3 21 21 25 3"]
+    for goal in range(3):
+        for x in range(-50, 51, 5):
+            for xd in range(-250, 251, 25):
+                for t in range(0, 481, 20):
+                    lines.append(f"{goal} {x} {xd} {t} {action(goal, x, xd, t)}")
+    path.write_text("\n".join(lines) + "\n")
+    return lines
+
+
+def test_a_synthetic_rl_table_loads_per_goal_and_looks_up_its_actions(tmp_path):
+    rl = tmp_path / "synthetic.rl"
+    _synthetic_rl(rl)
+    pols = {g: load_rl(rl, goal=g) for g in GOALS}
+    for goal, number in (("backward", 0), ("balance", 1), ("forward", 2)):
+        assert pols[goal].action(0.0, 0.0, 0.0, 20.0) == (number - 1, 0)  # t = 20: the goal's own value
+    assert pols["balance"].action(-30.0, 0.0, 0.0, 40.0) == (-1, 0)  # t = 40: the sign of x
+    assert pols["balance"].action(30.0, 0.0, 0.0, 40.0) == (1, 0)
+    assert pols["balance"].action(0.0, 280.0, 0.0, 20.0) == (0, 0)  # off the grid: action 0
+    assert load_policy(rl, goal="forward").meta.ankle_only
+
+
+def test_synthetic_rl_errors_name_the_line(tmp_path):
+    lines = _synthetic_rl(tmp_path / "good.rl")
+    cases = {
+        "dims.rl": (1, "3 21 21 24 3", "dimensions"),
+        "grid.rl": (5, "1 3 0 0 0", "value off the grid"),
+        "action.rl": (5, "1 0 0 0 2", "value off the grid"),
+        "words.rl": (5, "1 0 zero 0 0", "not integers"),
+        "dup.rl": (7, lines[6], "duplicate state"),  # the line before, again
+    }
+    for name, (i, text, needle) in cases.items():
+        bad = list(lines)
+        bad[i] = text
+        (tmp_path / name).write_text("\n".join(bad) + "\n")
+        with pytest.raises(PolicyError, match=f"{name}:{i + 1}: {needle}"):
+            load_rl(tmp_path / name)
+    (tmp_path / "short.rl").write_text("\n".join(lines[:5000]) + "\n")
+    with pytest.raises(PolicyError, match="short.rl.*missing"):
+        load_rl(tmp_path / "short.rl")

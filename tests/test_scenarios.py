@@ -279,3 +279,37 @@ def test_the_bar_distance_is_measured_from_the_foremost_colliding_point():
                    and (m.geom_contype[g] or m.geom_conaffinity[g])]
     gap = min(mujoco.mj_geomDistance(m, d, b, g, 0.1, None) for b in bar_geoms for g in robot_geoms)
     assert 0.0 <= gap < 0.002, gap
+
+
+def test_foot_placement_in_the_loop_moves_the_swing_target_by_the_policys_d():
+    """With --foot-placement the ankle + foot tables' d reaches the gait (w target +-5 mm per tick, eq 4) and the
+    estimator's next prediction; the run makes no MuJoCo warning."""
+    from lipctl.params import SWING_STEP_MM
+    from sim3d.scenario import ControllerChoice, Walker, episode_streams
+
+    w = Walker("nao_like", ControllerChoice("on", foot_placement=True), episode_streams(0))
+    w.set_goal("balance")
+    moved = 0
+    for _ in range(150):
+        before, support = w.gait.w_target_mm, w.gait.support
+        w.tick()
+        d = w.last.control.d
+        if d != 0 and w.gait.support == support:  # no switch this tick (a switch resets the target)
+            assert w.gait.w_target_mm - before == pytest.approx(d * SWING_STEP_MM, abs=1e-9) or \
+                abs(w.gait.w_target_mm) == pytest.approx(1000 * w.gait.p.max_x_m)  # or at the placement limit
+            moved += 1
+    assert moved > 0 and w.loop._last_d_mm == w.last.control.d * SWING_STEP_MM
+    assert w.phys.warnings() == {}
+
+
+def test_a_step_episode_makes_no_mujoco_warning():
+    from sim3d.scenario import ControllerChoice, make_walker
+
+    scen = step_obstacle.StepObstacle(height_mm=14.0, duration_s=3.0)
+    w = make_walker(scen, "nao_like", ControllerChoice("on"), seed=1)
+    for k in range(300):
+        scen.before_tick(w, k)
+        if w.tick() or scen.after_tick(w, k):
+            break
+    assert scen.extras["first_contact_s"] is not None  # it met the step
+    assert w.phys.warnings() == {}
