@@ -49,17 +49,17 @@ def x_errors(recs, skip_s=1.0):
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_estimator_tracks_true_x_while_walking(robot):
-    """Stated bound: RMS(x_est - x_true) < 5 mm and 95 % of ticks within 8 mm, marking time (open loop) and walking
-    forward with the controller on, 10 s each. Measured (seed 0, this test's runs): Nao-like RMS 0.07 / 0.59 mm
-    (p95 0.1 / 1.2), Cycloid-like 0.15 / 0.77 mm (p95 0.4 / 1.5); the bound is loose, tests/test_estimator_walk.py
-    holds the tighter one."""
+    """Stated bound: RMS(x_est - x_true) < 2 mm and 95 % of ticks within 4 mm, marking time (open loop) and walking
+    forward with the controller on, 10 s each. Measured (seed 0, this test's runs, 2026-12-13): Nao-like RMS 0.07 /
+    0.57 mm (p95 0.15 / 1.21), Cycloid-like 0.14 / 0.78 mm (p95 0.38 / 1.38): the bounds are 2.6x / 2.9x the worst;
+    tests/test_estimator_walk.py holds the per-case ones."""
     for controller, goal, speed in ((False, "balance", 0.0), (True, "forward", SPEED_MM_S[robot])):
         phys, loop, fall = closed_loop(robot, controller, goal)
         recs = run(phys, loop, fall, 10.0, speed)
         assert not fall.fallen, (controller, fall.fall)
         e = x_errors(recs)
-        assert np.sqrt(np.mean(e**2)) < 5.0, (controller, np.sqrt(np.mean(e**2)))
-        assert np.percentile(np.abs(e), 95) < 8.0
+        assert np.sqrt(np.mean(e**2)) < 2.0, (controller, np.sqrt(np.mean(e**2)))
+        assert np.percentile(np.abs(e), 95) < 4.0, (controller, np.percentile(np.abs(e), 95))
 
 
 @pytest.mark.slow

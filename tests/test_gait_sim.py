@@ -34,7 +34,7 @@ def test_open_loop_walk_stays_up(robot: str, mode: str) -> None:
     else:  # backward, and forward-then-backward measured after the reversal
         assert speed == pytest.approx(-DEFAULT_WALK_SPEED_MM_S, rel=0.1)
     if mode == "reverse":
-        assert all(r.reversal_s >= 0.5 * SECONDS for r in res)
+        assert all(0.5 * SECONDS <= r.reversal_s < SECONDS for r in res)  # it reversed (nan: never), in the run
 
 
 @pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])
