@@ -44,7 +44,7 @@ class Joint:
     axis: tuple[float, float, float]
     range_rad: tuple[float, float]
     cls: str  # motor class (default class of joint dynamics and of the actuator)
-    torque_nm: float | None = None  # actuator forcerange override (else the class's)
+    torque_nm: float | None = None  # the joint's own torque limit: its forcerange, and kp / kv by the class's rule
 
 
 @dataclass

@@ -180,7 +180,8 @@ def fsr_readings(raw: np.ndarray, xmat: np.ndarray, foot_bodies: np.ndarray) -> 
     """(2, 4) FSR readings (N), left then right foot, from the 8 FSR sensors' contact rows (raw: for each sensor,
     its contacts' (fn, ft1, ft2, nx, ny, nz): force in the contact frame, normal in the world pointing into the
     foot; xmat: MjData.xmat): the sum of the contacts' normal forces fn times the cosine between their normal and
-    the foot's sole normal (the foot body's z axis), floored at 0 - the load pressing the sole. A force-sensing
+    the foot's sole normal (the foot body's z axis), a contact with a negative cosine left out - the load pressing
+    the sole. A force-sensing
     resistor under the sole feels that, not a push across the sole (a step's riser on the toe: cosine 0) nor the
     friction of such a contact."""
     contacts = raw.size // (8 * 6)
@@ -238,15 +239,18 @@ class Physics:
             raise RuntimeError(f"{self.spec.name}: model actuators {names} differ from the spec")
         # each FSR sensor: the foot's strongest contacts inside its site, (force in the contact frame, normal in the
         # world) each, read as the normal forces' components along the sole's normal: see `_fsr_from`
-        dims = {int(m.sensor(n).dim[0]) for s in SIDES for n in self.spec.fsr_sensors(s)}
-        kinds = {int(m.sensor(n).type[0]) for s in SIDES for n in self.spec.fsr_sensors(s)}
-        if kinds != {int(mujoco.mjtSensor.mjSENS_CONTACT)} or len(dims) != 1 or dims.pop() % 6:
-            raise RuntimeError(f"{self.spec.name}: the FSR sensors must be contact sensors of (force, normal) rows")
+        data = mujoco.mjtConDataField
+        fields = (1 << int(data.mjCONDATA_FORCE)) | (1 << int(data.mjCONDATA_NORMAL))  # data="force normal"
+        fsr_ids = [m.sensor(n).id for s in SIDES for n in self.spec.fsr_sensors(s)]
+        if ({int(m.sensor_type[i]) for i in fsr_ids} != {int(mujoco.mjtSensor.mjSENS_CONTACT)}
+                or {int(m.sensor_intprm[i, 0]) for i in fsr_ids} != {fields}
+                or len({int(m.sensor_dim[i]) for i in fsr_ids}) != 1):
+            raise RuntimeError(f"{self.spec.name}: the FSR sensors must be contact sensors with data=\"force normal\"")
         self._fsr_dim = int(m.sensor(self.spec.fsr_sensors("l")[0]).dim[0])
         self._fsr_adr = {s: np.array([m.sensor(n).adr[0] + np.arange(self._fsr_dim)
                                       for n in self.spec.fsr_sensors(s)]).ravel() for s in SIDES}
         self._foot_bodies = np.array([m.body(self.spec.foot_body(s)).id for s in SIDES])  # z axis: the sole normal
-        self._fsr_sites = [m.site(n).id for s in SIDES for n in self.spec.fsr_sensors(s)]  # at the sole corners
+        self.fsr_sites = [m.site(n).id for s in SIDES for n in self.spec.fsr_sensors(s)]  # at the sole corners
         self._acc_adr = m.sensor(self.spec.imu_acc_sensor).adr[0]
         self._gyro_adr = m.sensor(self.spec.imu_gyro_sensor).adr[0]
         self._enc_adr = np.array([m.sensor(n).adr[0] for n in self.spec.encoder_sensors])
@@ -290,8 +294,11 @@ class Physics:
 
     def _hold_joint_couplings(self) -> None:
         """Joint equalities (the Nao-like's HipYawPitch, l_hip_yaw == r_hip_yaw) made exact again after a perturbed
-        reset: MuJoCo's joint1 - its qpos0 = polynomial (eq_data[:5]) of joint2 - its qpos0 (a constant without
-        joint2). Otherwise the constraint snaps them together in the first steps."""
+        reset, in position: MuJoCo's joint1 - its qpos0 = polynomial (eq_data[:5]) of joint2 - its qpos0 (a
+        constant without joint2). Otherwise the constraint snaps them together in the first steps. The velocities
+        are left as perturbed (up to 2 x PERTURB_QVEL = 0.1 rad/s apart), which the constraint reconciles within
+        a few ms: setting them too would change every recorded episode for an effect far below the floor impact
+        fixed here."""
         m, d = self.model, self.data
         for e in range(m.neq):
             if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT or not m.eq_active0[e]:
@@ -307,7 +314,7 @@ class Physics:
         start instead of the intended small offset)."""
         m, d = self.model, self.data
         mujoco.mj_kinematics(m, d)
-        d.qpos[2] -= float(d.site_xpos[self._fsr_sites, 2].min())
+        d.qpos[2] -= float(d.site_xpos[self.fsr_sites, 2].min())
 
     # -- control --------------------------------------------------------------------------------------------
     def set_targets_rad(self, targets: np.ndarray) -> None:

@@ -139,7 +139,6 @@ class Walker:
         self.max_tilt_deg = 0.0
         self.last = None  # the last TickRecord
         self._geom_ids: dict[str, int] = {}  # name -> id, for bodies_touching at every tick
-        self._fsr_sites = [self.phys.model.site(n).id for s in ("l", "r") for n in self.spec.fsr_sensors(s)]
 
     @property
     def time_s(self) -> float:
@@ -176,7 +175,7 @@ class Walker:
         total = float(np.sum(f))
         if total < MIN_CONTACT_FORCE_N:
             return np.full(3, np.nan)
-        return (f[:, None] * self.phys.data.site_xpos[self._fsr_sites]).sum(axis=0) / total
+        return (f[:, None] * self.phys.data.site_xpos[self.phys.fsr_sites]).sum(axis=0) / total
 
 
 # ---------------------------------------------------------------------------------------------------------------

@@ -4,13 +4,17 @@ A sweep is a list of trial specs (dicts with a unique ``trial_id``) and a worker
 that maps a spec to a result dict. Results are written row by row by the parent process as they arrive, so an
 interrupted sweep loses no finished trial; running the same sweep again skips every ``trial_id`` already in the
 file with an empty ``error`` column (an errored trial runs again). A file whose header lacks one of the new rows'
-columns (written by older code) is refused before any trial runs. Workers are separate processes ("spawn" start
-method: each builds its own MuJoCo model).
+columns or has one they do not write (other code), or that cannot be read, is refused before any trial runs; a
+record cut off by a kill is dropped. The file is locked for the sweep (``trials.csv.lock``, left beside it; no lock
+on Windows), so a second sweep on it is refused. Ctrl-C, or a worker process that dies, stops the sweep with
+what has arrived saved (SweepStopped: one line for a CLI, exit status 130 / 1). Workers are separate processes
+("spawn" start method: each builds its own MuJoCo model; they ignore Ctrl-C, which the parent handles).
 """
 
 from __future__ import annotations
 
 import csv
+import errno
 import io
 import multiprocessing as mp
 import os
@@ -31,25 +35,34 @@ class ResumeError(ValueError):
 
 
 def _read(path: Path) -> tuple[list[str] | None, list[dict[str, str]]]:
-    """(header, rows) of a results CSV; (None, []) if it does not exist or has no complete header line. Only whole
-    lines count (a line cut off by a kill mid-write is dropped), so do rows whose field count differs from the
-    header's; a trial id written twice keeps its last row. ResumeError if the file cannot be read as text CSV."""
+    """(header, rows) of a results CSV; (None, []) if it does not exist or is empty. Every record is written with
+    its line ending, so a file that does not end in one was cut off mid-write: its last record is dropped (a
+    quoted field may hold line breaks, so this is decided on records, not lines). Rows whose field count differs
+    from the header's are dropped too; a trial id written twice keeps its last row. ResumeError if the file cannot
+    be read as text CSV, or has no complete header line."""
     path = Path(path)
     if not path.exists():
         return None, []
     try:
         with path.open(newline="") as f:  # newline="": the csv module's own line endings inside quoted fields
             text = f.read()
-        reader = csv.DictReader(io.StringIO(text[: text.rfind("\n") + 1]))  # whole lines only
-        header = reader.fieldnames
-        if not header:
+        if not text:
             return None, []
-        rows: dict[str, dict[str, str]] = {}
-        for r in reader:
-            if r.get(ID) and None not in r and None not in r.values():
-                rows[r[ID]] = r
+        records = list(csv.reader(io.StringIO(text)))
     except (OSError, UnicodeDecodeError, csv.Error) as err:
         raise ResumeError(f"{path}: cannot be read as a results CSV ({err}); use a new folder") from None
+    if not text.endswith("\n"):
+        records = records[:-1]  # the record being written when the sweep was killed
+    if not records or not records[0]:
+        raise ResumeError(f"{path}: no complete header line (cut off while it was written?); delete it or use a "
+                          "new folder")
+    header = records[0]
+    rows: dict[str, dict[str, str]] = {}
+    for rec in records[1:]:
+        if len(rec) == len(header):
+            r = dict(zip(header, rec, strict=True))
+            if r.get(ID):
+                rows[r[ID]] = r
     return header, list(rows.values())
 
 
@@ -89,7 +102,7 @@ MAX_WORKERS = 4 * _cores()  # each worker holds its own MuJoCo model and Python:
 
 
 def default_workers() -> int:
-    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+    return _cores()
 
 
 def run_sweep(
@@ -149,31 +162,46 @@ def _run_parallel(todo: list[dict], worker: Callable[[dict], dict], workers: int
     """The specs through a pool of `workers` spawned processes, at most 4 per worker queued. On Ctrl-C or a dead
     worker the results that have arrived are written, the queued trials cancelled (not waited for), and
     KeyboardInterrupt / SweepStopped raised."""
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
     pending: dict = {}
+    under_way = 0
     try:
-        pending = {pool.submit(worker, s): s for s in todo[: 4 * workers]}
+        for s in todo[: 4 * workers]:
+            pending[pool.submit(worker, s)] = s
         queue = iter(todo[4 * workers :])
         while pending:
             finished_now, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished_now:
+                under_way = len(pending)
                 spec = pending.pop(fut)
                 writer.write({**spec, **fut.result()})
                 bar.update()
                 nxt = next(queue, None)
                 if nxt is not None:
                     pending[pool.submit(worker, nxt)] = nxt
+        pool.shutdown(wait=True)  # all done: the workers exit cleanly
     except (KeyboardInterrupt, BrokenProcessPool) as err:
         for fut, spec in pending.items():  # results that arrived meanwhile are kept
             if fut.done() and not fut.cancelled() and fut.exception() is None:
                 writer.write({**spec, **fut.result()})
-        pool.shutdown(wait=False, cancel_futures=True)
         if isinstance(err, KeyboardInterrupt):
             raise
-        raise SweepStopped(f"a worker process died (a crash inside MuJoCo, or out of memory) with {len(pending)} "
-                           f"trial(s) under way; {writer.count} trial(s) of this run are saved in {writer.path}; "
-                           "run the same command again to resume", status=1) from None
-    pool.shutdown(wait=True)
+        raise SweepStopped(f"a worker process died (a crash inside MuJoCo, or out of memory) with "
+                           f"{max(under_way, len(pending))} trial(s) under way; {writer.count} trial(s) of this run "
+                           f"are saved in {writer.path}; run the same command again to resume", status=1) from None
+    finally:  # stopped early: queued trials cancelled, running ones killed, nothing waited for
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):  # no public way to stop them
+            if proc.is_alive():
+                proc.terminate()
+
+
+def _ignore_sigint() -> None:
+    """In each worker: Ctrl-C reaches the whole process group; only the parent handles it (it saves, then stops
+    the workers), so a worker neither prints a traceback nor takes its next trial."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 class _RowWriter:
@@ -183,17 +211,18 @@ class _RowWriter:
     def __init__(self, path: Path):
         self._path = self.path = path
         self.count = 0  # rows written by this writer
-        self._lock = _lock(path)
-        header, existing = _read(path)
-        self._fields = header
-        self.kept = finished(existing)  # the rows already done
-        if path.exists():  # the file from whole lines only: no torn line, no errored row (those trials run again)
-            if header:
-                _rewrite(path, self.kept, header)
-            else:
-                path.unlink()
         self._file = None
         self._writer = None
+        self._lock = _lock(path)
+        try:
+            header, existing = _read(path)
+            self._fields = header
+            self.kept = finished(existing)  # the rows already done
+            if header:  # the file from whole records only: no torn one, no errored row (those trials run again)
+                _rewrite(path, self.kept, header)
+        except BaseException:
+            self.close()
+            raise
 
     def write(self, row: dict) -> None:
         if self._writer is None:
@@ -218,18 +247,25 @@ class _RowWriter:
             self._lock.close()  # releases the lock
 
 
-def _lock(path: Path):  # noqa: ANN202 (an open file, or None where fcntl does not exist)
-    """An exclusive lock on `path`.lock for the sweep's lifetime; ResumeError if another process holds it."""
+def _lock(path: Path):  # noqa: ANN202 (an open file, or None: no lock)
+    """An exclusive lock on `path`.lock (left in the folder) for the sweep's lifetime; ResumeError if another
+    process holds it, or if the folder cannot be written. No lock where there is no fcntl (Windows) or where the
+    file system does not support one (some network file systems): there two sweeps on one file are not refused."""
     try:
         import fcntl
-    except ImportError:  # not POSIX: no lock
+    except ImportError:
         return None
-    f = path.with_name(path.name + ".lock").open("w")
+    try:
+        f = path.with_name(path.name + ".lock").open("w")
+    except OSError as err:
+        raise ResumeError(f"{path}: cannot write in its folder ({err.strerror})") from None
     try:
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
+    except OSError as err:
         f.close()
-        raise ResumeError(f"{path}: another sweep is writing it now; wait for it, or use another folder") from None
+        if err.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+            raise ResumeError(f"{path}: another sweep is writing it now; wait for it, or use another folder") from None
+        return None  # locks not supported here
     return f
 
 

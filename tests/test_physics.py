@@ -165,13 +165,15 @@ def test_fsrs_read_the_load_on_the_sole_not_a_riser_pushing_on_the_toe():
     assert phys.fsr_all_n().sum() == pytest.approx(floor, abs=0.01)  # (times cos(foot tilt): within 1e-3 N)
 
 
-def test_a_perturbed_reset_keeps_the_hip_coupling_and_stands_on_the_floor():
-    phys = Physics("nao_like")
+@pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])  # the Cycloid-like has no joint equality
+def test_a_perturbed_reset_keeps_the_hip_coupling_and_stands_on_the_floor(robot):
+    phys = Physics(robot)
     m, d = phys.model, phys.data
     for seed in range(3):
         phys.reset("home", rng=np.random.default_rng(seed), perturb_qpos_rad=0.01, perturb_qvel=0.01)
         yaw = [d.qpos[m.jnt_qposadr[m.joint(j).id]] for j in ("l_hip_yaw", "r_hip_yaw")]
-        assert yaw[0] == yaw[1]  # the equality constraint holds from the start
+        if m.neq:
+            assert yaw[0] == yaw[1]  # the equality constraint holds from the start (in position: the docstring)
         corners = d.site_xpos[[m.site(n).id for s in ("l", "r") for n in phys.spec.fsr_sensors(s)], 2]
         assert corners.min() == pytest.approx(0.0, abs=1e-12) and corners.max() > 1e-4  # one on, others above
 

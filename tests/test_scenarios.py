@@ -68,7 +68,8 @@ def test_same_seed_gives_identical_json(capsys):
 def test_same_seed_gives_identical_json_for_the_bar_and_the_reversal(main, argv, capsys):
     a = run_json(main, [*argv, "--seed", "2"], capsys)
     assert a == run_json(main, [*argv, "--seed", "2"], capsys)
-    assert a != run_json(main, [*argv, "--seed", "5"], capsys)
+    other = run_json(main, [*argv, "--seed", "5"], capsys)
+    assert a["max_tilt_deg"] != other["max_tilt_deg"]  # another seed, another run (not only another 'seed' field)
 
 
 @pytest.mark.parametrize(("main", "argv", "needle"), [

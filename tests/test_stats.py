@@ -62,7 +62,7 @@ def test_gain_percent_and_its_censored_values():
 
 def test_crossing_bracket_is_the_two_swept_heights_around_the_first_crossing():
     h, n = np.array([0.0, 2.0, 4.0, 6.0]), np.full(4, 50)
-    assert stats.crossing_bracket(h, np.array([0, 43, 49, 50]), n) == (0.0, 2.0)  # README's Nao-like 'on' row
+    assert stats.crossing_bracket(h, np.array([0, 43, 49, 50]), n) == (0.0, 2.0)  # a curve like the Nao-like's
     assert stats.crossing_bracket(h, np.array([0, 22, 46, 47]), n) == (2.0, 4.0)
     assert stats.crossing_bracket(h, np.array([30, 40, 45, 50]), n) == (-np.inf, 0.0)
     assert stats.crossing_bracket(h, np.array([0, 1, 2, 3]), n) == (6.0, np.inf)

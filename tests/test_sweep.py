@@ -111,7 +111,8 @@ def test_a_torn_first_row_or_a_duplicate_leaves_a_well_formed_file(tmp_path):
     assert {r["trial_id"]: r["noise"] for r in sweep.read_rows(out)}["t1"] == "0.5"  # the last one counts
 
 
-@pytest.mark.parametrize("content", ["dir", b"\xff\xfe\x00binary", "trial_id,x,seed,value,noise,other\n"])
+@pytest.mark.parametrize("content", ["dir", b"\xff\xfe\x00binary", "trial_id,x,seed,value,noise,other\n",
+                                     "trial_id,x,se"])  # the last: a header cut off while it was written
 def test_an_unreadable_or_foreign_file_is_refused_in_one_line(tmp_path, content):
     out = tmp_path / "trials.csv"
     if content == "dir":
@@ -121,8 +122,9 @@ def test_an_unreadable_or_foreign_file_is_refused_in_one_line(tmp_path, content)
     else:
         out.write_text(content)  # a column this sweep does not write
     specs = [{"trial_id": "t0", "x": 0, "seed": 0}]
-    with pytest.raises(sweep.ResumeError, match="trials.csv"):
+    with pytest.raises(sweep.ResumeError, match="trials.csv") as exc:
         sweep.run_sweep(specs, square_worker, out, workers=1, progress=False, columns=("value", "noise"))
+    assert "\n" not in str(exc.value)  # one line for the CLI
 
 
 def test_a_second_sweep_on_the_same_file_is_refused(tmp_path):
@@ -160,3 +162,58 @@ def test_a_dead_worker_stops_the_sweep_with_the_arrived_results_saved(tmp_path):
     assert "t3" not in saved
     rows, resumed = sweep.run_sweep(specs[:3] + specs[4:], square_worker, out, workers=1, progress=False)
     assert resumed == len(saved) and len(rows) == 5  # a rerun resumes them
+
+
+_SLOW_SWEEP = """
+import sys, time
+from pathlib import Path
+from sim3d import sweep
+
+def slow(spec):
+    time.sleep(0.3)
+    return {"value": spec["x"]}
+
+if __name__ == "__main__":
+    specs = [{"trial_id": f"t{i}", "x": i} for i in range(200)]
+    try:
+        sweep.run_sweep(specs, slow, Path(sys.argv[1]), workers=2, progress=False)
+    except sweep.SweepStopped as err:
+        print(f"slow_sweep: {err}", file=sys.stderr)
+        raise SystemExit(err.status)
+"""
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "killpg"), reason="POSIX process groups")
+def test_ctrl_c_on_a_parallel_sweep_is_one_line_and_exit_130(tmp_path):
+    """SIGINT to the whole process group, as a terminal's Ctrl-C: the parent saves what arrived and stops at once,
+    the workers print nothing."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    (tmp_path / "slow_sweep.py").write_text(_SLOW_SWEEP)
+    out = tmp_path / "trials.csv"
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    proc = subprocess.Popen([sys.executable, str(tmp_path / "slow_sweep.py"), str(out)], cwd=tmp_path, env=env,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while len(sweep.read_rows(out)) < 3 and time.monotonic() < deadline:  # running, some trials saved
+        time.sleep(0.1)
+    before = len(sweep.read_rows(out))
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.count("\n") == 1 and err.startswith("slow_sweep: interrupted:") and "Traceback" not in err, err
+    # the 8 queued trials were not waited for: at most the 2 under way (and one arriving meanwhile) were saved
+    assert before <= len(sweep.read_rows(out)) <= before + 3
+
+
+def test_a_torn_last_record_with_a_quoted_line_break_is_dropped(tmp_path):
+    """Records, not lines: an error text with a line break, its record cut off inside the quotes."""
+    out = tmp_path / "trials.csv"
+    out.write_text('trial_id,x,seed,value,error\r\nt0,0,0,0,\r\nt1,1,1,,"RuntimeError: two\nlines')
+    assert [r["trial_id"] for r in sweep.read_rows(out)] == ["t0"]
+    out.write_text('trial_id,x,seed,value,error\r\nt1,1,1,,"RuntimeError: two\nlines"\r\n')
+    assert sweep.read_rows(out)[0]["error"] == "RuntimeError: two\nlines"  # whole: kept, with its break

@@ -32,7 +32,6 @@ def test_small_run_writes_policy(tmp_path):
         (["--robot", "asimo", "--goal", "balance"], "unknown robot 'asimo'; valid robots: cycloid_like, nao_like"),
         (["--goal", "walk"], "unknown goal 'walk'"),
         (["--goal", "balance", "--trials", "-5"], "--trials must be in [1, 100,000,000]"),
-        (["--goal", "balance", "--trials", "1e20"], "--trials"),
         (["--goal", "balance", "--trials", "100000000000000000000"], "--trials must be in [1, 100,000,000]"),
         (["--goal", "balance", "--trials", "many"], "invalid int value"),
         (["--goal", "forward", "--velocity", "-20"], "--velocity must be in"),

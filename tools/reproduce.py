@@ -41,7 +41,7 @@ from sim3d.cli import (
     positive_int,
     training_trials,
 )
-from sim3d.sweep import SweepStopped
+from sim3d.sweep import ResumeError, SweepStopped
 
 REPO = Path(__file__).resolve().parents[1]
 MAX_IMPULSE_TRIALS = 1_000_000  # --impulse-n's bound (LIP episodes per push size; the full run takes 200)
@@ -985,6 +985,11 @@ def fig10(ctx: Context) -> FigureResult:
              "so with a coarse grid they are narrower than that bracket."]
     if ctx.rl_path is None:
         notes.append("The 2011 table was not found, so its curve is skipped (pass --rl-table PATH).")
+    resumed_all = sum(per_robot[r]["resumed"] for r in b.fig10_robots)
+    if resumed_all:
+        notes.append(f"{resumed_all} of {sum(per_robot[r]['trials'] for r in b.fig10_robots)} trials were resumed "
+                     "from the folders: they were run by the code of an earlier run into them (a trial's id names its "
+                     "settings, not the code), which the code stamp of this figure does not name.")
     return FigureResult(
         "fig10", "P(fall) against step height, with and without control",
         claim="\"With controller active the robot can reliably survive an extra 72% increase in step height\" (real "
@@ -1231,6 +1236,8 @@ def main(argv: list[str] | None = None) -> int:
         except SweepStopped as err:  # Fig 10's sweep: Ctrl-C or a dead worker; its finished trials are saved
             print(f"{PROG}: {name}: {err}", file=sys.stderr)
             return err.status
+        except ResumeError as err:  # Fig 10's folder locked by another sweep, or unwritable
+            _fail(f"{name}: {err}")
         res.mode = budget.mode
         res.budget = {k: v for k, v in asdict(budget).items() if k in BUDGET_KEYS[name]} | {"seed": args.seed}
         res.wall_s = time.perf_counter() - t0
