@@ -38,7 +38,7 @@ from lipctl.params import LipParams
 
 # The most trials one training takes: it keeps a reward and a step count per trial (16 bytes), 1.6 GB at this bound,
 # 1000 x the paper's 100,000 (and 100 x the shipped ankle + foot tables' 1,000,000)
-MAX_TRIALS = 100_000_000
+MAX_TRAINING_TRIALS = 100_000_000
 
 
 @dataclass(frozen=True)
@@ -193,8 +193,8 @@ def train(
     progress: Callable[[int], None] | None = None,
 ) -> TrainResult:
     """Train Q(lambda) for `trials` trials; `progress(n)` is called after each chunk of n trials."""
-    if not 1 <= trials <= MAX_TRIALS:
-        raise ValueError(f"trials must be in [1, {MAX_TRIALS:,}], got {trials}")
+    if not 1 <= trials <= MAX_TRAINING_TRIALS:
+        raise ValueError(f"trials must be in [1, {MAX_TRAINING_TRIALS:,}], got {trials}")
     config = config or LearnerConfig()
     grid = training_grid(ankle_only)
     if curve_block is None:

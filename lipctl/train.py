@@ -16,7 +16,7 @@ from pathlib import Path
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, TABLE_I_GRID, RewardSpec, check_goal
 from lipctl.params import DEFAULT_ROBOT, ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy
-from lipctl.qlearning import MAX_TRIALS, train
+from lipctl.qlearning import MAX_TRAINING_TRIALS, train
 
 PAPER_TRIALS = 100_000  # the paper's trials (section III); the shipped ankle-only tables' meta "trials"
 # the shipped ankle + foot tables' meta "trials": 10x the paper's, until their learning curve settles
@@ -62,8 +62,8 @@ def main(argv: list[str] | None = None) -> int:
         check_goal(args.goal)
     except (KeyError, ValueError) as err:
         parser.error(err.args[0])
-    if not 1 <= args.trials <= MAX_TRIALS:
-        parser.error(f"--trials must be in [1, {MAX_TRIALS:,}], got {args.trials}")
+    if not 1 <= args.trials <= MAX_TRAINING_TRIALS:
+        parser.error(f"--trials must be in [1, {MAX_TRAINING_TRIALS:,}], got {args.trials}")
     if args.seed < 0:
         parser.error(f"--seed must be >= 0, got {args.seed}")
     if args.goal == "balance" and args.velocity is not None:

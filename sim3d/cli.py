@@ -42,13 +42,12 @@ def nonnegative_int(text: str) -> int:
 
 
 def training_trials(text: str) -> int:
-    """argparse type: a learner's trial count, 1 .. lipctl.qlearning.MAX_TRIALS."""
-    from lipctl.qlearning import MAX_TRIALS
+    """argparse type: a learner's trial count, 1 .. lipctl.qlearning.MAX_TRAINING_TRIALS."""
+    from lipctl.qlearning import MAX_TRAINING_TRIALS
 
     v = _int_at_least(text, 1)
-    if v > MAX_TRIALS:
-        raise argparse.ArgumentTypeError(f"must be at most {MAX_TRIALS:,} (the learner keeps 16 bytes per trial), "
-                                         f"got {text!r}")
+    if v > MAX_TRAINING_TRIALS:
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_TRAINING_TRIALS:,} (lipctl.qlearning), got {text!r}")
     return v
 
 

@@ -179,18 +179,11 @@ class LipStateEstimator:
         kf = KalmanFilter(dim_x=5, dim_z=5, dim_u=3)
         kf.F, kf.B, kf.H = F, B, np.eye(5)
         kf.K = gain_matrix(gain, lip, noise)  # filterpy's K defaults to zeros: always set it
-        kf.x = np.asarray(x0, dtype=float).reshape(5, 1)
         self.kf = kf
         if w_source not in W_SOURCES:
             raise ValueError(f"unknown w_source {w_source!r}; valid: {', '.join(W_SOURCES)}")
         self.w_source = w_source
-        self.support: Foot = "r"  # eq 9: the right foot supports in the first half of the cycle
-        self._last_pivot_mm = 0.0
-        self._last_x_kin_mm: float | None = None
-        self.degraded = False
-        self.degraded_reasons: tuple[str, ...] = ()
-        self._reasons: list[str] = []
-        self.degraded_ticks = 0
+        self.reset(x0)  # eq 9: the right foot supports in the first half of the cycle
 
     # ---- state access
     @property
@@ -211,12 +204,12 @@ class LipStateEstimator:
     def reset(self, x0: tuple[float, float, float, float, float], support: Foot = "r") -> None:
         """Start again from x0 on `support`: the state, the held pivot and the fault record as after construction."""
         self.kf.x = np.asarray(x0, dtype=float).reshape(5, 1)
-        self.support = support
-        self._last_pivot_mm = 0.0
-        self._last_x_kin_mm = None
+        self.support: Foot = support
+        self._last_pivot_mm = 0.0  # held when a pivot is missing
+        self._last_x_kin_mm: float | None = None
         self.degraded = False
-        self.degraded_reasons = ()
-        self._reasons = []
+        self.degraded_reasons: tuple[str, ...] = ()
+        self._reasons: list[str] = []
         self.degraded_ticks = 0
 
     def note_degraded(self, reason: str) -> None:

@@ -36,12 +36,6 @@ class Box:
     rgba: tuple[float, float, float, float] = (0.6, 0.45, 0.3, 1.0)
 
 
-# An obstacle's friction, the floor's (scene.xml). It never decides a contact with the robot: a foot's contacts
-# take the foot geom's own friction (priority 1 in the models), and any other takes the larger of the two geoms'
-# (MuJoCo's mixing rule), the robot geom's default 1 here.
-OBSTACLE_FRICTION = (0.7, 0.005, 0.0001)
-
-
 STEP_LENGTH_M = 0.4  # the step is a platform this long (x) ...
 STEP_HALF_WIDTH_M = 0.3  # ... and this wide: both feet step up onto it
 
@@ -63,13 +57,17 @@ def build_spec(robot: str | RobotSpec, obstacles: Sequence[Box] = ()) -> mujoco.
     """The scene's MjSpec with the obstacles added (static bodies with one box geom each)."""
     spec_r = get_robot(robot)
     spec = mujoco.MjSpec.from_file(str(spec_r.scene_xml))
+    # an obstacle's friction is the floor's (scene.xml). It never decides a contact with the robot: a foot's
+    # contacts take the foot geom's own (priority 1 in the models), any other the larger of the two geoms'
+    # (MuJoCo's mixing rule), the robot geom's default 1 here
+    friction = list(spec.geom("floor").friction)
     for ob in obstacles:
         if any(h <= 0 for h in ob.half_size_m):
             raise ValueError(f"obstacle {ob.name!r}: half sizes must be positive, got {ob.half_size_m}")
         body = spec.worldbody.add_body(name=ob.name, pos=list(ob.pos_m))
         body.add_geom(
             name=f"{ob.name}_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(ob.half_size_m),
-            contype=1, conaffinity=1, condim=3, friction=list(OBSTACLE_FRICTION), rgba=list(ob.rgba),
+            contype=1, conaffinity=1, condim=3, friction=friction, rgba=list(ob.rgba),
         )
     return spec
 

@@ -33,6 +33,16 @@ def wilson(falls: int, trials: int, confidence: float = 0.95) -> Rate:
     return Rate(int(falls), int(trials), float(ci.low), float(ci.high))
 
 
+def _sorted_rates(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(heights, observed P(fall)) sorted by height, heights without trials left out."""
+    order = np.argsort(heights_mm)
+    h = np.asarray(heights_mm, dtype=float)[order]
+    n = np.asarray(trials, dtype=float)[order]
+    k = np.asarray(falls, dtype=float)[order]
+    keep = n > 0
+    return h[keep], k[keep] / n[keep]
+
+
 def height_at_half(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray) -> float:
     """The lowest height at which the observed P(fall) reaches 0.5: linear interpolation at its first upward
     crossing of 0.5 (heights sorted; heights without trials skipped).
@@ -46,15 +56,9 @@ def height_at_half(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray
     in the README's Fig. 10 table, Cycloid-like with the controller falls 36/50 = 72 % at 4 mm, but the isotonic
     fit pools 4-20 mm into one level of 0.498 and so "never reaches 0.5".)
     """
-    order = np.argsort(heights_mm)
-    h = np.asarray(heights_mm, dtype=float)[order]
-    n = np.asarray(trials, dtype=float)[order]
-    k = np.asarray(falls, dtype=float)[order]
-    keep = n > 0
-    h, n, k = h[keep], n[keep], k[keep]
+    h, p = _sorted_rates(heights_mm, falls, trials)
     if h.size == 0:
         return float("nan")
-    p = k / n
     if p[0] >= 0.5:
         return float("-inf")
     above = np.nonzero(p >= 0.5)[0]
@@ -69,12 +73,7 @@ def crossing_bracket(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarr
     """The two swept heights between which `height_at_half`'s first crossing lies (mm): all the data say about
     it, since the interpolation between them is an assumption. (-inf, lowest) when P(fall) >= 0.5 at the lowest
     height, (highest, +inf) when it never reaches 0.5, (nan, nan) with no trials."""
-    order = np.argsort(heights_mm)
-    h = np.asarray(heights_mm, dtype=float)[order]
-    n = np.asarray(trials, dtype=float)[order]
-    k = np.asarray(falls, dtype=float)[order]
-    keep = n > 0
-    h, p = h[keep], k[keep] / n[keep]
+    h, p = _sorted_rates(heights_mm, falls, trials)
     if h.size == 0:
         return float("nan"), float("nan")
     above = np.nonzero(p >= 0.5)[0]

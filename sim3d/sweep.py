@@ -94,15 +94,12 @@ def check_resumable(out_csv: Path, specs: list[dict], columns: Sequence[str] = (
                           "use a new folder")
 
 
-def _cores() -> int:
+def default_workers() -> int:
+    """The cores this process may use."""
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
 
 
-MAX_WORKERS = 4 * _cores()  # each worker holds its own MuJoCo model and Python: more than this only costs memory
-
-
-def default_workers() -> int:
-    return _cores()
+MAX_WORKERS = 4 * default_workers()  # each worker holds its own MuJoCo model and Python: more only costs memory
 
 
 def run_sweep(

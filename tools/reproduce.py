@@ -1154,7 +1154,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def budget_from_args(args: argparse.Namespace) -> Budget:
-    from lipctl.qlearning import MAX_TRIALS as LEARNER_MAX_TRIALS
+    from lipctl.qlearning import MAX_TRAINING_TRIALS
     from sim3d.fall_curve import MAX_TRIALS, check_levels, parse_range
     from sim3d.robots import ROBOTS
     from sim3d.scenario import MAX_DURATION_S
@@ -1188,8 +1188,8 @@ def budget_from_args(args: argparse.Namespace) -> Budget:
     check_levels("step_obstacle", levels, b.fig10_duration_s)  # each height's own limits, before any figure runs
     if not 1.0 <= b.fig9_seconds <= MAX_DURATION_S:
         raise ValueError(f"--fig9-seconds must be in [1, {MAX_DURATION_S:g}], got {b.fig9_seconds:g}")
-    if b.fig6_long_trials > LEARNER_MAX_TRIALS:
-        raise ValueError(f"--fig6-long-trials must be at most {LEARNER_MAX_TRIALS:,}, got {b.fig6_long_trials}")
+    if b.fig6_long_trials > MAX_TRAINING_TRIALS:
+        raise ValueError(f"--fig6-long-trials must be at most {MAX_TRAINING_TRIALS:,}, got {b.fig6_long_trials}")
     if b.impulse_n > MAX_IMPULSE_TRIALS:
         raise ValueError(f"--impulse-n must be at most {MAX_IMPULSE_TRIALS:,}, got {b.impulse_n}")
     if b.workers is not None and b.workers > MAX_WORKERS:
