@@ -7,6 +7,7 @@ times in ms. MuJoCo-side code converts at its own boundary (sim3d), never here.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 G_MM_S2 = 9810.0  # gravitational acceleration, mm/s^2
 SWING_STEP_MM = 5.0  # eq 4: |d|, the change of the swing foot's w per action (the robot side uses it too)
@@ -72,3 +73,7 @@ def robot_preset(name: str) -> LipParams:
     except KeyError:
         valid = ", ".join(sorted(ROBOT_PRESETS))
         raise KeyError(f"unknown robot {name!r}; valid robots: {valid}") from None
+
+
+# UNSW's 2011 table as the rUNSWift 2014 release ships it: ../shared/reference beside the checkout (not in the repo)
+RL_PATH = Path(__file__).resolve().parents[2] / "shared" / "reference" / "runswift2014-controller.rl"

@@ -21,7 +21,6 @@ from lipctl.params import ROBOT_PRESETS
 from lipctl.policy import Policy, PolicyError, PolicyMeta
 
 RL_GOALS = {"backward": 0, "balance": 1, "forward": 2}  # goal name -> the file's goal number
-RL_PATH = Path(__file__).resolve().parents[2] / "shared" / "reference" / "runswift2014-controller.rl"
 
 
 def read_rl_tables(path: str | Path) -> np.ndarray:

@@ -88,7 +88,7 @@ def parser(prog: str, description: str, default_duration_s: float,
     ap.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a rerun recording (headless)")
     ap.add_argument("--spawn", action="store_true",
                     help="open the rerun viewer and stream the run to it (needs a screen, or a viewer already "
-                         "listening on port 9876; else use --rrd)")
+                         "listening on rerun's port, sim3d.log.VIEWER_PORT; else use --rrd)")
     ap.add_argument("--sensor-noise", action="store_true",
                     help="noisy, biased, one-tick-late sensors (sim3d.scenario.SENSOR_NOISE; default: ideal sensors)")
     ap.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")

@@ -18,8 +18,8 @@ Correction (filterpy `update_steadystate`, x <- x + K (z - H x)) with H = I (5x5
   z = (x from kinematics, xdot from kinematics, xddot from the accelerometer, w from kinematics, t).
 xdot is sim3d.observe's CoM velocity relative to the support foot (gyro + differenced encoders through the
 Pinocchio Jacobian) when the observer gives one, else the difference of successive x (the earlier observation; it
-carries the tilt filter's correction steps into xdot: 43-66 mm/s RMS error while walking, against 8.9-39.9 mm/s
-now, tests/test_estimator_walk.py).
+carries the tilt filter's correction steps into xdot: 43-66 mm/s RMS error while walking, against the Jacobian
+velocity's figures in tests/test_estimator_walk.py, where they are measured).
 The DEFAULT gain is the paper's constant gain [0.5 0.5 0.5 0 0], read as the diagonal K = diag(0.5, 0.5, 0.5, 0, 0)
 on H = I: x, xdot, xddot move halfway to their observations each tick; t is never corrected (pure prediction), w is
 set by `w_source`. It is the default because it is what the paper ran on both robots AND because the DARE gain

@@ -109,10 +109,19 @@ class Kinematics:
         return q
 
     # -- kinematics ------------------------------------------------------------------------------------------
-    def forward(self, q: np.ndarray) -> None:
-        """Frame placements (data.oMf) and CoM (data.com[0]) for q, one forward-kinematics pass."""
+    def forward(self, q: np.ndarray, frames: Sequence[int] | None = None) -> None:
+        """Frame placements (data.oMf: every frame, or only `frames`) and CoM (data.com[0]) for q, one
+        forward-kinematics pass."""
         pin.centerOfMass(self.model, self.data, q, False)  # forward kinematics + CoM
-        pin.updateFramePlacements(self.model, self.data)
+        self.update_frames(frames)
+
+    def update_frames(self, frames: Sequence[int] | None = None) -> None:
+        """data.oMf of every frame (None) or only of `frames`, from the joint placements last computed."""
+        if frames is None:
+            pin.updateFramePlacements(self.model, self.data)
+        else:
+            for f in frames:
+                pin.updateFramePlacement(self.model, self.data, f)
 
     def com_m(self, q: np.ndarray) -> np.ndarray:
         """Whole-body CoM in the world (m)."""

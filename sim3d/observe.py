@@ -153,6 +153,7 @@ class KinematicObserver:
         self.foot_pitch_gain = foot_pitch_gain  # per control tick
         self.velocity = velocity
         self._foot_fid = {s: self.kin.frame_id(self.spec.foot_body(s)) for s in SIDES}
+        self._feet = tuple(self._foot_fid.values())
         self._centre = {s: np.asarray(self.spec.foot_centre_m(s), dtype=float) for s in SIDES}
         self._pitch_foot: float | None = None  # rad, the 'foot' pitch filter's state
         self._prev_enc: np.ndarray | None = None  # last finite encoder reading, for the joint rates
@@ -196,7 +197,7 @@ class KinematicObserver:
         frame placements and data.com for q."""
         pin, m, d = self._pin, self.kin.model, self.kin.data
         pin.centerOfMass(m, d, q, v, False)  # forward kinematics to first order + CoM and its velocity
-        pin.updateFramePlacements(m, d)
+        self.kin.update_frames(self._feet)  # only the feet's frames are read
         fid = self._foot_fid[support]
         vf = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
         v_centre = vf.linear + _cross(vf.angular, d.oMf[fid].rotation @ self._centre[support])
@@ -223,7 +224,7 @@ class KinematicObserver:
                 v[self.kin.actuator_v_idx] = (enc - prev) / self.tilt.dt_s
                 vrel = self.com_vel_rel_support_m_s(q, v, support)
             else:
-                self.kin.forward(q)
+                self.kin.forward(q, self._feet)
             centres, com = self._centres_and_com()
             heading = _heading(self.kin.data.oMf[self._foot_fid[support]].rotation)
             x_kin = 1000.0 * float(np.dot(com[:2] - centres[support][:2], heading))

@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 from numba import njit
 
-from sim3d.robots import SIDES, RobotSpec, get_robot
+from sim3d.robots import SIDES, RobotSpec, check_side, get_robot
 
 
 @dataclass(frozen=True)
@@ -239,22 +239,22 @@ class Physics:
         # world) each, read as the normal forces' components along the sole's normal: see `_fsr_from`
         data = mujoco.mjtConDataField
         fields = (1 << int(data.mjCONDATA_FORCE)) | (1 << int(data.mjCONDATA_NORMAL))  # data="force normal"
-        fsr_ids = [m.sensor(n).id for s in SIDES for n in self.spec.fsr_sensors(s)]
+        fsr_names = [n for s in SIDES for n in self.spec.fsr_sensors(s)]  # left then right, FSR_ORDER
+        fsr_ids = [m.sensor(n).id for n in fsr_names]
+        dims = {int(m.sensor_dim[i]) for i in fsr_ids}
         if ({int(m.sensor_type[i]) for i in fsr_ids} != {int(mujoco.mjtSensor.mjSENS_CONTACT)}
-                or {int(m.sensor_intprm[i, 0]) for i in fsr_ids} != {fields}
-                or len({int(m.sensor_dim[i]) for i in fsr_ids}) != 1):
+                or {int(m.sensor_intprm[i, 0]) for i in fsr_ids} != {fields} or len(dims) != 1):
             raise RuntimeError(f"{self.spec.name}: the FSR sensors must be contact sensors with data=\"force normal\"")
-        self._fsr_dim = int(m.sensor(self.spec.fsr_sensors("l")[0]).dim[0])
-        self._fsr_adr = {s: np.array([m.sensor(n).adr[0] + np.arange(self._fsr_dim)
-                                      for n in self.spec.fsr_sensors(s)]).ravel() for s in SIDES}
+        self._fsr_dim = dims.pop()
+        fsr_adr = np.concatenate([m.sensor_adr[i] + np.arange(self._fsr_dim) for i in fsr_ids])
         self._foot_bodies = np.array([m.body(self.spec.foot_body(s)).id for s in SIDES])  # z axis: the sole normal
-        self.fsr_sites = [m.site(n).id for s in SIDES for n in self.spec.fsr_sensors(s)]  # at the sole corners
+        self.fsr_sites = [m.site(n).id for n in fsr_names]  # at the sole corners
         self._acc_adr = m.sensor(self.spec.imu_acc_sensor).adr[0]
         self._gyro_adr = m.sensor(self.spec.imu_gyro_sensor).adr[0]
         self._enc_adr = np.array([m.sensor(n).adr[0] for n in self.spec.encoder_sensors])
         # everything the robot senses in one gather: fsr contacts l (4 sensors), r (4), acc (3), gyro (3), encoders
-        self._sensed_adr = np.concatenate([self._fsr_adr["l"], self._fsr_adr["r"],
-                                           self._acc_adr + np.arange(3), self._gyro_adr + np.arange(3), self._enc_adr])
+        self._sensed_adr = np.concatenate([fsr_adr, self._acc_adr + np.arange(3), self._gyro_adr + np.arange(3),
+                                           self._enc_adr])
         self._max_step_rad = np.asarray(self.spec.actuator_speed_rad_s) * m.opt.timestep
         self._ctrl_lo = m.actuator_ctrlrange[:, 0].copy()
         self._ctrl_hi = m.actuator_ctrlrange[:, 1].copy()
@@ -354,9 +354,7 @@ class Physics:
 
     def fsr_n(self, side: str) -> np.ndarray:
         """The 4 FSR readings (N) of one foot in FSR order fl, fr, rl, rr: the load along the sole's normal."""
-        if side not in SIDES:
-            raise KeyError(f"unknown side {side!r}; valid: {', '.join(SIDES)}")
-        i = 4 * SIDES.index(side)
+        i = 4 * SIDES.index(check_side(side))
         return self.fsr_all_n()[i:i + 4]
 
     def sensed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

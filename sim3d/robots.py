@@ -43,14 +43,15 @@ LEG_JOINTS: tuple[str, ...] = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankl
 G_M_S2 = 9.81  # gravity of the models (MuJoCo default)
 
 
-def _check_side(side: str) -> str:
+def check_side(side: str) -> str:
+    """`side` if it is 'l' or 'r', else a KeyError naming the valid sides."""
     if side not in SIDES:
         raise KeyError(f"unknown side {side!r}; valid sides: l, r")
     return side
 
 
 def _mirror(p: tuple[float, ...], side: str) -> tuple[float, ...]:
-    return p if _check_side(side) == "l" else (p[0], -p[1], *p[2:])
+    return p if check_side(side) == "l" else (p[0], -p[1], *p[2:])
 
 
 @dataclass(frozen=True)
@@ -105,26 +106,26 @@ class RobotSpec:
         """Full joint (= actuator) name, e.g. joint('l', 'knee') -> 'l_knee'."""
         if leg_joint not in LEG_JOINTS:
             raise KeyError(f"unknown leg joint {leg_joint!r}; valid: {', '.join(LEG_JOINTS)}")
-        return f"{_check_side(side)}_{leg_joint}"
+        return f"{check_side(side)}_{leg_joint}"
 
     def leg_joints(self, side: str) -> tuple[str, ...]:
         """The 6 leg joints of one side, hip to ankle."""
         return tuple(self.joint(side, j) for j in LEG_JOINTS)
 
     def foot_body(self, side: str) -> str:
-        return f"{_check_side(side)}_foot"
+        return f"{check_side(side)}_foot"
 
     def sole_site(self, side: str) -> str:
-        return f"{_check_side(side)}_sole"
+        return f"{check_side(side)}_sole"
 
     def fsr_sensors(self, side: str) -> tuple[str, ...]:
         """FSR sensor names of one foot in FSR_ORDER (contact-force sensors; their sites have the same names)."""
-        return tuple(f"{_check_side(side)}_fsr_{k}" for k in FSR_ORDER)
+        return tuple(f"{check_side(side)}_fsr_{k}" for k in FSR_ORDER)
 
     def fsr_pos_m(self, side: str) -> tuple[tuple[float, float, float], ...]:
         """FSR sensing points in that foot's ankle frame (m), FSR_ORDER. Right foot: left mirrored in y, which
         also swaps fl/fr and rl/rr so that 'l' stays the +y column."""
-        if _check_side(side) == "l":
+        if check_side(side) == "l":
             return self.fsr_pos_left_m
         fl, fr, rl, rr = (_mirror(p, "r") for p in self.fsr_pos_left_m)
         return (fr, fl, rr, rl)
@@ -137,7 +138,7 @@ class RobotSpec:
         return _mirror((self.hip_offset_x_m, self.hip_offset_y_m, -self.hip_offset_z_m), side)
 
     def hip_yaw_axis(self, side: str) -> tuple[float, float, float]:
-        return self.hip_yaw_axis_left if _check_side(side) == "l" else self.hip_yaw_axis_right
+        return self.hip_yaw_axis_left if check_side(side) == "l" else self.hip_yaw_axis_right
 
     @property
     def encoder_sensors(self) -> tuple[str, ...]:

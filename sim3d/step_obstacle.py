@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim3d import cli
-from sim3d.physics import Box
+from sim3d.physics import Box, Physics, step_box
 from sim3d.scenario import OBSTACLE_DISTANCE_DEFAULT_HELP, UserError, Walker, WalkIntoBox
 
 MAX_HEIGHT_MM = 100.0  # above this the "step" is a wall for robots of this size
@@ -36,8 +36,6 @@ MAX_HEIGHT_MM = 100.0  # above this the "step" is a wall for robots of this size
 @functools.cache  # a property of the model in `home`: once per robot and process
 def leading_toe_x_m(robot: str) -> float:
     """World x of the foremost point of either foot's support rectangle in `home` (m)."""
-    from sim3d.physics import Physics
-
     phys = Physics(robot)
     spec = phys.spec
     xs = []
@@ -61,8 +59,6 @@ class StepObstacle(WalkIntoBox):
             raise UserError(f"--height must be in [0, {MAX_HEIGHT_MM:g}] mm (0 = flat ground), got {self.height_mm:g}")
 
     def obstacles(self, spec, rng: np.random.Generator) -> tuple[Box, ...]:  # noqa: ANN001
-        from sim3d.physics import step_box
-
         dist = self.distance_drawn_mm(rng)
         edge_x = leading_toe_x_m(spec.name) + 1e-3 * dist
         # height 0: the flat-ground baseline of a sweep, no step at all

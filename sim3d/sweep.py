@@ -80,7 +80,10 @@ def check_resumable(out_csv: Path, specs: list[dict], columns: Sequence[str] = (
     """Before any trial runs: raise ResumeError if `out_csv` exists and cannot be read, or its header differs from
     the columns the new rows will have (the specs' keys and the worker's result `columns`, when given): appending
     them would fail mid-sweep, or leave rows of two layouts in one file."""
-    header, _ = _read(out_csv)
+    _check_header(out_csv, _read(out_csv)[0], specs, columns)
+
+
+def _check_header(out_csv: Path, header: list[str] | None, specs: list[dict], columns: Sequence[str]) -> None:
     if not header:
         return
     wanted = [*(specs[0] if specs else {}), *columns]
@@ -122,8 +125,7 @@ def run_sweep(
     ids = [s[ID] for s in specs]
     if len(set(ids)) != len(ids):
         raise ValueError("trial ids in a sweep must be unique")
-    check_resumable(out_csv, specs, columns)
-    writer = _RowWriter(out_csv)
+    writer = _RowWriter(out_csv, specs, columns)  # refuses a file it cannot resume (check_resumable's check)
     done = {r[ID] for r in writer.kept}
     todo = [s for s in specs if s[ID] not in done]
     workers = default_workers() if workers is None else int(workers)
@@ -160,8 +162,7 @@ def _run_parallel(todo: list[dict], worker: Callable[[dict], dict], workers: int
     worker the results that have arrived are written, the queued trials cancelled (not waited for), and
     KeyboardInterrupt / SweepStopped raised."""
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
-    pending: dict = {}
-    under_way = 0
+    pending: dict = {}  # submitted and not yet written
     try:
         for s in todo[: 4 * workers]:
             pending[pool.submit(worker, s)] = s
@@ -169,9 +170,8 @@ def _run_parallel(todo: list[dict], worker: Callable[[dict], dict], workers: int
         while pending:
             finished_now, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished_now:
-                under_way = len(pending)
-                spec = pending.pop(fut)
-                writer.write({**spec, **fut.result()})
+                writer.write({**pending[fut], **fut.result()})
+                del pending[fut]
                 bar.update()
                 nxt = next(queue, None)
                 if nxt is not None:
@@ -184,7 +184,7 @@ def _run_parallel(todo: list[dict], worker: Callable[[dict], dict], workers: int
         if isinstance(err, KeyboardInterrupt):
             raise
         raise SweepStopped(f"a worker process died (a crash inside MuJoCo, or out of memory) with "
-                           f"{max(under_way, len(pending))} trial(s) under way; {writer.count} trial(s) of this run "
+                           f"{len(pending)} trial(s) under way; {writer.count} trial(s) of this run "
                            f"are saved in {writer.path}; run the same command again to resume", status=1) from None
     finally:  # stopped early: queued trials cancelled, running ones killed, nothing waited for
         pool.shutdown(wait=False, cancel_futures=True)
@@ -205,14 +205,15 @@ class _RowWriter:
     """Appends dict rows to a CSV under an exclusive lock (a second sweep on the same file is refused), writing the
     header once; the columns are the existing header's, else the first row's."""
 
-    def __init__(self, path: Path):
-        self._path = self.path = path
+    def __init__(self, path: Path, specs: list[dict], columns: Sequence[str] = ()):
+        self.path = path
         self.count = 0  # rows written by this writer
         self._file = None
         self._writer = None
         self._lock = _lock(path)
         try:
             header, existing = _read(path)
+            _check_header(path, header, specs, columns)  # before anything is rewritten
             self._fields = header
             self.kept = finished(existing)  # the rows already done
             if header:  # the file from whole records only: no torn one, no errored row (those trials run again)
@@ -225,7 +226,7 @@ class _RowWriter:
         if self._writer is None:
             new = self._fields is None
             self._fields = self._fields or list(row.keys())
-            self._file = self._path.open("a", newline="")
+            self._file = self.path.open("a", newline="")
             self._writer = csv.DictWriter(self._file, fieldnames=self._fields, extrasaction="raise")
             if new:
                 self._writer.writeheader()

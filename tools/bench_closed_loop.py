@@ -157,10 +157,31 @@ class TargetRecorder:
     def __exit__(self, *exc: object) -> None:
         self._cls.set_targets_rad = self._orig
 
-    def floor(self, library: bool = True) -> tuple[float, bool, float]:
+    def _replay(self, call) -> tuple[float, bool]:  # noqa: ANN001 (targets -> None, before each tick)
+        """(physics steps/s of the trial replayed through its Physics with `call(targets)` before each tick, whether
+        it ended in the trial's final state); the trial's data are overwritten in place."""
+        if self.phys is None:
+            raise RuntimeError("no targets were recorded: run an episode inside the recorder first")
+        phys = self.phys
+        end_qpos, end_qvel = phys.data.qpos.copy(), phys.data.qvel.copy()
+        mujoco.mj_copyData(phys.data, phys.model, self.start)
+        t0 = time.perf_counter()
+        for targets in self.targets:
+            call(targets)
+            phys.tick()
+        wall = time.perf_counter() - t0
+        same = bool(np.array_equal(phys.data.qpos, end_qpos) and np.array_equal(phys.data.qvel, end_qvel))
+        return len(self.targets) * phys.spec.control_steps / wall, same
+
+    def wrapper_replay(self) -> tuple[float, bool]:
+        """The replay through Physics alone (targets, servo ramp, its mj_step calls): (steps/s, same end state)."""
+        if self.phys is None:
+            raise RuntimeError("no targets were recorded: run an episode inside the recorder first")
+        return self._replay(self.phys.set_targets_rad)
+
+    def floor(self) -> tuple[float, bool, float]:
         """(physics steps/s of the replay with the library calls, whether it ended in the trial's final state, the
-        same library calls alone: us per tick with no physics in between, on the final state). library=False: the
-        replay through Physics alone (targets, servo ramp, mj_step calls), the third value then 0."""
+        same library calls alone: us per tick with no physics in between, on the final state)."""
         import pinocchio as pin
 
         from sim3d.estimator import LipStateEstimator
@@ -169,12 +190,9 @@ class TargetRecorder:
         if self.phys is None:
             raise RuntimeError("no targets were recorded: run an episode inside the recorder first")
         phys = self.phys
-        # this overwrites the trial's data in place
-        end_qpos, end_qvel = phys.data.qpos.copy(), phys.data.qvel.copy()
-        mujoco.mj_copyData(phys.data, phys.model, self.start)
         kin = KinematicObserver(phys.spec).kin
         m, d = kin.model, kin.data
-        foot = kin.frame_id(phys.spec.foot_body("l"))
+        foot, other = (kin.frame_id(phys.spec.foot_body(s)) for s in ("l", "r"))
         v = np.zeros(m.nv)
         kf = LipStateEstimator(phys.spec.lip).kf
         u, z = np.zeros((3, 1)), np.zeros((5, 1))
@@ -186,26 +204,19 @@ class TargetRecorder:
             pin.forwardKinematics(m, d, q)  # the foot-flat pitch
             pin.updateFramePlacement(m, d, foot)
             pin.centerOfMass(m, d, q, v, False)  # the CoM, its velocity and the frames' motion
-            pin.updateFramePlacements(m, d)
+            pin.updateFramePlacement(m, d, foot)  # the two feet's frames
+            pin.updateFramePlacement(m, d, other)
             pin.getFrameVelocity(m, d, foot, pin.LOCAL_WORLD_ALIGNED)
             kf.predict_steadystate(u=u)
             kf.update_steadystate(z)
             phys.set_targets_rad(targets)
 
-        call = library_calls if library else phys.set_targets_rad
-        t0 = time.perf_counter()
-        for targets in self.targets:
-            call(targets)
-            phys.tick()
-        wall = time.perf_counter() - t0
-        same = bool(np.array_equal(phys.data.qpos, end_qpos) and np.array_equal(phys.data.qvel, end_qvel))
-        if not library:
-            return len(self.targets) * phys.spec.control_steps / wall, same, 0.0
+        steps_per_s, same = self._replay(library_calls)
         t0 = time.perf_counter()
         for targets in self.targets:  # the same calls back to back: what they cost without MuJoCo in between
             library_calls(targets)
         alone_us = 1e6 * (time.perf_counter() - t0) / len(self.targets)
-        return len(self.targets) * phys.spec.control_steps / wall, same, alone_us
+        return steps_per_s, same, alone_us
 
 
 class _RecordedPhysics:
@@ -376,7 +387,7 @@ def main(argv: list[str] | None = None) -> int:
             f, ok_floor, alone_us = targets.floor()
             floor.append(f)
             library_alone.append(alone_us)
-            w, ok_wrapper, _ = targets.floor(library=False)
+            w, ok_wrapper = targets.wrapper_replay()
             wrapper.append(w)
             same = same and ok and ok_floor and ok_wrapper
             lg, _, _ = closed_steps_per_s(args.robot, args.seconds, h, Path(tmp) / f"bench{i}.rrd")

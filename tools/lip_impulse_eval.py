@@ -26,10 +26,10 @@ import numpy as np
 
 from lipctl.evaluate import impulse_table
 from lipctl.mdp import RewardSpec
-from lipctl.params import ROBOT_PRESETS, robot_preset
+from lipctl.params import RL_PATH, ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy, PolicyError, shipped_policy
 from lipctl.qlearning import train
-from lipctl.rl2011 import RL_PATH, load_rl
+from lipctl.rl2011 import load_rl
 from lipctl.train import FOOT_TRIALS, PAPER_TRIALS
 
 PUSHES_MM_S = (100.0, 150.0, 200.0, 250.0)

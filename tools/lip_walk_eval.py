@@ -15,9 +15,9 @@ import numpy as np
 
 from lipctl.evaluate import walk_speed
 from lipctl.mdp import GOALS
-from lipctl.params import ROBOT_PRESETS, robot_preset
+from lipctl.params import RL_PATH, ROBOT_PRESETS, robot_preset
 from lipctl.policy import PolicyError, shipped_policy
-from lipctl.rl2011 import RL_PATH, load_rl
+from lipctl.rl2011 import load_rl
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 import zlib
@@ -32,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lipctl.params import RL_PATH
 from sim3d.cli import (
     OneLineErrorParser,
     fail,
@@ -59,12 +61,6 @@ def _fail(msg: str) -> None:
     fail(PROG, msg)
 
 
-def default_rl() -> Path:
-    """lipctl.rl2011.RL_PATH, resolved: ../shared/reference/runswift2014-controller.rl (imported here: lipctl.rl2011
-    loads numba)."""
-    from lipctl.rl2011 import RL_PATH
-
-    return RL_PATH.resolve()
 
 
 def _log(msg: str) -> None:
@@ -490,23 +486,24 @@ def fig5(ctx: Context) -> FigureResult:
         meds = [r[name][dv]["median_settle_ms"] for dv in b.pushes_mm_s]
         every = [r[name][dv]["median_settle_all_ms"] for dv in b.pushes_mm_s]
         pooled[name] = (surv, meds, every)
-    never = math.inf
-
-    def sooner(k: int) -> tuple[list[bool], list[bool]]:  # per push: (ankle + foot faster, comparable)
-        pairs = list(zip(pooled["ankle only"][k], pooled["ankle + foot"][k], strict=True))
-        if k == 1:  # the first rule: survivors' medians, where both have settled trials
-            return [a is not None and f is not None and f < a for a, f in pairs], \
-                [a is not None and f is not None for a, f in pairs]
-        pairs = [(never if a is None else a, never if f is None else f) for a, f in pairs]
-        return [f < a for a, f in pairs], [a < never or f < never for a, f in pairs]
-
     survives = pooled["ankle + foot"][0] >= pooled["ankle only"][0]
-    verdicts = {}
-    for k in (1, 2):
-        faster, comparable = sooner(k)
-        quicker = bool(any(comparable)) and sum(faster) > 0.5 * sum(comparable)
-        verdicts[k] = REPRODUCED if (quicker and survives) else PARTLY if (quicker or survives) else NOT
-    verdict, first_rule = verdicts[2], verdicts[1]
+
+    def judge(ankle: list[float], foot: list[float]) -> str:
+        """The rule on per-push medians (inf: never settled): (a) over the pushes where either is finite, (b)."""
+        faster = [f < a for a, f in zip(ankle, foot, strict=True) if math.isfinite(a) or math.isfinite(f)]
+        quicker = bool(faster) and sum(faster) > 0.5 * len(faster)
+        return REPRODUCED if (quicker and survives) else PARTLY if (quicker or survives) else NOT
+
+    def inf_for_none(meds: list) -> list[float]:  # noqa: ANN001
+        return [math.inf if v is None else v for v in meds]
+
+    verdict = judge(inf_for_none(pooled["ankle only"][2]), inf_for_none(pooled["ankle + foot"][2]))
+    both = [a is not None and f is not None for a, f in zip(pooled["ankle only"][1], pooled["ankle + foot"][1],
+                                                            strict=True)]  # the first rule: survivors' medians
+    first_rule = judge([a for a, ok in zip(pooled["ankle only"][1], both, strict=True) if ok],
+                       [f for f, ok in zip(pooled["ankle + foot"][1], both, strict=True) if ok])
+    hardest = b.pushes_mm_s[-1]
+    alive = {name: round(r[name][hardest]["survival"] * r[name][hardest]["n"]) for name in pooled}
     # example runs: the same push at the same phase for both tables
     dv_ex = b.pushes_mm_s[min(1, len(b.pushes_mm_s) - 1)]
     t_push_ms = 500.0
@@ -546,9 +543,10 @@ def fig5(ctx: Context) -> FigureResult:
              "for both, a fall or no settling counting as never; (b) its survival fraction pooled over push sizes "
              "is at least ankle-only's; reproduced if (a) and (b), partly if one, not reproduced if neither. (This "
              "rule replaced a first one after a run: (a) on the medians of each table's own survivors, where both "
-             "have settled trials. An audit noted that those compare different trials - at 250 mm/s 40 survivors "
-             "of 200 against 164 - so the table that loses its hard trials looks quicker; the summary gives the "
-             "first rule's verdict too.)",
+             "have settled trials. An audit noted that those compare different trials - here at "
+             f"{hardest:g} mm/s {alive['ankle + foot']} survivors of {b.impulse_n} against {alive['ankle only']} - "
+             "so the table that loses its hard trials looks quicker; the summary gives the first rule's verdict "
+             "too.)",
         verdict=verdict,
         summary=f"median settle ms over all trials ankle "
                 f"{', '.join(_fmt(v, '.0f', none='never') for v in pooled['ankle only'][2])} vs ankle+foot "
@@ -709,6 +707,9 @@ def fig7(ctx: Context) -> FigureResult:
     r = agree["ankle only"]
     verdict = REPRODUCED if r >= 0.75 else PARTLY if r > 0.55 else NOT
     first_rule = REPRODUCED if corr["ankle only"] >= 0.5 else PARTLY if corr["ankle only"] > 0 else NOT
+    # what a c that follows the capture point's sign exactly reaches, on this grid (no band, a +-10 mm centre band)
+    ideal_corr = [float(np.corrcoef(np.where(np.abs(xi) < band, 0.0, np.sign(xi)).ravel(), xi.ravel())[0, 1])
+                  for band in (0.0, 10.0)]
     plt = _plt()
     from matplotlib import cm
 
@@ -748,9 +749,9 @@ def fig7(ctx: Context) -> FigureResult:
              "sign(c) = sign(xi) in >= 75 % of them, partly if > 55 %, not reproduced otherwise (chance: 50 %). "
              "(This rule replaced a first one - reproduced if corr(c, xi) >= 0.5, partly if > 0 - after a run gave "
              "corr 0.47, i.e. partly. The reason then given, that a 3-valued c with a centre band cannot reach a "
-             "high correlation even with the right signs, is wrong: c = sign(xi) on this grid correlates at 0.82, "
-             "0.88 with a +-10 mm centre band. So under the first rule this figure is partly reproduced; the "
-             "summary gives both verdicts.)",
+             f"high correlation even with the right signs, is wrong: c = sign(xi) on this grid correlates at "
+             f"{ideal_corr[0]:.2f}, {ideal_corr[1]:.2f} with a +-10 mm centre band. Under the first rule this run "
+             f"(corr {corr['ankle only']:.2f}) is {first_rule}; the summary gives both verdicts.)",
         verdict=verdict,
         summary=f"sign(c) follows the capture point in {agree['ankle only']:.0%} of the ankle-only states "
                 f"({agree['ankle + foot (w = x slice)']:.0%} ankle+foot, w = x); corr(c, xi) "
@@ -1126,8 +1127,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=nonnegative_int, default=0,
                     help="seed of every random draw and training run (default 0)")
     ap.add_argument("--rl-table", type=Path, default=None, metavar="PATH",
-                    help="the 2011 controller.rl (default lipctl.rl2011.RL_PATH, "
-                         "../shared/reference/runswift2014-controller.rl beside the checkout; its curves are skipped "
+                    help=f"the 2011 controller.rl (default {os.path.relpath(RL_PATH, REPO)}, beside the "
+                         "checkout; its curves are skipped "
                          "with a note if the default file is absent)")
     ap.add_argument("--workers", type=positive_int, default=None, help="Fig 10 worker processes (default: all cores)")
     ap.add_argument("--trials", type=training_trials, default=None,
@@ -1211,7 +1212,7 @@ def main(argv: list[str] | None = None) -> int:
             _fail(f"--rl-table {str(args.rl_table)!r}: no such file")
         rl_path = args.rl_table.resolve()
     else:
-        default = default_rl()
+        default = RL_PATH.resolve()
         rl_path = default if default.is_file() else None
         if rl_path is None:
             _log(f"note: the 2011 table {default} is absent; its curves are skipped")
