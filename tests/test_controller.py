@@ -109,8 +109,8 @@ def test_bad_inputs_never_nan():
 
 
 def test_the_2011_table_runs_through_the_same_path():
+    from lipctl.params import RL_PATH as rl
     from lipctl.policy import load_policy
-    from lipctl.rl2011 import RL_PATH as rl
 
     if not rl.exists():
         pytest.skip("reference controller.rl not present")

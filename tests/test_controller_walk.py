@@ -98,8 +98,8 @@ def test_the_2011_table_closes_the_loop_with_goal_switches():
     ~11.5 s), seeds 1 and 2 stay up (and seeds 0-3 of sim3d.scenario.Walker's larger perturbation all stay up).
     Asserted: at least 2 of the 3 starts stay up, and each start that stays up ran every goal for its whole span
     (400 / 600 / 600 control ticks, in that order)."""
+    from lipctl.params import RL_PATH
     from lipctl.policy import load_policy
-    from lipctl.rl2011 import RL_PATH
 
     if not RL_PATH.exists():
         pytest.skip("reference controller.rl not present")

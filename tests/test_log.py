@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 import rerun as rr
-from rerun.chunk import RrdReader
+from rrd_read import entities, times
 
 from sim3d import log as slog
 
@@ -27,13 +27,6 @@ _XML = """
 """
 
 
-def _entities(path):
-    chunks = {}
-    for c in RrdReader(str(path)).stream().to_chunks():
-        chunks.setdefault(c.entity_path, []).append(c)
-    return chunks
-
-
 def test_rrd_round_trip(tmp_path):
     model = mujoco.MjModel.from_xml_string(_XML)
     data = mujoco.MjData(model)
@@ -46,7 +39,7 @@ def test_rrd_round_trip(tmp_path):
         log.tick(data.time, data, series={slog.X_TRUE: 1.0 * k, slog.FSR_LEFT: np.arange(4.0)},
                  markers={slog.COM: data.subtree_com[1]})
     log.close()
-    chunks = _entities(rrd)
+    chunks = entities(rrd)
     paths = set(chunks)
     for expected in (slog.body_path("torso"), slog.body_path("leg"), slog.geom_path(slog.SCENE, "step"),
                      slog.geom_path(slog.scene_path("bar"), "bar_geom"),
@@ -78,11 +71,6 @@ def test_series_must_be_logged_every_tick(tmp_path):
         log.flush()
 
 
-def _times(chunks, path):
-    return [t.total_seconds() for c in chunks[path] if not c.is_static
-            for t in c.to_record_batch().column("sim_time").to_pylist()]
-
-
 def test_loop_series_carry_their_own_time_and_markers_are_not_pinned(tmp_path):
     model = mujoco.MjModel.from_xml_string(_XML)
     data = mujoco.MjData(model)
@@ -94,12 +82,12 @@ def test_loop_series_carry_their_own_time_and_markers_are_not_pinned(tmp_path):
         log.tick(data.time, data, series={slog.TORSO_TILT: 1.0}, markers={slog.COM: [0.1 * k, 0.0, 0.3]},
                  loop_time_s=data.time - 0.5, loop_series={slog.X_EST: float(k)})
     log.close()
-    chunks = _entities(rrd)
-    t_world = _times(chunks, slog.TORSO_TILT)
-    assert _times(chunks, slog.X_EST) == pytest.approx([t - 0.5 for t in t_world])
+    chunks = entities(rrd)
+    t_world = times(chunks, slog.TORSO_TILT)
+    assert times(chunks, slog.X_EST) == pytest.approx([t - 0.5 for t in t_world])
     static = [c.to_record_batch().schema.names for c in chunks[slog.COM] if c.is_static]
     assert static and not any("Points3D:positions" in names for names in static)  # the style only
-    assert len(_times(chunks, slog.COM)) == 5
+    assert len(times(chunks, slog.COM)) == 5
 
 
 def test_rrd_and_viewer_both_get_the_whole_run(tmp_path, monkeypatch):
@@ -114,4 +102,4 @@ def test_rrd_and_viewer_both_get_the_whole_run(tmp_path, monkeypatch):
         log.tick(data.time, data, series={slog.X_TRUE: 0.0})
     log.close()
     for path in (tmp_path / "run.rrd", viewer):
-        assert len(_times(_entities(path), slog.body_path("torso"))) == 7, path
+        assert len(times(entities(path), slog.body_path("torso"))) == 7, path

@@ -7,9 +7,12 @@ import sys
 import numpy as np
 import pytest
 from rerun.chunk import RrdReader
+from rrd_read import entities, temporal
 
 from sim3d import log as slog
 from sim3d import low_bar, push, reverse, step_obstacle
+from sim3d.robots import get_robot
+from sim3d.scenario import OBSTACLE_DISTANCE_MIN_MM, OBSTACLE_DISTANCE_SPAN_MM
 
 COMMON_KEYS = {"scenario", "robot", "controller", "controller_on", "seed", "duration_s", "fell", "fall_time_s",
                "fall_reason", "fall_direction", "max_tilt_deg"}
@@ -27,12 +30,15 @@ def run_json(main, argv, capsys):
     [
         (step_obstacle.main, ["--height", "8", "--duration", "2.5"],
          {"height_mm", "edge_distance_mm", "first_contact_s", "contact_phase_ms", "contact_body"},
-         lambda o: o["height_mm"] == 8.0 and 60 <= o["edge_distance_mm"] <= 110),
+         lambda o: o["height_mm"] == 8.0 and OBSTACLE_DISTANCE_MIN_MM <= o["edge_distance_mm"]
+         <= OBSTACLE_DISTANCE_MIN_MM + OBSTACLE_DISTANCE_SPAN_MM),
         (push.main, ["--impulse", "0.5", "--duration", "2.5", "--at", "1.0"],
          {"impulse_ns", "direction_deg", "phase_ms", "push_time_s", "push_force_n", "push_phase_ms"},
-         lambda o: o["impulse_ns"] == 0.5 and o["push_time_s"] >= 1.0 and o["direction_deg"] == 180.0),
+         lambda o: o["impulse_ns"] == 0.5 and o["push_time_s"] >= 1.0
+         and o["direction_deg"] == push.Push.direction_deg),
         (low_bar.main, ["--duration", "2.0", "--controller", "off"], {"bar_height_mm", "first_contact_s"},
-         lambda o: o["bar_height_mm"] == pytest.approx(230.0) and o["controller_on"] is False),
+         lambda o: o["bar_height_mm"] == pytest.approx(1000 * get_robot("nao_like").home_hip_height_m)
+         and o["controller_on"] is False),
         (reverse.main, ["--duration", "3.0", "--switch-at", "1.5"],
          {"switch_time_s", "time_to_reverse_s", "speed_before_mm_s", "speed_end_mm_s"},
          lambda o: 1.5 <= o["switch_time_s"] < 2.0 and o["speed_before_mm_s"] > 0),
@@ -54,44 +60,23 @@ def test_step_obstacle_reports_controller_state(capsys):
     assert on["max_tilt_deg"] != off["max_tilt_deg"]  # the flag is not only reported: the ankle acted
 
 
-def test_same_seed_gives_identical_json(capsys):
-    argv = ["--height", "8", "--duration", "2.5", "--seed", "3"]
-    a = run_json(step_obstacle.main, argv, capsys)
-    b = run_json(step_obstacle.main, argv, capsys)
-    c = run_json(step_obstacle.main, ["--height", "8", "--duration", "2.5", "--seed", "4"], capsys)
-    assert a == b
-    assert a["edge_distance_mm"] != c["edge_distance_mm"]
-
-
-@pytest.mark.parametrize(("main", "argv"), [(low_bar.main, ["--duration", "1.5"]),
-                                            (reverse.main, ["--duration", "2.5", "--switch-at", "1.2"])])
-def test_same_seed_gives_identical_json_for_the_bar_and_the_reversal(main, argv, capsys):
-    a = run_json(main, [*argv, "--seed", "2"], capsys)
-    assert a == run_json(main, [*argv, "--seed", "2"], capsys)
-    other = run_json(main, [*argv, "--seed", "5"], capsys)
-    assert a["max_tilt_deg"] != other["max_tilt_deg"]  # another seed, another run (not only another 'seed' field)
-
-
-@pytest.mark.parametrize(("main", "argv", "needle"), [
-    (push.main, ["--at", "9", "--duration", "6"], "--at"),
-    (push.main, ["--push-ms", "5"], "--push-ms"),
-    (reverse.main, ["--switch-at", "0.5"], "--switch-at"),
-    (low_bar.main, ["--height", "5"], "--height"),
+@pytest.mark.parametrize(("main", "argv", "varies"), [
+    (step_obstacle.main, ["--height", "8", "--duration", "2.5"], "edge_distance_mm"),  # the seeded step distance
+    (low_bar.main, ["--duration", "1.5"], "max_tilt_deg"),
+    (reverse.main, ["--duration", "2.5", "--switch-at", "1.2"], "max_tilt_deg"),
 ])
-def test_scenario_specific_bad_input_exits_2_with_one_line(main, argv, needle, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    err = capsys.readouterr().err.strip().splitlines()
-    assert exc.value.code == 2 and len(err) == 1 and needle in err[0], err
+def test_same_seed_gives_identical_json(main, argv, varies, capsys):
+    a = run_json(main, [*argv, "--seed", "3"], capsys)
+    assert a == run_json(main, [*argv, "--seed", "3"], capsys)
+    other = run_json(main, [*argv, "--seed", "5"], capsys)
+    assert a[varies] != other[varies]  # another seed, another run (not only another 'seed' field)
 
 
 def test_rrd_recording_has_the_expected_entities(tmp_path, capsys):
     rrd = tmp_path / "step.rrd"
     step_obstacle.main(["--height", "8", "--duration", "1.0", "--rrd", str(rrd), "--json"])
     capsys.readouterr()
-    chunks = {}
-    for c in RrdReader(str(rrd)).stream().to_chunks():
-        chunks.setdefault(c.entity_path, []).append(c)
+    chunks = entities(rrd)
     step_geom = slog.geom_path(slog.scene_path("step"), "step_geom")
     for path in (slog.body_path("torso"), slog.body_path("l_foot"), step_geom, slog.geom_path(slog.SCENE, "floor"),
                  slog.COM, slog.COM_GROUND, slog.COP, slog.SUPPORT_FOOT, slog.X_TRUE, slog.X_EST, slog.XDOT_TRUE,
@@ -103,15 +88,10 @@ def test_rrd_recording_has_the_expected_entities(tmp_path, capsys):
     assert all(c.is_static for c in chunks[step_geom])
     assert len(RrdReader(str(rrd)).blueprints()) == 1
 
-    def temporal(path, column):
-        batches = [c.to_record_batch() for c in chunks[path] if not c.is_static]
-        times = [t.total_seconds() for b in batches for t in b.column("sim_time").to_pylist()]
-        return times, [v for b in batches for v in b.column(column).to_pylist()]
-
     for marker in (slog.COM, slog.COP, slog.SUPPORT_FOOT):  # static data would hide the per-tick positions
         assert not any("Points3D:positions" in c.to_record_batch().schema.names
                        for c in chunks[marker] if c.is_static), marker
-        times, positions = temporal(marker, "Points3D:positions")
+        times, positions = temporal(chunks, marker, "Points3D:positions")
         assert len(times) == 100 and len({tuple(p[0]) for p in positions}) > 1, marker  # it moves
     # the support-foot marker is one foot's centre (RobotSpec.foot_centre_m in that foot's logged pose), every tick
     from scipy.spatial.transform import Rotation
@@ -121,36 +101,39 @@ def test_rrd_recording_has_the_expected_entities(tmp_path, capsys):
     spec = get_robot("nao_like")
     centres = []
     for side in ("l", "r"):
-        _, trans = temporal(slog.body_path(spec.foot_body(side)), "Transform3D:translation")
-        _, quat = temporal(slog.body_path(spec.foot_body(side)), "Transform3D:quaternion")
+        _, trans = temporal(chunks, slog.body_path(spec.foot_body(side)), "Transform3D:translation")
+        _, quat = temporal(chunks, slog.body_path(spec.foot_body(side)), "Transform3D:quaternion")
         trans, quat = np.asarray(trans)[:, 0], np.asarray(quat)[:, 0]  # one instance per row (xyzw)
         centres.append(trans + Rotation.from_quat(quat).apply(spec.foot_centre_m(side)))
-    marker = np.asarray([p[0] for p in temporal(slog.SUPPORT_FOOT, "Points3D:positions")[1]])
+    marker = np.asarray([p[0] for p in temporal(chunks, slog.SUPPORT_FOOT, "Points3D:positions")[1]])
     gap = np.minimum(*(np.linalg.norm(marker - c, axis=1) for c in centres))
     assert gap.max() < 1e-6, gap.max()
     # what the loop decided is stamped with its readings' time, one tick before the state the physics then reached
-    est_t, _ = temporal(slog.X_EST, "Scalars:scalars")
-    tilt_t, _ = temporal(slog.TORSO_TILT, "Scalars:scalars")
+    est_t, _ = temporal(chunks, slog.X_EST, "Scalars:scalars")
+    tilt_t, _ = temporal(chunks, slog.TORSO_TILT, "Scalars:scalars")
     assert est_t[0] == 0.0 and tilt_t[0] == pytest.approx(0.01) and est_t[1:] == pytest.approx(tilt_t[:-1])
 
 
 @pytest.mark.parametrize(
-    ("argv", "needle"),
+    ("main", "argv", "needle"),
     [
-        (["--height", "-1"], "--height"),
-        (["--height", "1e6"], "--height"),
-        (["--height", "8", "--robot", "asimo"], "valid robots"),
-        (["--height", "8", "--controller", "/no/such/file.npz"], "--controller"),
-        (["--height", "8", "--duration", "0"], "--duration"),
-        (["--height", "8", "--rrd", "/no/such/dir/x.rrd"], "--rrd"),
+        (step_obstacle.main, ["--height", "-1"], "--height"),
+        (step_obstacle.main, ["--height", "1e6"], "--height"),
+        (step_obstacle.main, ["--height", "8", "--robot", "asimo"], "valid robots"),
+        (step_obstacle.main, ["--height", "8", "--controller", "/no/such/file.npz"], "--controller"),
+        (step_obstacle.main, ["--height", "8", "--duration", "0"], "--duration"),
+        (step_obstacle.main, ["--height", "8", "--rrd", "/no/such/dir/x.rrd"], "--rrd"),
+        (push.main, ["--at", "9", "--duration", "6"], "--at"),
+        (push.main, ["--push-ms", "5"], "--push-ms"),
+        (reverse.main, ["--switch-at", "0.5"], "--switch-at"),
+        (low_bar.main, ["--height", "5"], "--height"),
     ],
 )
-def test_bad_input_exits_2_with_one_line(argv, needle, capsys):
+def test_bad_input_exits_2_with_one_line(main, argv, needle, capsys):
     with pytest.raises(SystemExit) as exc:
-        step_obstacle.main(argv)
-    assert exc.value.code == 2
+        main(argv)
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and needle in err[0]
+    assert exc.value.code == 2 and len(err) == 1 and needle in err[0], err
 
 
 def test_corrupt_policy_file_exits_2_without_traceback(tmp_path):
@@ -239,11 +222,9 @@ def test_rrd_plots_the_readings_the_loop_got(tmp_path, capsys):
     rrd = tmp_path / "noisy.rrd"
     step_obstacle.main(["--height", "8", "--duration", "0.3", "--sensor-noise", "--rrd", str(rrd), "--json"])
     capsys.readouterr()
-    rows = {}
-    for c in RrdReader(str(rrd)).stream().to_chunks():
-        if c.entity_path in (slog.FSR_LEFT, slog.IMU_ACC) and not c.is_static:
-            rows.setdefault(c.entity_path, []).extend(c.to_record_batch().column("Scalars:scalars").to_pylist())
-    assert set(rows) == {slog.FSR_LEFT, slog.IMU_ACC}
+    chunks = entities(rrd)
+    rows = {path: temporal(chunks, path, "Scalars:scalars")[1] for path in (slog.FSR_LEFT, slog.IMU_ACC)}
+    assert all(rows.values())
     for path, values in rows.items():
         assert values[0] == values[1] and values[1] != values[2], path
 
