@@ -38,46 +38,22 @@ mm, mm/s, ms (converted here, at the boundary).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from lipctl.params import SWING_STEP_MM, W_RATIO, LipParams
-from sim3d.leg_ik import LegGeometry, ankle_position_m, clamp_to_reach, solve
+from lipctl.params import W_RATIO, LipParams
+from sim3d import gait_kernel as gk
+from sim3d.gait_kernel import DT_S, lip_sway_m, parabolic_return, parabolic_step
+from sim3d.leg_ik import LegGeometry, unreachable_message
 from sim3d.robots import G_M_S2, LEG_JOINTS, SIDES, RobotSpec
-from sim3d.sensors import MIN_CONTACT_FORCE_N, MOV_FRAC, SensorReadings, coronal_cop_mm
+from sim3d.sensors import MOV_FRAC, SensorReadings
+from sim3d.slots import Slot
 
-DT_S = 0.01  # control tick (s): both robots' RobotSpec.control_dt_s, checked in make_gait
-SWING_STEP_M = SWING_STEP_MM / 1000.0  # |d| of eq 4 per tick (lipctl.params.SWING_STEP_MM, in m)
 # "mid-stride" (section IV's direction switch) as a swing-fraction window: chosen, not measured; 0.15 of the swing
 # (~190 ms on the Nao-like, ~160 ms on the Cycloid-like) is 2-3 control ticks, so every step has a tick in it
 MID_SWING_FRAC = (0.45, 0.6)
-
-
-# ----------------------------------------------------------------------------------------------------------------
-# Profiles
-
-
-def parabolic_step(u: float) -> float:
-    """0 -> 1 over u in [0, 1] at constant acceleration then constant deceleration (Walk2014 parabolicStep)."""
-    u = min(1.0, max(0.0, u))
-    return 2.0 * u * u if u < 0.5 else 1.0 - 2.0 * (1.0 - u) ** 2
-
-
-def parabolic_return(u: float) -> float:
-    """0 -> 1 -> 0 over u in [0, 1]: two parabolic steps, up then down (the swing foot's lift)."""
-    u = min(1.0, max(0.0, u))
-    return parabolic_step(2.0 * u) if u < 0.5 else parabolic_step(2.0 * (1.0 - u))
-
-
-def lip_sway_m(tp_s: float, step_s: float, tau_s: float, half_width_m: float) -> float:
-    """Lateral CoM offset towards the support foot (m, >= 0) at time tp_s of a step of length step_s.
-
-    The LIP with its pivot at the support-foot centre, half_width_m from the midline, that crosses the midline at
-    tp = 0 and tp = step_s: y = b (1 - cosh((tp - Ts/2)/tau) / cosh(Ts/(2 tau))).
-    """
-    tp = min(max(tp_s, 0.0), step_s)
-    return half_width_m * (1.0 - math.cosh((tp - 0.5 * step_s) / tau_s) / math.cosh(0.5 * step_s / tau_s))
+# parabolic_step, parabolic_return and lip_sway_m (the profiles) are compiled in sim3d.gait_kernel, with the tick
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -206,24 +182,47 @@ class WalkCommand:
 # The generator
 
 
-@dataclass
 class GaitState:
-    """The gait's internal state, exposed for logging and for the estimator (m, s)."""
+    """The gait's internal state, exposed for logging and for the estimator (m, s): named views of the state vector
+    `v` that sim3d.gait_kernel updates in place (its S_* slots)."""
 
-    support: str = "l"  # support foot 'l' / 'r'
-    tp_s: float = 0.0  # time since the last support switch
-    elapsed_s: float = 0.0
-    speed_m_s: float = 0.0  # slew-limited forward speed actually used
-    x_m: float = 0.0  # CoM minus support-foot centre (kinematic)
-    w_m: float = 0.0  # swing-foot centre minus CoM (the swing foot's commanded place)
-    w_target_m: float = 0.0  # where the swing foot is going
-    switches: int = 0
-    last_step_s: float = float("nan")  # duration of the last completed step
-    cop_y_mm: float | None = None  # coronal CoP of the last tick
-    timeouts: int = 0
-    reach_clamps: int = 0  # foot targets moved onto the reachable workspace (leg_ik.clamp_to_reach)
-    blend: dict[str, np.ndarray] = field(default_factory=lambda: {s: np.zeros(3) for s in SIDES})
-    blend_left_s: float = 0.0
+    tp_s = Slot(gk.S_TP)  # time since the last support switch
+    elapsed_s = Slot(gk.S_ELAPSED)
+    speed_m_s = Slot(gk.S_SPEED)  # slew-limited forward speed actually used
+    x_m = Slot(gk.S_X)  # CoM minus support-foot centre (kinematic)
+    w_m = Slot(gk.S_W)  # swing-foot centre minus CoM (the swing foot's commanded place)
+    w_target_m = Slot(gk.S_W_TARGET)  # where the swing foot is going
+    switches = Slot(gk.S_SWITCHES, int)
+    last_step_s = Slot(gk.S_LAST_STEP)  # duration of the last completed step (NaN before the first)
+    timeouts = Slot(gk.S_TIMEOUTS, int)
+    reach_clamps = Slot(gk.S_REACH_CLAMPS, int)  # foot targets moved onto the reachable workspace
+    blend_left_s = Slot(gk.S_BLEND_LEFT)
+
+    def __init__(self, support: str = "l") -> None:
+        self.v = np.zeros(gk.N_STATE)
+        self.v[gk.S_LAST_STEP] = math.nan
+        self.v[gk.S_COP_Y] = math.nan
+        self.support = support
+
+    @property
+    def support(self) -> str:
+        """Support foot 'l' / 'r'."""
+        return SIDES[int(self.v[gk.S_SUPPORT])]
+
+    @support.setter
+    def support(self, side: str) -> None:
+        self.v[gk.S_SUPPORT] = SIDES.index(side)
+
+    @property
+    def cop_y_mm(self) -> float | None:
+        """Coronal CoP of the last tick (mm; None: no contact)."""
+        c = float(self.v[gk.S_COP_Y])
+        return None if math.isnan(c) else c
+
+    @property
+    def blend(self) -> dict[str, np.ndarray]:
+        """Per side, the target jump of the last switch still being blended out (m)."""
+        return {side: self.v[gk.S_BLEND + 3 * i:gk.S_BLEND + 3 * i + 3].copy() for i, side in enumerate(SIDES)}
 
 
 class Gait:
@@ -232,6 +231,7 @@ class Gait:
     Public read-outs: `support` ('l'/'r'), `t_ms` (gait time in the paper's cycle, 0 at right-support start, T/2 at
     left-support start), `x_mm`, `w_mm` (swing-foot centre minus CoM), `w_target_mm`, `state` (all internals),
     `last_foot_targets` (ankle positions relative to each hip joint, m).
+    The tick's arithmetic is compiled (sim3d.gait_kernel.gait_tick); this class holds its parameters and state.
     """
 
     def __init__(self, robot: GaitRobot, params: GaitParams, first_support: str = "l") -> None:
@@ -241,11 +241,28 @@ class Gait:
         self.p = params
         self.state = GaitState(support=first_support)
         self._idx = {s: robot.leg_index(s) for s in SIDES}
-        self._leg_idx = {s: [int(i) for i in self._idx[s]] for s in SIDES}
-        self._fsr_y_m = {s: robot.fsr_xy_m[s][:, 1].copy() for s in SIDES}  # FSR y from each ankle (m)
-        self._tau = math.sqrt(params.com_height_m / G_M_S2)
-        self._sign = {"l": 1.0, "r": -1.0}
-        self.last_foot_targets: dict[str, np.ndarray] = {}
+        self._leg_idx = np.array([self._idx[s] for s in SIDES], dtype=np.int64)  # (2, 6), LEG_JOINTS order
+        self._fsr_y_m = np.ascontiguousarray([robot.fsr_xy_m[s][:, 1] for s in SIDES], dtype=float)  # (2, 4)
+        self._home = np.ascontiguousarray(robot.home_ctrl, dtype=float)
+        pv = np.zeros(gk.N_PARAMS)
+        q = 0.25 * params.double_support_s
+        leg = robot.leg
+        for slot, value in ((gk.P_STEP_S, params.step_s), (gk.P_SWING_Q, q),
+                            (gk.P_SWING_SPAN, params.step_s - 2.0 * q), (gk.P_SWITCH_FRAC, params.switch_frac),
+                            (gk.P_TIMEOUT_STEPS, params.timeout_steps), (gk.P_MAX_ACCEL, params.max_accel_m_s2),
+                            (gk.P_SCALE_FWD, params.speed_scale_forward),
+                            (gk.P_SCALE_BWD, params.speed_scale_backward), (gk.P_W_RATIO, params.w_ratio),
+                            (gk.P_MAX_X, params.max_x_m), (gk.P_START_RAMP, params.start_ramp_s),
+                            (gk.P_SWAY_B, robot.hip_offset_y_m + params.stance_y_m + robot.foot_centre_y_m),
+                            (gk.P_TAU, math.sqrt(params.com_height_m / G_M_S2)), (gk.P_SWAY_GAIN, params.sway_gain),
+                            (gk.P_LIFT, params.foot_lift_m), (gk.P_BLEND_S, params.blend_s),
+                            (gk.P_FOOT_Z, -(params.hip_height_m - robot.ankle_to_sole_m)),
+                            (gk.P_COM_X_REL_HIP, params.com_x_rel_hip_m), (gk.P_CENTRE_X, robot.foot_centre_x_m),
+                            (gk.P_STANCE_Y, params.stance_y_m), (gk.P_HIP_Y, robot.hip_offset_y_m),
+                            (gk.P_THIGH, leg.thigh_m), (gk.P_TIBIA, leg.tibia_m),
+                            (gk.P_ROLL_TO_PITCH, leg.hip_roll_to_pitch_m)):
+            pv[slot] = value
+        self._pv = pv
         self.last_targets = robot.home_ctrl.copy()
 
     # -- read-outs ------------------------------------------------------------------------------------------
@@ -276,6 +293,14 @@ class Gait:
     def w_target_mm(self) -> float:
         return 1000.0 * self.state.w_target_m
 
+    @property
+    def last_foot_targets(self) -> dict[str, np.ndarray]:
+        """The last tick's ankle targets (m from each hip joint, torso frame); {} before the first tick."""
+        v = self.state.v
+        if not v[gk.S_HAVE_FEET]:
+            return {}
+        return {side: v[gk.S_FEET + 3 * i:gk.S_FEET + 3 * i + 3].copy() for i, side in enumerate(SIDES)}
+
     def lip(self, lip: LipParams) -> LipParams:
         """`lip` with this gait's walk cycle T (tuned to the robot's rocking): the estimator's and the controller's
         period, so that their eq-9 windows and t follow the gait's phase."""
@@ -288,143 +313,66 @@ class Gait:
 
     def swing_fraction(self, tp_s: float | None = None) -> float:
         """Progress of the swing in [0, 1] (0 before, 1 after the swing window of this step)."""
-        tp = self.state.tp_s if tp_s is None else tp_s
-        q = 0.25 * self.p.double_support_s
-        return min(1.0, max(0.0, (tp - q) / (self.p.step_s - 2.0 * q)))
+        return gk.swing_fraction(self._pv, self.state.tp_s if tp_s is None else float(tp_s))
 
     # -- sensing --------------------------------------------------------------------------------------------
-    def sensed_ankle_y_m(self, encoders_rad: np.ndarray) -> tuple[float, float]:
-        """(left, right) lateral position of each ankle joint (m, torso frame, from the point between the hip
-        joints) from the encoders, hip yaw taken as 0."""
-        enc = np.asarray(encoders_rad, dtype=float).tolist()
-        leg, hip_y = self.robot.leg, self.robot.hip_offset_y_m
-        out = []
-        for s in SIDES:
-            _, roll, pitch, knee = (enc[i] for i in self._leg_idx[s][:4])
-            out.append(self._sign[s] * hip_y + ankle_position_m(leg, roll, pitch, knee)[1])
-        return out[0], out[1]
-
     def coronal_cop_mm(self, readings: SensorReadings) -> float | None:
         """Coronal CoP over both feet (mm, origin midway between the ankles), from the FSRs and the encoders."""
-        y_l, y_r = self.sensed_ankle_y_m(readings.encoders_rad)
-        mid = 0.5 * (y_l + y_r)
-        ys = np.concatenate([y_l - mid + self._fsr_y_m["l"], y_r - mid + self._fsr_y_m["r"]])
-        return coronal_cop_mm(readings.fsr_n, 1000.0 * ys, MIN_CONTACT_FORCE_N)
+        c = gk.coronal_cop_mm(self._pv, *self._readings(readings), self._leg_idx, self._fsr_y_m)
+        return None if math.isnan(c) else c
+
+    @staticmethod
+    def _readings(r: SensorReadings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(encoders, left FSRs, right FSRs) as the kernel takes them."""
+        return (np.ascontiguousarray(r.encoders_rad, dtype=float), np.ascontiguousarray(r.fsr_l_n, dtype=float),
+                np.ascontiguousarray(r.fsr_r_n, dtype=float))
 
     # -- one tick -------------------------------------------------------------------------------------------
     def step(self, readings: SensorReadings, command: WalkCommand) -> np.ndarray:
-        st, p = self.state, self.p
-        ts = p.step_s
-        st.tp_s += DT_S
-        st.elapsed_s += DT_S
-
-        # 1. support switch at the coronal CoP zero-crossing (or timeout)
-        cop = self.coronal_cop_mm(readings)
-        st.cop_y_mm = cop
-        on_other_foot = cop is not None and (cop < 0.0 if st.support == "l" else cop > 0.0)
-        switched = (on_other_foot and st.tp_s >= p.switch_frac * ts) or st.tp_s >= p.timeout_steps * ts
-        if switched:
-            if not on_other_foot:
-                st.timeouts += 1
-            self._switch()
-
-        # 2. commanded speed, calibrated for the distance lost per step (Walk2014 5.4 item 1.6), slew-limited
-        v_cmd = p.feet_speed_m_s(command.forward_mm_s)
-        dv = p.max_accel_m_s2 * DT_S
-        st.speed_m_s += min(dv, max(-dv, v_cmd - st.speed_m_s))
-
-        # 3. sagittal: hips at constant speed over the support foot; swing foot to its target
-        s_prev = self.swing_fraction(st.tp_s - DT_S)
-        s_now = self.swing_fraction()
-        st.x_m += st.speed_m_s * DT_S
-        in_air = s_prev < 1.0 and s_now > 0.0
-        if command.placement_d is not None:
-            st.w_target_m += command.placement_d * SWING_STEP_M
-        else:  # on a switch tick the command's x is still measured from the old support foot: use the gait's own
-            x_for_w = st.x_m if command.x_mm is None or switched else 1e-3 * command.x_mm
-            st.w_target_m = x_for_w / p.w_ratio
-        st.w_target_m = min(p.max_x_m, max(-p.max_x_m, st.w_target_m))
-        if in_air:
-            a0, a1 = parabolic_step(s_prev), parabolic_step(s_now)
-            st.w_m += (st.w_target_m - st.w_m) * (a1 - a0) / max(1e-9, 1.0 - a0)
-        else:  # foot on the ground: it stays where it is on the floor while the hips move on
-            st.w_m -= st.speed_m_s * DT_S
-        st.x_m = min(p.max_x_m, max(-p.max_x_m, st.x_m))
-        st.w_m = min(p.max_x_m, max(-p.max_x_m, st.w_m))
-
-        # 4. lateral sway and foot lift, ramped in at the start
-        ramp = min(1.0, st.elapsed_s / p.start_ramp_s) if p.start_ramp_s > 0 else 1.0
-        b = self.robot.hip_offset_y_m + p.stance_y_m + self.robot.foot_centre_y_m
-        if st.tp_s <= ts:
-            sway = self._sign[st.support] * lip_sway_m(st.tp_s, ts, self._tau, b)
-        else:  # late crossing: carry on towards the other foot as if the step had ended on time
-            sway = -self._sign[st.support] * lip_sway_m(min(st.tp_s - ts, 0.5 * ts), ts, self._tau, b)
-        sway *= p.sway_gain * ramp
-        lift = p.foot_lift_m * ramp * parabolic_return(s_now) if 0.0 < s_now < 1.0 else 0.0
-
-        # 5. feet relative to the hip joints, then IK
-        feet = self._feet(sway, lift)
-        if st.blend_left_s > 0.0:
-            k = st.blend_left_s / p.blend_s
-            for s in SIDES:
-                feet[s] = feet[s] + k * st.blend[s]
-            st.blend_left_s = max(0.0, st.blend_left_s - DT_S)
-        self.last_foot_targets = feet
-        targets = self.targets_for(feet, command.support_offset_rad(st.support))
+        """One 10 ms tick (the module docstring's steps 1-5): the actuator targets (rad)."""
+        offsets = command.ankle_offsets_lr_rad or (0.0, 0.0)
+        targets = np.empty_like(self._home)
+        status = gk.gait_tick(self.state.v, self._pv, *self._readings(readings), self._leg_idx, self._fsr_y_m,
+                              self._home, float(command.forward_mm_s), command.x_mm is not None,
+                              0.0 if command.x_mm is None else float(command.x_mm),
+                              command.placement_d is not None,
+                              0.0 if command.placement_d is None else float(command.placement_d),
+                              float(offsets[0]), float(offsets[1]), targets)
+        if status == gk.UNREACHABLE:
+            self._raise_unreachable(self.last_foot_targets)
         self.last_targets = targets
         return targets
 
     def targets_for(self, feet: dict[str, np.ndarray], ankle_offset_rad: float = 0.0) -> np.ndarray:
         """Actuator targets (rad) that put each ankle at feet[side] (m from its hip joint), feet flat."""
-        targets = self.robot.home_ctrl.copy()
-        for s in SIDES:
-            target, clamped = clamp_to_reach(self.robot.leg, *feet[s])
-            if clamped:  # a target beyond the straight leg (e.g. a long catching step): full extension instead
-                self.state.reach_clamps += 1
-            ang = solve(self.robot.leg, *target).as_array()
-            if s == self.state.support:
-                ang[4] += ankle_offset_rad
-            targets[self._idx[s]] = ang
+        arr = np.ascontiguousarray([feet[s] for s in SIDES], dtype=float)
+        targets = np.empty_like(self._home)
+        if gk.targets_for(self.state.v, self._pv, arr, float(ankle_offset_rad), self._leg_idx, self._home,
+                          targets) == gk.UNREACHABLE:
+            self._raise_unreachable(dict(zip(SIDES, arr, strict=True)))
         return targets
+
+    def _raise_unreachable(self, feet: dict[str, np.ndarray]) -> None:
+        """UnreachableError for the first foot target the IK cannot reach after clamping (sim3d.leg_ik)."""
+        from sim3d.leg_ik import SOLVED, UnreachableError, clamp_kernel, solve_kernel
+
+        g = self.robot.leg
+        for side in SIDES:
+            x, y, z, _ = clamp_kernel(g.thigh_m, g.tibia_m, g.hip_roll_to_pitch_m, *map(float, feet[side]),
+                                      gk.REACH_MARGIN)
+            status, leg = solve_kernel(g.thigh_m, g.tibia_m, g.hip_roll_to_pitch_m, x, y, z, np.empty(6))
+            if status != SOLVED:
+                raise UnreachableError(unreachable_message(g, status, x, y, z, leg))
+        raise AssertionError("the gait kernel reported an unreachable target that solves")
 
     def neutral_targets(self) -> np.ndarray:
         """The walk posture: both feet centred under the CoM at the walking hip height, no sway, no lift."""
         saved = (self.state.x_m, self.state.w_m)
         self.state.x_m = self.state.w_m = 0.0
-        feet = self._feet(0.0, 0.0)
+        feet = np.empty((2, 3))
+        gk.feet_m(self.state.v, self._pv, 0.0, 0.0, feet)
         self.state.x_m, self.state.w_m = saved
-        return self.targets_for(feet)
-
-    # -- internals ------------------------------------------------------------------------------------------
-    def _feet(self, sway_m: float, lift_m: float) -> dict[str, np.ndarray]:
-        st, p, r = self.state, self.p, self.robot
-        z = -(p.hip_height_m - r.ankle_to_sole_m)
-        x_sup = p.com_x_rel_hip_m - st.x_m - r.foot_centre_x_m
-        x_sw = p.com_x_rel_hip_m + st.w_m - r.foot_centre_x_m
-        out = {}
-        for s in SIDES:
-            y = self._sign[s] * p.stance_y_m - sway_m
-            if s == st.support:
-                out[s] = np.array([x_sup, y, z])
-            else:
-                out[s] = np.array([x_sw, y, z + lift_m])
-        return out
-
-    def _switch(self) -> None:
-        """Exchange support and swing feet (eqs 6-7) and re-synchronise the gait time."""
-        st = self.state
-        before = self.last_foot_targets
-        x_old, w_old = st.x_m, st.w_m
-        st.last_step_s = st.tp_s
-        st.support = self.swing
-        st.tp_s = 0.0
-        st.x_m, st.w_m = -w_old, -x_old  # eqs 6-7: the feet stay where they are on the floor
-        st.w_target_m = st.w_m
-        st.switches += 1
-        if before:
-            after = self._feet(0.0, 0.0)
-            st.blend = {s: before[s] - after[s] for s in SIDES}
-            st.blend_left_s = self.p.blend_s
+        return self.targets_for(dict(zip(SIDES, feet, strict=True)))
 
 
 __all__ = [

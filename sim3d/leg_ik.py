@@ -21,6 +21,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
+
+from sim3d.pyfloat import hypot, pymax, pymin
 
 
 @dataclass(frozen=True)
@@ -80,18 +83,26 @@ def clamp_to_reach(geom: LegGeometry, x_m: float, y_m: float, z_m: float, margin
     extension. Returns ((x, y, z), clamped). Points above the hip are not handled here (solve raises).
     margin 0.995 is a design choice: the target stops 0.5 % short of a straight leg, away from the knee's
     straight-leg singularity, and rounding cannot carry it past solve's reach check."""
+    x, y, z, clamped = clamp_kernel(geom.thigh_m, geom.tibia_m, geom.hip_roll_to_pitch_m, x_m, y_m, z_m, margin)
+    return (x, y, z), clamped
+
+
+@njit(cache=True)
+def clamp_kernel(thigh_m: float, tibia_m: float, roll_to_pitch_m: float, x_m: float, y_m: float, z_m: float,
+                 margin: float) -> tuple[float, float, float, bool]:
+    """`clamp_to_reach` on the geometry's three lengths (compiled: the gait's kernel calls it): (x, y, z, clamped)."""
     if not z_m < 0:
-        return (x_m, y_m, z_m), False
+        return x_m, y_m, z_m, False
     roll = math.atan2(y_m, -z_m)
-    below_pitch = math.hypot(y_m, z_m) - geom.hip_roll_to_pitch_m
-    leg = math.hypot(x_m, below_pitch)
-    reach = margin * geom.max_reach_m
+    below_pitch = hypot(y_m, z_m) - roll_to_pitch_m
+    leg = hypot(x_m, below_pitch)
+    reach = margin * (thigh_m + tibia_m)
     if leg <= reach or below_pitch <= 0:
-        return (x_m, y_m, z_m), False
+        return x_m, y_m, z_m, False
     k = reach / leg
     x_new, below_new = k * x_m, k * below_pitch
-    r = below_new + geom.hip_roll_to_pitch_m
-    return (x_new, r * math.sin(roll), -r * math.cos(roll)), True
+    r = below_new + roll_to_pitch_m
+    return x_new, r * math.sin(roll), -r * math.cos(roll), True
 
 
 def solve(geom: LegGeometry, x_m: float, y_m: float, z_m: float) -> LegAngles:
@@ -100,36 +111,63 @@ def solve(geom: LegGeometry, x_m: float, y_m: float, z_m: float) -> LegAngles:
     Raises UnreachableError if the point is farther than the straight leg or the knee would have to bend backwards
     (the solution always has the knee in front, knee >= 0). z must be negative (ankle below the hip).
     """
+    out = np.empty(6)
+    status, leg = solve_kernel(geom.thigh_m, geom.tibia_m, geom.hip_roll_to_pitch_m, x_m, y_m, z_m, out)
+    if status != SOLVED:
+        raise UnreachableError(unreachable_message(geom, status, x_m, y_m, z_m, leg))
+    return LegAngles(*out.tolist())
+
+
+SOLVED, BELOW_HIP_NEEDED, OUT_OF_REACH = 0, 1, 2  # solve_kernel's status
+
+
+def unreachable_message(geom: LegGeometry, status: int, x_m: float, y_m: float, z_m: float, leg_m: float) -> str:
+    """UnreachableError's text for a solve_kernel status other than SOLVED."""
+    if status == BELOW_HIP_NEEDED:
+        return f"ankle must be below the hip joint, got z = {z_m} m"
+    return (f"ankle at ({x_m:.4f}, {y_m:.4f}, {z_m:.4f}) m is out of reach (leg extension {leg_m:.4f} m, "
+            f"thigh {geom.thigh_m} + tibia {geom.tibia_m} m)")
+
+
+@njit(cache=True)
+def solve_kernel(thigh_m: float, tibia_m: float, roll_to_pitch_m: float, x_m: float, y_m: float, z_m: float,
+                 out: np.ndarray) -> tuple[int, float]:
+    """`solve` compiled (the gait's kernel calls it): writes the six angles in LEG_JOINTS order into out[:6] and
+    returns (status, the leg extension in m); status SOLVED, BELOW_HIP_NEEDED or OUT_OF_REACH (out untouched)."""
     if not z_m < 0:
-        raise UnreachableError(f"ankle must be below the hip joint, got z = {z_m} m")
+        return BELOW_HIP_NEEDED, math.nan
     # Hip roll tilts the leg plane; in that plane the ankle is |(y, z)| below the roll axis.
     hip_roll = math.atan2(y_m, -z_m)
-    below_pitch = math.hypot(y_m, z_m) - geom.hip_roll_to_pitch_m
+    below_pitch = hypot(y_m, z_m) - roll_to_pitch_m
     # Walk2014 eq 1: the leg extension from hip pitch to ankle in the leg plane.
-    leg = math.hypot(x_m, below_pitch)
-    a, b = geom.thigh_m, geom.tibia_m
+    leg = hypot(x_m, below_pitch)
+    a, b = thigh_m, tibia_m
     if leg > a + b or leg < abs(a - b) or below_pitch <= 0:
-        raise UnreachableError(
-            f"ankle at ({x_m:.4f}, {y_m:.4f}, {z_m:.4f}) m is out of reach (leg extension {leg:.4f} m, "
-            f"thigh {a} + tibia {b} m)"
-        )
+        return OUT_OF_REACH, leg
     # Walk2014 eqs 2-3: the cosine rule for the thigh (beta1) and tibia (beta2) angles to the hip-ankle line.
-    beta1 = math.acos(min(1.0, max(-1.0, (a * a + leg * leg - b * b) / (2.0 * a * leg))))
-    beta2 = math.acos(min(1.0, max(-1.0, (b * b + leg * leg - a * a) / (2.0 * b * leg))))
+    beta1 = math.acos(pymin(1.0, pymax(-1.0, (a * a + leg * leg - b * b) / (2.0 * a * leg))))
+    beta2 = math.acos(pymin(1.0, pymax(-1.0, (b * b + leg * leg - a * a) / (2.0 * b * leg))))
     # Direction of the hip-ankle line: positive pitch swings the leg backwards (-x).
     psi = math.atan2(-x_m, below_pitch)
     hip_pitch = psi - beta1
     knee = beta1 + beta2
-    ankle_pitch = -(hip_pitch + knee)
-    return LegAngles(0.0, hip_roll, hip_pitch, knee, ankle_pitch, -hip_roll)
+    out[0], out[1], out[2], out[3], out[4], out[5] = 0.0, hip_roll, hip_pitch, knee, -(hip_pitch + knee), -hip_roll
+    return SOLVED, leg
 
 
 def ankle_position_m(geom: LegGeometry, hip_roll: float, hip_pitch: float, knee: float) -> tuple[float, float, float]:
     """The ankle joint (x, y, z) relative to the hip joint (m, torso frame) for hip yaw 0: `forward`'s position in
     closed form (the pitch chain in the leg plane, tilted by the hip roll), for use at every control tick."""
+    return ankle_kernel(geom.thigh_m, geom.tibia_m, geom.hip_roll_to_pitch_m, hip_roll, hip_pitch, knee)
+
+
+@njit(cache=True)
+def ankle_kernel(thigh_m: float, tibia_m: float, roll_to_pitch_m: float, hip_roll: float, hip_pitch: float,
+                 knee: float) -> tuple[float, float, float]:
+    """`ankle_position_m` compiled (the gait's kernel calls it)."""
     cum = hip_pitch + knee
-    x = -geom.thigh_m * math.sin(hip_pitch) - geom.tibia_m * math.sin(cum)
-    z_plane = -geom.hip_roll_to_pitch_m - geom.thigh_m * math.cos(hip_pitch) - geom.tibia_m * math.cos(cum)
+    x = -thigh_m * math.sin(hip_pitch) - tibia_m * math.sin(cum)
+    z_plane = -roll_to_pitch_m - thigh_m * math.cos(hip_pitch) - tibia_m * math.cos(cum)
     return x, -math.sin(hip_roll) * z_plane, math.cos(hip_roll) * z_plane
 
 

@@ -39,9 +39,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
+from sim3d.pyfloat import hypot
 from sim3d.robots import SIDES, RobotSpec, get_robot
 from sim3d.sensors import SensorReadings
+from sim3d.slots import Slot
 
 
 def rot_rp(roll: float, pitch: float) -> np.ndarray:
@@ -52,11 +55,19 @@ def rot_rp(roll: float, pitch: float) -> np.ndarray:
 
 def tilt_from_acc(acc_m_s2: np.ndarray) -> tuple[float, float]:
     """(roll, pitch) of the gravity direction seen by an accelerometer at rest (+g along the body z upright)."""
-    ax, ay, az = acc_m_s2
-    return math.atan2(ay, az), math.atan2(-ax, math.hypot(ay, az))
+    ax, ay, az = (float(v) for v in acc_m_s2)
+    return _tilt_from_acc(ax, ay, az)
 
 
-@dataclass
+@njit(cache=True)
+def _tilt_from_acc(ax: float, ay: float, az: float) -> tuple[float, float]:
+    return math.atan2(ay, az), math.atan2(-ax, hypot(ay, az))
+
+
+# ImuTiltFilter's state slots
+T_ROLL, T_PITCH, T_TICKS, T_INITIALISED, T_BAD_TICKS = range(5)
+
+
 class ImuTiltFilter:
     """Complementary filter for torso roll and pitch (rad) at the control rate.
 
@@ -65,50 +76,64 @@ class ImuTiltFilter:
     so the sway accelerations average out while gyro bias cannot accumulate). For the first `startup_ticks`
     (20 = 0.2 s) the gain is `startup_gain` (0.2), so that a first reading taken while the robot settles does not
     linger. Readings that are not finite are skipped (the filter holds / integrates what it has) and counted in
-    `bad_ticks`.
+    `bad_ticks`. The update is compiled (`tilt_update`) on the state vector `v`.
     """
 
-    dt_s: float = 0.01
-    acc_gain: float = 0.02
-    startup_gain: float = 0.2
-    startup_ticks: int = 20
-    ticks: int = 0
-    roll: float = 0.0
-    pitch: float = 0.0
-    initialised: bool = False
-    bad_ticks: int = 0
+    roll = Slot(T_ROLL)
+    pitch = Slot(T_PITCH)
+    ticks = Slot(T_TICKS, int)
+    initialised = Slot(T_INITIALISED, bool)
+    bad_ticks = Slot(T_BAD_TICKS, int)
+
+    def __init__(self, dt_s: float = 0.01, acc_gain: float = 0.02, startup_gain: float = 0.2,
+                 startup_ticks: int = 20) -> None:
+        self.dt_s, self.acc_gain, self.startup_gain, self.startup_ticks = dt_s, acc_gain, startup_gain, startup_ticks
+        self.v = np.zeros(5)
 
     def reset(self) -> None:
-        self.roll = self.pitch = 0.0
-        self.initialised = False
-        self.bad_ticks = 0
-        self.ticks = 0
+        self.v[:] = 0.0
 
     def update(self, acc_m_s2: np.ndarray, gyro_rad_s: np.ndarray) -> tuple[float, float]:
-        acc = [float(v) for v in acc_m_s2]
-        gyr = [float(v) for v in gyro_rad_s]
-        acc_ok = all(map(math.isfinite, acc)) and math.sqrt(sum(v * v for v in acc)) > 1.0
-        gyr_ok = all(map(math.isfinite, gyr))
-        if not (acc_ok and gyr_ok):
-            self.bad_ticks += 1
-        if not self.initialised:
-            if acc_ok:
-                self.roll, self.pitch = tilt_from_acc(acc)
-                self.initialised = True
-            return self.roll, self.pitch
-        if gyr_ok:
-            p, q, r = gyr
-            cr, sr = math.cos(self.roll), math.sin(self.roll)
-            tp = math.tan(self.pitch)
-            self.roll += self.dt_s * (p + sr * tp * q + cr * tp * r)
-            self.pitch += self.dt_s * (cr * q - sr * r)
+        tilt_update(self.v, self.dt_s, self.acc_gain, self.startup_gain, self.startup_ticks,
+                    np.ascontiguousarray(acc_m_s2, dtype=float), np.ascontiguousarray(gyro_rad_s, dtype=float))
+        return float(self.v[T_ROLL]), float(self.v[T_PITCH])
+
+
+@njit(cache=True)
+def all_finite(a: np.ndarray) -> bool:
+    for x in a.flat:
+        if not math.isfinite(x):
+            return False
+    return True
+
+
+@njit(cache=True)
+def tilt_update(v: np.ndarray, dt_s: float, acc_gain: float, startup_gain: float, startup_ticks: int,
+                acc: np.ndarray, gyr: np.ndarray) -> None:
+    """One ImuTiltFilter tick on its state vector v (T_* slots)."""
+    acc_ok = all_finite(acc) and math.sqrt(((0.0 + acc[0] * acc[0]) + acc[1] * acc[1]) + acc[2] * acc[2]) > 1.0
+    gyr_ok = all_finite(gyr)
+    if not (acc_ok and gyr_ok):
+        v[T_BAD_TICKS] += 1.0
+    if v[T_INITIALISED] == 0.0:
         if acc_ok:
-            ar, ap = tilt_from_acc(acc)
-            k = self.startup_gain if self.ticks < self.startup_ticks else self.acc_gain
-            self.roll += k * (ar - self.roll)
-            self.pitch += k * (ap - self.pitch)
-        self.ticks += 1
-        return self.roll, self.pitch
+            v[T_ROLL], v[T_PITCH] = _tilt_from_acc(acc[0], acc[1], acc[2])
+            v[T_INITIALISED] = 1.0
+        return
+    roll, pitch = v[T_ROLL], v[T_PITCH]
+    if gyr_ok:
+        p, q, r = gyr[0], gyr[1], gyr[2]
+        cr, sr = math.cos(roll), math.sin(roll)
+        tp = math.tan(pitch)
+        roll += dt_s * (p + sr * tp * q + cr * tp * r)
+        pitch += dt_s * (cr * q - sr * r)
+    if acc_ok:
+        ar, ap = _tilt_from_acc(acc[0], acc[1], acc[2])
+        k = startup_gain if v[T_TICKS] < startup_ticks else acc_gain
+        roll += k * (ar - roll)
+        pitch += k * (ap - pitch)
+    v[T_ROLL], v[T_PITCH] = roll, pitch
+    v[T_TICKS] += 1.0
 
 
 @dataclass(frozen=True)
@@ -153,106 +178,149 @@ class KinematicObserver:
         self.foot_pitch_gain = foot_pitch_gain  # per control tick
         self.velocity = velocity
         self._foot_fid = {s: self.kin.frame_id(self.spec.foot_body(s)) for s in SIDES}
-        self._feet = tuple(self._foot_fid.values())
         self._centre = {s: np.asarray(self.spec.foot_centre_m(s), dtype=float) for s in SIDES}
-        self._pitch_foot: float | None = None  # rad, the 'foot' pitch filter's state
-        self._prev_enc: np.ndarray | None = None  # last finite encoder reading, for the joint rates
+        self._pitch_foot = np.zeros(2)  # the 'foot' pitch filter's state: [pitch (rad), started]
+        n = len(self.spec.actuator_names)
+        self._prev_enc = np.zeros(n)  # the last finite encoder reading, for the joint rates, if _has_prev
+        self._has_prev = False
+        self._q = self.kin.neutral()  # the observer's configuration and velocity, filled in place each tick
+        self._v = np.zeros(self.kin.model.nv)
 
     def reset(self) -> None:
         self.tilt.reset()
-        self._pitch_foot = None
-        self._prev_enc = None
+        self._pitch_foot[:] = (0.0, 0.0)
+        self._has_prev = False
 
     def foot_flat_pitch_rad(self, encoders_rad: np.ndarray, support: str) -> float:
         """Torso pitch (rad, the Ry of rot_rp) that puts the support foot's sole flat, from the encoders alone."""
         q = self.kin.q_from_angles(np.asarray(encoders_rad, dtype=float))  # base at the origin, upright
+        return self._foot_flat_pitch(q, support)
+
+    def _foot_flat_pitch(self, q: np.ndarray, support: str) -> float:
         pin, m, d = self._pin, self.kin.model, self.kin.data
         pin.forwardKinematics(m, d, q)  # the joints, then only the support foot's frame
-        r_base = pin.updateFramePlacement(m, d, self._foot_fid[support]).rotation.T  # base in a flat-foot frame
-        return -math.asin(max(-1.0, min(1.0, float(r_base[2, 0]))))
-
-    def _pitch(self, enc: np.ndarray | None, gyro: np.ndarray | None, roll: float, imu_pitch: float,
-               support: str) -> float:
-        """The 'foot' pitch filter: gyro pitch rate integrated (gyro None: not finite), pulled toward the
-        foot-flat pitch (enc None: not finite)."""
-        ref = self.foot_flat_pitch_rad(enc, support) if enc is not None else None
-        if self._pitch_foot is None:
-            self._pitch_foot = ref if ref is not None else imu_pitch
-            return self._pitch_foot
-        if gyro is not None:
-            _, q, r = gyro.tolist()
-            self._pitch_foot += self.tilt.dt_s * (math.cos(roll) * q - math.sin(roll) * r)
-        if ref is not None:
-            self._pitch_foot += self.foot_pitch_gain * (ref - self._pitch_foot)
-        return self._pitch_foot
-
-    def _centres_and_com(self):
-        """The feet's centres and the CoM from the frames and CoM Pinocchio last computed: (centres {side: (3,)},
-        com (3,)), in the frame of q's base (the gravity-aligned, zero-yaw torso frame at the origin in `observe`)."""
-        data = self.kin.data
-        return {s: data.oMf[f].act(self._centre[s]) for s, f in self._foot_fid.items()}, data.com[0].copy()
-
-    def com_vel_rel_support_m_s(self, q: np.ndarray, v: np.ndarray, support: str) -> np.ndarray:
-        """CoM velocity minus the support-foot centre's velocity (m/s, the frame of q's base); also updates the
-        frame placements and data.com for q."""
-        pin, m, d = self._pin, self.kin.model, self.kin.data
-        pin.centerOfMass(m, d, q, v, False)  # forward kinematics to first order + CoM and its velocity
-        self.kin.update_frames(self._feet)  # only the feet's frames are read
-        fid = self._foot_fid[support]
-        vf = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
-        v_centre = vf.linear + _cross(vf.angular, d.oMf[fid].rotation @ self._centre[support])
-        return d.vcom[0] - v_centre
+        r = pin.updateFramePlacement(m, d, self._foot_fid[support]).rotation  # its transpose: base in a flat-foot frame
+        return -math.asin(max(-1.0, min(1.0, float(r[0, 2]))))
 
     def observe(self, readings: SensorReadings, support: str) -> KinematicObservation:
         """Observations for this tick; `support` is the gait's current support foot ('l' or 'r')."""
-        roll, pitch = self.tilt.update(readings.imu_acc_m_s2, readings.imu_gyro_rad_s)
-        swing = "r" if support == "l" else "l"
-        enc = np.asarray(readings.encoders_rad, dtype=float)
-        gyro = np.asarray(readings.imu_gyro_rad_s, dtype=float)
-        enc_ok = bool(np.isfinite(enc).all())
-        gyro_ok = bool(np.isfinite(gyro).all())
+        pin, m, d, q, v = self._pin, self.kin.model, self.kin.data, self._q, self._v
+        acc = np.ascontiguousarray(readings.imu_acc_m_s2, dtype=float)
+        gyro = np.ascontiguousarray(readings.imu_gyro_rad_s, dtype=float)
+        enc = np.ascontiguousarray(readings.encoders_rad, dtype=float)
+        tilt = self.tilt
+        tilt_update(tilt.v, tilt.dt_s, tilt.acc_gain, tilt.startup_gain, tilt.startup_ticks, acc, gyro)
+        roll, pitch = float(tilt.v[T_ROLL]), float(tilt.v[T_PITCH])
+        enc_ok, gyro_ok = all_finite(enc), all_finite(gyro)
+        if enc_ok:
+            upright_q(q, enc, self.kin.actuator_q_idx)
         if self.pitch_source == "foot":
-            pitch = self._pitch(enc if enc_ok else None, gyro if gyro_ok else None, roll, pitch, support)
+            ref = self._foot_flat_pitch(q, support) if enc_ok else math.nan
+            pitch = pitch_update(self._pitch_foot, ref, pitch, gyro_ok, gyro, roll, tilt.dt_s, self.foot_pitch_gain)
         x_kin = w_kin = xdot_kin = None
         if enc_ok:
-            prev, self._prev_enc = self._prev_enc, enc.copy()
-            q = self.kin.q_from_angles(enc, base_quat_wxyz=_quat_wxyz_from_rp(roll, pitch))
-            vrel = None
-            if self.velocity and prev is not None and gyro_ok:
-                v = np.zeros(self.kin.model.nv)
-                v[3:6] = gyro  # Pinocchio's free-flyer angular velocity is in the body frame, as the gyro's
-                v[self.kin.actuator_v_idx] = (enc - prev) / self.tilt.dt_s
-                vrel = self.com_vel_rel_support_m_s(q, v, support)
+            moving = self.velocity and self._has_prev and gyro_ok
+            tilted_state(q, v, roll, pitch, enc, self._prev_enc, gyro, self.kin.actuator_v_idx, tilt.dt_s, moving)
+            self._has_prev = True
+            fid, other = self._foot_fid[support], self._foot_fid["r" if support == "l" else "l"]
+            if moving:
+                pin.centerOfMass(m, d, q, v, False)  # forward kinematics to first order + CoM and its velocity
             else:
-                self.kin.forward(q, self._feet)
-            centres, com = self._centres_and_com()
-            heading = _heading(self.kin.data.oMf[self._foot_fid[support]].rotation)
-            x_kin = 1000.0 * float(np.dot(com[:2] - centres[support][:2], heading))
-            w_kin = 1000.0 * float(np.dot(centres[swing][:2] - com[:2], heading))
-            if vrel is not None:
-                xdot_kin = 1000.0 * float(np.dot(vrel[:2], heading))
+                pin.centerOfMass(m, d, q, False)
+            pin.updateFramePlacement(m, d, fid)  # only the feet's frames are read
+            pin.updateFramePlacement(m, d, other)
+            sup_pose = d.oMf[fid]
+            centre = self._centre[support]
+            vf = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED) if moving else None
+            x_kin, w_kin, xdot = foot_relative_mm(
+                sup_pose.rotation, sup_pose.act(centre), d.oMf[other].act(self._centre[other_side(support)]),
+                d.com[0], centre, moving, d.vcom[0] if moving else _ZERO3, vf.linear if moving else _ZERO3,
+                vf.angular if moving else _ZERO3)
+            xdot_kin = xdot if moving else None
         else:
-            self._prev_enc = None  # no joint rates across a lost reading
-        acc = np.asarray(readings.imu_acc_m_s2, dtype=float)
-        xddot = None
-        if np.isfinite(acc).all():
-            a_world = rot_rp(roll, pitch) @ acc  # specific force; + g on z
-            xddot = 1000.0 * float(a_world[0])  # forward (zero-yaw torso heading)
+            self._has_prev = False  # no joint rates across a lost reading
+        xddot = xddot_imu_mm_s2(roll, pitch, acc) if all_finite(acc) else None
         return KinematicObservation(x_kin, w_kin, xddot, roll, pitch, support, xdot_kin)
 
 
-def _quat_wxyz_from_rp(roll: float, pitch: float) -> tuple[float, float, float, float]:
-    """Quaternion (w, x, y, z) of Ry(pitch) Rx(roll)."""
+_ZERO3 = np.zeros(3)
+
+
+def other_side(side: str) -> str:
+    return "r" if side == "l" else "l"
+
+
+@njit(cache=True)
+def upright_q(q: np.ndarray, enc: np.ndarray, q_idx: np.ndarray) -> None:
+    """Pinocchio q with the base at the origin, upright, and the joints at the encoder angles (actuator order)."""
+    q[0:3] = 0.0
+    q[3], q[4], q[5], q[6] = 0.0, 0.0, 0.0, 1.0
+    for i in range(enc.size):
+        q[q_idx[i]] = enc[i]
+
+
+@njit(cache=True)
+def pitch_update(state: np.ndarray, ref: float, imu_pitch: float, gyro_ok: bool, gyro: np.ndarray, roll: float,
+                 dt_s: float, gain: float) -> float:
+    """The 'foot' pitch filter (state: [pitch, started]): the gyro's pitch rate integrated (not when gyro_ok is
+    False), pulled toward the foot-flat pitch `ref` (NaN: none this tick); its first value is ref, or the IMU's
+    pitch without one. Returns the new pitch (rad)."""
+    if state[1] == 0.0:
+        state[0], state[1] = (imu_pitch if math.isnan(ref) else ref), 1.0
+        return state[0]
+    if gyro_ok:
+        state[0] += dt_s * (math.cos(roll) * gyro[1] - math.sin(roll) * gyro[2])
+    if not math.isnan(ref):
+        state[0] += gain * (ref - state[0])
+    return state[0]
+
+
+@njit(cache=True)
+def tilted_state(q: np.ndarray, v: np.ndarray, roll: float, pitch: float, enc: np.ndarray, prev_enc: np.ndarray,
+                 gyro: np.ndarray, v_idx: np.ndarray, dt_s: float, moving: bool) -> None:
+    """q's base turned to Ry(pitch) Rx(roll) (its joints already at enc: upright_q), and with `moving` v = the gyro
+    (Pinocchio's free-flyer angular velocity is in the body frame, as the gyro's) and the differenced encoders;
+    enc is kept in prev_enc for the next tick's rates."""
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    return (cp * cr, cp * sr, sp * cr, -sp * sr)
+    q[3], q[4], q[5], q[6] = cp * sr, sp * cr, -sp * sr, cp * cr  # (x, y, z, w) of Ry(pitch) Rx(roll)
+    if moving:
+        v[:] = 0.0
+        v[3:6] = gyro
+        for i in range(enc.size):
+            v[v_idx[i]] = (enc[i] - prev_enc[i]) / dt_s
+    prev_enc[:] = enc
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b of two 3-vectors (numpy.cross's arithmetic, without its ~14 us of generic set-up)."""
-    a0, a1, a2 = a
-    b0, b1, b2 = b
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+@njit(cache=True)
+def foot_relative_mm(rot: np.ndarray, centre_sup: np.ndarray, centre_swing: np.ndarray, com: np.ndarray,
+                     centre_in_foot: np.ndarray, moving: bool, vcom: np.ndarray, v_lin: np.ndarray,
+                     v_ang: np.ndarray) -> tuple[float, float, float]:
+    """(x_kin, w_kin, xdot_kin) in mm (xdot NaN unless `moving`) along the support foot's heading (its frame's x
+    axis, rot's first column, made horizontal): CoM minus support-foot centre, swing-foot centre minus CoM, and the
+    CoM velocity minus the support-foot centre's (v_lin + v_ang x (rot centre_in_foot), the frame's velocity)."""
+    h = np.array([rot[0, 0], rot[1, 0]])
+    n = math.sqrt(np.dot(h, h))
+    heading = h / n if n > 1e-9 else np.array([1.0, 0.0])
+    x = np.array([com[0] - centre_sup[0], com[1] - centre_sup[1]])
+    w = np.array([centre_swing[0] - com[0], centre_swing[1] - com[1]])
+    xdot = math.nan
+    if moving:
+        b = np.dot(rot, centre_in_foot)
+        a0, a1, a2 = v_ang[0], v_ang[1], v_ang[2]
+        cross = np.array([a1 * b[2] - a2 * b[1], a2 * b[0] - a0 * b[2], a0 * b[1] - a1 * b[0]])
+        v_centre = v_lin + cross
+        rel = np.array([vcom[0] - v_centre[0], vcom[1] - v_centre[1]])
+        xdot = 1000.0 * np.dot(rel, heading)
+    return 1000.0 * np.dot(x, heading), 1000.0 * np.dot(w, heading), xdot
+
+
+@njit(cache=True)
+def xddot_imu_mm_s2(roll: float, pitch: float, acc: np.ndarray) -> float:
+    """The accelerometer's specific force turned into the gravity-aligned frame (rot_rp), forward component (mm/s^2)."""
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    r = np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
+    return 1000.0 * np.dot(r, acc)[0]
 
 
 def _heading(rot: np.ndarray) -> np.ndarray:

@@ -21,8 +21,10 @@ from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
+from numba import njit
 
 from lipctl.params import PAPER_PERIOD_MS
+from sim3d.pyfloat import np_sum4, np_sum8
 from sim3d.robots import FSR_ORDER, SIDES
 
 MOV_FRAC = 0.4  # section V-A: fraction of the walk cycle each foot swings
@@ -47,17 +49,35 @@ def foot_cop_mm(
     """
     f = np.asarray(forces_n, dtype=float)
     d = np.asarray(sensor_x_mm, dtype=float)
-    if f.shape != d.shape:
-        raise ValueError(f"forces {f.shape} and sensor positions {d.shape} differ in shape")
-    ok = np.isfinite(f) & np.isfinite(d)
-    if ok.all():  # the usual case, without the masking
-        f = np.maximum(f, 0.0)
-    else:
-        f, d = np.where(ok, np.maximum(f, 0.0), 0.0), np.where(ok, d, 0.0)
-    total = float(f.sum())
+    if f.shape != d.shape or f.ndim != 1:
+        raise ValueError(f"forces {f.shape} and sensor positions {d.shape} must be two vectors of one length")
+    p = cop_kernel(np.ascontiguousarray(f), np.ascontiguousarray(d), float(min_total_n))
+    return None if math.isnan(p) else p
+
+
+@njit(cache=True)
+def cop_kernel(f: np.ndarray, d: np.ndarray, min_total_n: float) -> float:
+    """`foot_cop_mm` compiled, NaN for None (the control loop's kernels call it), rounding as numpy did: a sum of 4
+    or 8 forces as numpy adds them, the moment with numpy's dot."""
+    n = f.size
+    fo, do = np.empty(n), np.empty(n)
+    for i in range(n):
+        if math.isfinite(f[i]) and math.isfinite(d[i]):
+            fo[i] = f[i] if f[i] > 0.0 else 0.0  # numpy.maximum(f, 0.0)
+            do[i] = d[i]
+        else:
+            fo[i] = do[i] = 0.0
+    if n == 8:
+        total = np_sum8(fo)
+    elif n == 4:
+        total = np_sum4(fo)
+    else:  # not the robots' 4 or 8 sensors: any rounding will do
+        total = 0.0
+        for i in range(n):
+            total += fo[i]
     if not total >= min_total_n:
-        return None
-    return float(np.dot(d, f) / total)
+        return math.nan
+    return np.dot(do, fo) / total
 
 
 def coronal_cop_mm(

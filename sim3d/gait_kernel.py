@@ -1,0 +1,223 @@
+"""One control tick of the walk generator, compiled: the arithmetic of `sim3d.gait.Gait.step` (that module's
+docstring describes what it does and why; this one only holds it in a form numba compiles).
+
+The gait's state lives in one float64 vector (the `S_*` slots) and its parameters in another (`P_*`), which
+`sim3d.gait` builds and reads back through `GaitState`. Support foot: 0 = left, 1 = right (sim3d.robots.SIDES).
+Every operation rounds as the Python it replaced did (sim3d.pyfloat), so trajectories are bit-identical.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from lipctl.params import SWING_STEP_MM
+from sim3d.leg_ik import SOLVED, ankle_kernel, clamp_kernel, solve_kernel
+from sim3d.pyfloat import pow2, pymax, pymin
+from sim3d.sensors import MIN_CONTACT_FORCE_N, cop_kernel
+
+DT_S = 0.01  # control tick (s): both robots' RobotSpec.control_dt_s, checked in sim3d.gait.make_gait
+SWING_STEP_M = SWING_STEP_MM / 1000.0  # |d| of eq 4 per tick (lipctl.params.SWING_STEP_MM, in m)
+REACH_MARGIN = 0.995  # sim3d.leg_ik.clamp_to_reach's default margin
+
+# state slots (m, s; counters as floats; cop_y NaN = no contact)
+(S_SUPPORT, S_TP, S_ELAPSED, S_SPEED, S_X, S_W, S_W_TARGET, S_SWITCHES, S_LAST_STEP, S_COP_Y, S_TIMEOUTS,
+ S_REACH_CLAMPS, S_BLEND_LEFT, S_HAVE_FEET) = range(14)
+S_BLEND = 14  # 6 slots: the blend offsets of the left then the right ankle target (m)
+S_FEET = 20  # 6 slots: the last ankle targets (m from each hip joint), left then right
+N_STATE = 26
+
+# parameter slots (sim3d.gait.Gait fills them from GaitParams and GaitRobot)
+(P_STEP_S, P_SWING_Q, P_SWING_SPAN, P_SWITCH_FRAC, P_TIMEOUT_STEPS, P_MAX_ACCEL, P_SCALE_FWD, P_SCALE_BWD, P_W_RATIO,
+ P_MAX_X, P_START_RAMP, P_SWAY_B, P_TAU, P_SWAY_GAIN, P_LIFT, P_BLEND_S, P_FOOT_Z, P_COM_X_REL_HIP, P_CENTRE_X,
+ P_STANCE_Y, P_HIP_Y, P_THIGH, P_TIBIA, P_ROLL_TO_PITCH) = range(24)
+N_PARAMS = 24
+
+UNREACHABLE = -1  # gait_tick's status when a leg target is out of reach after clamping: sim3d.gait raises
+
+
+@njit(cache=True)
+def parabolic_step(u: float) -> float:
+    """0 -> 1 over u in [0, 1] at constant acceleration then constant deceleration (Walk2014 parabolicStep)."""
+    u = pymin(1.0, pymax(0.0, u))
+    return 2.0 * u * u if u < 0.5 else 1.0 - 2.0 * pow2(1.0 - u)
+
+
+@njit(cache=True)
+def parabolic_return(u: float) -> float:
+    """0 -> 1 -> 0 over u in [0, 1]: two parabolic steps, up then down (the swing foot's lift)."""
+    u = pymin(1.0, pymax(0.0, u))
+    return parabolic_step(2.0 * u) if u < 0.5 else parabolic_step(2.0 * (1.0 - u))
+
+
+@njit(cache=True)
+def lip_sway_m(tp_s: float, step_s: float, tau_s: float, half_width_m: float) -> float:
+    """Lateral CoM offset towards the support foot (m, >= 0) at time tp_s of a step of length step_s.
+
+    The LIP with its pivot at the support-foot centre, half_width_m from the midline, that crosses the midline at
+    tp = 0 and tp = step_s: y = b (1 - cosh((tp - Ts/2)/tau) / cosh(Ts/(2 tau))).
+    """
+    tp = pymin(pymax(tp_s, 0.0), step_s)
+    return half_width_m * (1.0 - math.cosh((tp - 0.5 * step_s) / tau_s) / math.cosh(0.5 * step_s / tau_s))
+
+
+@njit(cache=True)
+def swing_fraction(p: np.ndarray, tp_s: float) -> float:
+    """Progress of the swing in [0, 1] at tp_s into the step (0 before, 1 after its swing window)."""
+    return pymin(1.0, pymax(0.0, (tp_s - p[P_SWING_Q]) / p[P_SWING_SPAN]))
+
+
+@njit(cache=True)
+def sign(side: int) -> float:
+    return 1.0 if side == 0 else -1.0
+
+
+@njit(cache=True)
+def coronal_cop_mm(p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, fsr_r: np.ndarray, leg_idx: np.ndarray,
+                   fsr_y_m: np.ndarray) -> float:
+    """The coronal CoP over both feet (mm, origin midway between the ankles; NaN: no contact), from the FSRs and
+    each ankle's lateral place given by the encoders (hip yaw taken as 0)."""
+    y = np.empty(2)
+    for side in range(2):
+        i = leg_idx[side]
+        y[side] = sign(side) * p[P_HIP_Y] + ankle_kernel(p[P_THIGH], p[P_TIBIA], p[P_ROLL_TO_PITCH], enc[i[1]],
+                                                         enc[i[2]], enc[i[3]])[1]
+    mid = 0.5 * (y[0] + y[1])
+    f, ys = np.empty(8), np.empty(8)
+    for k in range(4):
+        f[k], f[4 + k] = fsr_l[k], fsr_r[k]
+        ys[k] = 1000.0 * (y[0] - mid + fsr_y_m[0, k])
+        ys[4 + k] = 1000.0 * (y[1] - mid + fsr_y_m[1, k])
+    return cop_kernel(f, ys, MIN_CONTACT_FORCE_N)
+
+
+@njit(cache=True)
+def feet_m(s: np.ndarray, p: np.ndarray, sway_m: float, lift_m: float, out: np.ndarray) -> None:
+    """The two ankle targets (m from each hip joint; out (2, 3), left then right): the support foot under the
+    hips by -x, the swing foot at w, both shifted by -sway, the swing foot lifted."""
+    z = p[P_FOOT_Z]
+    x_sup = p[P_COM_X_REL_HIP] - s[S_X] - p[P_CENTRE_X]
+    x_sw = p[P_COM_X_REL_HIP] + s[S_W] - p[P_CENTRE_X]
+    for side in range(2):
+        y = sign(side) * p[P_STANCE_Y] - sway_m
+        if side == int(s[S_SUPPORT]):
+            out[side, 0], out[side, 1], out[side, 2] = x_sup, y, z
+        else:
+            out[side, 0], out[side, 1], out[side, 2] = x_sw, y, z + lift_m
+
+
+@njit(cache=True)
+def switch(s: np.ndarray, p: np.ndarray) -> None:
+    """Exchange support and swing feet (eqs 6-7), re-synchronise the step time and blend out the target jump."""
+    x_old, w_old = s[S_X], s[S_W]
+    s[S_LAST_STEP] = s[S_TP]
+    s[S_SUPPORT] = 1.0 - s[S_SUPPORT]
+    s[S_TP] = 0.0
+    s[S_X], s[S_W] = -w_old, -x_old  # eqs 6-7: the feet stay where they are on the floor
+    s[S_W_TARGET] = s[S_W]
+    s[S_SWITCHES] += 1.0
+    if s[S_HAVE_FEET] != 0.0:
+        after = np.empty((2, 3))
+        feet_m(s, p, 0.0, 0.0, after)
+        for side in range(2):
+            for k in range(3):
+                s[S_BLEND + 3 * side + k] = s[S_FEET + 3 * side + k] - after[side, k]
+        s[S_BLEND_LEFT] = p[P_BLEND_S]
+
+
+@njit(cache=True)
+def targets_for(s: np.ndarray, p: np.ndarray, feet: np.ndarray, ankle_offset_rad: float, leg_idx: np.ndarray,
+                home_ctrl: np.ndarray, out: np.ndarray) -> int:
+    """Actuator targets (rad, into out) that put each ankle at feet[side] (m from its hip joint), feet flat, the
+    offset added to the support foot's ankle pitch; a target beyond the straight leg is clamped (counted in
+    S_REACH_CLAMPS). Returns 0, or UNREACHABLE."""
+    out[:] = home_ctrl
+    ang = np.empty(6)
+    for side in range(2):
+        x, y, z, clamped = clamp_kernel(p[P_THIGH], p[P_TIBIA], p[P_ROLL_TO_PITCH], feet[side, 0], feet[side, 1],
+                                        feet[side, 2], REACH_MARGIN)
+        if clamped:
+            s[S_REACH_CLAMPS] += 1.0
+        status, _ = solve_kernel(p[P_THIGH], p[P_TIBIA], p[P_ROLL_TO_PITCH], x, y, z, ang)
+        if status != SOLVED:
+            return UNREACHABLE
+        if side == int(s[S_SUPPORT]):
+            ang[4] += ankle_offset_rad
+        for k in range(6):
+            out[leg_idx[side, k]] = ang[k]
+    return 0
+
+
+@njit(cache=True)
+def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, fsr_r: np.ndarray,
+              leg_idx: np.ndarray, fsr_y_m: np.ndarray, home_ctrl: np.ndarray, forward_mm_s: float, has_x: bool,
+              x_mm: float, has_d: bool, d: float, offset_l_rad: float, offset_r_rad: float,
+              out: np.ndarray) -> int:
+    """One 10 ms tick (sim3d.gait.Gait.step): the targets go into out; returns 0, or UNREACHABLE."""
+    ts = p[P_STEP_S]
+    s[S_TP] += DT_S
+    s[S_ELAPSED] += DT_S
+
+    # 1. support switch at the coronal CoP zero-crossing (or timeout)
+    cop = coronal_cop_mm(p, enc, fsr_l, fsr_r, leg_idx, fsr_y_m)
+    s[S_COP_Y] = cop
+    on_other_foot = (not math.isnan(cop)) and (cop < 0.0 if s[S_SUPPORT] == 0.0 else cop > 0.0)
+    switched = (on_other_foot and s[S_TP] >= p[P_SWITCH_FRAC] * ts) or s[S_TP] >= p[P_TIMEOUT_STEPS] * ts
+    if switched:
+        if not on_other_foot:
+            s[S_TIMEOUTS] += 1.0
+        switch(s, p)
+
+    # 2. commanded speed, calibrated for the distance lost per step, slew-limited
+    v_cmd = 1e-3 * forward_mm_s * (p[P_SCALE_FWD] if forward_mm_s > 0 else p[P_SCALE_BWD])
+    dv = p[P_MAX_ACCEL] * DT_S
+    s[S_SPEED] += pymin(dv, pymax(-dv, v_cmd - s[S_SPEED]))
+
+    # 3. sagittal: hips at constant speed over the support foot; swing foot to its target
+    s_prev = swing_fraction(p, s[S_TP] - DT_S)
+    s_now = swing_fraction(p, s[S_TP])
+    s[S_X] += s[S_SPEED] * DT_S
+    in_air = s_prev < 1.0 and s_now > 0.0
+    if has_d:
+        s[S_W_TARGET] += d * SWING_STEP_M
+    else:  # on a switch tick the command's x is still measured from the old support foot: use the gait's own
+        x_for_w = s[S_X] if (not has_x) or switched else 1e-3 * x_mm
+        s[S_W_TARGET] = x_for_w / p[P_W_RATIO]
+    max_x = p[P_MAX_X]
+    s[S_W_TARGET] = pymin(max_x, pymax(-max_x, s[S_W_TARGET]))
+    if in_air:
+        a0, a1 = parabolic_step(s_prev), parabolic_step(s_now)
+        s[S_W] += (s[S_W_TARGET] - s[S_W]) * (a1 - a0) / pymax(1e-9, 1.0 - a0)
+    else:  # foot on the ground: it stays where it is on the floor while the hips move on
+        s[S_W] -= s[S_SPEED] * DT_S
+    s[S_X] = pymin(max_x, pymax(-max_x, s[S_X]))
+    s[S_W] = pymin(max_x, pymax(-max_x, s[S_W]))
+
+    # 4. lateral sway and foot lift, ramped in at the start
+    ramp = pymin(1.0, s[S_ELAPSED] / p[P_START_RAMP]) if p[P_START_RAMP] > 0 else 1.0
+    support = int(s[S_SUPPORT])
+    tp = s[S_TP]
+    if tp <= ts:
+        sway = sign(support) * lip_sway_m(tp, ts, p[P_TAU], p[P_SWAY_B])
+    else:  # late crossing: carry on towards the other foot as if the step had ended on time
+        sway = -sign(support) * lip_sway_m(pymin(tp - ts, 0.5 * ts), ts, p[P_TAU], p[P_SWAY_B])
+    sway *= p[P_SWAY_GAIN] * ramp
+    lift = p[P_LIFT] * ramp * parabolic_return(s_now) if 0.0 < s_now < 1.0 else 0.0
+
+    # 5. feet relative to the hip joints, then IK
+    feet = np.empty((2, 3))
+    feet_m(s, p, sway, lift, feet)
+    if s[S_BLEND_LEFT] > 0.0:
+        k = s[S_BLEND_LEFT] / p[P_BLEND_S]
+        for side in range(2):
+            for j in range(3):
+                feet[side, j] = feet[side, j] + k * s[S_BLEND + 3 * side + j]
+        s[S_BLEND_LEFT] = pymax(0.0, s[S_BLEND_LEFT] - DT_S)
+    for side in range(2):
+        for j in range(3):
+            s[S_FEET + 3 * side + j] = feet[side, j]
+    s[S_HAVE_FEET] = 1.0
+    offset = offset_l_rad if support == 0 else offset_r_rad
+    return targets_for(s, p, feet, offset, leg_idx, home_ctrl, out)
