@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from lipctl.mdp import GOALS, Grid, RewardSpec, action_tables, check_goal, raw_nearest
 from lipctl.params import LipParams, robot_preset
@@ -103,36 +104,24 @@ class Policy:
         self.q = q
         g = meta.grid
         axes = [g.x_mm, g.xdot_mm_s, g.w_mm, g.t_ms]
-        self._ax = [(a.start, a.step, a.n) if a is not None else None for a in axes]
+        # (start, step, n) per axis of the table (x, xdot, w, t); n = 0: no such axis (w of an ankle-only table)
+        self._axes = np.array([(a.start, a.step, a.n) if a is not None else (0.0, 1.0, 0) for a in axes], dtype=float)
         self._zero_outside = meta.outside == "zero"
 
     @property
     def ankle_only(self) -> bool:
         return self.meta.ankle_only
 
-    def _index(self, k: int, v: float) -> int | None:
-        start, step, n = self._ax[k]
-        i = raw_nearest.py_func(v, start, step)  # the module's rule, uncompiled (no numba compile in the sim)
-        if 0 <= i < n:
-            return i
-        if self._zero_outside:
-            return None
-        return 0 if i < 0 else n - 1
-
     def action(self, x_mm: float, xdot_mm_s: float, w_mm: float, t_ms: float) -> tuple[int, int]:
         """(c, d): c in {-1, 0, 1} (heel, centre, toe), d in {-1, 0, 1} (w change -5 / 0 / +5 mm).
 
-        w is ignored by ankle-only tables (d is then always 0); t wraps at the period."""
-        t = math.fmod(t_ms, self.meta.period_ms)
-        if t < 0:
-            t += self.meta.period_ms
-        ix = self._index(0, x_mm)
-        ixd = self._index(1, xdot_mm_s)
-        it = self._index(3, t)
-        iw = 0 if self._ax[2] is None else self._index(2, w_mm)
-        if ix is None or ixd is None or it is None or iw is None:
-            return 0, 0
-        return int(self.c[ix, ixd, iw, it]), int(self.d[ix, ixd, iw, it])
+        w is ignored by ankle-only tables (d is then always 0); t wraps at the period. ValueError for a state that
+        is not finite."""
+        c = _lookup(self.c, self.d, self._axes, self._zero_outside, self.meta.period_ms, float(x_mm),
+                    float(xdot_mm_s), float(w_mm), float(t_ms))
+        if c == NOT_FINITE:
+            raise ValueError(f"policy lookup on a state that is not finite: {(x_mm, xdot_mm_s, w_mm, t_ms)}")
+        return c // 3 - 1, c % 3 - 1
 
     def save(self, path: str | os.PathLike, include_q: bool = False) -> None:
         """Write the .npz file (see the module docstring). OSError if it cannot be written."""
@@ -248,3 +237,40 @@ def shipped_policy(robot: str, goal: str, ankle_only: bool = True) -> Policy:
     robot_preset(robot)  # KeyError listing the valid robots
     check_goal(goal)
     return load_policy(POLICY_DIR / shipped_name(robot, goal, ankle_only), goal)
+
+
+NOT_FINITE = -1  # _lookup's answer for a state that is not finite
+_FAR = 1e15  # |v| beyond this (mm, mm/s, ms) is outside every grid: no float -> int conversion of it
+
+
+@njit(cache=True)
+def _cell(v: float, start: float, step: float, n: float, zero_outside: bool) -> int:
+    """The grid index of v (raw_nearest), clipped to the grid, or -1 outside it with zero_outside."""
+    if abs(v) < _FAR:
+        i = raw_nearest(v, start, step)
+    else:
+        i = -1 if v < start else int(n)
+    if 0 <= i < n:
+        return i
+    if zero_outside:
+        return -1
+    return 0 if i < 0 else int(n) - 1
+
+
+@njit(cache=True)
+def _lookup(c: np.ndarray, d: np.ndarray, axes: np.ndarray, zero_outside: bool, period_ms: float, x: float,
+            xd: float, w: float, t_ms: float) -> int:
+    """Policy.action compiled: 3 (c + 1) + (d + 1) of the state's cell ((0, 0): 4 outside a zero-outside grid);
+    NOT_FINITE for a state that is not finite."""
+    if not (math.isfinite(x) and math.isfinite(xd) and math.isfinite(w) and math.isfinite(t_ms)):
+        return NOT_FINITE
+    t = np.fmod(t_ms, period_ms)  # math.fmod: the exact remainder, whoever computes it
+    if t < 0:
+        t += period_ms
+    ix = _cell(x, axes[0, 0], axes[0, 1], axes[0, 2], zero_outside)
+    ixd = _cell(xd, axes[1, 0], axes[1, 1], axes[1, 2], zero_outside)
+    it = _cell(t, axes[3, 0], axes[3, 1], axes[3, 2], zero_outside)
+    iw = 0 if axes[2, 2] == 0 else _cell(w, axes[2, 0], axes[2, 1], axes[2, 2], zero_outside)
+    if ix < 0 or ixd < 0 or it < 0 or iw < 0:
+        return 4
+    return 3 * (int(c[ix, ixd, iw, it]) + 1) + int(d[ix, ixd, iw, it]) + 1

@@ -41,22 +41,26 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
+from numba import njit
 
 from lipctl.mdp import GOALS
 from lipctl.params import SWING_STEP_MM, LipParams
 from sim3d.gait import WalkCommand
 from sim3d.observe import true_x_mm, true_xdot_mm_s
+from sim3d.pyfloat import pymax, pymin
+from sim3d.robots import SIDES
 from sim3d.sensors import (
+    MIN_CONTACT_FORCE_N,
     MOV_FRAC,
     Foot,
     FsrMonitor,
     SensorModel,
     SensorReadings,
     SupportWindows,
-    foot_cop_mm,
+    cop_kernel,
     read_sensors,
 )
 
@@ -95,14 +99,54 @@ class ControllerConfig:
 
 def discretise_cop(p_centre_mm: float | None, foot_mm: float, threshold_frac: float = 0.25) -> int | None:
     """p relative to the foot centre -> -1 (close to the back), 0 (between), 1 (close to the front); None if unknown."""
-    if p_centre_mm is None or not math.isfinite(p_centre_mm):
+    if p_centre_mm is None:
         return None
+    p = _discretise(float(p_centre_mm), float(foot_mm), float(threshold_frac))
+    return None if p == NO_COP else p
+
+
+NO_COP = -2  # _discretise's p for an unknown CoP
+
+
+@njit(cache=True)
+def _discretise(p_centre_mm: float, foot_mm: float, threshold_frac: float) -> int:
+    if not math.isfinite(p_centre_mm):
+        return NO_COP
     thr = threshold_frac * foot_mm
     return 1 if p_centre_mm > thr else -1 if p_centre_mm < -thr else 0
 
 
-@dataclass(frozen=True)
-class ControlOutput:
+# ANKLE_TABLE as an array for the compiled tick: ANKLE_ARRAY[c + 1, p + 1]
+ANKLE_ARRAY = np.array([[ANKLE_TABLE[(c, p)] for p in (-1, 0, 1)] for c in (-1, 0, 1)], dtype=np.int64)
+
+
+@njit(cache=True)
+def ankle_tick(offsets: np.ndarray, table: np.ndarray, c: int, support: int, cop_l_mm: float, cop_r_mm: float,
+               foot_mm: float, threshold_frac: float, delta_f_rad: float, max_offset_rad: float
+               ) -> tuple[int, int, float]:
+    """Section V-B's ankle action for policy action c and the support foot (0 left, 1 right, -1 none: outside the
+    eq-9 windows), accumulated into offsets (rad, left and right; the other foot returns toward flat at 2 delta_f
+    per tick). Returns (p, or NO_COP when the support foot's CoP is unknown or there is no support foot; a; this
+    tick's change delta_f, joint sign)."""
+    p = NO_COP
+    a = 0
+    if support >= 0:
+        p = _discretise(cop_l_mm if support == 0 else cop_r_mm, foot_mm, threshold_frac)
+        if p != NO_COP:
+            a = table[c + 1, p + 1]
+    step = 2.0 * delta_f_rad
+    delta_f = ANKLE_JOINT_SIGN * a * delta_f_rad
+    for foot in range(2):
+        off = offsets[foot]
+        if foot == support:
+            off += delta_f
+        else:  # back toward flat (parallel to the ground) once the foot leaves its window
+            off -= math.copysign(pymin(abs(off), step), off)
+        offsets[foot] = pymax(-max_offset_rad, pymin(max_offset_rad, off))
+    return p, a, delta_f
+
+
+class ControlOutput(NamedTuple):
     """What the controller decided this tick."""
 
     c: int  # policy CoP action (-1 heel, 0 centre, 1 toe)
@@ -170,7 +214,12 @@ class SagittalController:
 
     def reset(self) -> None:
         """Ankle offsets (rad) back to 0."""
-        self.offset_rad: dict[str, float] = {"l": 0.0, "r": 0.0}
+        self._offsets = np.zeros(2)  # left, right (ankle_tick updates them in place)
+
+    @property
+    def offset_rad(self) -> dict[str, float]:
+        """The accumulated ankle-pitch offsets (rad, joint sign) per foot."""
+        return {"l": float(self._offsets[0]), "r": float(self._offsets[1])}
 
     def step(
         self,
@@ -190,34 +239,26 @@ class SagittalController:
         never an action on the swing foot."""
         cfg = self.config
         reasons: list[str] = []
-        state = (x_mm, xdot_mm_s, w_mm, t_ms)
-        if all(math.isfinite(v) for v in state):
+        if math.isfinite(x_mm) and math.isfinite(xdot_mm_s) and math.isfinite(w_mm) and math.isfinite(t_ms):
             c, d = self.policy.action(x_mm, xdot_mm_s, w_mm, self.policy_time_ms(t_ms))
         else:
-            reasons.append(f"non-finite estimate {state}: c = d = 0")
+            reasons.append(f"non-finite estimate {(x_mm, xdot_mm_s, w_mm, t_ms)}: c = d = 0")
             c, d = 0, 0
         support = self.windows.gated_support(t_ms, gait_support)
-        p = None
-        a = 0
-        if support is not None:
-            cop = cop_l_centre_mm if support == "l" else cop_r_centre_mm
-            p = discretise_cop(cop, self.foot_length_mm, cfg.cop_threshold_frac)
-            if p is None:
+        cop_l = math.nan if cop_l_centre_mm is None else float(cop_l_centre_mm)
+        cop_r = math.nan if cop_r_centre_mm is None else float(cop_r_centre_mm)
+        p, a, delta_f = ankle_tick(self._offsets, ANKLE_ARRAY, int(c), -1 if support is None else SIDES.index(support),
+                                   cop_l, cop_r, self.foot_length_mm, cfg.cop_threshold_frac, cfg.delta_f_rad,
+                                   cfg.max_offset_rad)
+        if p == NO_COP:
+            p = None
+            if support is not None:
+                cop = cop_l_centre_mm if support == "l" else cop_r_centre_mm
                 reasons.append(f"support foot {support}: no CoP ({cop!r}), ankle unchanged")
-            else:
-                a = ANKLE_TABLE[(int(c), p)]
-        step = 2.0 * cfg.delta_f_rad
-        delta_f = ANKLE_JOINT_SIGN * a * cfg.delta_f_rad
-        for foot in ("l", "r"):
-            off = self.offset_rad[foot]
-            if foot == support:
-                off += delta_f
-            else:  # back toward flat (parallel to the ground) once the foot leaves its window
-                off -= math.copysign(min(abs(off), step), off)
-            self.offset_rad[foot] = max(-cfg.max_offset_rad, min(cfg.max_offset_rad, off))
+        off_l, off_r = self._offsets.tolist()
         return ControlOutput(
             c=int(c), d=int(d), p=p, a=int(a), support=support, delta_f_rad=delta_f,
-            ankle_offset_l_rad=self.offset_rad["l"], ankle_offset_r_rad=self.offset_rad["r"],
+            ankle_offset_l_rad=off_l, ankle_offset_r_rad=off_r,
             goal=self.goal, degraded_reasons=tuple(reasons),
         )
 
@@ -226,8 +267,7 @@ class SagittalController:
 # The closed loop on the simulated robot: sensors -> observations -> estimator -> controller -> gait -> servos
 
 
-@dataclass(frozen=True)
-class TickRecord:
+class TickRecord(NamedTuple):
     """One control tick of the loop (paper units). x_true_mm / xdot_true_mm_s are MuJoCo truth, for evaluation only."""
 
     time_s: float
@@ -298,8 +338,8 @@ class ControlLoop:
         """Eq 8 per foot, moved from the ankle origin to the foot centre (mm); None = no contact."""
         out: dict[str, float | None] = {}
         for s, f in (("l", readings.fsr_l_n), ("r", readings.fsr_r_n)):
-            p = foot_cop_mm(f, self._fsr_x_mm[s])
-            out[s] = None if p is None else p - self._centre_x_mm[s]
+            p = cop_kernel(np.ascontiguousarray(f, dtype=float), self._fsr_x_mm[s], MIN_CONTACT_FORCE_N)  # foot_cop_mm
+            out[s] = None if math.isnan(p) else p - self._centre_x_mm[s]
         return out
 
     def tick(self, forward_mm_s: float = 0.0) -> TickRecord:

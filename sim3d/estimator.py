@@ -50,6 +50,7 @@ from sim3d.sensors import Foot
 STATE_NAMES: tuple[str, ...] = ("x_mm", "xdot_mm_s", "xddot_mm_s2", "w_mm", "t_ms")
 PAPER_GAIN: tuple[float, ...] = (0.5, 0.5, 0.5, 0.0, 0.0)  # section V, diagonal on H = I
 W_SOURCES: tuple[str, ...] = ("rule", "kinematic", "model")
+OBSERVATION_NAMES: tuple[str, ...] = ("x_kin", "xdot_kin", "xddot_imu", "w_kin")  # the first four of z
 
 
 def lip_matrices(lip: LipParams) -> tuple[np.ndarray, np.ndarray]:
@@ -183,6 +184,13 @@ class LipStateEstimator:
         if w_source not in W_SOURCES:
             raise ValueError(f"unknown w_source {w_source!r}; valid: {', '.join(W_SOURCES)}")
         self.w_source = w_source
+        # which observations (OBSERVATION_NAMES) are reported when missing: those the gain (fixed from here on)
+        # or the w source uses
+        self._report_missing = tuple(bool(kf.K[:, i].any()) or (i == 3 and w_source == "kinematic")
+                                     for i in range(len(OBSERVATION_NAMES)))
+        self._period_ms = lip.period_ms
+        self._u = np.array([[0.0], [0.0], [1.0]])
+        self._z = np.zeros((5, 1))
         self.reset(x0)  # eq 9: the right foot supports in the first half of the cycle
 
     # ---- state access
@@ -227,9 +235,11 @@ class LipStateEstimator:
         if not math.isfinite(d_mm):
             self._reasons.append(f"d {d_mm!r}: used 0")
             d_mm = 0.0
-        self.kf.predict_steadystate(u=np.array([[pivot_mm], [d_mm], [1.0]]))
-        T = self.lip.period_ms
-        self.kf.x[4, 0] = self.kf.x[4, 0] % T  # eq 5 wrap: if t >= T then t -= T
+        u = self._u  # (pivot, d, 1): filled in place, filterpy only reads it
+        u[0, 0], u[1, 0] = pivot_mm, d_mm
+        self.kf.predict_steadystate(u=u)
+        x = self.kf.x
+        x[4, 0] = x[4, 0] % self._period_ms  # eq 5 wrap: if t >= T then t -= T
 
     def update(
         self,
@@ -243,30 +253,30 @@ class LipStateEstimator:
         xdot_kin_mm_s: sim3d.observe's kinematic CoM velocity; when None, the difference of successive finite
         x_kin (reset at every support exchange).
         """
-        prior = self.kf.x[:, 0].copy()
-        z = prior.copy()  # a skipped component has zero innovation
+        x = self.kf.x
+        prior = x.copy()
+        z = self._z  # a skipped component has zero innovation (filterpy keeps a copy, never this array)
+        z[:] = prior
         good_x = x_kin_mm is not None and math.isfinite(x_kin_mm)
         if xdot_kin_mm_s is None and good_x and self._last_x_kin_mm is not None:
             xdot_kin_mm_s = (x_kin_mm - self._last_x_kin_mm) / (self.dt_ms / 1000.0)
         self._last_x_kin_mm = float(x_kin_mm) if good_x else None
-        obs = {0: ("x_kin", x_kin_mm), 1: ("xdot_kin", xdot_kin_mm_s), 2: ("xddot_imu", xddot_imu_mm_s2),
-               3: ("w_kin", w_kin_mm)}
-        for i, (name, v) in obs.items():
+        for i, v in enumerate((x_kin_mm, xdot_kin_mm_s, xddot_imu_mm_s2, w_kin_mm)):
             if v is None or not math.isfinite(v):
-                used = self.kf.K[:, i].any() or (name == "w_kin" and self.w_source == "kinematic")
-                if used and not (name == "xdot_kin" and good_x):  # no xdot right after a (re)start is normal
-                    self._reasons.append(f"{name} {'missing' if v is None else v}: skipped")
+                if self._report_missing[i] and not (i == 1 and good_x):  # no xdot right after a (re)start is normal
+                    self._reasons.append(f"{OBSERVATION_NAMES[i]} {'missing' if v is None else v}: skipped")
                 continue
-            z[i] = float(v)
-        self.kf.update_steadystate(z.reshape(5, 1))
-        self.kf.x[4, 0] = self.kf.x[4, 0] % self.lip.period_ms
+            z[i, 0] = float(v)
+        self.kf.update_steadystate(z)
+        x = self.kf.x
+        x[4, 0] = x[4, 0] % self._period_ms
         if self.w_source == "rule":  # the gait's hard-coded swing-foot rule w = x / 1.2 (section V-B)
-            self.kf.x[3, 0] = self.kf.x[0, 0] / W_RATIO
+            x[3, 0] = x[0, 0] / W_RATIO
         elif self.w_source == "kinematic" and w_kin_mm is not None and math.isfinite(w_kin_mm):
-            self.kf.x[3, 0] = float(w_kin_mm)
-        if not np.isfinite(self.kf.x).all():  # cannot happen with finite inputs and gain; last line of defence
+            x[3, 0] = float(w_kin_mm)
+        if not all(map(math.isfinite, x[:, 0].tolist())):  # cannot happen with finite inputs and gain: last defence
             self._reasons.append("non-finite estimate: kept the prior")
-            self.kf.x = prior.reshape(5, 1)
+            self.kf.x = prior
         self.degraded_reasons = tuple(self._reasons)
         self.degraded = bool(self._reasons)
         self.degraded_ticks += int(self.degraded)

@@ -36,7 +36,7 @@ Units: SI inside (m, rad), the paper's mm at the outputs (names say so).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -136,8 +136,7 @@ def tilt_update(v: np.ndarray, dt_s: float, acc_gain: float, startup_gain: float
     v[T_TICKS] += 1.0
 
 
-@dataclass(frozen=True)
-class KinematicObservation:
+class KinematicObservation(NamedTuple):
     """One tick's observations for sim3d.estimator (mm, mm/s^2); None where a reading was unusable."""
 
     x_kin_mm: float | None
@@ -204,24 +203,21 @@ class KinematicObserver:
 
     def observe(self, readings: SensorReadings, support: str) -> KinematicObservation:
         """Observations for this tick; `support` is the gait's current support foot ('l' or 'r')."""
-        pin, m, d, q, v = self._pin, self.kin.model, self.kin.data, self._q, self._v
+        pin, m, d, q, v, tilt = self._pin, self.kin.model, self.kin.data, self._q, self._v, self.tilt
         acc = np.ascontiguousarray(readings.imu_acc_m_s2, dtype=float)
         gyro = np.ascontiguousarray(readings.imu_gyro_rad_s, dtype=float)
         enc = np.ascontiguousarray(readings.encoders_rad, dtype=float)
-        tilt = self.tilt
-        tilt_update(tilt.v, tilt.dt_s, tilt.acc_gain, tilt.startup_gain, tilt.startup_ticks, acc, gyro)
-        roll, pitch = float(tilt.v[T_ROLL]), float(tilt.v[T_PITCH])
-        enc_ok, gyro_ok = all_finite(enc), all_finite(gyro)
+        ok = observe_start(tilt.v, tilt.dt_s, tilt.acc_gain, tilt.startup_gain, tilt.startup_ticks, acc, gyro, enc,
+                           q, self.kin.actuator_q_idx)
+        enc_ok, gyro_ok = bool(ok & ENC_OK), bool(ok & GYRO_OK)
+        foot_pitch = self.pitch_source == "foot"
+        ref = self._foot_flat_pitch(q, support) if foot_pitch and enc_ok else math.nan
+        moving = enc_ok and self.velocity and self._has_prev and gyro_ok
+        pitch = observe_pose(self._pitch_foot, foot_pitch, ref, tilt.v, gyro_ok, enc_ok, moving, gyro, enc,
+                             self._prev_enc, q, v, self.kin.actuator_v_idx, tilt.dt_s, self.foot_pitch_gain)
+        roll = float(tilt.v[T_ROLL])
+        self._has_prev = enc_ok  # no joint rates across a lost reading
         if enc_ok:
-            upright_q(q, enc, self.kin.actuator_q_idx)
-        if self.pitch_source == "foot":
-            ref = self._foot_flat_pitch(q, support) if enc_ok else math.nan
-            pitch = pitch_update(self._pitch_foot, ref, pitch, gyro_ok, gyro, roll, tilt.dt_s, self.foot_pitch_gain)
-        x_kin = w_kin = xdot_kin = None
-        if enc_ok:
-            moving = self.velocity and self._has_prev and gyro_ok
-            tilted_state(q, v, roll, pitch, enc, self._prev_enc, gyro, self.kin.actuator_v_idx, tilt.dt_s, moving)
-            self._has_prev = True
             fid, other = self._foot_fid[support], self._foot_fid["r" if support == "l" else "l"]
             if moving:
                 pin.centerOfMass(m, d, q, v, False)  # forward kinematics to first order + CoM and its velocity
@@ -229,21 +225,73 @@ class KinematicObserver:
                 pin.centerOfMass(m, d, q, False)
             pin.updateFramePlacement(m, d, fid)  # only the feet's frames are read
             pin.updateFramePlacement(m, d, other)
-            sup_pose = d.oMf[fid]
-            centre = self._centre[support]
-            vf = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED) if moving else None
-            x_kin, w_kin, xdot = foot_relative_mm(
+            sup_pose, centre = d.oMf[fid], self._centre[support]
+            if moving:
+                vf = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
+                vcom, v_lin, v_ang = d.vcom[0], vf.linear, vf.angular
+            else:
+                vcom = v_lin = v_ang = _ZERO3
+            x_kin, w_kin, xdot, xddot = observe_finish(
                 sup_pose.rotation, sup_pose.act(centre), d.oMf[other].act(self._centre[other_side(support)]),
-                d.com[0], centre, moving, d.vcom[0] if moving else _ZERO3, vf.linear if moving else _ZERO3,
-                vf.angular if moving else _ZERO3)
-            xdot_kin = xdot if moving else None
+                d.com[0], centre, moving, vcom, v_lin, v_ang, roll, pitch, acc, bool(ok & ACC_OK))
         else:
-            self._has_prev = False  # no joint rates across a lost reading
-        xddot = xddot_imu_mm_s2(roll, pitch, acc) if all_finite(acc) else None
-        return KinematicObservation(x_kin, w_kin, xddot, roll, pitch, support, xdot_kin)
+            x_kin = w_kin = xdot = math.nan
+            xddot = observe_finish(_ID3, _ZERO3, _ZERO3, _ZERO3, _ZERO3, False, _ZERO3, _ZERO3, _ZERO3, roll, pitch,
+                                   acc, bool(ok & ACC_OK))[3]
+        return KinematicObservation(_none_if_nan(x_kin), _none_if_nan(w_kin), _none_if_nan(xddot), roll, pitch,
+                                    support, _none_if_nan(xdot))
+
+
+def _none_if_nan(v: float) -> float | None:
+    return None if math.isnan(v) else v
+
+
+ENC_OK, GYRO_OK, ACC_OK = 1, 2, 4  # observe_start's bits: the encoders / gyro / accelerometer read numbers
+
+
+@njit(cache=True)
+def observe_start(tv: np.ndarray, dt_s: float, acc_gain: float, startup_gain: float, startup_ticks: int,
+                  acc: np.ndarray, gyro: np.ndarray, enc: np.ndarray, q: np.ndarray, q_idx: np.ndarray) -> int:
+    """The tilt filter's tick (tilt_update on tv) and, when the encoders read numbers, q upright at the origin with
+    the joints at the encoder angles (upright_q); returns the ENC_OK | GYRO_OK | ACC_OK bits that hold."""
+    tilt_update(tv, dt_s, acc_gain, startup_gain, startup_ticks, acc, gyro)
+    ok = 0
+    if all_finite(enc):
+        upright_q(q, enc, q_idx)
+        ok |= ENC_OK
+    if all_finite(gyro):
+        ok |= GYRO_OK
+    if all_finite(acc):
+        ok |= ACC_OK
+    return ok
+
+
+@njit(cache=True)
+def observe_pose(pitch_state: np.ndarray, foot_pitch: bool, ref: float, tv: np.ndarray, gyro_ok: bool,
+                 enc_ok: bool, moving: bool, gyro: np.ndarray, enc: np.ndarray, prev_enc: np.ndarray, q: np.ndarray,
+                 v: np.ndarray, v_idx: np.ndarray, dt_s: float, gain: float) -> float:
+    """The torso pitch (the 'foot' pitch filter's, pitch_update, or the tilt filter's) and, with the encoders read,
+    q and v for it (tilted_state); returns the pitch (rad)."""
+    roll, pitch = tv[T_ROLL], tv[T_PITCH]
+    if foot_pitch:
+        pitch = pitch_update(pitch_state, ref, pitch, gyro_ok, gyro, roll, dt_s, gain)
+    if enc_ok:
+        tilted_state(q, v, roll, pitch, enc, prev_enc, gyro, v_idx, dt_s, moving)
+    return pitch
+
+
+@njit(cache=True)
+def observe_finish(rot: np.ndarray, centre_sup: np.ndarray, centre_swing: np.ndarray, com: np.ndarray,
+                   centre_in_foot: np.ndarray, moving: bool, vcom: np.ndarray, v_lin: np.ndarray, v_ang: np.ndarray,
+                   roll: float, pitch: float, acc: np.ndarray, acc_ok: bool) -> tuple[float, float, float, float]:
+    """(x_kin, w_kin, xdot_kin, xddot_imu): foot_relative_mm and xddot_imu_mm_s2 (NaN without an accelerometer
+    reading)."""
+    x, w, xdot = foot_relative_mm(rot, centre_sup, centre_swing, com, centre_in_foot, moving, vcom, v_lin, v_ang)
+    return x, w, xdot, (xddot_imu_mm_s2(roll, pitch, acc) if acc_ok else math.nan)
 
 
 _ZERO3 = np.zeros(3)
+_ID3 = np.asfortranarray(np.eye(3))  # a rotation of Pinocchio's layout, for observe_finish without encoders
 
 
 def other_side(side: str) -> str:

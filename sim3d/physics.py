@@ -93,6 +93,13 @@ class Truth:
         self._foot_geoms = {g for g in self._robot_geoms if m.geom_bodyid[g] in foot_bodies}
         self._world_geoms = set(range(m.ngeom)) - self._robot_geoms  # floor and obstacles
         self._floor_geoms = {self._floor}
+        # the same sets as masks over geom ids, for non_foot_floor_contact's compiled loop
+        self._body_geom_mask = np.zeros(m.ngeom, dtype=np.bool_)  # robot geoms that are not a foot's
+        self._body_geom_mask[sorted(self._robot_geoms - self._foot_geoms)] = True
+        self._world_mask = np.zeros(m.ngeom, dtype=np.bool_)
+        self._world_mask[sorted(self._world_geoms)] = True
+        self._floor_mask = np.zeros(m.ngeom, dtype=np.bool_)
+        self._floor_mask[self._floor] = True
 
     def com_m(self) -> np.ndarray:
         """Whole-robot CoM in the world (m)."""
@@ -148,13 +155,8 @@ class Truth:
     def non_foot_floor_contact(self, include_obstacles: bool = True) -> bool:
         """True if any robot geom other than a foot touches the floor (or, by default, an obstacle): a fall.
         Non-foot robot geoms: torso, head, arms, thighs, shins (rough primitives, see the model READMEs)."""
-        d = self._p.data
-        env = self._world_geoms if include_obstacles else self._floor_geoms
-        for g1, g2 in zip(d.contact.geom1.tolist(), d.contact.geom2.tolist(), strict=True):
-            for a, b in ((g1, g2), (g2, g1)):
-                if a in self._robot_geoms and a not in self._foot_geoms and b in env:
-                    return True
-        return False
+        env = self._world_mask if include_obstacles else self._floor_mask
+        return any_contact_between(self._p.data.contact.geom, self._body_geom_mask, env)
 
     def foot_contact_force_n(self, side: str) -> np.ndarray:
         """Total contact force (world frame, N) the environment exerts on one foot."""
@@ -171,6 +173,17 @@ class Truth:
             fw = c.frame.reshape(3, 3).T @ f6[:3]  # force on geom2 from geom1, world frame
             total += fw if b2 == fb else -fw
         return total
+
+
+@njit(cache=True)
+def any_contact_between(geoms: np.ndarray, mask_a: np.ndarray, mask_b: np.ndarray) -> bool:
+    """Whether a contact (geoms: MjData.contact.geom, (ncon, 2) geom ids) joins a geom of mask_a to one of mask_b
+    (either way round)."""
+    for k in range(geoms.shape[0]):
+        g1, g2 = geoms[k, 0], geoms[k, 1]
+        if (mask_a[g1] and mask_b[g2]) or (mask_a[g2] and mask_b[g1]):
+            return True
+    return False
 
 
 @njit(cache=True)

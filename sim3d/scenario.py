@@ -29,7 +29,7 @@ from sim3d.estimator import LipStateEstimator
 from sim3d.fall import FallConfig, FallDetector
 from sim3d.gait import make_gait
 from sim3d.observe import KinematicObserver, true_foot_centre_m
-from sim3d.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Box, Physics
+from sim3d.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Box, Physics, any_contact_between
 from sim3d.robots import get_robot
 from sim3d.sensors import MIN_CONTACT_FORCE_N, SensorModel, SensorRealism
 
@@ -138,7 +138,7 @@ class Walker:
         self.forward_mm_s = 0.0
         self.max_tilt_deg = 0.0
         self.last = None  # the last TickRecord
-        self._geom_ids: dict[str, int] = {}  # name -> id, for bodies_touching at every tick
+        self._geom_ids: dict[str, tuple] = {}  # name -> (id, its mask, all geoms), for bodies_touching
 
     @property
     def time_s(self) -> float:
@@ -159,9 +159,15 @@ class Walker:
     def bodies_touching(self, geom_name: str) -> list[str]:
         """Names of the bodies in contact with the named (obstacle) geom right now."""
         m, d = self.phys.model, self.phys.data
-        g = self._geom_ids.get(geom_name)
-        if g is None:
-            g = self._geom_ids[geom_name] = m.geom(geom_name).id
+        found = self._geom_ids.get(geom_name)
+        if found is None:
+            g = m.geom(geom_name).id
+            mask = np.zeros(m.ngeom, dtype=np.bool_)
+            mask[g] = True
+            found = self._geom_ids[geom_name] = (g, mask, np.ones(m.ngeom, dtype=np.bool_))
+        g, mask, every = found
+        if not any_contact_between(d.contact.geom, mask, every):  # the usual case, decided compiled
+            return []
         out = []
         for g1, g2 in zip(d.contact.geom1.tolist(), d.contact.geom2.tolist(), strict=True):
             if g in (g1, g2):

@@ -18,7 +18,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -156,8 +156,7 @@ class SupportWindows:
 # Readings record and realism switches
 
 
-@dataclass(frozen=True)
-class SensorReadings:
+class SensorReadings(NamedTuple):
     """One control tick of what the robot senses (the sensors' own units).
 
     fsr_l_n, fsr_r_n: (4,) normal forces (N) in FSR_ORDER; imu_acc_m_s2: (3,) accelerometer, IMU frame (+g upright);
@@ -296,27 +295,50 @@ class FsrMonitor:
     def __init__(self, loaded_n: float = 5.0, dead_after_loaded_ticks: int = 150) -> None:
         self.loaded_n = float(loaded_n)
         self.dead_after = int(dead_after_loaded_ticks)
-        self.zero_run = [0] * 8  # loaded ticks in a row at <= 0 N, per sensor (DEAD_FSR_NAMES order: 'l_fl' ... 'r_rr')
-        self.dead_flags = [False] * 8
+        self.zero_run = np.zeros(8, dtype=np.int64)  # loaded ticks in a row at <= 0 N, per sensor (DEAD_FSR_NAMES)
+        self.dead_flags = np.zeros(8, dtype=np.bool_)
 
     def update(self, r: SensorReadings) -> list[str]:
-        problems = []
-        run, dead = self.zero_run, self.dead_flags
-        for foot_i, foot in enumerate((r.fsr_l_n.tolist(), r.fsr_r_n.tolist())):  # 8 floats: plain Python is quicker
-            finite = [math.isfinite(v) for v in foot]
-            total = sum(v for v, ok in zip(foot, finite, strict=True) if ok)
-            for j, v in enumerate(foot):
-                i = 4 * foot_i + j
-                if not finite[j]:
-                    problems.append(f"sensor: {DEAD_FSR_NAMES[i]} reads {v}")
-                elif v > 0.0:
-                    run[i] = 0
-                    dead[i] = False
-                elif total - v > self.loaded_n:  # the other three sensors of its foot carry the load
-                    run[i] += 1
-                    if run[i] >= self.dead_after:
-                        dead[i] = True
-        if any(dead):
-            problems.extend(f"sensor: {name} dead (0 N while its foot is loaded)"
-                            for name, d in zip(DEAD_FSR_NAMES, dead, strict=True) if d)  # that order is sorted order
+        fl = np.ascontiguousarray(r.fsr_l_n, dtype=float)
+        fr = np.ascontiguousarray(r.fsr_r_n, dtype=float)
+        bad = fsr_monitor_tick(self.zero_run, self.dead_flags, fl, fr, self.loaded_n, self.dead_after)
+        if bad == 0:
+            return []
+        values = np.concatenate([fl, fr]).tolist()
+        problems = [f"sensor: {DEAD_FSR_NAMES[i]} reads {values[i]}" for i in range(8) if bad & (1 << i)]
+        problems.extend(f"sensor: {name} dead (0 N while its foot is loaded)"
+                        for name, d in zip(DEAD_FSR_NAMES, self.dead_flags.tolist(), strict=True) if d)  # sorted order
         return problems
+
+
+NO_FSR_PROBLEM = 0  # fsr_monitor_tick's answer when every sensor reads a number and none is dead
+
+
+@njit(cache=True)
+def fsr_monitor_tick(run: np.ndarray, dead: np.ndarray, fl: np.ndarray, fr: np.ndarray, loaded_n: float,
+                     dead_after: int) -> int:
+    """One FsrMonitor tick on its counters: bit i set for each non-finite reading i (DEAD_FSR_NAMES order), bit 8
+    when any sensor is dead; NO_FSR_PROBLEM when all is well."""
+    bad = 0
+    for foot in range(2):
+        f = fl if foot == 0 else fr
+        total = 0.0
+        for j in range(4):
+            if math.isfinite(f[j]):
+                total += f[j]
+        for j in range(4):
+            i = 4 * foot + j
+            v = f[j]
+            if not math.isfinite(v):
+                bad |= 1 << i
+            elif v > 0.0:
+                run[i] = 0
+                dead[i] = False
+            elif total - v > loaded_n:  # the other three sensors of its foot carry the load
+                run[i] += 1
+                if run[i] >= dead_after:
+                    dead[i] = True
+    for i in range(8):
+        if dead[i]:
+            bad |= 1 << 8
+    return bad

@@ -1,7 +1,6 @@
 """Kinematic observations (encoders + IMU tilt through Pinocchio) against MuJoCo's ground truth."""
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -93,7 +92,7 @@ def test_observer_nan_encoders_and_bad_options():
     good = read_sensors(ph)
     obs.observe(good, "r")
     assert obs.observe(good, "r").xdot_kin_mm_s is not None
-    bad = replace(good, encoders_rad=np.full_like(good.encoders_rad, np.nan))
+    bad = good._replace(encoders_rad=np.full_like(good.encoders_rad, np.nan))
     o = obs.observe(bad, "r")
     assert o.x_kin_mm is None and o.xdot_kin_mm_s is None and math.isfinite(o.pitch_rad)
     assert obs.observe(good, "r").xdot_kin_mm_s is None  # no joint rate across the lost reading
