@@ -107,6 +107,7 @@ class Policy:
         # (start, step, n) per axis of the table (x, xdot, w, t); n = 0: no such axis (w of an ankle-only table)
         self._axes = np.array([(a.start, a.step, a.n) if a is not None else (0.0, 1.0, 0) for a in axes], dtype=float)
         self._zero_outside = meta.outside == "zero"
+        self._period_ms = float(meta.period_ms)
 
     @property
     def ankle_only(self) -> bool:
@@ -117,8 +118,8 @@ class Policy:
 
         w is ignored by ankle-only tables (d is then always 0); t wraps at the period. ValueError for a state that
         is not finite."""
-        c = _lookup(self.c, self.d, self._axes, self._zero_outside, self.meta.period_ms, float(x_mm),
-                    float(xdot_mm_s), float(w_mm), float(t_ms))
+        c = _lookup(self.c, self.d, self._axes, self._zero_outside, self._period_ms, float(x_mm), float(xdot_mm_s),
+                    float(w_mm), float(t_ms))
         if c == NOT_FINITE:
             raise ValueError(f"policy lookup on a state that is not finite: {(x_mm, xdot_mm_s, w_mm, t_ms)}")
         return c // 3 - 1, c % 3 - 1

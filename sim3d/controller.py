@@ -116,6 +116,14 @@ def _discretise(p_centre_mm: float, foot_mm: float, threshold_frac: float) -> in
     return 1 if p_centre_mm > thr else -1 if p_centre_mm < -thr else 0
 
 
+@njit(cache=True)
+def foot_cops_centre(fsr_l: np.ndarray, fsr_r: np.ndarray, x_l_mm: np.ndarray, x_r_mm: np.ndarray,
+                     centre_l_mm: float, centre_r_mm: float) -> tuple[float, float]:
+    """Both feet's eq-8 CoPs (sim3d.sensors.foot_cop_mm) from each foot's centre (mm; NaN: no contact)."""
+    return (cop_kernel(fsr_l, x_l_mm, MIN_CONTACT_FORCE_N) - centre_l_mm,
+            cop_kernel(fsr_r, x_r_mm, MIN_CONTACT_FORCE_N) - centre_r_mm)
+
+
 # ANKLE_TABLE as an array for the compiled tick: ANKLE_ARRAY[c + 1, p + 1]
 ANKLE_ARRAY = np.array([[ANKLE_TABLE[(c, p)] for p in (-1, 0, 1)] for c in (-1, 0, 1)], dtype=np.int64)
 
@@ -198,19 +206,21 @@ class SagittalController:
             have = ", ".join(sorted(self.policies)) or "none"
             raise KeyError(f"no policy for goal {goal!r}; goals available: {have}")
         self.goal = goal
+        self._policy = self.policies[goal]  # read here, once per switch
+        t_pol = getattr(getattr(self._policy, "meta", None), "period_ms", None)
+        self._t_pol = None if t_pol is None or t_pol == self.lip.period_ms else float(t_pol)
 
     @property
     def policy(self) -> PolicyLike:
-        return self.policies[self.goal]
+        """The table of the current goal (as it was at the last set_goal)."""
+        return self._policy
 
     def policy_time_ms(self, t_ms: float) -> float:
         """The walk-cycle time in the policy's own period: t * T_policy / T (the same phase), when the policy's
         meta states a period that differs from this controller's T (e.g. a gait cycle tuned to the robot)."""
-        meta = getattr(self.policy, "meta", None)
-        t_pol = getattr(meta, "period_ms", None)
-        if t_pol is None or t_pol == self.lip.period_ms:
+        if self._t_pol is None:
             return t_ms
-        return t_ms * float(t_pol) / self.lip.period_ms
+        return t_ms * self._t_pol / self.lip.period_ms
 
     def reset(self) -> None:
         """Ankle offsets (rad) back to 0."""
@@ -336,11 +346,10 @@ class ControlLoop:
 
     def foot_cops_centre_mm(self, readings) -> dict[str, float | None]:  # noqa: ANN001
         """Eq 8 per foot, moved from the ankle origin to the foot centre (mm); None = no contact."""
-        out: dict[str, float | None] = {}
-        for s, f in (("l", readings.fsr_l_n), ("r", readings.fsr_r_n)):
-            p = cop_kernel(np.ascontiguousarray(f, dtype=float), self._fsr_x_mm[s], MIN_CONTACT_FORCE_N)  # foot_cop_mm
-            out[s] = None if math.isnan(p) else p - self._centre_x_mm[s]
-        return out
+        cl, cr = foot_cops_centre(np.ascontiguousarray(readings.fsr_l_n, dtype=float),
+                                  np.ascontiguousarray(readings.fsr_r_n, dtype=float), self._fsr_x_mm["l"],
+                                  self._fsr_x_mm["r"], self._centre_x_mm["l"], self._centre_x_mm["r"])
+        return {"l": None if math.isnan(cl) else cl, "r": None if math.isnan(cr) else cr}
 
     def tick(self, forward_mm_s: float = 0.0) -> TickRecord:
         est, gait = self.est, self.gait
@@ -362,31 +371,31 @@ class ControlLoop:
         est.predict(pivot, d_mm=self._last_d_mm)
         est.update(x_kin_mm=o.x_kin_mm, xddot_imu_mm_s2=o.xddot_imu_mm_s2, w_kin_mm=o.w_kin_mm,
                    xdot_kin_mm_s=o.xdot_kin_mm_s)
-        x_e, xd_e, xdd_e, w_e, t_e = est.state  # this tick's estimate, on `support` (before any exchange)
+        x_e, xd_e, xdd_e, w_e, t_e = est.values()  # this tick's estimate, on `support` (before any exchange)
         degraded = est.degraded_reasons
         out = None
         if self.ctl is not None:
-            out = self.ctl.step(est.x_mm, est.xdot_mm_s, est.w_mm, est.t_ms, cops["l"], cops["r"],
-                                gait_support=support)
+            out = self.ctl.step(x_e, xd_e, w_e, t_e, cops["l"], cops["r"], gait_support=support)
         placement = None
         self._last_d_mm = 0.0
         if out is not None and self.ctl.config.foot_placement:
             placement = out.d  # the gait moves w by d * 5 mm this tick (eq 4); the estimator predicts it next tick
             self._last_d_mm = out.d * SWING_STEP_MM
-        x_for_w = est.x_mm if self.w_rule_x == "estimate" else None  # None: the gait's planned x
+        x_for_w = x_e if self.w_rule_x == "estimate" else None  # None: the gait's planned x
         per_foot = None if out is None else (out.ankle_offset_l_rad, out.ankle_offset_r_rad)
         cmd = WalkCommand(forward_mm_s=forward_mm_s, x_mm=x_for_w, placement_d=placement,
                           ankle_offsets_lr_rad=per_foot)  # the gait picks the support's after a switch
         targets = gait.step(r, cmd)
-        offset = cmd.support_offset_rad(gait.support)  # what the gait added, to the foot it now stands on
-        if gait.support != support:
-            est.exchange_support(gait.support)
+        new_support = gait.support
+        offset = cmd.support_offset_rad(new_support)  # what the gait added, to the foot it now stands on
+        if new_support != support:
+            est.exchange_support(new_support)
         x_true = xdot_true = None
         if self.record_truth:
             x_true, xdot_true = true_x_mm(self.phys, support), true_xdot_mm_s(self.phys, support)
         rec = TickRecord(
-            time_s=self.phys.time_s, support=support, t_ms=float(t_e), x_est_mm=float(x_e),
-            xdot_est_mm_s=float(xd_e), xddot_est_mm_s2=float(xdd_e), w_est_mm=float(w_e), x_kin_mm=o.x_kin_mm,
+            time_s=self.phys.time_s, support=support, t_ms=t_e, x_est_mm=x_e,
+            xdot_est_mm_s=xd_e, xddot_est_mm_s2=xdd_e, w_est_mm=w_e, x_kin_mm=o.x_kin_mm,
             xddot_imu_mm_s2=o.xddot_imu_mm_s2, pivot_mm=float(pivot) if pivot is not None else math.nan,
             control=out, ankle_offset_rad=offset,
             degraded=degraded + (out.degraded_reasons if out is not None else ()),

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+from numba import njit
 from filterpy.kalman import KalmanFilter
 
 from lipctl.params import W_RATIO, LipParams
@@ -189,6 +190,7 @@ class LipStateEstimator:
         self._report_missing = tuple(bool(kf.K[:, i].any()) or (i == 3 and w_source == "kinematic")
                                      for i in range(len(OBSERVATION_NAMES)))
         self._period_ms = lip.period_ms
+        self._w_mode = W_SOURCES.index(w_source)  # for after_update
         self._u = np.array([[0.0], [0.0], [1.0]])
         self._z = np.zeros((5, 1))
         self.reset(x0)  # eq 9: the right foot supports in the first half of the cycle
@@ -198,6 +200,10 @@ class LipStateEstimator:
     def state(self) -> np.ndarray:
         """(x_mm, xdot_mm_s, xddot_mm_s2, w_mm, t_ms) as a flat copy."""
         return self.kf.x[:, 0].copy()
+
+    def values(self) -> list[float]:
+        """(x_mm, xdot_mm_s, xddot_mm_s2, w_mm, t_ms) as a list of floats."""
+        return self.kf.x[:, 0].tolist()
 
     x_mm = property(lambda self: float(self.kf.x[0, 0]))
     xdot_mm_s = property(lambda self: float(self.kf.x[1, 0]))
@@ -253,28 +259,23 @@ class LipStateEstimator:
         xdot_kin_mm_s: sim3d.observe's kinematic CoM velocity; when None, the difference of successive finite
         x_kin (reset at every support exchange).
         """
-        x = self.kf.x
-        prior = x.copy()
-        z = self._z  # a skipped component has zero innovation (filterpy keeps a copy, never this array)
-        z[:] = prior
+        z, x = self._z, self.kf.x  # z: a skipped component has zero innovation (filterpy copies it, never keeps it)
         good_x = x_kin_mm is not None and math.isfinite(x_kin_mm)
         if xdot_kin_mm_s is None and good_x and self._last_x_kin_mm is not None:
             xdot_kin_mm_s = (x_kin_mm - self._last_x_kin_mm) / (self.dt_ms / 1000.0)
         self._last_x_kin_mm = float(x_kin_mm) if good_x else None
-        for i, v in enumerate((x_kin_mm, xdot_kin_mm_s, xddot_imu_mm_s2, w_kin_mm)):
-            if v is None or not math.isfinite(v):
-                if self._report_missing[i] and not (i == 1 and good_x):  # no xdot right after a (re)start is normal
+        obs = (x_kin_mm, xdot_kin_mm_s, xddot_imu_mm_s2, w_kin_mm)
+        skipped = innovation_z(z, x, *(math.nan if v is None else float(v) for v in obs))
+        if skipped:
+            for i, v in enumerate(obs):
+                if skipped & (1 << i) and self._report_missing[i] and not (i == 1 and good_x):
+                    # (no xdot right after a (re)start is normal)
                     self._reasons.append(f"{OBSERVATION_NAMES[i]} {'missing' if v is None else v}: skipped")
-                continue
-            z[i, 0] = float(v)
+        prior = x.copy()
         self.kf.update_steadystate(z)
-        x = self.kf.x
-        x[4, 0] = x[4, 0] % self._period_ms
-        if self.w_source == "rule":  # the gait's hard-coded swing-foot rule w = x / 1.2 (section V-B)
-            x[3, 0] = x[0, 0] / W_RATIO
-        elif self.w_source == "kinematic" and w_kin_mm is not None and math.isfinite(w_kin_mm):
-            x[3, 0] = float(w_kin_mm)
-        if not all(map(math.isfinite, x[:, 0].tolist())):  # cannot happen with finite inputs and gain: last defence
+        w_kin = math.nan if w_kin_mm is None else float(w_kin_mm)
+        if not after_update(self.kf.x, self._period_ms, self._w_mode, w_kin, W_RATIO):
+            # cannot happen with finite inputs and gain: the last line of defence
             self._reasons.append("non-finite estimate: kept the prior")
             self.kf.x = prior
         self.degraded_reasons = tuple(self._reasons)
@@ -305,3 +306,33 @@ class LipStateEstimator:
         x[4, 0] = 0.0 if new_support == "r" else 0.5 * self.lip.period_ms
         self.support = new_support
         self._last_x_kin_mm = None  # x_kin jumps with the support foot: no differencing across it
+
+
+@njit(cache=True)
+def innovation_z(z: np.ndarray, x: np.ndarray, x_kin: float, xdot_kin: float, xddot_imu: float, w_kin: float) -> int:
+    """z (5, 1) for the update: the observations (NaN: none), the prediction x (5, 1) in place of each missing one
+    and of t; returns a bit per skipped observation (OBSERVATION_NAMES order)."""
+    skipped = 0
+    for i, v in enumerate((x_kin, xdot_kin, xddot_imu, w_kin)):
+        if math.isfinite(v):
+            z[i, 0] = v
+        else:
+            z[i, 0] = x[i, 0]
+            skipped |= 1 << i
+    z[4, 0] = x[4, 0]
+    return skipped
+
+
+@njit(cache=True)
+def after_update(x: np.ndarray, period_ms: float, w_mode: int, w_kin: float, w_ratio: float) -> bool:
+    """After filterpy's update: t wrapped at T, w by its source (W_SOURCES index: 0 rule w = x / w_ratio,
+    1 kinematic w_kin when it is finite, 2 model: as updated); returns whether the state is finite."""
+    x[4, 0] = x[4, 0] % period_ms
+    if w_mode == 0:  # the gait's hard-coded swing-foot rule w = x / 1.2 (section V-B)
+        x[3, 0] = x[0, 0] / w_ratio
+    elif w_mode == 1 and math.isfinite(w_kin):
+        x[3, 0] = w_kin
+    for i in range(5):
+        if not math.isfinite(x[i, 0]):
+            return False
+    return True

@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from sim3d.pyfloat import hypot
+from sim3d.pyfloat import hypot, pymax, pymin
 from sim3d.robots import SIDES, RobotSpec, get_robot
 from sim3d.sensors import SensorReadings
 from sim3d.slots import Slot
@@ -178,6 +178,9 @@ class KinematicObserver:
         self.velocity = velocity
         self._foot_fid = {s: self.kin.frame_id(self.spec.foot_body(s)) for s in SIDES}
         self._centre = {s: np.asarray(self.spec.foot_centre_m(s), dtype=float) for s in SIDES}
+        # per support foot: (its frame, the other foot's frame, their centres in their frames)
+        self._feet_of = {s: (self._foot_fid[s], self._foot_fid[o], self._centre[s], self._centre[o])
+                         for s, o in (("l", "r"), ("r", "l"))}
         self._pitch_foot = np.zeros(2)  # the 'foot' pitch filter's state: [pitch (rad), started]
         n = len(self.spec.actuator_names)
         self._prev_enc = np.zeros(n)  # the last finite encoder reading, for the joint rates, if _has_prev
@@ -198,8 +201,7 @@ class KinematicObserver:
     def _foot_flat_pitch(self, q: np.ndarray, support: str) -> float:
         pin, m, d = self._pin, self.kin.model, self.kin.data
         pin.forwardKinematics(m, d, q)  # the joints, then only the support foot's frame
-        r = pin.updateFramePlacement(m, d, self._foot_fid[support]).rotation  # its transpose: base in a flat-foot frame
-        return -math.asin(max(-1.0, min(1.0, float(r[0, 2]))))
+        return foot_flat_pitch(pin.updateFramePlacement(m, d, self._foot_fid[support]).rotation)
 
     def observe(self, readings: SensorReadings, support: str) -> KinematicObservation:
         """Observations for this tick; `support` is the gait's current support foot ('l' or 'r')."""
@@ -211,29 +213,33 @@ class KinematicObserver:
                            q, self.kin.actuator_q_idx)
         enc_ok, gyro_ok = bool(ok & ENC_OK), bool(ok & GYRO_OK)
         foot_pitch = self.pitch_source == "foot"
-        ref = self._foot_flat_pitch(q, support) if foot_pitch and enc_ok else math.nan
+        fid, other, centre, other_centre = self._feet_of[support]
+        if foot_pitch and enc_ok:  # the support foot's frame with the base upright: its flat-foot pitch
+            pin.forwardKinematics(m, d, q)
+            ref = foot_flat_pitch(pin.updateFramePlacement(m, d, fid).rotation)
+        else:
+            ref = math.nan
         moving = enc_ok and self.velocity and self._has_prev and gyro_ok
         pitch = observe_pose(self._pitch_foot, foot_pitch, ref, tilt.v, gyro_ok, enc_ok, moving, gyro, enc,
                              self._prev_enc, q, v, self.kin.actuator_v_idx, tilt.dt_s, self.foot_pitch_gain)
         roll = float(tilt.v[T_ROLL])
         self._has_prev = enc_ok  # no joint rates across a lost reading
         if enc_ok:
-            fid, other = self._foot_fid[support], self._foot_fid["r" if support == "l" else "l"]
-            if moving:
-                pin.centerOfMass(m, d, q, v, False)  # forward kinematics to first order + CoM and its velocity
+            if moving:  # forward kinematics (to first order) and the CoM (and its velocity)
+                com = pin.centerOfMass(m, d, q, v, False)
             else:
-                pin.centerOfMass(m, d, q, False)
+                com = pin.centerOfMass(m, d, q, False)
             pin.updateFramePlacement(m, d, fid)  # only the feet's frames are read
             pin.updateFramePlacement(m, d, other)
-            sup_pose, centre = d.oMf[fid], self._centre[support]
+            sup_pose = d.oMf[fid]
             if moving:
                 vf = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
                 vcom, v_lin, v_ang = d.vcom[0], vf.linear, vf.angular
             else:
                 vcom = v_lin = v_ang = _ZERO3
             x_kin, w_kin, xdot, xddot = observe_finish(
-                sup_pose.rotation, sup_pose.act(centre), d.oMf[other].act(self._centre[other_side(support)]),
-                d.com[0], centre, moving, vcom, v_lin, v_ang, roll, pitch, acc, bool(ok & ACC_OK))
+                sup_pose.rotation, sup_pose.act(centre), d.oMf[other].act(other_centre),
+                com, centre, moving, vcom, v_lin, v_ang, roll, pitch, acc, bool(ok & ACC_OK))
         else:
             x_kin = w_kin = xdot = math.nan
             xddot = observe_finish(_ID3, _ZERO3, _ZERO3, _ZERO3, _ZERO3, False, _ZERO3, _ZERO3, _ZERO3, roll, pitch,
@@ -294,8 +300,11 @@ _ZERO3 = np.zeros(3)
 _ID3 = np.asfortranarray(np.eye(3))  # a rotation of Pinocchio's layout, for observe_finish without encoders
 
 
-def other_side(side: str) -> str:
-    return "r" if side == "l" else "l"
+@njit(cache=True)
+def foot_flat_pitch(foot_rot: np.ndarray) -> float:
+    """The torso pitch (rad) that puts a foot flat, from its rotation in an upright base's frame (the base in the
+    foot's frame is the transpose: its [2, 0] is foot_rot[0, 2])."""
+    return -math.asin(pymax(-1.0, pymin(1.0, foot_rot[0, 2])))
 
 
 @njit(cache=True)

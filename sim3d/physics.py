@@ -176,6 +176,19 @@ class Truth:
 
 
 @njit(cache=True)
+def clip(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """numpy.clip(x, lo, hi) of three vectors (NaN stays NaN), as a new array."""
+    out = np.empty(x.size)
+    for i in range(x.size):
+        v = x[i]
+        if not math.isnan(v):
+            v = v if v > lo[i] else lo[i]
+            v = v if v < hi[i] else hi[i]
+        out[i] = v
+    return out
+
+
+@njit(cache=True)
 def any_contact_between(geoms: np.ndarray, mask_a: np.ndarray, mask_b: np.ndarray) -> bool:
     """Whether a contact (geoms: MjData.contact.geom, (ncon, 2) geom ids) joins a geom of mask_a to one of mask_b
     (either way round)."""
@@ -333,7 +346,7 @@ class Physics:
         t = np.asarray(targets, dtype=float)
         if t.shape != (self.model.nu,):
             raise ValueError(f"expected {self.model.nu} targets (spec.actuator_names), got shape {t.shape}")
-        self._target = np.clip(t, self._ctrl_lo, self._ctrl_hi)
+        self._target = clip(t, self._ctrl_lo, self._ctrl_hi)
 
     @property
     def targets_rad(self) -> np.ndarray:
