@@ -124,6 +124,8 @@ def foot_cops_centre(fsr_l: np.ndarray, fsr_r: np.ndarray, x_l_mm: np.ndarray, x
             cop_kernel(fsr_r, x_r_mm, MIN_CONTACT_FORCE_N) - centre_r_mm)
 
 
+_SIDE_INDEX = {side: i for i, side in enumerate(SIDES)}  # 'l' -> 0, 'r' -> 1, for the kernels
+
 # ANKLE_TABLE as an array for the compiled tick: ANKLE_ARRAY[c + 1, p + 1]
 ANKLE_ARRAY = np.array([[ANKLE_TABLE[(c, p)] for p in (-1, 0, 1)] for c in (-1, 0, 1)], dtype=np.int64)
 
@@ -257,7 +259,7 @@ class SagittalController:
         support = self.windows.gated_support(t_ms, gait_support)
         cop_l = math.nan if cop_l_centre_mm is None else float(cop_l_centre_mm)
         cop_r = math.nan if cop_r_centre_mm is None else float(cop_r_centre_mm)
-        p, a, delta_f = ankle_tick(self._offsets, ANKLE_ARRAY, int(c), -1 if support is None else SIDES.index(support),
+        p, a, delta_f = ankle_tick(self._offsets, ANKLE_ARRAY, int(c), -1 if support is None else _SIDE_INDEX[support],
                                    cop_l, cop_r, self.foot_length_mm, cfg.cop_threshold_frac, cfg.delta_f_rad,
                                    cfg.max_offset_rad)
         if p == NO_COP:

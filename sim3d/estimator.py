@@ -42,8 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-from numba import njit
 from filterpy.kalman import KalmanFilter
+from numba import njit
 
 from lipctl.params import W_RATIO, LipParams
 from sim3d.sensors import Foot
@@ -264,17 +264,16 @@ class LipStateEstimator:
         if xdot_kin_mm_s is None and good_x and self._last_x_kin_mm is not None:
             xdot_kin_mm_s = (x_kin_mm - self._last_x_kin_mm) / (self.dt_ms / 1000.0)
         self._last_x_kin_mm = float(x_kin_mm) if good_x else None
-        obs = (x_kin_mm, xdot_kin_mm_s, xddot_imu_mm_s2, w_kin_mm)
-        skipped = innovation_z(z, x, *(math.nan if v is None else float(v) for v in obs))
+        skipped = innovation_z(z, x, _nan_if_none(x_kin_mm), _nan_if_none(xdot_kin_mm_s),
+                               _nan_if_none(xddot_imu_mm_s2), _nan_if_none(w_kin_mm))
         if skipped:
-            for i, v in enumerate(obs):
+            for i, v in enumerate((x_kin_mm, xdot_kin_mm_s, xddot_imu_mm_s2, w_kin_mm)):
                 if skipped & (1 << i) and self._report_missing[i] and not (i == 1 and good_x):
                     # (no xdot right after a (re)start is normal)
                     self._reasons.append(f"{OBSERVATION_NAMES[i]} {'missing' if v is None else v}: skipped")
         prior = x.copy()
         self.kf.update_steadystate(z)
-        w_kin = math.nan if w_kin_mm is None else float(w_kin_mm)
-        if not after_update(self.kf.x, self._period_ms, self._w_mode, w_kin, W_RATIO):
+        if not after_update(self.kf.x, self._period_ms, self._w_mode, _nan_if_none(w_kin_mm), W_RATIO):
             # cannot happen with finite inputs and gain: the last line of defence
             self._reasons.append("non-finite estimate: kept the prior")
             self.kf.x = prior
@@ -306,6 +305,10 @@ class LipStateEstimator:
         x[4, 0] = 0.0 if new_support == "r" else 0.5 * self.lip.period_ms
         self.support = new_support
         self._last_x_kin_mm = None  # x_kin jumps with the support foot: no differencing across it
+
+
+def _nan_if_none(v: float | None) -> float:
+    return math.nan if v is None else float(v)
 
 
 @njit(cache=True)

@@ -80,7 +80,7 @@ class FallDetector:
         tilt_deg = self.tilt_deg = math.degrees(truth.torso_tilt_rad())
         if self.fall is not None:
             return True
-        z = float(truth.torso_pos_m()[2])
+        z = truth.torso_height_m()
         reason = None
         if cfg.use_contact and truth.non_foot_floor_contact(include_obstacles=cfg.obstacle_contact_is_fall):
             reason = "contact"

@@ -323,21 +323,20 @@ class Gait:
 
     @staticmethod
     def _readings(r: SensorReadings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(encoders, left FSRs, right FSRs) as the kernel takes them."""
-        return (np.ascontiguousarray(r.encoders_rad, dtype=float), np.ascontiguousarray(r.fsr_l_n, dtype=float),
-                np.ascontiguousarray(r.fsr_r_n, dtype=float))
+        """(encoders, left FSRs, right FSRs) as the kernel takes them (float64 vectors)."""
+        return (np.asarray(r.encoders_rad, dtype=float), np.asarray(r.fsr_l_n, dtype=float),
+                np.asarray(r.fsr_r_n, dtype=float))
 
     # -- one tick -------------------------------------------------------------------------------------------
     def step(self, readings: SensorReadings, command: WalkCommand) -> np.ndarray:
         """One 10 ms tick (the module docstring's steps 1-5): the actuator targets (rad)."""
-        offsets = command.ankle_offsets_lr_rad or (0.0, 0.0)
-        targets = np.empty_like(self._home)
-        status = gk.gait_tick(self.state.v, self._pv, *self._readings(readings), self._leg_idx, self._fsr_y_m,
-                              self._home, float(command.forward_mm_s), command.x_mm is not None,
-                              0.0 if command.x_mm is None else float(command.x_mm),
-                              command.placement_d is not None,
-                              0.0 if command.placement_d is None else float(command.placement_d),
-                              float(offsets[0]), float(offsets[1]), targets)
+        offset_l, offset_r = command.ankle_offsets_lr_rad or (0.0, 0.0)
+        x_mm, d = command.x_mm, command.placement_d
+        targets = np.empty(self._home.size)
+        enc, fsr_l, fsr_r = self._readings(readings)
+        status = gk.gait_tick(self.state.v, self._pv, enc, fsr_l, fsr_r, self._leg_idx, self._fsr_y_m, self._home,
+                              float(command.forward_mm_s), x_mm is not None, 0.0 if x_mm is None else float(x_mm),
+                              d is not None, 0.0 if d is None else float(d), float(offset_l), float(offset_r), targets)
         if status == gk.UNREACHABLE:
             self._raise_unreachable(self.last_foot_targets)
         self.last_targets = targets

@@ -232,18 +232,17 @@ class KinematicObserver:
             pin.updateFramePlacement(m, d, fid)  # only the feet's frames are read
             pin.updateFramePlacement(m, d, other)
             sup_pose = d.oMf[fid]
-            if moving:
-                vf = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
-                vcom, v_lin, v_ang = d.vcom[0], vf.linear, vf.angular
+            if moving:  # the support foot frame's velocity, (linear, angular)
+                vcom, v_foot = d.vcom[0], pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED).vector
             else:
-                vcom = v_lin = v_ang = _ZERO3
+                vcom, v_foot = _ZERO3, _ZERO6
             x_kin, w_kin, xdot, xddot = observe_finish(
                 sup_pose.rotation, sup_pose.act(centre), d.oMf[other].act(other_centre),
-                com, centre, moving, vcom, v_lin, v_ang, roll, pitch, acc, bool(ok & ACC_OK))
+                com, centre, moving, vcom, v_foot, roll, pitch, acc, bool(ok & ACC_OK))
         else:
             x_kin = w_kin = xdot = math.nan
-            xddot = observe_finish(_ID3, _ZERO3, _ZERO3, _ZERO3, _ZERO3, False, _ZERO3, _ZERO3, _ZERO3, roll, pitch,
-                                   acc, bool(ok & ACC_OK))[3]
+            xddot = observe_finish(_ID3, _ZERO3, _ZERO3, _ZERO3, _ZERO3, False, _ZERO3, _ZERO6, roll, pitch, acc,
+                                   bool(ok & ACC_OK))[3]
         return KinematicObservation(_none_if_nan(x_kin), _none_if_nan(w_kin), _none_if_nan(xddot), roll, pitch,
                                     support, _none_if_nan(xdot))
 
@@ -288,15 +287,17 @@ def observe_pose(pitch_state: np.ndarray, foot_pitch: bool, ref: float, tv: np.n
 
 @njit(cache=True)
 def observe_finish(rot: np.ndarray, centre_sup: np.ndarray, centre_swing: np.ndarray, com: np.ndarray,
-                   centre_in_foot: np.ndarray, moving: bool, vcom: np.ndarray, v_lin: np.ndarray, v_ang: np.ndarray,
-                   roll: float, pitch: float, acc: np.ndarray, acc_ok: bool) -> tuple[float, float, float, float]:
-    """(x_kin, w_kin, xdot_kin, xddot_imu): foot_relative_mm and xddot_imu_mm_s2 (NaN without an accelerometer
-    reading)."""
-    x, w, xdot = foot_relative_mm(rot, centre_sup, centre_swing, com, centre_in_foot, moving, vcom, v_lin, v_ang)
+                   centre_in_foot: np.ndarray, moving: bool, vcom: np.ndarray, v_foot: np.ndarray, roll: float,
+                   pitch: float, acc: np.ndarray, acc_ok: bool) -> tuple[float, float, float, float]:
+    """(x_kin, w_kin, xdot_kin, xddot_imu): foot_relative_mm (v_foot: the support foot frame's velocity, linear
+    then angular) and xddot_imu_mm_s2 (NaN without an accelerometer reading)."""
+    x, w, xdot = foot_relative_mm(rot, centre_sup, centre_swing, com, centre_in_foot, moving, vcom, v_foot[:3],
+                                  v_foot[3:])
     return x, w, xdot, (xddot_imu_mm_s2(roll, pitch, acc) if acc_ok else math.nan)
 
 
 _ZERO3 = np.zeros(3)
+_ZERO6 = np.zeros(6)
 _ID3 = np.asfortranarray(np.eye(3))  # a rotation of Pinocchio's layout, for observe_finish without encoders
 
 

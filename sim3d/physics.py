@@ -15,6 +15,7 @@ rest. Obstacles are boxes added to the scene through MjSpec at build time, never
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -34,6 +35,11 @@ class Box:
     pos_m: tuple[float, float, float]
     half_size_m: tuple[float, float, float]
     rgba: tuple[float, float, float, float] = (0.6, 0.45, 0.3, 1.0)
+
+    @functools.cached_property
+    def geom_name(self) -> str:
+        """The name of its geom in the scene (build_spec)."""
+        return f"{self.name}_geom"
 
 
 STEP_LENGTH_M = 0.4  # the step is a platform this long (x) ...
@@ -66,7 +72,7 @@ def build_spec(robot: str | RobotSpec, obstacles: Sequence[Box] = ()) -> mujoco.
             raise ValueError(f"obstacle {ob.name!r}: half sizes must be positive, got {ob.half_size_m}")
         body = spec.worldbody.add_body(name=ob.name, pos=list(ob.pos_m))
         body.add_geom(
-            name=f"{ob.name}_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(ob.half_size_m),
+            name=ob.geom_name, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(ob.half_size_m),
             contype=1, conaffinity=1, condim=3, friction=friction, rgba=list(ob.rgba),
         )
     return spec
@@ -114,6 +120,10 @@ class Truth:
 
     def torso_pos_m(self) -> np.ndarray:
         return self._p.data.xpos[self._torso].copy()
+
+    def torso_height_m(self) -> float:
+        """The torso origin's height above the world origin (m)."""
+        return float(self._p.data.xpos[self._torso, 2])
 
     def torso_quat_wxyz(self) -> np.ndarray:
         return self._p.data.xquat[self._torso].copy()

@@ -269,7 +269,7 @@ class WalkIntoBox(Scenario):
 
     def after_tick(self, walker: Walker, k: int) -> bool:
         if self._box is not None and self.extras["first_contact_s"] is None:
-            touching = walker.bodies_touching(f"{self._box.name}_geom")
+            touching = walker.bodies_touching(self._box.geom_name)
             if touching:
                 self.extras.update(first_contact_s=walker.time_s, contact_body=touching[0],
                                    **self.contact_extras(walker))

@@ -408,9 +408,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  closed loop, whole trial      {c:8.0f}  ({c * dt:5.1f})")
     print(f"  closed loop, tick loop only   {lp:8.0f}  ({lp * dt:5.1f})")
     print(f"  closed loop + rerun           {lg:8.0f}  ({lg * dt:5.1f})")
-    print(f"  closed / bare replay = {c / rp:.2f} whole trial, {lp / rp:.2f} tick loop only (target >= {TARGET_RATIO});"
+    print(f"  closed / bare replay = {c / rp:.3f} whole trial, {lp / rp:.3f} tick loop only "
+          f"(target >= {TARGET_RATIO}: {'met' if lp / rp >= TARGET_RATIO else 'not met'} over the tick loop, "
+          f"{'met' if c / rp >= TARGET_RATIO else 'not met'} over the whole trial);"
           f"  closed / bare standing = {c / b:.2f}")
-    print(f"  logging cost = {c / lg:.2f}x  (target <= {LOGGING_TARGET}x)")
+    met = "met" if c / lg <= LOGGING_TARGET else "not met"
+    print(f"  logging cost = {c / lg:.3f}x  (target <= {LOGGING_TARGET}x: {met})")
     tick_us = {k: 1e6 * spec.control_steps / v for k, v in (("replay", rp), ("wrapper", wr), ("floor", fl),
                                                              ("loop", lp))}
     budget = tick_us["replay"] / TARGET_RATIO - tick_us["floor"]
