@@ -17,6 +17,7 @@ grid, a policy with outside="clip" uses the nearest edge cell (the tables we lea
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -234,10 +235,24 @@ def shipped_name(robot: str, goal: str, ankle_only: bool) -> str:
 
 
 def shipped_policy(robot: str, goal: str, ankle_only: bool = True) -> Policy:
-    """A policy shipped in lipctl/policies (made by tools/train_all.py)."""
+    """A policy shipped in lipctl/policies (made by tools/train_all.py). Read once per process and file version
+    (every episode asks for three; its tables are read-only)."""
     robot_preset(robot)  # KeyError listing the valid robots
     check_goal(goal)
-    return load_policy(POLICY_DIR / shipped_name(robot, goal, ankle_only), goal)
+    path = POLICY_DIR / shipped_name(robot, goal, ankle_only)
+    try:
+        st = path.stat()
+    except OSError:
+        return load_policy(path, goal)  # its error names the file
+    return _shipped(str(path), goal, st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=32)
+def _shipped(path: str, goal: str, mtime_ns: int, size: int) -> Policy:
+    pol = load_policy(path, goal)
+    for table in (pol.c, pol.d):
+        table.flags.writeable = False  # shared by every caller in the process
+    return pol
 
 
 NOT_FINITE = -1  # _lookup's answer for a state that is not finite

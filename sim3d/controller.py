@@ -355,7 +355,8 @@ class ControlLoop:
 
     def tick(self, forward_mm_s: float = 0.0) -> TickRecord:
         est, gait = self.est, self.gait
-        r = self.last_readings = self.sensors.apply(read_sensors(self.phys))
+        r = read_sensors(self.phys)
+        r = self.last_readings = r if self.sensors.is_ideal else self.sensors.apply(r)
         support = gait.support
         if not self.estimator_synced:  # first tick: the estimator starts on the gait's support foot and time
             est.reset((0.0, 0.0, 0.0, 0.0, gait.t_ms), support=support)
@@ -370,9 +371,8 @@ class ControlLoop:
             pivot = -self._centre_x_mm[support]
         else:
             pivot = cops[foot]  # None (no contact): the estimator holds the last pivot
-        est.predict(pivot, d_mm=self._last_d_mm)
-        est.update(x_kin_mm=o.x_kin_mm, xddot_imu_mm_s2=o.xddot_imu_mm_s2, w_kin_mm=o.w_kin_mm,
-                   xdot_kin_mm_s=o.xdot_kin_mm_s)
+        est.predict(pivot, self._last_d_mm)
+        est.update(o.x_kin_mm, o.xddot_imu_mm_s2, o.w_kin_mm, o.xdot_kin_mm_s)  # (x, xddot, w, xdot)
         x_e, xd_e, xdd_e, w_e, t_e = est.values()  # this tick's estimate, on `support` (before any exchange)
         degraded = est.degraded_reasons
         out = None

@@ -37,6 +37,7 @@ mm, mm/s, ms (converted here, at the boundary).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -268,7 +269,7 @@ class Gait:
     # -- read-outs ------------------------------------------------------------------------------------------
     @property
     def support(self) -> str:
-        return self.state.support
+        return SIDES[int(self.state.v[gk.S_SUPPORT])]  # GaitState.support, one lookup less: read at every tick
 
     @property
     def swing(self) -> str:
@@ -477,4 +478,13 @@ def make_gait(phys, **overrides: float) -> Gait:  # noqa: ANN001 (sim3d.physics.
     if phys.spec.control_dt_s != DT_S:
         raise ValueError(f"{phys.spec.name}: control tick {phys.spec.control_dt_s} s, the gait runs at {DT_S} s")
     home = phys.model.key(phys.spec.home_keyframe).ctrl.copy()
-    return Gait(GaitRobot.from_spec(phys.spec, home), gait_params(phys.spec, home, **overrides))
+    params = _gait_params_once(phys.spec, tuple(home.tolist()), tuple(sorted(overrides.items())))
+    return Gait(GaitRobot.from_spec(phys.spec, home), params)
+
+
+@functools.lru_cache(maxsize=64)
+def _gait_params_once(spec: RobotSpec, home: tuple[float, ...], overrides: tuple[tuple[str, float], ...]
+                      ) -> GaitParams:
+    """gait_params, worked out once per robot, home posture and overrides in a process (its Pinocchio calibration
+    is the same for every episode; GaitParams is frozen)."""
+    return gait_params(spec, np.array(home), **dict(overrides))

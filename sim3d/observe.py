@@ -178,9 +178,12 @@ class KinematicObserver:
         self.velocity = velocity
         self._foot_fid = {s: self.kin.frame_id(self.spec.foot_body(s)) for s in SIDES}
         self._centre = {s: np.asarray(self.spec.foot_centre_m(s), dtype=float) for s in SIDES}
-        # per support foot: (its frame, the other foot's frame, their centres in their frames)
-        self._feet_of = {s: (self._foot_fid[s], self._foot_fid[o], self._centre[s], self._centre[o])
-                         for s, o in (("l", "r"), ("r", "l"))}
+        # per support foot: (its frame, the other's, their placements, their centres in their frames);
+        # the placements are live references into the Pinocchio data (as is _vcom), read after each update
+        d = self.kin.data
+        self._feet_of = {s: (self._foot_fid[s], self._foot_fid[o], d.oMf[self._foot_fid[s]], d.oMf[self._foot_fid[o]],
+                             self._centre[s], self._centre[o]) for s, o in (("l", "r"), ("r", "l"))}
+        self._vcom = d.vcom[0]
         self._pitch_foot = np.zeros(2)  # the 'foot' pitch filter's state: [pitch (rad), started]
         n = len(self.spec.actuator_names)
         self._prev_enc = np.zeros(n)  # the last finite encoder reading, for the joint rates, if _has_prev
@@ -213,15 +216,16 @@ class KinematicObserver:
                            q, self.kin.actuator_q_idx)
         enc_ok, gyro_ok = bool(ok & ENC_OK), bool(ok & GYRO_OK)
         foot_pitch = self.pitch_source == "foot"
-        fid, other, centre, other_centre = self._feet_of[support]
-        if foot_pitch and enc_ok:  # the support foot's frame with the base upright: its flat-foot pitch
+        fid, other, sup_pose, other_pose, centre, other_centre = self._feet_of[support]
+        has_ref = foot_pitch and enc_ok
+        if has_ref:  # the support foot's frame with the base upright: its flat-foot pitch
             pin.forwardKinematics(m, d, q)
-            ref = foot_flat_pitch(pin.updateFramePlacement(m, d, fid).rotation)
+            foot_rot = pin.updateFramePlacement(m, d, fid).rotation
         else:
-            ref = math.nan
+            foot_rot = _ID3
         moving = enc_ok and self.velocity and self._has_prev and gyro_ok
-        pitch = observe_pose(self._pitch_foot, foot_pitch, ref, tilt.v, gyro_ok, enc_ok, moving, gyro, enc,
-                             self._prev_enc, q, v, self.kin.actuator_v_idx, tilt.dt_s, self.foot_pitch_gain)
+        pitch = observe_pose(self._pitch_foot, foot_pitch, has_ref, foot_rot, tilt.v, gyro_ok, enc_ok, moving, gyro,
+                             enc, self._prev_enc, q, v, self.kin.actuator_v_idx, tilt.dt_s, self.foot_pitch_gain)
         roll = float(tilt.v[T_ROLL])
         self._has_prev = enc_ok  # no joint rates across a lost reading
         if enc_ok:
@@ -231,24 +235,20 @@ class KinematicObserver:
                 com = pin.centerOfMass(m, d, q, False)
             pin.updateFramePlacement(m, d, fid)  # only the feet's frames are read
             pin.updateFramePlacement(m, d, other)
-            sup_pose = d.oMf[fid]
             if moving:  # the support foot frame's velocity, (linear, angular)
-                vcom, v_foot = d.vcom[0], pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED).vector
+                vcom, v_foot = self._vcom, pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED).vector
             else:
                 vcom, v_foot = _ZERO3, _ZERO6
             x_kin, w_kin, xdot, xddot = observe_finish(
-                sup_pose.rotation, sup_pose.act(centre), d.oMf[other].act(other_centre),
+                sup_pose.rotation, sup_pose.act(centre), other_pose.act(other_centre),
                 com, centre, moving, vcom, v_foot, roll, pitch, acc, bool(ok & ACC_OK))
         else:
             x_kin = w_kin = xdot = math.nan
             xddot = observe_finish(_ID3, _ZERO3, _ZERO3, _ZERO3, _ZERO3, False, _ZERO3, _ZERO6, roll, pitch, acc,
                                    bool(ok & ACC_OK))[3]
-        return KinematicObservation(_none_if_nan(x_kin), _none_if_nan(w_kin), _none_if_nan(xddot), roll, pitch,
-                                    support, _none_if_nan(xdot))
-
-
-def _none_if_nan(v: float) -> float | None:
-    return None if math.isnan(v) else v
+        return KinematicObservation(  # NaN (v != v): None
+            None if x_kin != x_kin else x_kin, None if w_kin != w_kin else w_kin,
+            None if xddot != xddot else xddot, roll, pitch, support, None if xdot != xdot else xdot)
 
 
 ENC_OK, GYRO_OK, ACC_OK = 1, 2, 4  # observe_start's bits: the encoders / gyro / accelerometer read numbers
@@ -272,13 +272,15 @@ def observe_start(tv: np.ndarray, dt_s: float, acc_gain: float, startup_gain: fl
 
 
 @njit(cache=True)
-def observe_pose(pitch_state: np.ndarray, foot_pitch: bool, ref: float, tv: np.ndarray, gyro_ok: bool,
-                 enc_ok: bool, moving: bool, gyro: np.ndarray, enc: np.ndarray, prev_enc: np.ndarray, q: np.ndarray,
-                 v: np.ndarray, v_idx: np.ndarray, dt_s: float, gain: float) -> float:
-    """The torso pitch (the 'foot' pitch filter's, pitch_update, or the tilt filter's) and, with the encoders read,
-    q and v for it (tilted_state); returns the pitch (rad)."""
+def observe_pose(pitch_state: np.ndarray, foot_pitch: bool, has_ref: bool, foot_rot: np.ndarray, tv: np.ndarray,
+                 gyro_ok: bool, enc_ok: bool, moving: bool, gyro: np.ndarray, enc: np.ndarray, prev_enc: np.ndarray,
+                 q: np.ndarray, v: np.ndarray, v_idx: np.ndarray, dt_s: float, gain: float) -> float:
+    """The torso pitch (the 'foot' pitch filter's, pitch_update, pulled toward the foot-flat pitch of the support
+    foot's rotation foot_rot in an upright base's frame when has_ref; or the tilt filter's) and, with the encoders
+    read, q and v for it (tilted_state); returns the pitch (rad)."""
     roll, pitch = tv[T_ROLL], tv[T_PITCH]
     if foot_pitch:
+        ref = foot_flat_pitch(foot_rot) if has_ref else math.nan
         pitch = pitch_update(pitch_state, ref, pitch, gyro_ok, gyro, roll, dt_s, gain)
     if enc_ok:
         tilted_state(q, v, roll, pitch, enc, prev_enc, gyro, v_idx, dt_s, moving)

@@ -239,7 +239,7 @@ class SensorModel:
     realism: SensorRealism = field(default_factory=SensorRealism)
 
     def __post_init__(self) -> None:
-        self._ideal = self.realism.is_ideal
+        self.is_ideal = self.realism.is_ideal  # then apply returns its input
         self.reset()
 
     def reset(self) -> None:
@@ -249,7 +249,7 @@ class SensorModel:
     def apply(self, r: SensorReadings) -> SensorReadings:
         """The readings the controller gets this tick (with latency: the previous tick's, the first tick repeated)."""
         cfg = self.realism
-        if self._ideal:
+        if self.is_ideal:
             return r
         fl = np.array(r.fsr_l_n, dtype=float)
         fr = np.array(r.fsr_r_n, dtype=float)
