@@ -220,7 +220,8 @@ class KinematicObserver:
         has_ref = foot_pitch and enc_ok
         if has_ref:  # the support foot's frame with the base upright: its flat-foot pitch
             pin.forwardKinematics(m, d, q)
-            foot_rot = pin.updateFramePlacement(m, d, fid).rotation
+            pin.updateFramePlacement(m, d, fid)
+            foot_rot = sup_pose.rotation
         else:
             foot_rot = _ID3
         moving = enc_ok and self.velocity and self._has_prev and gyro_ok

@@ -59,10 +59,18 @@ PERTURB_QPOS_RAD = 0.01  # uniform +- on every hinge angle of `home`
 PERTURB_QVEL = 0.05  # uniform +- on every velocity (m/s, rad/s)
 
 
+@functools.lru_cache(maxsize=8)
+def _parsed_scene(files: tuple[str, ...], mtimes_ns: tuple[int, ...]) -> mujoco.MjSpec:
+    """The scene file (files[0], which includes the robot's) parsed once per process and file versions; callers
+    get a copy (MjSpec.copy: a tenth of the parse)."""
+    return mujoco.MjSpec.from_file(files[0])
+
+
 def build_spec(robot: str | RobotSpec, obstacles: Sequence[Box] = ()) -> mujoco.MjSpec:
     """The scene's MjSpec with the obstacles added (static bodies with one box geom each)."""
     spec_r = get_robot(robot)
-    spec = mujoco.MjSpec.from_file(str(spec_r.scene_xml))
+    files = (spec_r.scene_xml, spec_r.robot_xml)
+    spec = _parsed_scene(tuple(str(f) for f in files), tuple(f.stat().st_mtime_ns for f in files)).copy()
     # an obstacle's friction is the floor's (scene.xml). It never decides a contact with the robot: a foot's
     # contacts take the foot geom's own (priority 1 in the models), any other the larger of the two geoms'
     # (MuJoCo's mixing rule), the robot geom's default 1 here
@@ -364,16 +372,16 @@ class Physics:
 
     def step(self, n: int = 1) -> None:
         """n physics steps (1 ms each) towards the current targets."""
-        m, d = self.model, self.data
+        m, d, ctrl, mj_step = self.model, self.data, self.data.ctrl, mujoco.mj_step
         left = n
         if self.servo_speed_limit:
-            for row in servo_ramp(d.ctrl, self._target, self._max_step_rad, n):
-                d.ctrl[:] = row
-                mujoco.mj_step(m, d)
+            for row in servo_ramp(ctrl, self._target, self._max_step_rad, n):
+                ctrl[:] = row
+                mj_step(m, d)
                 left -= 1
         if left > 0:  # setpoints reached: the remaining steps in one call (same result, less Python overhead)
-            d.ctrl[:] = self._target
-            mujoco.mj_step(self.model, d, nstep=left)
+            ctrl[:] = self._target
+            mj_step(m, d, nstep=left)
 
     def tick(self) -> None:
         """One control tick (spec.control_steps physics steps = 10 ms)."""

@@ -122,10 +122,10 @@ class StepRecorder:
     def replay(self) -> tuple[float, bool]:
         """(physics steps/s, whether the replay ended in the recorded final state exactly)."""
         m, d = self.model, copy.copy(self.start)
-        step, calls = self._orig, self.calls
+        step, calls, ctrl_view = self._orig, self.calls, d.ctrl
         t0 = time.perf_counter()
         for ctrl, n in calls:
-            d.ctrl[:] = ctrl
+            ctrl_view[:] = ctrl
             step(m, d, nstep=n)
         wall = time.perf_counter() - t0
         same = bool(np.array_equal(d.qpos, self.end.qpos) and np.array_equal(d.qvel, self.end.qvel))
