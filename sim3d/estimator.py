@@ -3,7 +3,7 @@
 State (paper units): x_mm (CoM relative to the support-foot centre, forward), xdot_mm_s, xddot_mm_s2, w_mm (CoM to
 swing-foot centre), t_ms (time in the walk cycle, wraps at T). One tick = lip.action_dt_ms (10 ms).
 
-Prediction (filterpy `predict_steadystate`, x <- F x + B u) with the LIP equations of the simulator:
+Prediction (filterpy's `predict_steadystate`, x <- F x + B u) with the LIP equations of the simulator:
   eqs 1-2  x' = x + xdot dt + xddot dt^2/2,  xdot' = xdot + xddot dt
   eq 3     xddot' = g (x' - p) / h   -- the linear-inverted-pendulum form of g sin(theta) cos(theta) with
            theta = atan((x - p)/h); it is linear in the state, as filterpy's F needs (at |x - p| = 110 mm and
@@ -14,7 +14,7 @@ Support exchange (eqs 6-7, x <- -w, w <- -x) is NOT triggered by t: the gait cal
 the coronal CoP switches the support foot, which also re-synchronises t to 0 (right support starts) or T/2 (left),
 as section V-A describes.
 
-Correction (filterpy `update_steadystate`, x <- x + K (z - H x)) with H = I (5x5) and
+Correction (filterpy's `update_steadystate`, x <- x + K (z - H x)) with H = I (5x5) and
   z = (x from kinematics, xdot from kinematics, xddot from the accelerometer, w from kinematics, t).
 xdot is sim3d.observe's CoM velocity relative to the support foot (gyro + differenced encoders through the
 Pinocchio Jacobian) when the observer gives one, else the difference of successive x (the earlier observation; it
@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-from filterpy.kalman import KalmanFilter
+from filterpy.kalman import KalmanFilter, predict_steadystate, update_steadystate
 from numba import njit
 
 from lipctl.params import W_RATIO, LipParams
@@ -149,6 +149,9 @@ def gain_matrix(gain: str | np.ndarray | tuple[float, ...], lip: LipParams,
 
 class LipStateEstimator:
     """The paper's steady-state Kalman filter on a filterpy `KalmanFilter` (state as STATE_NAMES, mm / ms units).
+    `kf` holds F, B, H, K and x; each tick runs filterpy's steady-state functions (`filterpy.kalman.
+    predict_steadystate` / `update_steadystate`, the arithmetic of the KalmanFilter methods of those names without
+    their bookkeeping copies of x, P and z, which nothing here reads) on them.
 
     Per control tick: `predict(pivot_mm, d_mm)` then `update(x_kin_mm=..., xddot_imu_mm_s2=...)` (or `step`), and
     `exchange_support(foot)` whenever the gait switches the support foot.
@@ -241,10 +244,9 @@ class LipStateEstimator:
         if not math.isfinite(d_mm):
             self._reasons.append(f"d {d_mm!r}: used 0")
             d_mm = 0.0
-        u = self._u  # (pivot, d, 1): filled in place, filterpy only reads it
+        u, kf = self._u, self.kf  # u = (pivot, d, 1): filled in place, filterpy only reads it
         u[0, 0], u[1, 0] = pivot_mm, d_mm
-        self.kf.predict_steadystate(u=u)
-        x = self.kf.x
+        x = kf.x = predict_steadystate(kf.x, kf.F, u, kf.B)
         x[4, 0] = x[4, 0] % self._period_ms  # eq 5 wrap: if t >= T then t -= T
 
     def update(
@@ -259,7 +261,8 @@ class LipStateEstimator:
         xdot_kin_mm_s: sim3d.observe's kinematic CoM velocity; when None, the difference of successive finite
         x_kin (reset at every support exchange).
         """
-        z, x = self._z, self.kf.x  # z: a skipped component has zero innovation (filterpy copies it, never keeps it)
+        kf, z = self.kf, self._z  # z: a skipped component has zero innovation (filterpy only reads it)
+        x = kf.x
         good_x = x_kin_mm is not None and math.isfinite(x_kin_mm)
         if xdot_kin_mm_s is None and good_x and self._last_x_kin_mm is not None:
             xdot_kin_mm_s = (x_kin_mm - self._last_x_kin_mm) / (self.dt_ms / 1000.0)
@@ -271,12 +274,11 @@ class LipStateEstimator:
                 if skipped & (1 << i) and self._report_missing[i] and not (i == 1 and good_x):
                     # (no xdot right after a (re)start is normal)
                     self._reasons.append(f"{OBSERVATION_NAMES[i]} {'missing' if v is None else v}: skipped")
-        prior = x.copy()
-        self.kf.update_steadystate(z)
-        if not after_update(self.kf.x, self._period_ms, self._w_mode, _nan_if_none(w_kin_mm), W_RATIO):
+        kf.x = update_steadystate(x, z, kf.K, kf.H)  # a new array: x stays the prior
+        if not after_update(kf.x, self._period_ms, self._w_mode, _nan_if_none(w_kin_mm), W_RATIO):
             # cannot happen with finite inputs and gain: the last line of defence
             self._reasons.append("non-finite estimate: kept the prior")
-            self.kf.x = prior
+            kf.x = x
         self.degraded_reasons = tuple(self._reasons)
         self.degraded = bool(self._reasons)
         self.degraded_ticks += int(self.degraded)

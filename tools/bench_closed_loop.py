@@ -183,6 +183,7 @@ class TargetRecorder:
         """(physics steps/s of the replay with the library calls, whether it ended in the trial's final state, the
         same library calls alone: us per tick with no physics in between, on the final state)."""
         import pinocchio as pin
+        from filterpy.kalman import predict_steadystate, update_steadystate
 
         from sim3d.estimator import LipStateEstimator
         from sim3d.observe import KinematicObserver
@@ -207,8 +208,8 @@ class TargetRecorder:
             pin.updateFramePlacement(m, d, foot)  # the two feet's frames
             pin.updateFramePlacement(m, d, other)
             pin.getFrameVelocity(m, d, foot, pin.LOCAL_WORLD_ALIGNED)
-            kf.predict_steadystate(u=u)
-            kf.update_steadystate(z)
+            kf.x = predict_steadystate(kf.x, kf.F, u, kf.B)
+            kf.x = update_steadystate(kf.x, z, kf.K, kf.H)
             phys.set_targets_rad(targets)
 
         steps_per_s, same = self._replay(library_calls)
