@@ -97,6 +97,7 @@ class Truth:
     def __init__(self, phys: Physics):
         self._p = phys
         m = phys.model
+        self._xpos, self._xmat = phys.data.xpos, phys.data.xmat  # views of phys.data's arrays, read every tick
         self._torso = m.body(phys.spec.torso_body).id
         self._feet = {s: m.body(phys.spec.foot_body(s)).id for s in SIDES}
         self._soles = {s: m.site(phys.spec.sole_site(s)).id for s in SIDES}
@@ -131,7 +132,7 @@ class Truth:
 
     def torso_height_m(self) -> float:
         """The torso origin's height above the world origin (m)."""
-        return float(self._p.data.xpos[self._torso, 2])
+        return float(self._xpos[self._torso, 2])
 
     def torso_quat_wxyz(self) -> np.ndarray:
         return self._p.data.xquat[self._torso].copy()
@@ -141,7 +142,7 @@ class Truth:
 
     def torso_tilt_rad(self) -> float:
         """Angle between the torso's z axis and the world vertical."""
-        c = float(self._p.data.xmat[self._torso, 8])
+        c = float(self._xmat[self._torso, 8])
         return float(np.arccos(min(1.0, max(-1.0, c)))) if math.isfinite(c) else math.nan
 
     def torso_rpy_rad(self) -> np.ndarray:
@@ -273,7 +274,8 @@ class Physics:
         self.obstacles = tuple(obstacles)
         self.mjspec = build_spec(self.spec, self.obstacles)
         self.model = self.mjspec.compile()
-        self.data = mujoco.MjData(self.model)
+        self.data = mujoco.MjData(self.model)  # never replaced: the views below are of its arrays
+        self._ctrl, self._sensordata, self._xmat = self.data.ctrl, self.data.sensordata, self.data.xmat
         self.servo_speed_limit = servo_speed_limit
         m = self.model
         names = [m.actuator(i).name for i in range(m.nu)]
@@ -372,7 +374,7 @@ class Physics:
 
     def step(self, n: int = 1) -> None:
         """n physics steps (1 ms each) towards the current targets."""
-        m, d, ctrl, mj_step = self.model, self.data, self.data.ctrl, mujoco.mj_step
+        m, d, ctrl, mj_step = self.model, self.data, self._ctrl, mujoco.mj_step
         left = n
         if self.servo_speed_limit:
             for row in servo_ramp(ctrl, self._target, self._max_step_rad, n):
@@ -394,7 +396,7 @@ class Physics:
     # -- what the robot senses ------------------------------------------------------------------------------
     def _fsr_from(self, raw: np.ndarray) -> np.ndarray:
         """(2, 4) FSR readings (N) from the 8 sensors' contact rows: see `fsr_readings`."""
-        return fsr_readings(raw, self.data.xmat, self._foot_bodies)
+        return fsr_readings(raw, self._xmat, self._foot_bodies)
 
     def fsr_n(self, side: str) -> np.ndarray:
         """The 4 FSR readings (N) of one foot in FSR order fl, fr, rl, rr: the load along the sole's normal."""
@@ -405,7 +407,7 @@ class Physics:
         """(fsr_n("l"), fsr_n("r"), imu_acc_m_s2(), imu_gyro_rad_s(), encoders_rad()) from one copy of the
         sensor data (the per-tick read). Like all of MuJoCo's sensor data after mj_step, they describe the state at
         the start of the last physics step, 1 ms before `time_s` and qpos (a 1 ms sensing delay, not corrected)."""
-        v = self.data.sensordata[self._sensed_adr]
+        v = self._sensordata[self._sensed_adr]
         k = 8 * self._fsr_dim
         fsr = self._fsr_from(v[:k])
         return fsr[0], fsr[1], v[k:k + 3], v[k + 3:k + 6], v[k + 6:]
