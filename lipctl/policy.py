@@ -109,6 +109,9 @@ class Policy:
         self._axes = np.array([(a.start, a.step, a.n) if a is not None else (0.0, 1.0, 0) for a in axes], dtype=float)
         self._zero_outside = meta.outside == "zero"
         self._period_ms = float(meta.period_ms)
+        cd = 3 * (self.c + 1) + (self.d + 1)  # both actions in one cell code, 3 (c + 1) + (d + 1): int8
+        cd.flags.writeable = False
+        self.kernel_table = (cd, self._axes, self._zero_outside, self._period_ms)  # lookup_kernel's first arguments
 
     @property
     def ankle_only(self) -> bool:
@@ -119,11 +122,10 @@ class Policy:
 
         w is ignored by ankle-only tables (d is then always 0); t wraps at the period. ValueError for a state that
         is not finite."""
-        c = _lookup(self.c, self.d, self._axes, self._zero_outside, self._period_ms, float(x_mm), float(xdot_mm_s),
-                    float(w_mm), float(t_ms))
-        if c == NOT_FINITE:
+        code = lookup_kernel(*self.kernel_table, float(x_mm), float(xdot_mm_s), float(w_mm), float(t_ms))
+        if code == NOT_FINITE:
             raise ValueError(f"policy lookup on a state that is not finite: {(x_mm, xdot_mm_s, w_mm, t_ms)}")
-        return c // 3 - 1, c % 3 - 1
+        return code // 3 - 1, code % 3 - 1
 
     def save(self, path: str | os.PathLike, include_q: bool = False) -> None:
         """Write the .npz file (see the module docstring). OSError if it cannot be written."""
@@ -255,7 +257,7 @@ def _shipped(path: str, goal: str, mtime_ns: int, size: int) -> Policy:
     return pol
 
 
-NOT_FINITE = -1  # _lookup's answer for a state that is not finite
+NOT_FINITE = -1  # lookup_kernel's answer for a state that is not finite
 _FAR = 1e15  # |v| beyond this (mm, mm/s, ms) is outside every grid: no float -> int conversion of it
 
 
@@ -274,10 +276,10 @@ def _cell(v: float, start: float, step: float, n: float, zero_outside: bool) -> 
 
 
 @njit(cache=True)
-def _lookup(c: np.ndarray, d: np.ndarray, axes: np.ndarray, zero_outside: bool, period_ms: float, x: float,
-            xd: float, w: float, t_ms: float) -> int:
-    """Policy.action compiled: 3 (c + 1) + (d + 1) of the state's cell ((0, 0): 4 outside a zero-outside grid);
-    NOT_FINITE for a state that is not finite."""
+def lookup_kernel(cd: np.ndarray, axes: np.ndarray, zero_outside: bool, period_ms: float, x: float, xd: float,
+                  w: float, t_ms: float) -> int:
+    """Policy.action compiled, on Policy.kernel_table (cd: each cell's 3 (c + 1) + (d + 1)): the state's cell code
+    (4, i.e. (0, 0), outside a zero-outside grid); NOT_FINITE for a state that is not finite."""
     if not (math.isfinite(x) and math.isfinite(xd) and math.isfinite(w) and math.isfinite(t_ms)):
         return NOT_FINITE
     t = np.fmod(t_ms, period_ms)  # math.fmod: the exact remainder, whoever computes it
@@ -289,4 +291,4 @@ def _lookup(c: np.ndarray, d: np.ndarray, axes: np.ndarray, zero_outside: bool, 
     iw = 0 if axes[2, 2] == 0 else _cell(w, axes[2, 0], axes[2, 1], axes[2, 2], zero_outside)
     if ix < 0 or ixd < 0 or it < 0 or iw < 0:
         return 4
-    return 3 * (int(c[ix, ixd, iw, it]) + 1) + int(d[ix, ixd, iw, it]) + 1
+    return int(cd[ix, ixd, iw, it])

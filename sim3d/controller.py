@@ -48,6 +48,7 @@ from numba import njit
 
 from lipctl.mdp import GOALS
 from lipctl.params import SWING_STEP_MM, LipParams
+from lipctl.policy import lookup_kernel
 from sim3d.gait import WalkCommand
 from sim3d.observe import true_x_mm, true_xdot_mm_s
 from sim3d.pyfloat import pymax, pymin
@@ -122,6 +123,19 @@ def foot_cops_centre(fsr_l: np.ndarray, fsr_r: np.ndarray, x_l_mm: np.ndarray, x
     """Both feet's eq-8 CoPs (sim3d.sensors.foot_cop_mm) from each foot's centre (mm; NaN: no contact)."""
     return (cop_kernel(fsr_l, x_l_mm, MIN_CONTACT_FORCE_N) - centre_l_mm,
             cop_kernel(fsr_r, x_r_mm, MIN_CONTACT_FORCE_N) - centre_r_mm)
+
+
+@njit(cache=True)
+def policy_ankle_tick(cd: np.ndarray, axes: np.ndarray, zero_outside: bool, period_ms: float, x_mm: float,
+                      xdot_mm_s: float, w_mm: float, t_policy_ms: float, offsets: np.ndarray, table: np.ndarray,
+                      support: int, cop_l_mm: float, cop_r_mm: float, foot_mm: float, threshold_frac: float,
+                      delta_f_rad: float, max_offset_rad: float) -> tuple[int, int, int, float]:
+    """A lipctl Policy's lookup (lipctl.policy.lookup_kernel on its kernel_table; the state must be finite) and
+    ankle_tick in one call: (the cell code 3 (c + 1) + (d + 1), p, a, delta_f)."""
+    code = lookup_kernel(cd, axes, zero_outside, period_ms, x_mm, xdot_mm_s, w_mm, t_policy_ms)
+    p, a, delta_f = ankle_tick(offsets, table, code // 3 - 1, support, cop_l_mm, cop_r_mm, foot_mm, threshold_frac,
+                               delta_f_rad, max_offset_rad)
+    return code, p, a, delta_f
 
 
 _SIDE_INDEX = {side: i for i, side in enumerate(SIDES)}  # 'l' -> 0, 'r' -> 1, for the kernels
@@ -209,6 +223,7 @@ class SagittalController:
             raise KeyError(f"no policy for goal {goal!r}; goals available: {have}")
         self.goal = goal
         self._policy = self.policies[goal]  # read here, once per switch
+        self._kernel_table = getattr(self._policy, "kernel_table", None)  # a lipctl.policy.Policy's compiled table
         t_pol = getattr(getattr(self._policy, "meta", None), "period_ms", None)
         self._t_pol = None if t_pol is None or t_pol == self.lip.period_ms else float(t_pol)
 
@@ -251,17 +266,24 @@ class SagittalController:
         never an action on the swing foot."""
         cfg = self.config
         reasons: list[str] = []
-        if math.isfinite(x_mm) and math.isfinite(xdot_mm_s) and math.isfinite(w_mm) and math.isfinite(t_ms):
-            c, d = self.policy.action(x_mm, xdot_mm_s, w_mm, self.policy_time_ms(t_ms))
-        else:
-            reasons.append(f"non-finite estimate {(x_mm, xdot_mm_s, w_mm, t_ms)}: c = d = 0")
-            c, d = 0, 0
+        finite = math.isfinite(x_mm) and math.isfinite(xdot_mm_s) and math.isfinite(w_mm) and math.isfinite(t_ms)
         support = self.windows.gated_support(t_ms, gait_support)
+        side = -1 if support is None else _SIDE_INDEX[support]
         cop_l = math.nan if cop_l_centre_mm is None else float(cop_l_centre_mm)
         cop_r = math.nan if cop_r_centre_mm is None else float(cop_r_centre_mm)
-        p, a, delta_f = ankle_tick(self._offsets, ANKLE_ARRAY, int(c), -1 if support is None else _SIDE_INDEX[support],
-                                   cop_l, cop_r, self.foot_length_mm, cfg.cop_threshold_frac, cfg.delta_f_rad,
-                                   cfg.max_offset_rad)
+        ankle = (self._offsets, ANKLE_ARRAY, side, cop_l, cop_r, self.foot_length_mm, cfg.cop_threshold_frac,
+                 cfg.delta_f_rad, cfg.max_offset_rad)
+        if finite and self._kernel_table is not None:  # a lipctl Policy: its lookup and the ankle in one call
+            code, p, a, delta_f = policy_ankle_tick(*self._kernel_table, float(x_mm), float(xdot_mm_s), float(w_mm),
+                                                    float(self.policy_time_ms(t_ms)), *ankle)
+            c, d = code // 3 - 1, code % 3 - 1
+        else:
+            if finite:
+                c, d = self.policy.action(x_mm, xdot_mm_s, w_mm, self.policy_time_ms(t_ms))
+            else:
+                reasons.append(f"non-finite estimate {(x_mm, xdot_mm_s, w_mm, t_ms)}: c = d = 0")
+                c, d = 0, 0
+            p, a, delta_f = ankle_tick(ankle[0], ankle[1], int(c), *ankle[2:])
         if p == NO_COP:
             p = None
             if support is not None:

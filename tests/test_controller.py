@@ -149,3 +149,29 @@ def test_no_ankle_action_on_the_swing_foot_when_a_step_outlasts_its_window():
     assert out.ankle_offset_l_rad == 0.0 and out.ankle_offset_r_rad == 0.0
     out = ctl.step(0.0, 0.0, 0.0, t_left_window, 0.0, 0.0, gait_support="l")
     assert out.support == "l" and out.a != 0
+
+
+def test_a_lipctl_policy_gives_what_any_policy_like_gives():
+    """The compiled path (a lipctl Policy's table looked up and the ankle action in one kernel) decides exactly what
+    the generic path does for the same table behind a plain action() method."""
+    import numpy as np
+
+    from lipctl.policy import shipped_policy
+
+    class Plain:  # the same table, seen only through action()
+        def __init__(self, pol):
+            self.pol, self.meta = pol, pol.meta
+
+        def action(self, *state):
+            return self.pol.action(*state)
+
+    pol = shipped_policy("nao_like", "forward")
+    fast, slow = SagittalController(pol, LIP), SagittalController(Plain(pol), LIP)
+    assert fast._kernel_table is not None and slow._kernel_table is None
+    rng = np.random.default_rng(3)
+    for _ in range(2000):
+        x, xd, w, t = rng.uniform(-60, 60), rng.uniform(-300, 300), rng.uniform(-40, 40), rng.uniform(0, 480)
+        cops = [None if rng.random() < 0.1 else rng.uniform(-60, 60) for _ in "lr"]
+        support = ("l", "r", None)[rng.integers(3)]
+        assert fast.step(x, xd, w, t, *cops, gait_support=support) == slow.step(x, xd, w, t, *cops,
+                                                                                   gait_support=support)

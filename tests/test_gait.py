@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from lipctl.params import W_RATIO
+from sim3d import gait_kernel
 from sim3d.gait import (
     DT_S,
     Gait,
@@ -212,3 +213,27 @@ def test_policy_d_moves_the_swing_target_by_5_mm_per_tick() -> None:
     assert g.w_target_mm - w0 == pytest.approx(15.0)
     with pytest.raises(ValueError):
         WalkCommand(placement_d=2)
+
+
+def test_targets_beyond_the_leg_are_clamped_and_above_the_hip_refused() -> None:
+    """The compiled IK's two outcomes: a target beyond the straight leg is clamped onto its reach (and counted), a
+    target above the hip joint is an UnreachableError naming it, as sim3d.leg_ik.solve raises."""
+    from sim3d.leg_ik import UnreachableError
+
+    g = Gait(ROBOT, PARAMS)
+    far = {"l": np.array([0.3, 0.05, -0.1]), "r": np.array([0.0, -0.05, -0.18])}
+    targets = g.targets_for(far)
+    assert g.state.reach_clamps == 1 and np.all(np.isfinite(targets))
+    with pytest.raises(UnreachableError, match="below the hip joint"):
+        g.targets_for({"l": np.array([0.0, 0.05, 0.01]), "r": np.array([0.0, -0.05, -0.18])})
+
+
+def test_state_slots_read_and_write_the_kernel_state() -> None:
+    g = Gait(ROBOT, PARAMS, first_support="r")
+    assert g.support == g.state.support == "r" and g.state.cop_y_mm is None and math.isnan(g.state.last_step_s)
+    assert g.last_foot_targets == {}
+    g.step(readings(g, "r"), WalkCommand())
+    assert set(g.last_foot_targets) == {"l", "r"} and g.state.cop_y_mm is not None
+    g.state.x_m = 0.01
+    assert g.x_mm == pytest.approx(10.0) and g.state.v[gait_kernel.S_X] == 0.01
+    assert g.state.v[gait_kernel.S_SUPPORT] == 1.0  # the right foot (sim3d.robots.SIDES order)

@@ -195,3 +195,14 @@ def test_fsr_readings_are_the_normal_forces_times_the_cosine_to_the_sole_normal(
     cos = np.einsum("sicj,sj->sic", rows[..., 3:6], soles)
     expected = np.einsum("sic,sic->si", rows[..., 0], np.maximum(cos, 0.0))
     np.testing.assert_allclose(fsr_readings(raw, xmat, feet), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_targets_are_clipped_to_the_ranges_as_numpy_clips():
+    ph = Physics("nao_like")
+    lo, hi = ph.model.actuator_ctrlrange[:, 0], ph.model.actuator_ctrlrange[:, 1]
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        t = rng.uniform(lo - 1.0, hi + 1.0)
+        t[rng.random(t.size) < 0.05] = np.nan
+        ph.set_targets_rad(t)
+        assert np.array_equal(ph.targets_rad, np.clip(t, lo, hi), equal_nan=True)

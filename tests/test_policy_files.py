@@ -233,3 +233,39 @@ def test_synthetic_rl_errors_name_the_line(tmp_path):
     (tmp_path / "short.rl").write_text("\n".join(lines[:5000]) + "\n")
     with pytest.raises(PolicyError, match="short.rl.*missing"):
         load_rl(tmp_path / "short.rl")
+
+
+def _action_by_the_rule(pol: Policy, x: float, xd: float, w: float, t: float) -> tuple[int, int]:
+    """Policy.action as the module's rule reads in Python: raw_nearest per axis, t wrapped at the period, clipped
+    into the grid (or (0, 0) outside a zero-outside grid)."""
+    import math
+
+    from lipctl.mdp import raw_nearest
+
+    g = pol.meta.grid
+    t = math.fmod(t, pol.meta.period_ms)
+    t = t + pol.meta.period_ms if t < 0 else t
+    idx = []
+    for axis, v in ((g.x_mm, x), (g.xdot_mm_s, xd), (g.w_mm, w), (g.t_ms, t)):
+        if axis is None:  # the w of an ankle-only table
+            idx.append(0)
+            continue
+        i = raw_nearest.py_func(v, axis.start, axis.step)
+        if not 0 <= i < axis.n:
+            if pol.meta.outside == "zero":
+                return 0, 0
+            i = 0 if i < 0 else axis.n - 1
+        idx.append(i)
+    return int(pol.c[tuple(idx)]), int(pol.d[tuple(idx)])
+
+
+@pytest.mark.parametrize("outside", ["clip", "zero"])
+def test_compiled_lookup_is_the_rule(small_policy, outside):
+    pol = Policy(small_policy.c, small_policy.d, replace(small_policy.meta, outside=outside))
+    rng = np.random.default_rng(7)
+    states = np.column_stack([rng.uniform(-150, 150, 3000), rng.uniform(-600, 600, 3000),
+                              rng.uniform(-120, 120, 3000), rng.uniform(-1000, 1500, 3000)])
+    for x, xd, w, t in states.tolist() + [[1e300, 0.0, 0.0, 0.0], [0.0, -1e300, 0.0, -0.0]]:
+        assert pol.action(x, xd, w, t) == _action_by_the_rule(pol, x, xd, w, t), (x, xd, w, t)
+    with pytest.raises(ValueError, match="not finite"):
+        pol.action(float("nan"), 0.0, 0.0, 0.0)
