@@ -1,0 +1,35 @@
+"""tools/trajectory_fingerprint.py: the same code gives the same fingerprint, a changed one is reported, bad input
+is one line and exit 2."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tools import trajectory_fingerprint as fp
+
+CASE = "push, nao"  # one of the shortest episodes
+
+
+def test_same_code_same_fingerprint_and_a_difference_is_reported(tmp_path, capsys):
+    out = tmp_path / "fp.json"
+    assert fp.main(["--only", CASE, "--out", str(out)]) == 0
+    assert fp.main(["--only", CASE, "--compare", str(out)]) == 0
+    assert "all 1 compared identical" in capsys.readouterr().out
+    changed = json.loads(out.read_text())
+    changed[CASE] = "0" * 64
+    out.write_text(json.dumps(changed))
+    assert fp.main(["--only", CASE, "--compare", str(out)]) == 1
+    assert f"1 of 1 differ from {out}: {CASE}" in capsys.readouterr().out
+    out.write_text(json.dumps({}))
+    assert fp.main(["--only", CASE, "--compare", str(out)]) == 0
+    assert f"1 not in {out} (not compared): {CASE}" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("argv", "msg"), [(["--only", "nope"], "unknown episode 'nope'; valid: step 8 mm"),
+                                           (["--compare", "/no/such.json"], "cannot read it")])
+def test_bad_input_is_one_line_and_exit_2(argv, msg, capsys):
+    assert fp.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("trajectory_fingerprint: error: ") and msg in err
