@@ -99,8 +99,9 @@ class Policy:
                  name: str = "<in memory>"):
         """Checks the tables against meta (before narrowing them to int8); errors name `name` (e.g. the file)."""
         _check_tables(np.asarray(c), np.asarray(d), meta, q, name)
-        self.c = np.ascontiguousarray(c, dtype=np.int8)
-        self.d = np.ascontiguousarray(d, dtype=np.int8)
+        self._c = np.array(c, dtype=np.int8)  # own read-only copies: lookups use kernel_table, built from them here
+        self._d = np.array(d, dtype=np.int8)
+        self._c.flags.writeable = self._d.flags.writeable = False
         self.meta = meta
         self.q = q
         g = meta.grid
@@ -109,9 +110,19 @@ class Policy:
         self._axes = np.array([(a.start, a.step, a.n) if a is not None else (0.0, 1.0, 0) for a in axes], dtype=float)
         self._zero_outside = meta.outside == "zero"
         self._period_ms = float(meta.period_ms)
-        cd = 3 * (self.c + 1) + (self.d + 1)  # both actions in one cell code, 3 (c + 1) + (d + 1): int8
+        cd = 3 * (self._c + 1) + (self._d + 1)  # both actions in one cell code, 3 (c + 1) + (d + 1): int8
         cd.flags.writeable = False
         self.kernel_table = (cd, self._axes, self._zero_outside, self._period_ms)  # lookup_kernel's first arguments
+
+    @property
+    def c(self) -> np.ndarray:
+        """The table of c (int8, read-only), indexed [x, xdot, w, t]."""
+        return self._c
+
+    @property
+    def d(self) -> np.ndarray:
+        """The table of d (int8, read-only; all 0 in an ankle-only table)."""
+        return self._d
 
     @property
     def ankle_only(self) -> bool:
@@ -238,7 +249,7 @@ def shipped_name(robot: str, goal: str, ankle_only: bool) -> str:
 
 def shipped_policy(robot: str, goal: str, ankle_only: bool = True) -> Policy:
     """A policy shipped in lipctl/policies (made by tools/train_all.py). Read once per process and file version
-    (every episode asks for three; its tables are read-only)."""
+    (every episode asks for three)."""
     robot_preset(robot)  # KeyError listing the valid robots
     check_goal(goal)
     path = POLICY_DIR / shipped_name(robot, goal, ankle_only)
@@ -251,10 +262,7 @@ def shipped_policy(robot: str, goal: str, ankle_only: bool = True) -> Policy:
 
 @functools.lru_cache(maxsize=32)
 def _shipped(path: str, goal: str, mtime_ns: int, size: int) -> Policy:
-    pol = load_policy(path, goal)
-    for table in (pol.c, pol.d):
-        table.flags.writeable = False  # shared by every caller in the process
-    return pol
+    return load_policy(path, goal)  # shared by every caller in the process: a Policy's tables are read-only
 
 
 NOT_FINITE = -1  # lookup_kernel's answer for a state that is not finite
@@ -280,8 +288,8 @@ def lookup_kernel(cd: np.ndarray, axes: np.ndarray, zero_outside: bool, period_m
                   w: float, t_ms: float) -> int:
     """Policy.action compiled, on Policy.kernel_table (cd: each cell's 3 (c + 1) + (d + 1)): the state's cell code
     (4, i.e. (0, 0), outside a zero-outside grid); NOT_FINITE for a state that is not finite."""
-    if not (math.isfinite(x) and math.isfinite(xd) and math.isfinite(w) and math.isfinite(t_ms)):
-        return NOT_FINITE
+    if not (math.isfinite(x) and math.isfinite(xd) and math.isfinite(t_ms) and (axes[2, 2] == 0 or math.isfinite(w))):
+        return NOT_FINITE  # (an ankle-only table has no w axis: its w is not looked at)
     t = np.fmod(t_ms, period_ms)  # math.fmod: the exact remainder, whoever computes it
     if t < 0:
         t += period_ms

@@ -2,3 +2,5 @@
 
 Units here are SI (m, s, rad, N); the paper's mm/ms live in lipctl and are converted at this package's boundary.
 """
+
+from lipctl import numba_cache as _numba_cache  # noqa: F401, E402 (before any kernel: the cache's stamp)

@@ -48,7 +48,7 @@ from numba import njit
 
 from lipctl.mdp import GOALS
 from lipctl.params import SWING_STEP_MM, LipParams
-from lipctl.policy import lookup_kernel
+from lipctl.policy import Policy, lookup_kernel
 from sim3d.gait import WalkCommand
 from sim3d.observe import true_x_mm, true_xdot_mm_s
 from sim3d.pyfloat import pymax, pymin
@@ -223,7 +223,8 @@ class SagittalController:
             raise KeyError(f"no policy for goal {goal!r}; goals available: {have}")
         self.goal = goal
         self._policy = self.policies[goal]  # read here, once per switch
-        self._kernel_table = getattr(self._policy, "kernel_table", None)  # a lipctl.policy.Policy's compiled table
+        pol = self._policy  # a lipctl Policy (not a subclass with its own action()): its table goes to the kernel
+        self._kernel_table = pol.kernel_table if type(pol).action is Policy.action else None
         t_pol = getattr(getattr(self._policy, "meta", None), "period_ms", None)
         self._t_pol = None if t_pol is None or t_pol == self.lip.period_ms else float(t_pol)
 
@@ -280,6 +281,8 @@ class SagittalController:
         else:
             if finite:
                 c, d = self.policy.action(x_mm, xdot_mm_s, w_mm, self.policy_time_ms(t_ms))
+                if c not in (-1, 0, 1) or d not in (-1, 0, 1):
+                    raise ValueError(f"policy action (c, d) = {(c, d)}: each must be -1, 0 or 1")
             else:
                 reasons.append(f"non-finite estimate {(x_mm, xdot_mm_s, w_mm, t_ms)}: c = d = 0")
                 c, d = 0, 0
@@ -357,6 +360,7 @@ class ControlLoop:
         self.fsr_monitor = FsrMonitor()
         self.phys, self.gait, self.est, self.obs, self.ctl = phys, gait, estimator, observer, controller
         self.sensors = SensorModel() if sensor_model is None else sensor_model
+        self._ideal_sensors = getattr(self.sensors, "is_ideal", False)  # then its apply() would return its input
         self.record_truth = record_truth
         spec = phys.spec
         self._fsr_x_mm = {s: np.array([1000.0 * p[0] for p in spec.fsr_pos_m(s)]) for s in ("l", "r")}
@@ -378,7 +382,7 @@ class ControlLoop:
     def tick(self, forward_mm_s: float = 0.0) -> TickRecord:
         est, gait = self.est, self.gait
         r = read_sensors(self.phys)
-        r = self.last_readings = r if self.sensors.is_ideal else self.sensors.apply(r)
+        r = self.last_readings = r if self._ideal_sensors else self.sensors.apply(r)
         support = gait.support
         if not self.estimator_synced:  # first tick: the estimator starts on the gait's support foot and time
             est.reset((0.0, 0.0, 0.0, 0.0, gait.t_ms), support=support)

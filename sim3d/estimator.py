@@ -187,7 +187,7 @@ class LipStateEstimator:
         self.kf = kf
         if w_source not in W_SOURCES:
             raise ValueError(f"unknown w_source {w_source!r}; valid: {', '.join(W_SOURCES)}")
-        self.w_source = w_source
+        self._w_source = w_source
         # which observations (OBSERVATION_NAMES) are reported when missing: those the gain (fixed from here on)
         # or the w source uses
         self._report_missing = tuple(bool(kf.K[:, i].any()) or (i == 3 and w_source == "kinematic")
@@ -203,6 +203,11 @@ class LipStateEstimator:
     def state(self) -> np.ndarray:
         """(x_mm, xdot_mm_s, xddot_mm_s2, w_mm, t_ms) as a flat copy."""
         return self.kf.x[:, 0].copy()
+
+    @property
+    def w_source(self) -> str:
+        """Where w comes from (W_SOURCES; fixed at construction, as is which missing observations are reported)."""
+        return self._w_source
 
     def values(self) -> list[float]:
         """(x_mm, xdot_mm_s, xddot_mm_s2, w_mm, t_ms) as a list of floats."""

@@ -251,8 +251,7 @@ class Gait:
         for slot, value in ((gk.P_STEP_S, params.step_s), (gk.P_SWING_Q, q),
                             (gk.P_SWING_SPAN, params.step_s - 2.0 * q), (gk.P_SWITCH_FRAC, params.switch_frac),
                             (gk.P_TIMEOUT_STEPS, params.timeout_steps), (gk.P_MAX_ACCEL, params.max_accel_m_s2),
-                            (gk.P_SCALE_FWD, params.speed_scale_forward),
-                            (gk.P_SCALE_BWD, params.speed_scale_backward), (gk.P_W_RATIO, params.w_ratio),
+                            (gk.P_W_RATIO, params.w_ratio),
                             (gk.P_MAX_X, params.max_x_m), (gk.P_START_RAMP, params.start_ramp_s),
                             (gk.P_SWAY_B, robot.hip_offset_y_m + params.stance_y_m + robot.foot_centre_y_m),
                             (gk.P_TAU, math.sqrt(params.com_height_m / G_M_S2)), (gk.P_SWAY_GAIN, params.sway_gain),
@@ -331,13 +330,15 @@ class Gait:
     # -- one tick -------------------------------------------------------------------------------------------
     def step(self, readings: SensorReadings, command: WalkCommand) -> np.ndarray:
         """One 10 ms tick (the module docstring's steps 1-5): the actuator targets (rad)."""
-        offset_l, offset_r = command.ankle_offsets_lr_rad or (0.0, 0.0)
+        offsets = command.ankle_offsets_lr_rad
+        offset_l, offset_r = (0.0, 0.0) if offsets is None else offsets
         x_mm, d = command.x_mm, command.placement_d
         targets = np.empty(self._home.size)
         enc, fsr_l, fsr_r = self._readings(readings)
         status = gk.gait_tick(self.state.v, self._pv, enc, fsr_l, fsr_r, self._leg_idx, self._fsr_y_m, self._home,
-                              float(command.forward_mm_s), x_mm is not None, 0.0 if x_mm is None else float(x_mm),
-                              d is not None, 0.0 if d is None else float(d), float(offset_l), float(offset_r), targets)
+                              self.p.feet_speed_m_s(command.forward_mm_s), x_mm is not None,
+                              0.0 if x_mm is None else float(x_mm), d is not None, 0.0 if d is None else float(d),
+                              float(offset_l), float(offset_r), targets)
         if status == gk.UNREACHABLE:
             self._raise_unreachable(self.last_foot_targets)
         self.last_targets = targets
@@ -478,13 +479,15 @@ def make_gait(phys, **overrides: float) -> Gait:  # noqa: ANN001 (sim3d.physics.
     if phys.spec.control_dt_s != DT_S:
         raise ValueError(f"{phys.spec.name}: control tick {phys.spec.control_dt_s} s, the gait runs at {DT_S} s")
     home = phys.model.key(phys.spec.home_keyframe).ctrl.copy()
-    params = _gait_params_once(phys.spec, tuple(home.tolist()), tuple(sorted(overrides.items())))
+    xml = phys.spec.robot_xml.stat()  # the calibration reads the robot file: a new version is calibrated again
+    params = _gait_params_once(phys.spec, tuple(home.tolist()), tuple(sorted(overrides.items())),
+                               (xml.st_mtime_ns, xml.st_size))
     return Gait(GaitRobot.from_spec(phys.spec, home), params)
 
 
 @functools.lru_cache(maxsize=64)
-def _gait_params_once(spec: RobotSpec, home: tuple[float, ...], overrides: tuple[tuple[str, float], ...]
-                      ) -> GaitParams:
+def _gait_params_once(spec: RobotSpec, home: tuple[float, ...], overrides: tuple[tuple[str, float], ...],
+                      robot_file_version: tuple[int, int]) -> GaitParams:
     """gait_params, worked out once per robot, home posture and overrides in a process (its Pinocchio calibration
     is the same for every episode; GaitParams is frozen)."""
     return gait_params(spec, np.array(home), **dict(overrides))

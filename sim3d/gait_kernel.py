@@ -30,10 +30,10 @@ S_FEET = 20  # 6 slots: the last ankle targets (m from each hip joint), left the
 N_STATE = 26
 
 # parameter slots (sim3d.gait.Gait fills them from GaitParams and GaitRobot)
-(P_STEP_S, P_SWING_Q, P_SWING_SPAN, P_SWITCH_FRAC, P_TIMEOUT_STEPS, P_MAX_ACCEL, P_SCALE_FWD, P_SCALE_BWD, P_W_RATIO,
- P_MAX_X, P_START_RAMP, P_SWAY_B, P_TAU, P_SWAY_GAIN, P_LIFT, P_BLEND_S, P_FOOT_Z, P_COM_X_REL_HIP, P_CENTRE_X,
- P_STANCE_Y, P_HIP_Y, P_THIGH, P_TIBIA, P_ROLL_TO_PITCH) = range(24)
-N_PARAMS = 24
+(P_STEP_S, P_SWING_Q, P_SWING_SPAN, P_SWITCH_FRAC, P_TIMEOUT_STEPS, P_MAX_ACCEL, P_W_RATIO, P_MAX_X, P_START_RAMP,
+ P_SWAY_B, P_TAU, P_SWAY_GAIN, P_LIFT, P_BLEND_S, P_FOOT_Z, P_COM_X_REL_HIP, P_CENTRE_X, P_STANCE_Y, P_HIP_Y, P_THIGH,
+ P_TIBIA, P_ROLL_TO_PITCH) = range(22)
+N_PARAMS = 22
 
 UNREACHABLE = -1  # gait_tick's status when a leg target is out of reach after clamping: sim3d.gait raises
 
@@ -152,10 +152,11 @@ def targets_for(s: np.ndarray, p: np.ndarray, feet: np.ndarray, ankle_offset_rad
 
 @njit(cache=True)
 def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, fsr_r: np.ndarray,
-              leg_idx: np.ndarray, fsr_y_m: np.ndarray, home_ctrl: np.ndarray, forward_mm_s: float, has_x: bool,
+              leg_idx: np.ndarray, fsr_y_m: np.ndarray, home_ctrl: np.ndarray, v_cmd: float, has_x: bool,
               x_mm: float, has_d: bool, d: float, offset_l_rad: float, offset_r_rad: float,
               out: np.ndarray) -> int:
-    """One 10 ms tick (sim3d.gait.Gait.step): the targets go into out; returns 0, or UNREACHABLE."""
+    """One 10 ms tick (sim3d.gait.Gait.step) at the commanded feet speed v_cmd (m/s, GaitParams.feet_speed_m_s):
+    the targets go into out; returns 0, or UNREACHABLE."""
     ts = p[P_STEP_S]
     s[S_TP] += DT_S
     s[S_ELAPSED] += DT_S
@@ -170,8 +171,7 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
             s[S_TIMEOUTS] += 1.0
         switch(s, p)
 
-    # 2. commanded speed, calibrated for the distance lost per step, slew-limited
-    v_cmd = 1e-3 * forward_mm_s * (p[P_SCALE_FWD] if forward_mm_s > 0 else p[P_SCALE_BWD])
+    # 2. the commanded speed (calibrated for the distance lost per step by the caller), slew-limited
     dv = p[P_MAX_ACCEL] * DT_S
     s[S_SPEED] += pymin(dv, pymax(-dv, v_cmd - s[S_SPEED]))
 

@@ -61,15 +61,15 @@ PERTURB_QVEL = 0.05  # uniform +- on every velocity (m/s, rad/s)
 
 @functools.lru_cache(maxsize=8)
 def _parsed_scene(files: tuple[str, ...], mtimes_ns: tuple[int, ...]) -> mujoco.MjSpec:
-    """The scene file (files[0], which includes the robot's) parsed once per process and file versions; callers
-    get a copy (MjSpec.copy: a tenth of the parse)."""
+    """The scene file (files[0], which includes the robot's) parsed once per process and version of the model
+    folder's XML files (files); callers get a copy (MjSpec.copy: a tenth of the parse)."""
     return mujoco.MjSpec.from_file(files[0])
 
 
 def build_spec(robot: str | RobotSpec, obstacles: Sequence[Box] = ()) -> mujoco.MjSpec:
     """The scene's MjSpec with the obstacles added (static bodies with one box geom each)."""
     spec_r = get_robot(robot)
-    files = (spec_r.scene_xml, spec_r.robot_xml)
+    files = (spec_r.scene_xml, *sorted(set(spec_r.scene_xml.parent.glob("*.xml")) - {spec_r.scene_xml}))
     spec = _parsed_scene(tuple(str(f) for f in files), tuple(f.stat().st_mtime_ns for f in files)).copy()
     # an obstacle's friction is the floor's (scene.xml). It never decides a contact with the robot: a foot's
     # contacts take the foot geom's own (priority 1 in the models), any other the larger of the two geoms'

@@ -11,8 +11,10 @@ libm would round differently from CPython or numpy, the kernels call these inste
   LLVM turns a pow whose exponent it can see to be 2.0 into x * x, so the exponent is computed at run time;
 - `pymin(a, b)`, `pymax(a, b)`: Python's min / max of two floats (the first argument on ties);
 - `np_sum4`, `np_sum8`: numpy's sum of 4 and 8 float64 (0 + sequential, and 0 + pairwise for 8).
-numpy's dot and matrix-vector products are already the same inside numba (both call OpenBLAS), and numba does not
-fuse multiplies and adds. tests/test_pyfloat.py checks each of these against the Python it replaces.
+numpy.dot of vectors and matrix-vector products inside numba call SciPy's OpenBLAS, numpy calls its own (another
+build): they agree bit for bit here, which tests/test_pyfloat.py checks, as it checks each helper above against
+the Python it replaces (a numpy or SciPy upgrade that broke the agreement would fail there first). numba does not
+fuse multiplies and adds.
 """
 
 from __future__ import annotations

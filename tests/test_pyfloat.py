@@ -58,3 +58,24 @@ def test_compiled_eq8_cop_is_the_numpy_one(n):
         f[rng.random(n) < 0.05] = np.nan
         d = rng.uniform(-80.0, 80.0, n)
         assert foot_cop_mm(f, d) == _cop_numpy(f, d)
+
+
+def test_numbas_dot_products_are_numpys():
+    """Inside the kernels numpy.dot runs on SciPy's OpenBLAS, outside on numpy's: the kernels' bit-identity with
+    the numpy code they replaced rests on the two agreeing (vectors of 2-8, 3x3 matrices of both layouts)."""
+    from numba import njit
+
+    @njit
+    def dot(a, b):  # noqa: ANN001, ANN202
+        return np.dot(a, b)
+
+    rng = np.random.default_rng(RNG_SEED)
+    for n in (2, 3, 4, 8):
+        for _ in range(3000):
+            a, b = (rng.normal(size=n) * 10.0 ** rng.uniform(-3, 3) for _ in range(2))
+            assert dot(a, b) == np.dot(a, b)
+    for _ in range(3000):
+        m, v = rng.normal(size=(3, 3)), rng.normal(size=3)
+        assert np.array_equal(dot(m, v), m @ v)
+        mf = np.asfortranarray(m)  # Pinocchio's rotations are column-major
+        assert np.array_equal(dot(mf, v), mf @ v)

@@ -9,8 +9,8 @@ fingerprint unchanged: write one before the change, compare after it.
     ... change the code ...
     python -m tools.trajectory_fingerprint --compare before.json     # exit 1 and the names if any differs
 
-The set covers every scenario, both robots, controller on and off, sensor noise, foot placement and, when it is
-beside the checkout, the 2011 table. The fingerprints depend on the machine's floating point (libm, OpenBLAS):
+The set covers every scenario, both robots, controller on and off, sensor noise, lost readings and a dead force
+sensor, foot placement and, when it is beside the checkout, the 2011 table. The fingerprints depend on the machine's floating point (libm, OpenBLAS):
 compare runs made on the same machine and library versions.
 """
 
@@ -32,6 +32,7 @@ def _cases() -> dict[str, Callable]:  # name -> () -> EpisodeResult
     from sim3d.push import Push
     from sim3d.reverse import Reverse
     from sim3d.scenario import SENSOR_NOISE, ControllerChoice, run_episode
+    from sim3d.sensors import SensorRealism
     from sim3d.step_obstacle import StepObstacle
 
     on, off = ControllerChoice("on"), ControllerChoice("off")
@@ -46,6 +47,9 @@ def _cases() -> dict[str, Callable]:  # name -> () -> EpisodeResult
                                                        realism=SENSOR_NOISE),
         "flat, nao, foot placement": lambda: run_episode(StepObstacle(height_mm=0.0, duration_s=4), "nao_like",
                                                          ControllerChoice("on", foot_placement=True), 1),
+        "flat, nao, dropouts and a dead FSR": lambda: run_episode(
+            StepObstacle(height_mm=0.0, duration_s=4), "nao_like", on, 6,
+            realism=SensorRealism(fsr_noise_n=0.5, dead_fsr="l_rl", dropout_prob=0.05)),
         "push, nao": lambda: run_episode(Push(duration_s=4), "nao_like", on, seed=2),
         "reverse, cycloid": lambda: run_episode(Reverse(duration_s=6), "cycloid_like", on, seed=2),
         "low bar, nao": lambda: run_episode(LowBar(duration_s=5), "nao_like", on, seed=2),

@@ -1,0 +1,93 @@
+"""numba's on-disk cache of this project's kernels, made stale by any change to the project's source.
+
+numba (0.68) keys a cached kernel (`@njit(cache=True)`) on the source of its own file only. A kernel that calls a
+kernel of another module (sim3d.gait_kernel calls sim3d.leg_ik's and sim3d.pyfloat's) or reads a constant from
+one (sim3d.sensors.MIN_CONTACT_FORCE_N) is compiled with that code and value inside it, and would go on running
+them after the other module changed, until its own file changed too. Here the stamp of every cached kernel of
+`lipctl` and `sim3d` is instead a hash of all the source files of both packages: any edit recompiles them all
+at their next use (some seconds, once), and nothing runs stale.
+
+`install()` (run by importing this module, which both packages' `__init__` do before any kernel is defined)
+puts these locators ahead of numba's own ones with the same cache folders (NUMBA_CACHE_DIR if set, else the
+package's __pycache__, else numba's user-wide folder).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+from pathlib import Path
+
+from numba.core import caching
+
+PACKAGE_DIRS = tuple(p for p in (Path(__file__).resolve().parent, Path(__file__).resolve().parent.parent / "sim3d")
+                     if p.is_dir())  # lipctl and sim3d, side by side in a checkout and in an install
+
+
+def project_files() -> tuple[Path, ...]:
+    """Every Python source file of the packages whose kernels are stamped (sorted)."""
+    return tuple(sorted(f for d in PACKAGE_DIRS for f in d.glob("*.py")))
+
+
+@functools.lru_cache(maxsize=16)
+def _hash(versions: tuple[tuple[str, int, int], ...]) -> str:
+    """sha256 over the contents of the files (path, mtime_ns, size: the key that says when to read them again)."""
+    h = hashlib.sha256()
+    for path, _, _ in versions:
+        h.update(path.encode())
+        h.update(Path(path).read_bytes())
+    return h.hexdigest()
+
+
+def project_stamp() -> str:
+    """The stamp every cached kernel of the project is keyed on: a hash of all its source files."""
+    versions = []
+    for f in project_files():
+        st = f.stat()
+        versions.append((str(f), st.st_mtime_ns, st.st_size))
+    return _hash(tuple(versions))
+
+
+def _in_project(py_file: str) -> bool:
+    path = Path(py_file).resolve()
+    return any(path.parent == d for d in PACKAGE_DIRS)
+
+
+class _ProjectStamped:
+    """A numba cache locator for the project's files whose freshness is project_stamp()."""
+
+    def get_source_stamp(self) -> str:
+        return project_stamp()
+
+    @classmethod
+    def from_function(cls, py_func, py_file):  # noqa: ANN001, ANN206
+        if not _in_project(py_file):
+            return None
+        return super().from_function(py_func, py_file)
+
+
+class UserProvidedLocator(_ProjectStamped, caching.UserProvidedCacheLocator):
+    """NUMBA_CACHE_DIR, when set."""
+
+
+class InTreeLocator(_ProjectStamped, caching.InTreeCacheLocator):
+    """The package's __pycache__ folder."""
+
+
+class UserWideLocator(_ProjectStamped, caching.UserWideCacheLocator):
+    """numba's user-wide cache folder (a package folder that cannot be written)."""
+
+
+LOCATORS = ((UserProvidedLocator, caching.UserProvidedCacheLocator), (InTreeLocator, caching.InTreeCacheLocator),
+            (UserWideLocator, caching.UserWideCacheLocator))
+
+
+def install() -> None:
+    """Put each project locator just ahead of the numba locator it specialises (idempotent)."""
+    classes = caching.CacheImpl._locator_classes  # numba's list, tried in order (no public API to extend it)
+    for ours, base in LOCATORS:
+        if ours not in classes:
+            classes.insert(classes.index(base), ours)
+
+
+install()
