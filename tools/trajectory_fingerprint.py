@@ -10,8 +10,8 @@ fingerprint unchanged: write one before the change, compare after it.
     python -m tools.trajectory_fingerprint --compare before.json     # exit 1 and the names if any differs
 
 The set covers every scenario, both robots, controller on and off, sensor noise, lost readings and a dead force
-sensor, foot placement and, when it is beside the checkout, the 2011 table. The fingerprints depend on the machine's floating point (libm, OpenBLAS):
-compare runs made on the same machine and library versions.
+sensor, foot placement and, when it is beside the checkout, the 2011 table. The fingerprints depend on the
+machine's floating point (libm, OpenBLAS): compare runs made on the same machine and library versions.
 """
 
 from __future__ import annotations
