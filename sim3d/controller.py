@@ -49,7 +49,7 @@ from numba import njit
 from lipctl.mdp import GOALS
 from lipctl.params import SWING_STEP_MM, LipParams
 from lipctl.policy import Policy, lookup_kernel
-from sim3d.gait import WalkCommand
+from sim3d.gait import support_offset_rad
 from sim3d.observe import true_x_mm, true_xdot_mm_s
 from sim3d.pyfloat import pymax, pymin
 from sim3d.robots import SIDES
@@ -411,11 +411,10 @@ class ControlLoop:
             self._last_d_mm = out.d * SWING_STEP_MM
         x_for_w = x_e if self.w_rule_x == "estimate" else None  # None: the gait's planned x
         per_foot = None if out is None else (out.ankle_offset_l_rad, out.ankle_offset_r_rad)
-        cmd = WalkCommand(forward_mm_s=forward_mm_s, x_mm=x_for_w, placement_d=placement,
-                          ankle_offsets_lr_rad=per_foot)  # the gait picks the support's after a switch
-        targets = gait.step(r, cmd)
+        # a WalkCommand's fields (valid ones); the gait picks the support's offset after a switch
+        targets = gait.step_with(r, forward_mm_s, x_for_w, placement, per_foot)
         new_support = gait.support
-        offset = cmd.support_offset_rad(new_support)  # what the gait added, to the foot it now stands on
+        offset = support_offset_rad(per_foot, new_support)  # what the gait added, to the foot it now stands on
         if new_support != support:
             est.exchange_support(new_support)
         x_true = xdot_true = None

@@ -146,6 +146,13 @@ class GaitRobot:
         )
 
 
+def support_offset_rad(ankle_offsets_lr_rad: tuple[float, float] | None, support: str) -> float:
+    """The ankle-pitch offset of the support foot from per-foot offsets (left, right; None: no offset)."""
+    if ankle_offsets_lr_rad is None:
+        return 0.0
+    return float(ankle_offsets_lr_rad[0 if support == "l" else 1])
+
+
 @dataclass(frozen=True)
 class WalkCommand:
     """One tick's command. forward_mm_s: walk speed (0 = mark time, < 0 backwards), mm/s.
@@ -164,9 +171,7 @@ class WalkCommand:
 
     def support_offset_rad(self, support: str) -> float:
         """The ankle-pitch offset for the given support foot."""
-        if self.ankle_offsets_lr_rad is None:
-            return 0.0
-        return float(self.ankle_offsets_lr_rad[0 if support == "l" else 1])
+        return support_offset_rad(self.ankle_offsets_lr_rad, support)
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.forward_mm_s):
@@ -330,13 +335,22 @@ class Gait:
     # -- one tick -------------------------------------------------------------------------------------------
     def step(self, readings: SensorReadings, command: WalkCommand) -> np.ndarray:
         """One 10 ms tick (the module docstring's steps 1-5): the actuator targets (rad)."""
-        offsets = command.ankle_offsets_lr_rad
-        offset_l, offset_r = (0.0, 0.0) if offsets is None else offsets
-        x_mm, d = command.x_mm, command.placement_d
+        return self.step_with(readings, command.forward_mm_s, command.x_mm, command.placement_d,
+                              command.ankle_offsets_lr_rad)
+
+    def step_with(self, readings: SensorReadings, forward_mm_s: float, x_mm: float | None = None,
+                  placement_d: int | None = None, ankle_offsets_lr_rad: tuple[float, float] | None = None
+                  ) -> np.ndarray:
+        """`step` on a command's fields, valid ones as WalkCommand checks them (the control loop's call at every
+        tick, without building a WalkCommand)."""
+        if not math.isfinite(forward_mm_s):
+            raise ValueError(f"forward speed must be finite, got {forward_mm_s} mm/s")
+        offset_l, offset_r = (0.0, 0.0) if ankle_offsets_lr_rad is None else ankle_offsets_lr_rad
+        d = placement_d
         targets = np.empty(self._home.size)
         enc, fsr_l, fsr_r = self._readings(readings)
         status = gk.gait_tick(self.state.v, self._pv, enc, fsr_l, fsr_r, self._leg_idx, self._fsr_y_m, self._home,
-                              self.p.feet_speed_m_s(command.forward_mm_s), x_mm is not None,
+                              self.p.feet_speed_m_s(forward_mm_s), x_mm is not None,
                               0.0 if x_mm is None else float(x_mm), d is not None, 0.0 if d is None else float(d),
                               float(offset_l), float(offset_r), targets)
         if status == gk.UNREACHABLE:
