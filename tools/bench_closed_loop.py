@@ -304,7 +304,7 @@ def stage_costs_us(robot: str, seconds: float, height_mm: float) -> tuple[Counte
               (sens.FsrMonitor, "update", "FSR monitor"), (obs.KinematicObserver, "observe", "observer (Pinocchio)"),
               (ctl.ControlLoop, "foot_cops_centre_mm", "eq 8 CoPs"), (est.LipStateEstimator, "predict", "KF predict"),
               (est.LipStateEstimator, "update", "KF update"), (ctl.SagittalController, "step", "policy + ankle"),
-              (gait.Gait, "step", "gait (CoP switch, IK)"), (phys.Physics, "set_targets_rad", "set targets"),
+              (gait.Gait, "step_with", "gait (CoP switch, IK)"), (phys.Physics, "set_targets_rad", "set targets"),
               (fall.FallDetector, "update", "fall detector"), (scen.Walker, "tick", "whole tick")]
     spent: Counter = Counter()
     saved = []
@@ -325,6 +325,9 @@ def stage_costs_us(robot: str, seconds: float, height_mm: float) -> tuple[Counte
     finally:
         for owner, name, f in saved:
             setattr(owner, name, f)
+    never = [label for _, _, label in stages if label not in spent]
+    if never:  # the loop no longer calls what the list names: the breakdown would silently leave it out
+        raise RuntimeError(f"stage(s) never called in the loop: {', '.join(never)}; update stage_costs_us")
     from sim3d.robots import get_robot
 
     ticks = int(round(res.duration_s / get_robot(robot).control_dt_s))
