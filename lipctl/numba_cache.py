@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import warnings
 from pathlib import Path
 
 from numba.core import caching
@@ -82,12 +83,20 @@ LOCATORS = ((UserProvidedLocator, caching.UserProvidedCacheLocator), (InTreeLoca
             (UserWideLocator, caching.UserWideCacheLocator))
 
 
-def install() -> None:
-    """Put each project locator just ahead of the numba locator it specialises (idempotent)."""
-    classes = caching.CacheImpl._locator_classes  # numba's list, tried in order (no public API to extend it)
+def install() -> bool:
+    """Put each project locator just ahead of the numba locator it specialises (idempotent). Returns False, with
+    a warning, if this numba has no such list (a version other than the pinned one): its per-file stamps then
+    stand, and tests/test_numba_cache.py fails."""
+    classes = getattr(getattr(caching, "CacheImpl", None), "_locator_classes", None)  # no public API to extend it
+    if not isinstance(classes, list) or not all(base in classes for _, base in LOCATORS):
+        warnings.warn("lipctl.numba_cache: this numba's cache locators are not the expected ones; a kernel may "
+                      "keep running another module's old code after an edit until __pycache__ is cleared",
+                      RuntimeWarning, stacklevel=2)
+        return False
     for ours, base in LOCATORS:
         if ours not in classes:
             classes.insert(classes.index(base), ours)
+    return True
 
 
 install()
