@@ -6,8 +6,8 @@ survives when x, x-dot and w stay within Table I's ranges (|x|, |w| <= 50 mm, |x
 learner step, whatever the policy's own grid (the 2011 table's x-dot grid ends at 250 mm/s; off its grid it
 returns 0, as its loader did).
 
-The table lookup below repeats `Policy.action`'s rule (nearest grid value, t wraps at T, clip or zero off the
-grid) in compiled form; tests check that the two agree.
+Tables are looked up with `lipctl.policy.lookup`, `Policy.action`'s compiled rule (nearest grid value, t wraps at
+T, clip or zero off the grid).
 """
 
 from __future__ import annotations
@@ -18,34 +18,9 @@ import numpy as np
 from numba import njit
 
 from lipctl.lip import advance, lip_array
-from lipctl.mdp import TABLE_I_GRID, RewardSpec, flat_index, nearest_index, out_of_range, raw_nearest, reward
+from lipctl.mdp import TABLE_I_GRID, RewardSpec, out_of_range, reward
 from lipctl.params import PAPER_PERIOD_MS, LipParams
-from lipctl.policy import Policy
-
-
-@njit
-def _axis_index(v, pgrid, k, zero_outside):
-    """Axis k's nearest index of v; off the grid the edge (clip) or -1 (zero_outside)."""
-    if zero_outside:
-        i = raw_nearest(v, pgrid[k, 0], pgrid[k, 1])
-        if i < 0 or i >= int(pgrid[k, 2]):
-            return -1
-        return i
-    return nearest_index(v, pgrid[k, 0], pgrid[k, 1], pgrid[k, 2])
-
-
-@njit
-def lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t):
-    """(c, d) from flat tables over pgrid (Grid.as_array()); see `Policy.action`."""
-    t = t % period
-    ix = _axis_index(x, pgrid, 0, zero_outside)
-    ixd = _axis_index(xd, pgrid, 1, zero_outside)
-    iw = 0 if int(pgrid[2, 2]) == 1 else _axis_index(w, pgrid, 2, zero_outside)  # no w axis: ankle-only
-    it = _axis_index(t, pgrid, 3, zero_outside)
-    if ix < 0 or ixd < 0 or iw < 0 or it < 0:
-        return 0, 0
-    s = flat_index(ix, ixd, iw, it, pgrid)
-    return int(c_flat[s]), int(d_flat[s])
+from lipctl.policy import Policy, lookup
 
 
 @njit

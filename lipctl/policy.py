@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from lipctl.mdp import GOALS, Grid, RewardSpec, action_tables, check_goal, raw_nearest
+from lipctl.mdp import GOALS, Grid, RewardSpec, action_tables, check_goal, flat_index, raw_nearest
 from lipctl.params import LipParams, robot_preset
 
 FORMAT_VERSION = 1
@@ -104,15 +104,10 @@ class Policy:
         self._c.flags.writeable = self._d.flags.writeable = False
         self.meta = meta
         self.q = q
-        g = meta.grid
-        axes = [g.x_mm, g.xdot_mm_s, g.w_mm, g.t_ms]
-        # (start, step, n) per axis of the table (x, xdot, w, t); n = 0: no such axis (w of an ankle-only table)
-        self._axes = np.array([(a.start, a.step, a.n) if a is not None else (0.0, 1.0, 0) for a in axes], dtype=float)
-        self._zero_outside = meta.outside == "zero"
-        self._period_ms = float(meta.period_ms)
-        cd = 3 * (self._c + 1) + (self._d + 1)  # both actions in one cell code, 3 (c + 1) + (d + 1): int8
-        cd.flags.writeable = False
-        self.kernel_table = (cd, self._axes, self._zero_outside, self._period_ms)  # lookup_kernel's first arguments
+        # lookup's first arguments: the flat tables, the grid (Grid.as_array), the off-grid rule, the period (ms)
+        self.kernel_table = (self._c.ravel(), self._d.ravel(), meta.grid.as_array(), meta.outside == "zero",
+                             float(meta.period_ms))
+        self._has_w = meta.grid.w_mm is not None
 
     @property
     def c(self) -> np.ndarray:
@@ -133,10 +128,10 @@ class Policy:
 
         w is ignored by ankle-only tables (d is then always 0); t wraps at the period. ValueError for a state that
         is not finite."""
-        code = lookup_kernel(*self.kernel_table, float(x_mm), float(xdot_mm_s), float(w_mm), float(t_ms))
-        if code == NOT_FINITE:
+        if not (math.isfinite(x_mm) and math.isfinite(xdot_mm_s) and math.isfinite(t_ms)
+                and (not self._has_w or math.isfinite(w_mm))):  # an ankle-only table does not look at w
             raise ValueError(f"policy lookup on a state that is not finite: {(x_mm, xdot_mm_s, w_mm, t_ms)}")
-        return code // 3 - 1, code % 3 - 1
+        return lookup(*self.kernel_table, float(x_mm), float(xdot_mm_s), float(w_mm), float(t_ms))
 
     def save(self, path: str | os.PathLike, include_q: bool = False) -> None:
         """Write the .npz file (see the module docstring). OSError if it cannot be written."""
@@ -265,38 +260,33 @@ def _shipped(path: str, goal: str, mtime_ns: int, size: int) -> Policy:
     return load_policy(path, goal)  # shared by every caller in the process: a Policy's tables are read-only
 
 
-NOT_FINITE = -1  # lookup_kernel's answer for a state that is not finite
 _FAR = 1e15  # |v| beyond this (mm, mm/s, ms) is outside every grid: no float -> int conversion of it
 
 
 @njit(cache=True)
-def _cell(v: float, start: float, step: float, n: float, zero_outside: bool) -> int:
-    """The grid index of v (raw_nearest), clipped to the grid, or -1 outside it with zero_outside."""
+def _axis_index(v, pgrid, k, zero_outside):  # noqa: ANN001, ANN202
+    """Axis k's nearest index of v (mdp.raw_nearest); off the grid the edge (clip) or -1 (zero_outside)."""
+    n = pgrid[k, 2]
     if abs(v) < _FAR:
-        i = raw_nearest(v, start, step)
+        i = raw_nearest(v, pgrid[k, 0], pgrid[k, 1])
     else:
-        i = -1 if v < start else int(n)
-    if 0 <= i < n:
-        return i
+        i = -1 if v < pgrid[k, 0] else int(n)
     if zero_outside:
-        return -1
-    return 0 if i < 0 else int(n) - 1
+        return i if 0 <= i < n else -1
+    return 0 if i < 0 else int(n) - 1 if i > n - 1 else i  # mdp.nearest_index's clip
 
 
 @njit(cache=True)
-def lookup_kernel(cd: np.ndarray, axes: np.ndarray, zero_outside: bool, period_ms: float, x: float, xd: float,
-                  w: float, t_ms: float) -> int:
-    """Policy.action compiled, on Policy.kernel_table (cd: each cell's 3 (c + 1) + (d + 1)): the state's cell code
-    (4, i.e. (0, 0), outside a zero-outside grid); NOT_FINITE for a state that is not finite."""
-    if not (math.isfinite(x) and math.isfinite(xd) and math.isfinite(t_ms) and (axes[2, 2] == 0 or math.isfinite(w))):
-        return NOT_FINITE  # (an ankle-only table has no w axis: its w is not looked at)
-    t = np.fmod(t_ms, period_ms)  # math.fmod: the exact remainder, whoever computes it
-    if t < 0:
-        t += period_ms
-    ix = _cell(x, axes[0, 0], axes[0, 1], axes[0, 2], zero_outside)
-    ixd = _cell(xd, axes[1, 0], axes[1, 1], axes[1, 2], zero_outside)
-    it = _cell(t, axes[3, 0], axes[3, 1], axes[3, 2], zero_outside)
-    iw = 0 if axes[2, 2] == 0 else _cell(w, axes[2, 0], axes[2, 1], axes[2, 2], zero_outside)
-    if ix < 0 or ixd < 0 or it < 0 or iw < 0:
-        return 4
-    return int(cd[ix, ixd, iw, it])
+def lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t):  # noqa: ANN001, ANN201
+    """Policy.action compiled, on Policy.kernel_table (flat tables over pgrid = Grid.as_array()): (c, d) of the
+    state's nearest cell, t wrapped at the period, off the grid clipped or (0, 0) (zero_outside); the state must be
+    finite. The LIP evaluation (lipctl.evaluate) and the simulator's controller both look tables up here."""
+    t = t % period
+    ix = _axis_index(x, pgrid, 0, zero_outside)
+    ixd = _axis_index(xd, pgrid, 1, zero_outside)
+    iw = 0 if int(pgrid[2, 2]) == 1 else _axis_index(w, pgrid, 2, zero_outside)  # no w axis: ankle-only
+    it = _axis_index(t, pgrid, 3, zero_outside)
+    if ix < 0 or ixd < 0 or iw < 0 or it < 0:
+        return 0, 0
+    s = flat_index(ix, ixd, iw, it, pgrid)
+    return int(c_flat[s]), int(d_flat[s])

@@ -18,9 +18,10 @@ row of 4 + steps_per_trial + 1 numbers per trial (4 for the start state, one per
 the compiled kernel; so the same seed gives bit-identical tables, independent of the chunk size used for the
 progress bar. A uniform u picks greedy if u < 1 - epsilon, else action floor((u - (1 - epsilon)) / epsilon * n_a).
 
-The numba kernels of lipctl are compiled without `cache=True` (about 2 s at the first call in a process):
-numba's on-disk cache does not notice edits to compiled functions called from another file (the kernel here
-calls lipctl.lip.advance and lipctl.mdp.reward), so a cached kernel could silently run stale physics.
+The learner's kernels are compiled without `cache=True` (about 2 s at the first call in a process). The kernels
+the simulator calls at every tick are cached (lipctl.policy.lookup, sim3d's), which is safe only because
+lipctl.numba_cache stamps them with all of lipctl's and sim3d's source: numba itself would not notice an edit to a
+compiled function called from another file (the kernel here calls lipctl.lip.advance and lipctl.mdp.reward).
 """
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ from numba import njit
 
 from lipctl.mdp import GOALS
 from lipctl.params import SWING_STEP_MM, LipParams
-from lipctl.policy import Policy, lookup_kernel
+from lipctl.policy import Policy, lookup
 from sim3d.gait import support_offset_rad
 from sim3d.observe import true_x_mm, true_xdot_mm_s
 from sim3d.pyfloat import pymax, pymin
@@ -126,16 +126,17 @@ def foot_cops_centre(fsr_l: np.ndarray, fsr_r: np.ndarray, x_l_mm: np.ndarray, x
 
 
 @njit(cache=True)
-def policy_ankle_tick(cd: np.ndarray, axes: np.ndarray, zero_outside: bool, period_ms: float, x_mm: float,
-                      xdot_mm_s: float, w_mm: float, t_policy_ms: float, offsets: np.ndarray, table: np.ndarray,
-                      support: int, cop_l_mm: float, cop_r_mm: float, foot_mm: float, threshold_frac: float,
-                      delta_f_rad: float, max_offset_rad: float) -> tuple[int, int, int, float]:
-    """A lipctl Policy's lookup (lipctl.policy.lookup_kernel on its kernel_table; the state must be finite) and
-    ankle_tick in one call: (the cell code 3 (c + 1) + (d + 1), p, a, delta_f)."""
-    code = lookup_kernel(cd, axes, zero_outside, period_ms, x_mm, xdot_mm_s, w_mm, t_policy_ms)
-    p, a, delta_f = ankle_tick(offsets, table, code // 3 - 1, support, cop_l_mm, cop_r_mm, foot_mm, threshold_frac,
-                               delta_f_rad, max_offset_rad)
-    return code, p, a, delta_f
+def policy_ankle_tick(c_flat: np.ndarray, d_flat: np.ndarray, pgrid: np.ndarray, zero_outside: bool,
+                      period_ms: float, x_mm: float, xdot_mm_s: float, w_mm: float, t_policy_ms: float,
+                      offsets: np.ndarray, table: np.ndarray, support: int, cop_l_mm: float, cop_r_mm: float,
+                      foot_mm: float, threshold_frac: float, delta_f_rad: float, max_offset_rad: float
+                      ) -> tuple[int, int, int, int, float]:
+    """A lipctl Policy's lookup (lipctl.policy.lookup on its kernel_table; the state must be finite) and
+    ankle_tick in one call: (c, d, p, a, delta_f)."""
+    c, d = lookup(c_flat, d_flat, pgrid, zero_outside, period_ms, x_mm, xdot_mm_s, w_mm, t_policy_ms)
+    p, a, delta_f = ankle_tick(c, offsets, table, support, cop_l_mm, cop_r_mm, foot_mm, threshold_frac, delta_f_rad,
+                               max_offset_rad)
+    return c, d, p, a, delta_f
 
 
 _SIDE_INDEX = {side: i for i, side in enumerate(SIDES)}  # 'l' -> 0, 'r' -> 1, for the kernels
@@ -145,7 +146,7 @@ ANKLE_ARRAY = np.array([[ANKLE_TABLE[(c, p)] for p in (-1, 0, 1)] for c in (-1, 
 
 
 @njit(cache=True)
-def ankle_tick(offsets: np.ndarray, table: np.ndarray, c: int, support: int, cop_l_mm: float, cop_r_mm: float,
+def ankle_tick(c: int, offsets: np.ndarray, table: np.ndarray, support: int, cop_l_mm: float, cop_r_mm: float,
                foot_mm: float, threshold_frac: float, delta_f_rad: float, max_offset_rad: float
                ) -> tuple[int, int, float]:
     """Section V-B's ankle action for policy action c and the support foot (0 left, 1 right, -1 none: outside the
@@ -275,9 +276,8 @@ class SagittalController:
         ankle = (self._offsets, ANKLE_ARRAY, side, cop_l, cop_r, self.foot_length_mm, cfg.cop_threshold_frac,
                  cfg.delta_f_rad, cfg.max_offset_rad)
         if finite and self._kernel_table is not None:  # a lipctl Policy: its lookup and the ankle in one call
-            code, p, a, delta_f = policy_ankle_tick(*self._kernel_table, float(x_mm), float(xdot_mm_s), float(w_mm),
+            c, d, p, a, delta_f = policy_ankle_tick(*self._kernel_table, float(x_mm), float(xdot_mm_s), float(w_mm),
                                                     float(self.policy_time_ms(t_ms)), *ankle)
-            c, d = code // 3 - 1, code % 3 - 1
         else:
             if finite:
                 c, d = self.policy.action(x_mm, xdot_mm_s, w_mm, self.policy_time_ms(t_ms))
@@ -286,7 +286,7 @@ class SagittalController:
             else:
                 reasons.append(f"non-finite estimate {(x_mm, xdot_mm_s, w_mm, t_ms)}: c = d = 0")
                 c, d = 0, 0
-            p, a, delta_f = ankle_tick(ankle[0], ankle[1], int(c), *ankle[2:])
+            p, a, delta_f = ankle_tick(int(c), *ankle)
         if p == NO_COP:
             p = None
             if support is not None:

@@ -28,7 +28,7 @@ def _cached_kernels():
 def test_every_cached_kernel_uses_the_project_stamp():
     assert numba_cache.install()  # the pinned numba still has the locator list it extends
     kernels = dict(_cached_kernels())
-    assert "sim3d.gait_kernel.gait_tick" in kernels and "lipctl.policy.lookup_kernel" in kernels
+    assert "sim3d.gait_kernel.gait_tick" in kernels and "lipctl.policy.lookup" in kernels
     for name, locator in kernels.items():
         assert isinstance(locator, numba_cache._ProjectStamped), name
         assert locator.get_source_stamp() == numba_cache.project_stamp(), name
