@@ -360,7 +360,6 @@ class ControlLoop:
         self.fsr_monitor = FsrMonitor()
         self.phys, self.gait, self.est, self.obs, self.ctl = phys, gait, estimator, observer, controller
         self.sensors = SensorModel() if sensor_model is None else sensor_model
-        self._ideal_sensors = getattr(self.sensors, "is_ideal", False)  # then its apply() would return its input
         self.record_truth = record_truth
         spec = phys.spec
         self._fsr_x_mm = {s: np.array([1000.0 * p[0] for p in spec.fsr_pos_m(s)]) for s in ("l", "r")}
@@ -381,8 +380,7 @@ class ControlLoop:
 
     def tick(self, forward_mm_s: float = 0.0) -> TickRecord:
         est, gait = self.est, self.gait
-        r = read_sensors(self.phys)
-        r = self.last_readings = r if self._ideal_sensors else self.sensors.apply(r)
+        r = self.last_readings = self.sensors.apply(read_sensors(self.phys))
         support = gait.support
         if not self.estimator_synced:  # first tick: the estimator starts on the gait's support foot and time
             est.reset((0.0, 0.0, 0.0, 0.0, gait.t_ms), support=support)

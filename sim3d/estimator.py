@@ -51,6 +51,7 @@ from sim3d.sensors import Foot
 STATE_NAMES: tuple[str, ...] = ("x_mm", "xdot_mm_s", "xddot_mm_s2", "w_mm", "t_ms")
 PAPER_GAIN: tuple[float, ...] = (0.5, 0.5, 0.5, 0.0, 0.0)  # section V, diagonal on H = I
 W_SOURCES: tuple[str, ...] = ("rule", "kinematic", "model")
+W_RULE, W_KINEMATIC = W_SOURCES.index("rule"), W_SOURCES.index("kinematic")  # after_update's w_mode values
 OBSERVATION_NAMES: tuple[str, ...] = ("x_kin", "xdot_kin", "xddot_imu", "w_kin")  # the first four of z
 
 
@@ -335,12 +336,12 @@ def innovation_z(z: np.ndarray, x: np.ndarray, x_kin: float, xdot_kin: float, xd
 
 @njit(cache=True)
 def after_update(x: np.ndarray, period_ms: float, w_mode: int, w_kin: float, w_ratio: float) -> bool:
-    """After filterpy's update: t wrapped at T, w by its source (W_SOURCES index: 0 rule w = x / w_ratio,
-    1 kinematic w_kin when it is finite, 2 model: as updated); returns whether the state is finite."""
+    """After filterpy's update: t wrapped at T, w by its source (W_RULE: w = x / w_ratio,
+    W_KINEMATIC: w_kin when it is finite, else as updated); returns whether the state is finite."""
     x[4, 0] = x[4, 0] % period_ms
-    if w_mode == 0:  # the gait's hard-coded swing-foot rule w = x / 1.2 (section V-B)
+    if w_mode == W_RULE:  # the gait's hard-coded swing-foot rule w = x / 1.2 (section V-B)
         x[3, 0] = x[0, 0] / w_ratio
-    elif w_mode == 1 and math.isfinite(w_kin):
+    elif w_mode == W_KINEMATIC and math.isfinite(w_kin):
         x[3, 0] = w_kin
     for i in range(5):
         if not math.isfinite(x[i, 0]):

@@ -46,7 +46,7 @@ import numpy as np
 from lipctl.params import W_RATIO, LipParams
 from sim3d import gait_kernel as gk
 from sim3d.gait_kernel import DT_S, lip_sway_m, parabolic_return, parabolic_step
-from sim3d.leg_ik import LegGeometry, unreachable_message
+from sim3d.leg_ik import LegGeometry, clamp_to_reach, solve
 from sim3d.robots import G_M_S2, LEG_JOINTS, SIDES, RobotSpec
 from sim3d.sensors import MOV_FRAC, SensorReadings
 from sim3d.slots import Slot
@@ -146,6 +146,14 @@ class GaitRobot:
         )
 
 
+def check_command(forward_mm_s: float, placement_d: int | None) -> None:
+    """ValueError unless the forward speed is finite and placement_d is None, -1, 0 or 1 (a WalkCommand's fields)."""
+    if not math.isfinite(forward_mm_s):
+        raise ValueError(f"forward speed must be finite, got {forward_mm_s} mm/s")
+    if placement_d is not None and placement_d not in (-1, 0, 1):
+        raise ValueError(f"placement_d must be -1, 0 or 1, got {placement_d}")
+
+
 def support_offset_rad(ankle_offsets_lr_rad: tuple[float, float] | None, support: str) -> float:
     """The ankle-pitch offset of the support foot from per-foot offsets (left, right; None: no offset)."""
     if ankle_offsets_lr_rad is None:
@@ -174,10 +182,7 @@ class WalkCommand:
         return support_offset_rad(self.ankle_offsets_lr_rad, support)
 
     def __post_init__(self) -> None:
-        if not math.isfinite(self.forward_mm_s):
-            raise ValueError(f"forward speed must be finite, got {self.forward_mm_s} mm/s")
-        if self.placement_d is not None and self.placement_d not in (-1, 0, 1):
-            raise ValueError(f"placement_d must be -1, 0 or 1, got {self.placement_d}")
+        check_command(self.forward_mm_s, self.placement_d)
 
     @classmethod
     def mark_time(cls) -> WalkCommand:
@@ -246,8 +251,7 @@ class Gait:
         self.robot = robot
         self.p = params
         self.state = GaitState(support=first_support)
-        self._idx = {s: robot.leg_index(s) for s in SIDES}
-        self._leg_idx = np.array([self._idx[s] for s in SIDES], dtype=np.int64)  # (2, 6), LEG_JOINTS order
+        self._leg_idx = np.array([robot.leg_index(s) for s in SIDES], dtype=np.int64)  # (2, 6), LEG_JOINTS order
         self._fsr_y_m = np.ascontiguousarray([robot.fsr_xy_m[s][:, 1] for s in SIDES], dtype=float)  # (2, 4)
         self._home = np.ascontiguousarray(robot.home_ctrl, dtype=float)
         pv = np.zeros(gk.N_PARAMS)
@@ -341,10 +345,9 @@ class Gait:
     def step_with(self, readings: SensorReadings, forward_mm_s: float, x_mm: float | None = None,
                   placement_d: int | None = None, ankle_offsets_lr_rad: tuple[float, float] | None = None
                   ) -> np.ndarray:
-        """`step` on a command's fields, valid ones as WalkCommand checks them (the control loop's call at every
+        """`step` on a command's fields, checked as WalkCommand checks them (the control loop's call at every
         tick, without building a WalkCommand)."""
-        if not math.isfinite(forward_mm_s):
-            raise ValueError(f"forward speed must be finite, got {forward_mm_s} mm/s")
+        check_command(forward_mm_s, placement_d)
         offset_l, offset_r = (0.0, 0.0) if ankle_offsets_lr_rad is None else ankle_offsets_lr_rad
         d = placement_d
         targets = np.empty(self._home.size)
@@ -368,16 +371,9 @@ class Gait:
         return targets
 
     def _raise_unreachable(self, feet: dict[str, np.ndarray]) -> None:
-        """UnreachableError for the first foot target the IK cannot reach after clamping (sim3d.leg_ik)."""
-        from sim3d.leg_ik import SOLVED, UnreachableError, clamp_kernel, solve_kernel
-
-        g = self.robot.leg
+        """The UnreachableError of the first foot target the IK cannot reach after clamping (sim3d.leg_ik.solve's)."""
         for side in SIDES:
-            x, y, z, _ = clamp_kernel(g.thigh_m, g.tibia_m, g.hip_roll_to_pitch_m, *map(float, feet[side]),
-                                      gk.REACH_MARGIN)
-            status, leg = solve_kernel(g.thigh_m, g.tibia_m, g.hip_roll_to_pitch_m, x, y, z, np.empty(6))
-            if status != SOLVED:
-                raise UnreachableError(unreachable_message(g, status, x, y, z, leg))
+            solve(self.robot.leg, *clamp_to_reach(self.robot.leg, *map(float, feet[side]))[0])
         raise AssertionError("the gait kernel reported an unreachable target that solves")
 
     def neutral_targets(self) -> np.ndarray:

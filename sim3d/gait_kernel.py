@@ -14,26 +14,25 @@ import numpy as np
 from numba import njit
 
 from lipctl.params import SWING_STEP_MM
-from sim3d.leg_ik import SOLVED, ankle_kernel, clamp_kernel, solve_kernel
+from sim3d.leg_ik import REACH_MARGIN, SOLVED, ankle_kernel, clamp_kernel, solve_kernel
 from sim3d.pyfloat import pow2, pymax, pymin
 from sim3d.sensors import MIN_CONTACT_FORCE_N, cop_kernel
 
 DT_S = 0.01  # control tick (s): both robots' RobotSpec.control_dt_s, checked in sim3d.gait.make_gait
 SWING_STEP_M = SWING_STEP_MM / 1000.0  # |d| of eq 4 per tick (lipctl.params.SWING_STEP_MM, in m)
-REACH_MARGIN = 0.995  # sim3d.leg_ik.clamp_to_reach's default margin
 
 # state slots (m, s; counters as floats; cop_y NaN = no contact)
 (S_SUPPORT, S_TP, S_ELAPSED, S_SPEED, S_X, S_W, S_W_TARGET, S_SWITCHES, S_LAST_STEP, S_COP_Y, S_TIMEOUTS,
  S_REACH_CLAMPS, S_BLEND_LEFT, S_HAVE_FEET) = range(14)
-S_BLEND = 14  # 6 slots: the blend offsets of the left then the right ankle target (m)
-S_FEET = 20  # 6 slots: the last ankle targets (m from each hip joint), left then right
-N_STATE = 26
+S_BLEND = S_HAVE_FEET + 1  # 6 slots: the blend offsets of the left then the right ankle target (m)
+S_FEET = S_BLEND + 6  # 6 slots: the last ankle targets (m from each hip joint), left then right
+N_STATE = S_FEET + 6
 
 # parameter slots (sim3d.gait.Gait fills them from GaitParams and GaitRobot)
 (P_STEP_S, P_SWING_Q, P_SWING_SPAN, P_SWITCH_FRAC, P_TIMEOUT_STEPS, P_MAX_ACCEL, P_W_RATIO, P_MAX_X, P_START_RAMP,
  P_SWAY_B, P_TAU, P_SWAY_GAIN, P_LIFT, P_BLEND_S, P_FOOT_Z, P_COM_X_REL_HIP, P_CENTRE_X, P_STANCE_Y, P_HIP_Y, P_THIGH,
  P_TIBIA, P_ROLL_TO_PITCH) = range(22)
-N_PARAMS = 22
+N_PARAMS = P_ROLL_TO_PITCH + 1
 
 UNREACHABLE = -1  # gait_tick's status when a leg target is out of reach after clamping: sim3d.gait raises
 

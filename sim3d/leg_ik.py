@@ -76,7 +76,10 @@ def _ry(a: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def clamp_to_reach(geom: LegGeometry, x_m: float, y_m: float, z_m: float, margin: float = 0.995
+REACH_MARGIN = 0.995  # clamp_to_reach's default: the fraction of the straight leg a target is shortened to
+
+
+def clamp_to_reach(geom: LegGeometry, x_m: float, y_m: float, z_m: float, margin: float = REACH_MARGIN
                    ) -> tuple[tuple[float, float, float], bool]:
     """The ankle target moved onto the reachable workspace if it lies beyond it: the hip-to-ankle line in the leg
     plane keeps its direction and is shortened to margin x (thigh + tibia), like a servo stopping at full leg
@@ -113,20 +116,15 @@ def solve(geom: LegGeometry, x_m: float, y_m: float, z_m: float) -> LegAngles:
     """
     out = np.empty(6)
     status, leg = solve_kernel(geom.thigh_m, geom.tibia_m, geom.hip_roll_to_pitch_m, x_m, y_m, z_m, out)
+    if status == BELOW_HIP_NEEDED:
+        raise UnreachableError(f"ankle must be below the hip joint, got z = {z_m} m")
     if status != SOLVED:
-        raise UnreachableError(unreachable_message(geom, status, x_m, y_m, z_m, leg))
+        raise UnreachableError(f"ankle at ({x_m:.4f}, {y_m:.4f}, {z_m:.4f}) m is out of reach (leg extension "
+                               f"{leg:.4f} m, thigh {geom.thigh_m} + tibia {geom.tibia_m} m)")
     return LegAngles(*out.tolist())
 
 
 SOLVED, BELOW_HIP_NEEDED, OUT_OF_REACH = 0, 1, 2  # solve_kernel's status
-
-
-def unreachable_message(geom: LegGeometry, status: int, x_m: float, y_m: float, z_m: float, leg_m: float) -> str:
-    """UnreachableError's text for a solve_kernel status other than SOLVED."""
-    if status == BELOW_HIP_NEEDED:
-        return f"ankle must be below the hip joint, got z = {z_m} m"
-    return (f"ankle at ({x_m:.4f}, {y_m:.4f}, {z_m:.4f}) m is out of reach (leg extension {leg_m:.4f} m, "
-            f"thigh {geom.thigh_m} + tibia {geom.tibia_m} m)")
 
 
 @njit(cache=True)

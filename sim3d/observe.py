@@ -47,6 +47,7 @@ from sim3d.sensors import SensorReadings
 from sim3d.slots import Slot
 
 
+@njit(cache=True)
 def rot_rp(roll: float, pitch: float) -> np.ndarray:
     """R = Ry(pitch) Rx(roll): body -> gravity-aligned frame with zero yaw."""
     cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
@@ -66,6 +67,7 @@ def _tilt_from_acc(ax: float, ay: float, az: float) -> tuple[float, float]:
 
 # ImuTiltFilter's state slots
 T_ROLL, T_PITCH, T_TICKS, T_INITIALISED, T_BAD_TICKS = range(5)
+N_TILT = T_BAD_TICKS + 1
 
 
 class ImuTiltFilter:
@@ -88,7 +90,7 @@ class ImuTiltFilter:
     def __init__(self, dt_s: float = 0.01, acc_gain: float = 0.02, startup_gain: float = 0.2,
                  startup_ticks: int = 20) -> None:
         self.dt_s, self.acc_gain, self.startup_gain, self.startup_ticks = dt_s, acc_gain, startup_gain, startup_ticks
-        self.v = np.zeros(5)
+        self.v = np.zeros(N_TILT)
 
     def reset(self) -> None:
         self.v[:] = 0.0
@@ -199,12 +201,14 @@ class KinematicObserver:
     def foot_flat_pitch_rad(self, encoders_rad: np.ndarray, support: str) -> float:
         """Torso pitch (rad, the Ry of rot_rp) that puts the support foot's sole flat, from the encoders alone."""
         q = self.kin.q_from_angles(np.asarray(encoders_rad, dtype=float))  # base at the origin, upright
-        return self._foot_flat_pitch(q, support)
+        return foot_flat_pitch(self._upright_foot_rot(q, support))
 
-    def _foot_flat_pitch(self, q: np.ndarray, support: str) -> float:
-        pin, m, d = self._pin, self.kin.model, self.kin.data
-        pin.forwardKinematics(m, d, q)  # the joints, then only the support foot's frame
-        return foot_flat_pitch(pin.updateFramePlacement(m, d, self._foot_fid[support]).rotation)
+    def _upright_foot_rot(self, q: np.ndarray, support: str) -> np.ndarray:
+        """The support foot's rotation for q (its base at the origin, upright): the joints, then only that frame."""
+        fid, _, pose, _, _, _ = self._feet_of[support]
+        self._pin.forwardKinematics(self.kin.model, self.kin.data, q)
+        self._pin.updateFramePlacement(self.kin.model, self.kin.data, fid)
+        return pose.rotation
 
     def observe(self, readings: SensorReadings, support: str) -> KinematicObservation:
         """Observations for this tick; `support` is the gait's current support foot ('l' or 'r')."""
@@ -217,13 +221,8 @@ class KinematicObserver:
         enc_ok, gyro_ok = bool(ok & ENC_OK), bool(ok & GYRO_OK)
         foot_pitch = self.pitch_source == "foot"
         fid, other, sup_pose, other_pose, centre, other_centre = self._feet_of[support]
-        has_ref = foot_pitch and enc_ok
-        if has_ref:  # the support foot's frame with the base upright: its flat-foot pitch
-            pin.forwardKinematics(m, d, q)
-            pin.updateFramePlacement(m, d, fid)
-            foot_rot = sup_pose.rotation
-        else:
-            foot_rot = _ID3
+        has_ref = foot_pitch and enc_ok  # then the flat-foot pitch of the support foot's upright rotation
+        foot_rot = self._upright_foot_rot(q, support) if has_ref else _ID3
         moving = enc_ok and self.velocity and self._has_prev and gyro_ok
         pitch = observe_pose(self._pitch_foot, foot_pitch, has_ref, foot_rot, tilt.v, gyro_ok, enc_ok, moving, gyro,
                              enc, self._prev_enc, q, v, self.kin.actuator_v_idx, tilt.dt_s, self.foot_pitch_gain)
@@ -245,8 +244,7 @@ class KinematicObserver:
                 com, centre, moving, vcom, v_foot, roll, pitch, acc, bool(ok & ACC_OK))
         else:
             x_kin = w_kin = xdot = math.nan
-            xddot = observe_finish(_ID3, _ZERO3, _ZERO3, _ZERO3, _ZERO3, False, _ZERO3, _ZERO6, roll, pitch, acc,
-                                   bool(ok & ACC_OK))[3]
+            xddot = xddot_imu_mm_s2(roll, pitch, acc) if ok & ACC_OK else math.nan
         return KinematicObservation(  # NaN (v != v): None
             None if x_kin != x_kin else x_kin, None if w_kin != w_kin else w_kin,
             None if xddot != xddot else xddot, roll, pitch, support, None if xdot != xdot else xdot)
@@ -360,9 +358,7 @@ def foot_relative_mm(rot: np.ndarray, centre_sup: np.ndarray, centre_swing: np.n
     """(x_kin, w_kin, xdot_kin) in mm (xdot NaN unless `moving`) along the support foot's heading (its frame's x
     axis, rot's first column, made horizontal): CoM minus support-foot centre, swing-foot centre minus CoM, and the
     CoM velocity minus the support-foot centre's (v_lin + v_ang x (rot centre_in_foot), the frame's velocity)."""
-    h = np.array([rot[0, 0], rot[1, 0]])
-    n = math.sqrt(np.dot(h, h))
-    heading = h / n if n > 1e-9 else np.array([1.0, 0.0])
+    heading = _heading(rot)
     x = np.array([com[0] - centre_sup[0], com[1] - centre_sup[1]])
     w = np.array([centre_swing[0] - com[0], centre_swing[1] - com[1]])
     xdot = math.nan
@@ -379,16 +375,14 @@ def foot_relative_mm(rot: np.ndarray, centre_sup: np.ndarray, centre_swing: np.n
 @njit(cache=True)
 def xddot_imu_mm_s2(roll: float, pitch: float, acc: np.ndarray) -> float:
     """The accelerometer's specific force turned into the gravity-aligned frame (rot_rp), forward component (mm/s^2)."""
-    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-    r = np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
-    return 1000.0 * np.dot(r, acc)[0]
+    return 1000.0 * np.dot(rot_rp(roll, pitch), acc)[0]
 
 
+@njit(cache=True)
 def _heading(rot: np.ndarray) -> np.ndarray:
     """Unit horizontal direction of a frame's x axis (the walking direction of a foot)."""
-    h = np.asarray(rot)[:2, 0]
-    flat = h.ravel(order="K")
-    n = math.sqrt(flat.dot(flat))  # numpy.linalg.norm(h)'s arithmetic, without its ~2 us of generic set-up
+    h = np.array([rot[0, 0], rot[1, 0]])
+    n = math.sqrt(np.dot(h, h))
     return h / n if n > 1e-9 else np.array([1.0, 0.0])
 
 

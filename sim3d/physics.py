@@ -97,22 +97,20 @@ class Truth:
     def __init__(self, phys: Physics):
         self._p = phys
         m = phys.model
-        self._xpos, self._xmat = phys.data.xpos, phys.data.xmat  # views of phys.data's arrays, read every tick
+        self._xpos, self._xmat = phys.data.xpos, phys._xmat  # views of phys.data's arrays, read every tick
         self._torso = m.body(phys.spec.torso_body).id
         self._feet = {s: m.body(phys.spec.foot_body(s)).id for s in SIDES}
         self._soles = {s: m.site(phys.spec.sole_site(s)).id for s in SIDES}
         self._floor = m.geom("floor").id
         foot_bodies = set(self._feet.values())
         robot_bodies = {b for b in range(m.nbody) if m.body_rootid[b] == self._torso}
-        self._robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in robot_bodies}
-        self._foot_geoms = {g for g in self._robot_geoms if m.geom_bodyid[g] in foot_bodies}
-        self._world_geoms = set(range(m.ngeom)) - self._robot_geoms  # floor and obstacles
-        self._floor_geoms = {self._floor}
-        # the same sets as masks over geom ids, for non_foot_floor_contact's compiled loop
+        robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in robot_bodies}
+        foot_geoms = {g for g in robot_geoms if m.geom_bodyid[g] in foot_bodies}
+        # masks over geom ids, for non_foot_floor_contact's compiled loop
         self._body_geom_mask = np.zeros(m.ngeom, dtype=np.bool_)  # robot geoms that are not a foot's
-        self._body_geom_mask[sorted(self._robot_geoms - self._foot_geoms)] = True
-        self._world_mask = np.zeros(m.ngeom, dtype=np.bool_)
-        self._world_mask[sorted(self._world_geoms)] = True
+        self._body_geom_mask[sorted(robot_geoms - foot_geoms)] = True
+        self._world_mask = np.zeros(m.ngeom, dtype=np.bool_)  # floor and obstacles
+        self._world_mask[sorted(set(range(m.ngeom)) - robot_geoms)] = True
         self._floor_mask = np.zeros(m.ngeom, dtype=np.bool_)
         self._floor_mask[self._floor] = True
 
@@ -128,7 +126,7 @@ class Truth:
         return jac @ d.qvel
 
     def torso_pos_m(self) -> np.ndarray:
-        return self._p.data.xpos[self._torso].copy()
+        return self._xpos[self._torso].copy()
 
     def torso_height_m(self) -> float:
         """The torso origin's height above the world origin (m)."""

@@ -302,7 +302,7 @@ class FsrMonitor:
         fl = np.ascontiguousarray(r.fsr_l_n, dtype=float)
         fr = np.ascontiguousarray(r.fsr_r_n, dtype=float)
         bad = fsr_monitor_tick(self.zero_run, self.dead_flags, fl, fr, self.loaded_n, self.dead_after)
-        if bad == 0:
+        if bad == NO_FSR_PROBLEM:
             return []
         values = np.concatenate([fl, fr]).tolist()
         problems = [f"sensor: {DEAD_FSR_NAMES[i]} reads {values[i]}" for i in range(8) if bad & (1 << i)]
@@ -312,13 +312,14 @@ class FsrMonitor:
 
 
 NO_FSR_PROBLEM = 0  # fsr_monitor_tick's answer when every sensor reads a number and none is dead
+ANY_FSR_DEAD = 1 << 8  # its bit for "some sensor is dead" (bits 0-7: that sensor's reading is not finite)
 
 
 @njit(cache=True)
 def fsr_monitor_tick(run: np.ndarray, dead: np.ndarray, fl: np.ndarray, fr: np.ndarray, loaded_n: float,
                      dead_after: int) -> int:
-    """One FsrMonitor tick on its counters: bit i set for each non-finite reading i (DEAD_FSR_NAMES order), bit 8
-    when any sensor is dead; NO_FSR_PROBLEM when all is well."""
+    """One FsrMonitor tick on its counters: bit i set for each non-finite reading i (DEAD_FSR_NAMES order),
+    ANY_FSR_DEAD when any sensor is dead; NO_FSR_PROBLEM when all is well."""
     bad = 0
     for foot in range(2):
         f = fl if foot == 0 else fr
@@ -340,5 +341,5 @@ def fsr_monitor_tick(run: np.ndarray, dead: np.ndarray, fl: np.ndarray, fr: np.n
                     dead[i] = True
     for i in range(8):
         if dead[i]:
-            bad |= 1 << 8
+            bad |= ANY_FSR_DEAD
     return bad
