@@ -12,6 +12,11 @@ from tools import trajectory_fingerprint as fp
 CASE = "push, nao"  # one of the shortest episodes
 
 
+def test_the_fingerprint_covers_every_tick():
+    digest, ticks = fp.fingerprint(CASE)
+    assert ticks == 400 and len(digest) == 64  # the push episode's 4 s at 100 Hz, each tick hashed
+
+
 def test_same_code_same_fingerprint_and_a_difference_is_reported(tmp_path, capsys):
     out = tmp_path / "fp.json"
     assert fp.main(["--only", CASE, "--out", str(out)]) == 0

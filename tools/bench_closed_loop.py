@@ -186,7 +186,7 @@ class TargetRecorder:
         from filterpy.kalman import predict_steadystate, update_steadystate
 
         from sim3d.estimator import LipStateEstimator
-        from sim3d.observe import KinematicObserver
+        from sim3d.observe import KinematicObserver, upright_q
 
         if self.phys is None:
             raise RuntimeError("no targets were recorded: run an episode inside the recorder first")
@@ -197,11 +197,11 @@ class TargetRecorder:
         v = np.zeros(m.nv)
         kf = LipStateEstimator(phys.spec.lip).kf
         u, z = np.zeros((3, 1)), np.zeros((5, 1))
-        upright = (1.0, 0.0, 0.0, 0.0)
+        q = kin.neutral()
 
         def library_calls(targets: np.ndarray) -> None:
             enc = phys.sensed()[4]
-            q = kin.q_from_angles(enc, base_quat_wxyz=upright)
+            upright_q(q, enc, kin.actuator_q_idx)  # the loop's own (compiled) q set-up, base upright
             pin.forwardKinematics(m, d, q)  # the foot-flat pitch
             pin.updateFramePlacement(m, d, foot)
             pin.centerOfMass(m, d, q, v, False)  # the CoM, its velocity and the frames' motion

@@ -1,9 +1,10 @@
 """Fingerprint a fixed set of short episodes, to check that a change to the simulator keeps them bit for bit.
 
 Each episode's fingerprint is a sha256 over, at every control tick, the MuJoCo state (qpos) and commands (ctrl)
-after the tick and the tick's record (estimate, observations, pivot, support foot, policy action, degradations),
-plus the episode's --json object. A refactoring or speed-up that claims to change no result must leave every
-fingerprint unchanged: write one before the change, compare after it.
+after the tick and what the loop logged (estimate and truth, readings, policy action, ankle change, phase), plus
+the episode's --json object; the episode runs with run_episode's log hook (sim3d.log's interface) pointed at it.
+A refactoring or speed-up that claims to change no result must leave every fingerprint unchanged: write one
+before the change, compare after it.
 
     python -m tools.trajectory_fingerprint --out before.json
     ... change the code ...
@@ -20,82 +21,80 @@ import argparse
 import hashlib
 import json
 import sys
-from collections.abc import Callable
-from contextlib import contextmanager
 from pathlib import Path
+
+import numpy as np
 
 from lipctl.params import RL_PATH
 
 
-def _cases() -> dict[str, Callable]:  # name -> () -> EpisodeResult
+def _cases() -> dict[str, tuple]:
+    """name -> (scenario, robot, controller choice, seed, sensor realism or None)."""
     from sim3d.low_bar import LowBar
     from sim3d.push import Push
     from sim3d.reverse import Reverse
-    from sim3d.scenario import SENSOR_NOISE, ControllerChoice, run_episode
+    from sim3d.scenario import SENSOR_NOISE, ControllerChoice
     from sim3d.sensors import SensorRealism
     from sim3d.step_obstacle import StepObstacle
 
     on, off = ControllerChoice("on"), ControllerChoice("off")
     cases = {
-        "step 8 mm, nao, on": lambda: run_episode(StepObstacle(height_mm=8.0, duration_s=6), "nao_like", on, seed=0),
-        "step 14 mm, nao, on": lambda: run_episode(StepObstacle(height_mm=14.0, duration_s=6), "nao_like", on, 3),
-        "step 4 mm, cycloid, off": lambda: run_episode(StepObstacle(height_mm=4.0, duration_s=6), "cycloid_like",
-                                                       off, 1),
-        "step 14 mm, cycloid, on": lambda: run_episode(StepObstacle(height_mm=14.0, duration_s=6), "cycloid_like",
-                                                       on, 2),
-        "flat, nao, sensor noise": lambda: run_episode(StepObstacle(height_mm=0.0, duration_s=4), "nao_like", on, 5,
-                                                       realism=SENSOR_NOISE),
-        "flat, nao, foot placement": lambda: run_episode(StepObstacle(height_mm=0.0, duration_s=4), "nao_like",
-                                                         ControllerChoice("on", foot_placement=True), 1),
-        "flat, nao, dropouts and a dead FSR": lambda: run_episode(
-            StepObstacle(height_mm=0.0, duration_s=4), "nao_like", on, 6,
-            realism=SensorRealism(fsr_noise_n=0.5, dead_fsr="l_rl", dropout_prob=0.05)),
-        "push, nao": lambda: run_episode(Push(duration_s=4), "nao_like", on, seed=2),
-        "reverse, cycloid": lambda: run_episode(Reverse(duration_s=6), "cycloid_like", on, seed=2),
-        "low bar, nao": lambda: run_episode(LowBar(duration_s=5), "nao_like", on, seed=2),
+        "step 8 mm, nao, on": (StepObstacle(height_mm=8.0, duration_s=6), "nao_like", on, 0, None),
+        "step 14 mm, nao, on": (StepObstacle(height_mm=14.0, duration_s=6), "nao_like", on, 3, None),
+        "step 4 mm, cycloid, off": (StepObstacle(height_mm=4.0, duration_s=6), "cycloid_like", off, 1, None),
+        "step 14 mm, cycloid, on": (StepObstacle(height_mm=14.0, duration_s=6), "cycloid_like", on, 2, None),
+        "flat, nao, sensor noise": (StepObstacle(height_mm=0.0, duration_s=4), "nao_like", on, 5, SENSOR_NOISE),
+        "flat, nao, foot placement": (StepObstacle(height_mm=0.0, duration_s=4), "nao_like",
+                                      ControllerChoice("on", foot_placement=True), 1, None),
+        "flat, nao, dropouts and a dead FSR": (StepObstacle(height_mm=0.0, duration_s=4), "nao_like", on, 6,
+                                               SensorRealism(fsr_noise_n=0.5, dead_fsr="l_rl", dropout_prob=0.05)),
+        "push, nao": (Push(duration_s=4), "nao_like", on, 2, None),
+        "reverse, cycloid": (Reverse(duration_s=6), "cycloid_like", on, 2, None),
+        "low bar, nao": (LowBar(duration_s=5), "nao_like", on, 2, None),
     }
     if RL_PATH.exists():
-        table = ControllerChoice.parse(str(RL_PATH))
-        cases["step 10 mm, nao, 2011 table"] = lambda: run_episode(StepObstacle(height_mm=10.0, duration_s=5),
-                                                                   "nao_like", table, seed=4)
+        cases["step 10 mm, nao, 2011 table"] = (StepObstacle(height_mm=10.0, duration_s=5), "nao_like",
+                                                ControllerChoice.parse(str(RL_PATH)), 4, None)
     return cases
 
 
-@contextmanager
-def _hashing_ticks():  # noqa: ANN202 (yields a sha256 object)
-    """Every Walker.tick while inside feeds the yielded hash."""
-    from sim3d import scenario
+class _HashLog:
+    """A run log (sim3d.log's interface, through run_episode's log hook) that hashes every tick it is given: the
+    MuJoCo state and commands, and the loop's logged series (estimate, readings, action, phase)."""
 
-    digest = hashlib.sha256()
-    original = scenario.Walker.tick
+    enabled = True
 
-    def tick(walker):  # noqa: ANN001, ANN202
-        fallen = original(walker)
-        d, r = walker.phys.data, walker.last
-        digest.update(d.qpos.tobytes())
-        digest.update(d.ctrl.tobytes())
-        ctl = r.control
-        digest.update(repr((r.x_est_mm, r.xdot_est_mm_s, r.w_est_mm, r.t_ms, r.x_kin_mm, r.xdot_kin_mm_s,
-                            r.pivot_mm, r.degraded, r.support, None if ctl is None else (ctl.c, ctl.a))).encode())
-        return fallen
+    def __init__(self) -> None:
+        self.digest, self.ticks = hashlib.sha256(), 0
 
-    scenario.Walker.tick = tick
-    try:
-        yield digest
-    finally:
-        scenario.Walker.tick = original
+    def log_model(self, model) -> None:  # noqa: ANN001
+        pass
+
+    def tick(self, time_s, data, series=None, markers=None, loop_time_s=None, loop_series=None) -> None:  # noqa: ANN001
+        self.ticks += 1
+        self.digest.update(data.qpos.tobytes())
+        self.digest.update(data.ctrl.tobytes())
+        for name in sorted(loop_series or {}):
+            self.digest.update(np.asarray(loop_series[name], dtype=float).tobytes())
+
+    def close(self) -> None:
+        pass
+
+
+def fingerprint(name: str) -> tuple[str, int]:
+    """(the fingerprint (hex) of the named episode, the ticks it hashed)."""
+    from sim3d.scenario import run_episode
+
+    scenario, robot, choice, seed, realism = _cases()[name]
+    log = _HashLog()
+    result = run_episode(scenario, robot, choice, seed=seed, log=log, realism=realism)
+    log.digest.update(json.dumps(result.to_dict(), sort_keys=True).encode())
+    return log.digest.hexdigest(), log.ticks
 
 
 def fingerprints(names: list[str] | None = None) -> dict[str, str]:
     """name -> fingerprint (hex) of the chosen episodes (all by default)."""
-    cases = _cases()
-    out = {}
-    for name in names or list(cases):
-        with _hashing_ticks() as digest:
-            result = cases[name]()
-        digest.update(json.dumps(result.to_dict(), sort_keys=True).encode())
-        out[name] = digest.hexdigest()
-    return out
+    return {name: fingerprint(name)[0] for name in names or list(_cases())}
 
 
 def _parse(argv: list[str] | None) -> tuple[argparse.Namespace, dict[str, str] | None]:
