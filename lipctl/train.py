@@ -6,13 +6,11 @@ Example: python -m lipctl.train --robot nao_like --goal forward --velocity 100 -
 from __future__ import annotations
 
 import argparse
-import errno
 import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 
+from lipctl.files import check_writable
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, TABLE_I_GRID, RewardSpec, check_goal
 from lipctl.params import DEFAULT_ROBOT, ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy
@@ -77,13 +75,8 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"--foot-mm must be positive and finite, got {args.foot_mm:g}")
         params = params.with_foot(args.foot_mm)
     out = Path(args.out)
-    if out.is_dir():
-        parser.error(f"cannot write output file {out}: it is a directory")
-    try:  # a real write before the training: os.access says yes to root even where nothing can be made (/proc)
-        with tempfile.NamedTemporaryFile(dir=out.parent, prefix=".write-probe-"):
-            pass
-        if out.exists() and not os.access(out, os.W_OK):
-            raise PermissionError(errno.EACCES, "Permission denied")
+    try:  # before the training
+        check_writable(out)
     except OSError as e:
         parser.error(f"cannot write output file {out}: {e.strerror or e}")
     spec = RewardSpec.for_goal(args.goal, speed, params.period_ms)

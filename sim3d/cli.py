@@ -7,15 +7,14 @@ output checks start fast on --help or a bad flag."""
 from __future__ import annotations
 
 import argparse
-import errno
 import json
 import math
-import os
 import sys
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from lipctl.files import check_writable, probe_folder
 
 if TYPE_CHECKING:
     from sim3d.scenario import ControllerChoice, EpisodeResult, Scenario
@@ -39,6 +38,23 @@ def positive_int(text: str) -> int:
 def nonnegative_int(text: str) -> int:
     """argparse type: a whole number >= 0 (seeds, counts where 0 means none)."""
     return _int_at_least(text, 0)
+
+
+def folder(text: str) -> Path:
+    """argparse type: an output folder's path (Path("") would be the current folder: an empty one is refused)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("needs a folder for the run's files, got an empty path")
+    return Path(text)
+
+
+def worker_count(text: str) -> int:
+    """argparse type: a number of sweep worker processes, 1 .. sim3d.sweep.MAX_WORKERS (4 per core)."""
+    from sim3d.sweep import MAX_WORKERS
+
+    v = _int_at_least(text, 1)
+    if v > MAX_WORKERS:
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_WORKERS} (4 per core), got {text!r}")
+    return v
 
 
 def training_trials(text: str) -> int:
@@ -80,7 +96,8 @@ def parser(prog: str, description: str, default_duration_s: float,
                     help=f"sagittal controller: {CONTROLLER_CHOICES}; default on")
     ap.add_argument("--foot-placement", action="store_true",
                     help="use the ankle + swing-foot placement tables (default: ankle-only, as on the real robots)")
-    ap.add_argument("--seed", type=int, default=0, help="seed of every random draw in the episode (default 0)")
+    ap.add_argument("--seed", type=nonnegative_int, default=0,
+                    help="seed of every random draw in the episode (default 0)")
     ap.add_argument("--duration", type=float, default=default_duration_s,
                     help=f"simulated seconds (default {default_duration_s:g})")
     ap.add_argument("--speed", type=float, default=None, metavar="MM_PER_S",
@@ -106,27 +123,16 @@ def make_writable_dir(prog: str, path: Path, flag: str = "--out") -> None:
     long run starts."""
     try:
         path.mkdir(parents=True, exist_ok=True)
-        _probe(path)
+        probe_folder(path)
     except OSError as err:
         fail(prog, f"{flag} {str(path)!r} is not writable: {err.strerror}")
-
-
-def _probe(folder: Path) -> None:
-    """Make and remove a file of a fresh name in `folder` (OSError if that cannot be done): a real write, since
-    os.access says yes to root even where nothing can be made (/proc)."""
-    with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-probe-"):
-        pass
 
 
 def check_writable_file(prog: str, path: Path, flag: str = "--out", image: bool = False) -> None:
     """Check, before a long run, that `path` can be written (its folder takes a probe file; an existing file must
     be writable); with `image`, also that matplotlib can save that file type. Else one line, exit 2."""
     try:
-        if path.is_dir():
-            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR))
-        _probe(path.parent)
-        if path.exists() and not os.access(path, os.W_OK):
-            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES))
+        check_writable(path)
     except OSError as err:
         fail(prog, f"{flag}: cannot write {str(path)!r}: {err.strerror}")
     if image:
@@ -145,8 +151,6 @@ def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
 
     if args.robot not in ROBOTS:
         fail(prog, f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
-    if args.seed < 0:
-        fail(prog, f"--seed must be >= 0, got {args.seed}")
     if args.rrd is not None:  # checked here, before rerun: its own failure comes with a log warning on stderr
         check_writable_file(prog, args.rrd, "--rrd")
     if args.spawn:

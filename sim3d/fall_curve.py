@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from sim3d import stats
-from sim3d.cli import OneLineErrorParser, fail, make_writable_dir
+from sim3d.cli import OneLineErrorParser, fail, folder, make_writable_dir, nonnegative_int, worker_count
 from sim3d.sweep import ERROR, ResumeError, SweepStopped, run_sweep
 
 SCENARIOS = ("step_obstacle", "push")
@@ -293,7 +293,7 @@ def _fail(msg: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     from sim3d.robots import ROBOTS
     from sim3d.scenario import ControllerChoice, UserError, load_policies
-    from sim3d.sweep import MAX_WORKERS, default_workers
+    from sim3d.sweep import default_workers
 
     ap = OneLineErrorParser(prog=PROG, description=__doc__,
                             formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -315,9 +315,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=None,
                     help=f"simulated seconds per trial (default {scenario_class('step_obstacle').duration_s:g} for "
                          f"step_obstacle, {scenario_class('push').duration_s:g} for push)")
-    ap.add_argument("--seed", type=int, default=0, help="base seed of the sweep (default 0)")
-    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
-    ap.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
+    ap.add_argument("--seed", type=nonnegative_int, default=0, help="base seed of the sweep (default 0)")
+    ap.add_argument("--workers", type=worker_count, default=None, help="worker processes (default: all cores)")
+    ap.add_argument("--out", type=folder, required=True, metavar="DIR", help="output folder (created)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
 
@@ -325,13 +325,6 @@ def main(argv: list[str] | None = None) -> int:
         _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
     if not 1 <= args.trials < MAX_TRIALS:
         _fail(f"--trials must be in [1, {MAX_TRIALS}), got {args.trials}")
-    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
-        _fail(f"--workers must be in [1, {MAX_WORKERS}] (4 per core), got {args.workers}")
-    if not args.out.strip():
-        _fail("--out needs a folder for this sweep's files, got an empty path")
-    args.out = Path(args.out)
-    if args.seed < 0:
-        _fail(f"--seed must be >= 0, got {args.seed}")
     if args.scenario == "step_obstacle" and args.impulses is not None:
         _fail("--impulses belongs to --scenario push; use --heights for step_obstacle")
     if args.scenario == "push" and args.heights is not None:

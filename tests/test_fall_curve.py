@@ -68,11 +68,14 @@ def test_trial_ids_name_the_duration_and_the_seed_packing_is_guarded():
         (["--scenario", "push", "--heights", "0:4:2"], "--impulses"),
         (["--controller", "on,on"], "distinct"),
         (["--heights", "0,500"], "--height"),
+        (["--workers", "100000"], "at most"),
+        (["--seed", "-1"], "--seed"),
+        (["--out", ""], "empty path"),  # the last --out wins over the test's folder
     ],
 )
 def test_bad_flags_exit_2(argv, needle, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
-        fc.main([*argv, "--out", str(tmp_path)])
+        fc.main(["--out", str(tmp_path), *argv])
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0]

@@ -37,11 +37,13 @@ from lipctl.params import RL_PATH
 from sim3d.cli import (
     OneLineErrorParser,
     fail,
+    folder,
     make_writable_dir,
     nonnegative_int,
     positive_float,
     positive_int,
     training_trials,
+    worker_count,
 )
 from sim3d.sweep import ResumeError, SweepStopped
 
@@ -1121,7 +1123,7 @@ def parse_only(text: str) -> list[str]:
 def build_parser() -> argparse.ArgumentParser:
     full = FULL
     ap = OneLineErrorParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
+    ap.add_argument("--out", type=folder, required=True, metavar="DIR", help="output folder (created)")
     ap.add_argument("--quick", action="store_true", help="tiny budgets for CI (verdicts not meaningful)")
     ap.add_argument("--only", default=None, metavar="LIST", help=f"comma list of figures to run ({','.join(FIGURES)})")
     ap.add_argument("--seed", type=nonnegative_int, default=0,
@@ -1130,7 +1132,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"the 2011 controller.rl (default {os.path.relpath(RL_PATH, REPO)}, beside the "
                          "checkout; its curves are skipped "
                          "with a note if the default file is absent)")
-    ap.add_argument("--workers", type=positive_int, default=None, help="Fig 10 worker processes (default: all cores)")
+    ap.add_argument("--workers", type=worker_count, default=None, help="Fig 10 worker processes (default: all cores)")
     ap.add_argument("--trials", type=training_trials, default=None,
                     help=f"Fig 3 learning-curve length and Fig 5's main tables (full {full.fig3_trials:,})")
     ap.add_argument("--paper-trials", type=training_trials, default=None,
@@ -1159,7 +1161,6 @@ def budget_from_args(args: argparse.Namespace) -> Budget:
     from sim3d.fall_curve import MAX_TRIALS, check_levels, parse_range
     from sim3d.robots import ROBOTS
     from sim3d.scenario import MAX_DURATION_S
-    from sim3d.sweep import MAX_WORKERS
 
     b = QUICK if args.quick else FULL
 
@@ -1193,8 +1194,6 @@ def budget_from_args(args: argparse.Namespace) -> Budget:
         raise ValueError(f"--fig6-long-trials must be at most {MAX_TRAINING_TRIALS:,}, got {b.fig6_long_trials}")
     if b.impulse_n > MAX_IMPULSE_TRIALS:
         raise ValueError(f"--impulse-n must be at most {MAX_IMPULSE_TRIALS:,}, got {b.impulse_n}")
-    if b.workers is not None and b.workers > MAX_WORKERS:
-        raise ValueError(f"--workers must be at most {MAX_WORKERS} (4 per core), got {b.workers}")
     return b
 
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 from tqdm import tqdm
 
@@ -28,7 +27,7 @@ from lipctl.train import FOOT_TRIALS, PAPER_TRIALS
 
 
 def main(argv=None) -> int:
-    from sim3d.cli import OneLineErrorParser, make_writable_dir, nonnegative_int, training_trials
+    from sim3d.cli import OneLineErrorParser, folder, make_writable_dir, nonnegative_int, training_trials
 
     prog = "train_all"
     ap = OneLineErrorParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -37,7 +36,7 @@ def main(argv=None) -> int:
     ap.add_argument("--foot-trials", type=training_trials, default=FOOT_TRIALS,
                     help=f"trials for the ankle + foot tables (default {FOOT_TRIALS:,}: see Trials above)")
     ap.add_argument("--seed", type=nonnegative_int, default=0)
-    ap.add_argument("--out-dir", type=Path, default=POLICY_DIR, help="folder for the 12 tables (created)")
+    ap.add_argument("--out-dir", type=folder, default=POLICY_DIR, help="folder for the 12 tables (created)")
     args = ap.parse_args(argv)
     make_writable_dir(prog, args.out_dir, "--out-dir")
     jobs = [(r, g, a) for r in sorted(ROBOT_PRESETS) for g in GOALS for a in (True, False)]

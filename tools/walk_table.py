@@ -33,7 +33,7 @@ import numpy as np
 from tqdm import tqdm
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
-from sim3d.cli import positive_float, positive_int
+from sim3d.cli import OneLineErrorParser, positive_float, positive_int
 from sim3d.gait import GaitParams, lip_cycle_s, make_gait
 from sim3d.physics import Physics
 from sim3d.robots import ROBOTS
@@ -61,11 +61,6 @@ def _heights(text: str) -> list[float]:
     return sorted(hs)
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit status 2 (the project's CLI rule)
-        self.exit(2, f"walk_table: error: {message}\n")
-
-
 def _agg(fn, values) -> float:  # noqa: ANN001
     """fn over the finite values; nan (and no numpy warning) if there are none."""
     a = np.asarray(values, dtype=float)
@@ -91,7 +86,7 @@ def _override(text: str) -> tuple[str, float]:
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    p = _Parser(prog="python -m tools.walk_table", description=__doc__,
+    p = OneLineErrorParser(prog="walk_table", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--robots", default="nao_like,cycloid_like",
                    help=f"comma-separated robots (valid: {', '.join(sorted(ROBOTS))})")
