@@ -7,11 +7,14 @@ of them is taken: asserted only where the full sweep shows a significant one (Fi
 
 What it can and cannot see. A cell passes while its falls stay inside the baseline's 95 % Wilson interval: with 6
 trials, 0/6 accepts 0-2, 2/6 accepts 1-4, 6/6 accepts 4-6 (the pushes too). On one machine the sweep is
-deterministic and reproduces the baseline exactly; the slack is for what changes only the rounding (another CPU's
-BLAS kernels, a reordered sum), after which each trial is a fresh draw at the same rate. So it catches a cell that
-flips (none to most falls, or back) and a controller effect reversed at a reference height, but not a moderate
-change of rate: 2/6 -> a true 0.74 still passes about half the time (binomial). Rates are measured by the full
-sweep (sim3d.fall_curve, 50 trials per point), not here.
+deterministic and reproduces the baseline exactly, so in practice it is a check that the counts did not move. The
+slack does not make it robust to a change of rounding alone (another CPU's BLAS kernels, a reordered sum), after
+which every trial is a fresh draw: six trials put some cells far from their rates (off at 2 mm: 5/6 here, 13/50 in
+the full sweep, other seeds), and a fresh draw at 13/50 stays inside 5/6's 3-5 of 6 with probability 0.19
+(binomial). After such a change, check the rates with the full sweep and re-baseline. It catches a cell that flips
+(none to most falls, or back) and a controller effect reversed at a reference height, but not a moderate change of
+rate: 2/6 -> a true 0.74 still passes about half the time (binomial). Rates are measured by the full sweep
+(sim3d.fall_curve, 50 trials per point), not here.
 
 Re-baseline on purpose, after a change that is meant to change behaviour:
 
@@ -44,9 +47,10 @@ CI_SEED = 7
 # below the 12 mm foot lift the toe lands on the edge (forward falls), above it the toe is stopped at the face and
 # the robot is pushed backward. The direction asserted at each is whatever the full sweep shows, favourable or not.
 REFERENCE_LEVELS_MM = [2.0, 14.0]
-# The push level: where P(fall) turns from 0 to 1 (measured: `python -m sim3d.fall_curve --scenario push --impulses
-# 1.1,1.2,1.25,1.3,1.4 --trials 12`: falls with / without the controller 1/0, 3/0, 8/0, 6/0, 10/7 of 12; at 0.5 and
-# 1.0 N s, the levels used before, none fell either way, so those cells could not tell the controllers apart)
+# The push level: the one of `python -m sim3d.fall_curve --scenario push --impulses 1.1,1.2,1.25,1.3,1.4
+# --trials 12` where the two controllers differed most (falls with / without the controller 1/0, 3/0, 8/0, 6/0, 10/7
+# of 12: picked from that run, and the controller's counts wander between neighbouring levels); at 0.5 and 1.0 N s,
+# the levels used before, none fell either way, so those cells could not tell the controllers apart
 CI_PUSH_NS = 1.25
 CI_SWEEPS = [("step_obstacle", [0.0, *REFERENCE_LEVELS_MM], 8.0), ("push", [CI_PUSH_NS], 5.0)]
 CI_TRIALS_BY_SCENARIO = {"step_obstacle": 6, "push": 6}

@@ -43,6 +43,12 @@ def _sorted_rates(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray)
     return h[keep], k[keep] / n[keep]
 
 
+def _first_crossing(p: np.ndarray) -> int | None:
+    """The index of the first rate >= 0.5 (None: none reaches it)."""
+    above = np.nonzero(p >= 0.5)[0]
+    return int(above[0]) if above.size else None
+
+
 def height_at_half(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray) -> float:
     """The lowest height at which the observed P(fall) reaches 0.5: linear interpolation at its first upward
     crossing of 0.5 (heights sorted; heights without trials skipped).
@@ -59,12 +65,11 @@ def height_at_half(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarray
     h, p = _sorted_rates(heights_mm, falls, trials)
     if h.size == 0:
         return float("nan")
-    if p[0] >= 0.5:
-        return float("-inf")
-    above = np.nonzero(p >= 0.5)[0]
-    if above.size == 0:
+    i = _first_crossing(p)
+    if i is None:
         return float("inf")
-    i = above[0]
+    if i == 0:
+        return float("-inf")
     h0, h1, p0, p1 = h[i - 1], h[i], p[i - 1], p[i]
     return float(h0 + (0.5 - p0) * (h1 - h0) / (p1 - p0))
 
@@ -76,10 +81,9 @@ def crossing_bracket(heights_mm: np.ndarray, falls: np.ndarray, trials: np.ndarr
     h, p = _sorted_rates(heights_mm, falls, trials)
     if h.size == 0:
         return float("nan"), float("nan")
-    above = np.nonzero(p >= 0.5)[0]
-    if above.size == 0:
+    i = _first_crossing(p)
+    if i is None:
         return float(h[-1]), float("inf")
-    i = above[0]
     return (float("-inf"), float(h[0])) if i == 0 else (float(h[i - 1]), float(h[i]))
 
 

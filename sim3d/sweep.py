@@ -178,13 +178,16 @@ def _run_parallel(todo: list[dict], worker: Callable[[dict], dict], workers: int
                     pending[pool.submit(worker, nxt)] = nxt
         pool.shutdown(wait=True)  # all done: the workers exit cleanly
     except (KeyboardInterrupt, BrokenProcessPool) as err:
+        unfinished = 0
         for fut, spec in pending.items():  # results that arrived meanwhile are kept
             if fut.done() and not fut.cancelled() and fut.exception() is None:
                 writer.write({**spec, **fut.result()})
+            else:
+                unfinished += 1
         if isinstance(err, KeyboardInterrupt):
             raise
         raise SweepStopped(f"a worker process died (a crash inside MuJoCo, or out of memory) with "
-                           f"{len(pending)} trial(s) under way; {writer.count} trial(s) of this run "
+                           f"{unfinished} trial(s) running or queued; {writer.count} trial(s) of this run "
                            f"are saved in {writer.path}; run the same command again to resume", status=1) from None
     finally:  # stopped early: queued trials cancelled, running ones killed, nothing waited for
         pool.shutdown(wait=False, cancel_futures=True)

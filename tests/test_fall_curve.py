@@ -4,6 +4,7 @@ import csv
 import json
 
 import pytest
+from cli_check import one_line_error
 
 from sim3d import fall_curve as fc
 
@@ -74,11 +75,7 @@ def test_trial_ids_name_the_duration_and_the_seed_packing_is_guarded():
     ],
 )
 def test_bad_flags_exit_2(argv, needle, tmp_path, capsys):
-    with pytest.raises(SystemExit) as exc:
-        fc.main(["--out", str(tmp_path), *argv])
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and needle in err[0]
+    assert needle in one_line_error(fc.main, ["--out", str(tmp_path), *argv], capsys)
 
 
 def test_a_folder_written_before_a_column_was_added_exits_2_before_any_trial(tmp_path, monkeypatch, capsys):
@@ -121,10 +118,8 @@ def test_an_unusable_policy_file_is_refused_before_the_sweep(tmp_path, capsys):
     for extra, needle in ((["--controller", f"on,{not_a_policy}"], "not a policy file"),
                           (["--controller", ankle_only, "--foot-placement"], "ankle-only")):
         out = tmp_path / "sweep"
-        with pytest.raises(SystemExit) as exc:
-            fc.main(["--heights", "0", "--trials", "1", "--out", str(out), *extra])
-        err = capsys.readouterr().err.strip().splitlines()
-        assert exc.value.code == 2 and len(err) == 1 and needle in err[0], err
+        assert needle in one_line_error(fc.main, ["--heights", "0", "--trials", "1", "--out", str(out), *extra],
+                                        capsys)
         assert not out.exists()
 
 

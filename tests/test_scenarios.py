@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from cli_check import one_line_error
 from rerun.chunk import RrdReader
 from rrd_read import entities, temporal
 
@@ -96,8 +97,6 @@ def test_rrd_recording_has_the_expected_entities(tmp_path, capsys):
     # the support-foot marker is one foot's centre (RobotSpec.foot_centre_m in that foot's logged pose), every tick
     from scipy.spatial.transform import Rotation
 
-    from sim3d.robots import get_robot
-
     spec = get_robot("nao_like")
     centres = []
     for side in ("l", "r"):
@@ -130,10 +129,7 @@ def test_rrd_recording_has_the_expected_entities(tmp_path, capsys):
     ],
 )
 def test_bad_input_exits_2_with_one_line(main, argv, needle, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    err = capsys.readouterr().err.strip().splitlines()
-    assert exc.value.code == 2 and len(err) == 1 and needle in err[0], err
+    assert needle in one_line_error(main, argv, capsys)
 
 
 def test_corrupt_policy_file_exits_2_without_traceback(tmp_path):
@@ -166,10 +162,9 @@ def test_unwritable_rrd_and_ankle_only_table_with_foot_placement_exit_2(tmp_path
     from lipctl.policy import POLICY_DIR
 
     for bad in ("/proc/x.rrd", str(tmp_path)):  # a place no file can be made, a directory
-        with pytest.raises(SystemExit) as exc:
-            step_obstacle.main(["--height", "8", "--rrd", bad])
-        err = capfd.readouterr().err  # at the fd level: rerun's own log lines would show here
-        assert exc.value.code == 2 and err.startswith("sim3d.step_obstacle: error: --rrd") and err.count("\n") == 1
+        # at the fd level (capfd): rerun's own log lines would show there
+        assert one_line_error(step_obstacle.main, ["--height", "8", "--rrd", bad], capfd).startswith(
+            "sim3d.step_obstacle: error: --rrd")
     table = POLICY_DIR / "nao_like_forward_ankle.npz"
     with pytest.raises(SystemExit) as exc:
         step_obstacle.main(["--height", "8", "--controller", str(table), "--foot-placement"])
@@ -193,11 +188,8 @@ def test_spawn_without_a_display_or_viewer_exits_2_before_the_run(monkeypatch, c
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr(slog, "VIEWER_PORT", _free_port())  # nothing listens there
-    with pytest.raises(SystemExit) as exc:
-        step_obstacle.main(["--height", "8", "--spawn"])
-    err = capfd.readouterr().err
-    assert exc.value.code == 2 and err.startswith("sim3d.step_obstacle: error: --spawn: no display") and \
-        err.count("\n") == 1
+    assert one_line_error(step_obstacle.main, ["--height", "8", "--spawn"], capfd).startswith(
+        "sim3d.step_obstacle: error: --spawn: no display")
 
 
 @LINUX_ONLY
@@ -250,8 +242,6 @@ def test_the_bar_distance_is_measured_from_the_foremost_colliding_point():
     import mujoco
 
     from sim3d.physics import Physics
-    from sim3d.robots import get_robot
-
     bar = low_bar.LowBar(distance_mm=0.0).obstacles(get_robot("nao_like"), np.random.default_rng(0))
     phys = Physics("nao_like", obstacles=bar)
     phys.reset("home")

@@ -6,13 +6,18 @@ from __future__ import annotations
 import importlib
 
 import pytest
+from cli_check import one_line_error
+
+from lipctl.qlearning import MAX_TRAINING_TRIALS
+
+MAX_TRIALS_TEXT = f"{MAX_TRAINING_TRIALS:,}"
 
 CASES = [
     ("lip_impulse_eval", ["--n", "-3"], "--n: must be >= 1"),
     ("lip_impulse_eval", ["--seed", "-1"], "--seed: must be >= 0"),
     ("lip_impulse_eval", ["--trials", "0"], "--trials: must be >= 1"),
-    ("lip_impulse_eval", ["--trials", "100000000000000000000"], "--trials: must be at most 100,000,000"),
-    ("train_all", ["--foot-trials", "200000000"], "--foot-trials: must be at most 100,000,000"),
+    ("lip_impulse_eval", ["--trials", "100000000000000000000"], f"--trials: must be at most {MAX_TRIALS_TEXT}"),
+    ("train_all", ["--foot-trials", str(2 * MAX_TRAINING_TRIALS)], f"--foot-trials: must be at most {MAX_TRIALS_TEXT}"),
     ("lip_walk_eval", ["--n", "0"], "--n: must be >= 1"),
     ("lip_walk_eval", ["--seed", "x"], "expected a whole number"),
     ("bench_learner", ["--robot", "asimo"], "invalid choice: 'asimo'"),
@@ -32,29 +37,26 @@ CASES = [
 ]
 
 
-def one_line_error(tool: str, argv: list[str], capsys) -> str:  # noqa: ANN001
-    """Run tools.<tool>.main(argv); it must exit with status 2 and one stderr line naming the tool, returned."""
-    main = importlib.import_module(f"tools.{tool}").main
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    err = capsys.readouterr().err
-    assert exc.value.code == 2 and err.count("\n") == 1 and err.startswith(f"{tool}: error: "), err
+def tool_error(tool: str, argv: list[str], capsys) -> str:  # noqa: ANN001
+    """Run tools.<tool>.main(argv): one stderr line naming the tool and exit status 2 (cli_check), returned."""
+    err = one_line_error(importlib.import_module(f"tools.{tool}").main, argv, capsys)
+    assert err.startswith(f"{tool}: error: "), err
     return err
 
 
 @pytest.mark.parametrize(("tool", "argv", "msg"), CASES, ids=[f"{t}{' '.join(a)}" for t, a, _ in CASES])
 def test_bad_input_one_line_exit_2(tool, argv, msg, capsys):
-    assert msg in one_line_error(tool, argv, capsys)
+    assert msg in tool_error(tool, argv, capsys)
 
 
 @pytest.mark.parametrize("tool", ["lip_impulse_eval", "lip_walk_eval"])
 def test_a_missing_2011_table_is_one_line(tool, tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(importlib.import_module(f"tools.{tool}"), "RL_PATH", tmp_path / "controller.rl")
     argv = ["--n", "1", *(["--big-trials", "0"] if tool == "lip_impulse_eval" else [])]
-    assert "controller.rl: cannot read" in one_line_error(tool, argv, capsys)
+    assert "controller.rl: cannot read" in tool_error(tool, argv, capsys)
 
 
 @pytest.mark.parametrize(("tool", "flag"), [("lip_learning_curves", "--plot"), ("fig9_estimate", "--out")])
 def test_an_image_type_matplotlib_cannot_write_is_refused_up_front(tool, flag, tmp_path, capsys):
-    assert "matplotlib cannot write '.xyz'" in one_line_error(tool, [flag, str(tmp_path / "figure.xyz")], capsys)
+    assert "matplotlib cannot write '.xyz'" in tool_error(tool, [flag, str(tmp_path / "figure.xyz")], capsys)
     assert list(tmp_path.iterdir()) == []  # the probe left nothing behind

@@ -5,8 +5,10 @@ import subprocess
 import sys
 
 import pytest
+from cli_check import one_line_error
 
 from lipctl.policy import load_policy
+from lipctl.qlearning import MAX_TRAINING_TRIALS
 
 
 def run(*args, cwd=None):
@@ -31,8 +33,8 @@ def test_small_run_writes_policy(tmp_path):
     [
         (["--robot", "asimo", "--goal", "balance"], "unknown robot 'asimo'; valid robots: cycloid_like, nao_like"),
         (["--goal", "walk"], "unknown goal 'walk'"),
-        (["--goal", "balance", "--trials", "-5"], "--trials must be in [1, 100,000,000]"),
-        (["--goal", "balance", "--trials", "100000000000000000000"], "--trials must be in [1, 100,000,000]"),
+        (["--goal", "balance", "--trials", "-5"], f"--trials must be in [1, {MAX_TRAINING_TRIALS:,}]"),
+        (["--goal", "balance", "--trials", "1" + "0" * 20], f"--trials must be in [1, {MAX_TRAINING_TRIALS:,}]"),
         (["--goal", "balance", "--trials", "many"], "invalid int value"),
         (["--goal", "forward", "--velocity", "-20"], "--velocity must be in"),
         (["--goal", "balance", "--foot-mm", "0"], "--foot-mm must be positive"),
@@ -73,7 +75,5 @@ def test_an_unwritable_out_is_refused_before_training(monkeypatch, capsys):
         raise AssertionError("trained before checking --out")
 
     monkeypatch.setattr(cli, "train", no_training)
-    with pytest.raises(SystemExit) as exc:
-        cli.main(["--goal", "balance", "--out", "/proc/p.npz", "--trials", "10", "--quiet"])
-    err = capsys.readouterr().err
-    assert exc.value.code == 2 and err.count("\n") == 1 and "cannot write output file /proc/p.npz" in err, err
+    err = one_line_error(cli.main, ["--goal", "balance", "--out", "/proc/p.npz", "--trials", "10", "--quiet"], capsys)
+    assert "cannot write output file /proc/p.npz" in err

@@ -63,8 +63,6 @@ def _fail(msg: str) -> None:
     fail(PROG, msg)
 
 
-
-
 def _log(msg: str) -> None:
     print(f"[reproduce] {msg}", file=sys.stderr, flush=True)
 
@@ -982,7 +980,9 @@ def fig10(ctx: Context) -> FigureResult:
     notes = [f"Scenario sim3d.step_obstacle: {b.fig10_duration_s:g} s walks toward a step; heights "
              f"{b.fig10_heights} mm (0 = flat ground); the same seeds for every controller (common random numbers).",
              "h50 = the lowest height where the observed P(fall) reaches 0.5, interpolated at its first upward "
-             "crossing (sim3d.stats); +-inf = outside the swept range, which makes a gain undefined. The data only "
+             "crossing (sim3d.stats); +-inf = outside the swept range: the gain is then censored (+-inf) when only the "
+             "controller's crossing is outside, undefined when the one without control is (stats.gain_percent). "
+             "The data only "
              "place that crossing between two swept heights (the 'first crossed between' column): the straight line "
              "between them is an assumption, and the bootstrap intervals cover the rates' sampling noise, not it, "
              "so with a coarse grid they are narrower than that bracket."]
