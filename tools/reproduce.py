@@ -707,9 +707,10 @@ def fig7(ctx: Context) -> FigureResult:
     r = agree["ankle only"]
     verdict = REPRODUCED if r >= 0.75 else PARTLY if r > 0.55 else NOT
     first_rule = REPRODUCED if corr["ankle only"] >= 0.5 else PARTLY if corr["ankle only"] > 0 else NOT
-    # what a c that follows the capture point's sign exactly reaches, on this grid (no band, a +-10 mm centre band)
+    # what a c that follows the capture point's sign exactly reaches, on this grid (no band, and c = 0 within the
+    # band of offsets the rule does not judge)
     ideal_corr = [float(np.corrcoef(np.where(np.abs(xi) < band, 0.0, np.sign(xi)).ravel(), xi.ravel())[0, 1])
-                  for band in (0.0, 10.0)]
+                  for band in (0.0, XI_DEAD_MM)]
     plt = _plt()
     from matplotlib import cm
 
@@ -750,7 +751,8 @@ def fig7(ctx: Context) -> FigureResult:
              "(This rule replaced a first one - reproduced if corr(c, xi) >= 0.5, partly if > 0 - after a run gave "
              "corr 0.47, i.e. partly. The reason then given, that a 3-valued c with a centre band cannot reach a "
              f"high correlation even with the right signs, is wrong: c = sign(xi) on this grid correlates at "
-             f"{ideal_corr[0]:.2f}, {ideal_corr[1]:.2f} with a +-10 mm centre band. Under the first rule this run "
+             f"{ideal_corr[0]:.2f}, {ideal_corr[1]:.2f} with a +-{XI_DEAD_MM:g} mm centre band. Under the first "
+             "rule this run "
              f"(corr {corr['ankle only']:.2f}) is {first_rule}; the summary gives both verdicts.)",
         verdict=verdict,
         summary=f"sign(c) follows the capture point in {agree['ankle only']:.0%} of the ankle-only states "
