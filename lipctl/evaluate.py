@@ -1,6 +1,7 @@
 """Closed-loop runs of a policy table in the LIP (numba), e.g. the impulse-recovery experiment of section IV.
 
-Impulse trial: start upright (x = 0, w = 0) at a uniformly random phase t (whole ms in [0, T)) and add
+Impulse trial: start upright (x = 0, w = 0) at a uniformly random phase t (whole ms in [0, T), or in the phases an
+identified LIP's walk visits: lipctl.lip.start_phases_ms) and add
 delta-x-dot = +-dv (random sign) at once; the policy then acts greedily at 100 Hz for `duration_ms`. A trial
 survives when x, x-dot and w stay within Table I's ranges (|x|, |w| <= 50 mm, |x-dot| <= 300 mm/s) at every
 learner step, whatever the policy's own grid (the 2011 table's x-dot grid ends at 250 mm/s; off its grid it
@@ -17,9 +18,9 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 
-from lipctl.lip import advance, lip_array
+from lipctl.lip import advance, lip_array, start_phases_ms
 from lipctl.mdp import TABLE_I_GRID, RewardSpec, out_of_range, reward
-from lipctl.params import PAPER_PERIOD_MS, LipParams
+from lipctl.params import LipParams
 from lipctl.policy import Policy, lookup
 
 
@@ -49,10 +50,11 @@ def _survive_kernel(c_flat, d_flat, pgrid, zero_outside, has_policy, lip, ankle_
         out_steps[i] = k
 
 
-def impulse_starts(dv_mm_s: float, n: int, rng: np.random.Generator, period_ms: float = PAPER_PERIOD_MS) -> np.ndarray:
-    """(n, 4) start states (x, x-dot, w, t): upright, +-dv, random whole-ms phase."""
+def impulse_starts(dv_mm_s: float, n: int, rng: np.random.Generator, params: LipParams) -> np.ndarray:
+    """(n, 4) start states (x, x-dot, w, t): upright, +-dv, a random whole-ms phase the walk visits
+    (lipctl.lip.start_phases_ms: [0, T) in the paper's LIP)."""
     sign = np.where(rng.random(n) < 0.5, -1.0, 1.0)
-    t = np.floor(rng.random(n) * period_ms)
+    t = start_phases_ms(rng.random(n), params)
     return np.column_stack([np.zeros(n), sign * dv_mm_s, np.zeros(n), t])
 
 
@@ -99,7 +101,7 @@ def impulse_table(policies: dict[str, Policy | None], params: LipParams, pushes_
     out: dict = {name: {} for name in policies}
     full = params.actions_in(duration_ms)
     for j, dv in enumerate(pushes_mm_s):
-        starts = impulse_starts(dv, n, rng_for(j), params.period_ms)
+        starts = impulse_starts(dv, n, rng_for(j), params)
         for name, pol in policies.items():
             steps, settle = survival_steps(pol, params, starts, duration_ms, settle=True)
             ok = steps >= full
@@ -114,7 +116,7 @@ def impulse_table(policies: dict[str, Policy | None], params: LipParams, pushes_
 
 def walk_speed(policy: Policy, params: LipParams, n: int, rng: np.random.Generator, duration_ms: float = 3000.0,
                skip_ms: float = 1000.0) -> tuple[float, float, float]:
-    """Run `policy` greedily from rest (x = x-dot = w = 0, random whole-ms phase) for duration_ms.
+    """Run `policy` greedily from rest (x = x-dot = w = 0, random whole-ms phase as impulse_starts) for duration_ms.
 
     Returns (fraction of the n runs that stay in Table I's range, mean and standard deviation over the surviving
     runs of their mean x-dot in mm/s after skip_ms)."""
@@ -123,7 +125,7 @@ def walk_speed(policy: Policy, params: LipParams, n: int, rng: np.random.Generat
     n_steps, n_skip = params.actions_in(duration_ms), params.actions_in(skip_ms)
     g = TABLE_I_GRID.as_array()
     speeds = []
-    for t0 in np.floor(rng.random(n) * params.period_ms):
+    for t0 in start_phases_ms(rng.random(n), params):
         x, xd, w, t = 0.0, 0.0, 0.0, float(t0)
         total, alive = 0.0, True
         for k in range(n_steps):

@@ -2,7 +2,8 @@
 
 Variant (Sutton & Barto 1998, 7.6, with replacing traces, 7.8):
   - each trial starts at a uniformly random state (x, x-dot, w within Table I's ranges; w = x in ankle-only mode;
-    t a uniformly random whole millisecond in [0, T)) and runs `steps_per_trial` = 100 transitions, or ends on a
+    t a uniformly random whole millisecond of the phases the walk visits, lipctl.lip.start_phase_ms: [0, T) in the
+    paper's LIP) and runs `steps_per_trial` = 100 transitions, or ends on a
     failure (leaving the range: terminal, no bootstrap);
   - epsilon-greedy behaviour: the current greedy action with probability 0.8, otherwise a uniformly random action
     (which may happen to be the greedy one);
@@ -33,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from lipctl.lip import advance, lip_array
+from lipctl.lip import advance, lip_array, start_phase_ms
 from lipctl.mdp import Grid, RewardSpec, action_tables, reward, state_index, training_grid
 from lipctl.params import LipParams
 
@@ -96,7 +97,6 @@ def train_kernel(Q, rnd, lip, ankle_only, grid, spec, act_c, act_d, cfg, out_rew
     x_span = (grid[0, 2] - 1.0) * grid[0, 1]
     xd_lo = grid[1, 0]
     xd_span = (grid[1, 2] - 1.0) * grid[1, 1]
-    period = lip[2]
     for i in range(rnd.shape[0]):
         x = x_lo + float(rnd[i, 0]) * x_span
         xd = xd_lo + float(rnd[i, 1]) * xd_span
@@ -104,7 +104,7 @@ def train_kernel(Q, rnd, lip, ankle_only, grid, spec, act_c, act_d, cfg, out_rew
             w = x
         else:
             w = grid[2, 0] + float(rnd[i, 2]) * (grid[2, 2] - 1.0) * grid[2, 1]
-        t = math.floor(float(rnd[i, 3]) * period)
+        t = start_phase_ms(float(rnd[i, 3]), lip)
         s = state_index(x, xd, w, t, grid)
         a = _epsilon_greedy(_greedy(Q, s, n_a), n_a, rnd[i, 4], eps)
         n_tr = 0
