@@ -1,0 +1,456 @@
+"""Identify, from the full-body robot's GROUND TRUTH, the LIP the policies should be trained on (issue 21).
+
+    python -m sim3d.identify --robot nao_like --out nao_like.json [--seeds 3] [--seconds 10] [--plot fit.png]
+
+Walks the robot open loop on flat ground (sim3d.gait, no ankle control; the three goals: balance = marking time,
+forward and backward at lipctl.mdp.DEFAULT_WALK_SPEED_MM_S; seeds 0 .. N-1 of the perturbed start that
+sim3d.walk_check uses), records every 1 ms physics step after the start ramp (sim3d.walk_check.SETTLE_S) and fits:
+
+- h: least squares of x-ddot = (g / h)(x - p) over single support (the swing foot carries less than
+  SINGLE_SUPPORT_FRAC of the weight). x: CoM minus the support-foot centre (RobotSpec.foot_centre_m: the LIP's
+  centre, as the controller measures x), p: the TRUE CoP of the contact forces on the feet (their normal-force
+  weighted point, flat ground), both along the support foot's heading; x-ddot: the contact forces' horizontal total
+  over the mass (Newton, no differentiation). Residual: RMS of x-ddot - (g/h)(x - p), and R^2.
+- the pivots: the PIVOT_PERCENTILES (2nd / 98th) of the true CoP relative to the foot centre in single support are
+  the heel and toe pivots; the centre pivot is 0 (the controller's c = 0 target, the foot centre) when it lies
+  between them, else the median.
+- the exchange: the gait's step durations (its support switches, tp at the switch): median and spread.
+- the swing window (when the swing foot can still move): from the later of the foot's lift-off (its load falls below
+  CONTACT_FRAC of the weight) and the gait's swing start, to the earliest of its touch-down (the start of the loaded
+  stretch that ends the step), the gait's swing end and the exchange; ms after the step's start, medians.
+  The LIP's times are rounded to its 1 ms physics step.
+- the period: the gait's cycle T (the t axis the controller's table lookups use, sim3d.gait.Gait.lip), and, for
+  comparison, twice the median step.
+- the per-step loss: the ratio r of x to w at touch-down (w = swing-foot centre minus CoM), least squares of
+  w = x / r: what the paper folds into w = x / 1.2 (the ankle-only LIP puts the swing foot at w = x / r).
+
+Prints a table, fitted against the paper's values, and writes plain JSON (lipctl.identified reads its `lip_params`;
+units in the key names). Bad flags or an output that cannot be written: one line, exit 2, before the walks start.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from lipctl.identified import LIP_FILE_FORMAT
+from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS
+from lipctl.params import W_RATIO, LipParams, robot_preset
+from sim3d.fall import FallDetector
+from sim3d.gait import WalkCommand, make_gait
+from sim3d.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Physics
+from sim3d.robots import G_M_S2, ROBOTS, SIDES
+from sim3d.sensors import MOV_FRAC, read_sensors
+from sim3d.walk_check import SETTLE_S
+
+GOAL_SPEED_MM_S = {"balance": 0.0, "forward": DEFAULT_WALK_SPEED_MM_S, "backward": -DEFAULT_WALK_SPEED_MM_S}
+DEFAULT_SEEDS = 3
+DEFAULT_SECONDS = 10.0
+SINGLE_SUPPORT_FRAC = 0.02  # single support: the swing foot carries < 2 % of m g
+CONTACT_FRAC = 0.02  # the swing foot is down when it carries >= 2 % of m g
+PIVOT_PERCENTILES = (2.0, 98.0)  # heel, toe: of the true CoP relative to the foot centre, single support
+
+
+@dataclass
+class WalkRecord:
+    """One walk's 1 ms samples after SETTLE_S (SI units) and its steps."""
+
+    goal: str
+    seed: int
+    fell_at_s: float | None = None
+    # per sample
+    single: list[bool] = field(default_factory=list)  # swing foot unloaded
+    x_m: list[float] = field(default_factory=list)  # CoM - support-foot centre, along the heading
+    p_m: list[float] = field(default_factory=list)  # true CoP - support-foot centre, along the heading
+    a_m_s2: list[float] = field(default_factory=list)  # horizontal CoM acceleration along the heading
+    com_z_m: list[float] = field(default_factory=list)  # CoM above the support sole
+    # per completed step (started after SETTLE_S)
+    step_s: list[float] = field(default_factory=list)  # duration (the gait's tp at the switch)
+    lift_off_s: list[float] = field(default_factory=list)  # after the step's start (nan: never lifted)
+    touch_down_s: list[float] = field(default_factory=list)  # after the step's start (nan: not before the switch)
+    x_td_m: list[float] = field(default_factory=list)  # x at touch-down
+    w_td_m: list[float] = field(default_factory=list)  # swing-foot centre - CoM at touch-down
+
+
+def _feet_contacts(phys: Physics, foot_body: dict[str, int], f6: np.ndarray) -> dict[str, np.ndarray]:
+    """Per foot: [sum fx, sum fy, sum fz, sum fz * px, sum fz * py] of its contacts (world frame, on the foot)."""
+    m, d = phys.model, phys.data
+    out = {s: np.zeros(5) for s in SIDES}
+    for i in range(d.ncon):
+        c = d.contact[i]
+        b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+        for s in SIDES:
+            fb = foot_body[s]
+            if fb not in (b1, b2):
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            fw = c.frame.reshape(3, 3).T @ f6[:3]  # on geom2 from geom1, world frame (Truth.foot_contact_force_n)
+            if b1 == fb:
+                fw = -fw
+            o = out[s]
+            o[:3] += fw
+            o[3] += fw[2] * c.pos[0]
+            o[4] += fw[2] * c.pos[1]
+    return out
+
+
+def swing_times(t_s: np.ndarray, loaded: np.ndarray) -> tuple[float, float, int]:
+    """(lift-off s, touch-down s, touch-down's sample index) of one step's swing foot from its samples (time, load
+    above CONTACT_FRAC): lift-off = the first unloaded sample; touch-down = the start of the loaded stretch that ends
+    the step (a brief touch and rebound in between does not count: from touch-down on the foot stays down). NaN
+    (index -1) when the foot never lifts or is not down again at the step's end."""
+    if not len(t_s) or loaded.all():
+        return math.nan, math.nan, -1
+    first_up = int(np.argmin(loaded))  # first False
+    if not loaded[-1]:
+        return float(t_s[first_up]), math.nan, -1
+    last_up = len(loaded) - 1 - int(np.argmin(loaded[::-1]))  # last False
+    return float(t_s[first_up]), float(t_s[last_up + 1]), last_up + 1
+
+
+def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
+    """Walk open loop (sim3d.walk_check.run_walk's start and gait) and record the truth every physics step."""
+    phys = Physics(robot)
+    spec = phys.spec
+    phys.reset("home", rng=np.random.default_rng(seed), perturb_qpos_rad=PERTURB_QPOS_RAD, perturb_qvel=PERTURB_QVEL)
+    gait = make_gait(phys)
+    det = FallDetector(phys)
+    truth = phys.truth
+    m, d = phys.model, phys.data
+    torso = m.body(spec.torso_body).id
+    foot_body = {s: m.body(spec.foot_body(s)).id for s in SIDES}
+    centre = {s: np.asarray(spec.foot_centre_m(s)) for s in SIDES}
+    weight_n = spec.mass_kg * G_M_S2
+    f6 = np.zeros(6)
+    rec = WalkRecord(goal, seed)
+    cmd = WalkCommand(forward_mm_s=GOAL_SPEED_MM_S[goal])
+    step_start_s, switches = math.nan, gait.state.switches
+    step_t, step_loaded, step_x, step_w = [], [], [], []  # this step's samples: the swing foot's load, x, w
+    n_ticks = int(round(seconds / spec.control_dt_s))
+    for _ in range(n_ticks):
+        tick_start_s = phys.time_s
+        phys.set_targets_rad(gait.step(read_sensors(phys), cmd))
+        if gait.state.switches != switches:  # the step that just ended
+            switches = gait.state.switches
+            if step_start_s >= SETTLE_S:
+                rec.step_s.append(float(gait.state.last_step_s))
+                lift, down, i_down = swing_times(np.array(step_t), np.array(step_loaded, dtype=bool))
+                rec.lift_off_s.append(lift - step_start_s)
+                rec.touch_down_s.append(down - step_start_s)
+                rec.x_td_m.append(step_x[i_down] if i_down >= 0 else math.nan)
+                rec.w_td_m.append(step_w[i_down] if i_down >= 0 else math.nan)
+            step_start_s = tick_start_s
+            step_t, step_loaded, step_x, step_w = [], [], [], []
+        sup, swg = gait.support, gait.swing
+        for _k in range(spec.control_steps):
+            phys.step(1)
+            # after mj_step, positions, CoM and contact forces are all of the state 1 ms before qpos: consistent
+            t_s = phys.time_s - spec.physics_dt_s
+            feet = _feet_contacts(phys, foot_body, f6)
+            R = d.xmat[foot_body[sup]].reshape(3, 3)
+            heading = np.array([R[0, 0], R[1, 0], 0.0])
+            heading /= np.linalg.norm(heading)
+            c_w = d.xpos[foot_body[sup]] + R @ centre[sup]
+            com = d.subtree_com[torso]
+            x = float((com - c_w) @ heading)
+            swing_fz = feet[swg][2]
+            Rs = d.xmat[foot_body[swg]].reshape(3, 3)
+            step_t.append(t_s)
+            step_loaded.append(swing_fz >= CONTACT_FRAC * weight_n)
+            step_x.append(x)
+            step_w.append(float((d.xpos[foot_body[swg]] + Rs @ centre[swg] - com) @ heading))
+            if t_s < SETTLE_S:
+                continue
+            total = feet["l"] + feet["r"]
+            if total[2] <= 0.0:
+                continue
+            cop = np.array([total[3] / total[2], total[4] / total[2], 0.0])
+            rec.single.append(bool(swing_fz < SINGLE_SUPPORT_FRAC * weight_n))
+            rec.x_m.append(x)
+            rec.p_m.append(float((cop - c_w) @ heading))
+            rec.a_m_s2.append(float(total[:3] @ heading) / spec.mass_kg)
+            rec.com_z_m.append(float(com[2] - c_w[2]))
+        if det.update():
+            rec.fell_at_s = phys.time_s
+            break
+    return rec
+
+
+@dataclass(frozen=True)
+class Fit:
+    """The identified LIP (lipctl units: mm, ms) and the fit's statistics."""
+
+    params: LipParams
+    report: dict  # every fitted number with its spread and residual, units in the keys
+    samples: dict  # arrays for the plot (mm, mm/s^2, ms)
+
+
+def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_ms: tuple[float, float]) -> Fit:
+    """Fit the LIP from the walks' records (see the module docstring). cycle_ms: the gait's cycle T; gait_swing_ms:
+    the gait's own swing window (when it moves the swing foot at all, sim3d.gait_kernel.swing_fraction)."""
+    single = np.concatenate([np.asarray(r.single, dtype=bool) for r in records])
+    x = 1e3 * np.concatenate([r.x_m for r in records])[single]
+    p = 1e3 * np.concatenate([r.p_m for r in records])[single]
+    a = 1e3 * np.concatenate([r.a_m_s2 for r in records])[single]
+    z = 1e3 * np.concatenate([r.com_z_m for r in records])[single]
+    if len(x) < 100:
+        raise RuntimeError(f"{robot}: only {len(x)} single-support samples; the walks fell or never lifted a foot")
+    g = robot_preset(robot).g_mm_s2
+    u = x - p
+    k = float(u @ a / (u @ u))  # x-ddot = k (x - p), k = g / h
+    h_mm = g / k
+    resid = a - k * u
+    r2 = 1.0 - float(resid @ resid) / float(((a - a.mean()) ** 2).sum())
+    heel, toe = (float(v) for v in np.percentile(p, PIVOT_PERCENTILES))
+    median_p = float(np.median(p))
+    centre = 0.0 if heel < 0.0 < toe else median_p
+    steps_ms = 1e3 * np.concatenate([r.step_s for r in records])
+    lift_ms = 1e3 * np.concatenate([r.lift_off_s for r in records])
+    down_ms = 1e3 * np.concatenate([r.touch_down_s for r in records])
+    if len(steps_ms) < 4:
+        raise RuntimeError(f"{robot}: only {len(steps_ms)} complete steps recorded")
+    exchange = float(np.median(steps_ms))
+    lifted = np.isfinite(lift_ms)
+    landed = np.isfinite(down_ms)
+    lift_phys = float(np.median(lift_ms[lifted])) if lifted.any() else math.nan
+    down_phys = float(np.median(down_ms[landed])) if landed.any() else math.nan
+    # the foot can move while it is in the air AND the gait moves it
+    lift_off = max(gait_swing_ms[0], lift_phys if math.isfinite(lift_phys) else gait_swing_ms[0])
+    touch_down = min(gait_swing_ms[1], down_phys if math.isfinite(down_phys) else gait_swing_ms[1], exchange)
+    if not lift_off < touch_down:
+        raise RuntimeError(f"{robot}: no swing window (lift-off {lift_off:.0f} ms, touch-down {touch_down:.0f} ms)")
+    xt = 1e3 * np.concatenate([r.x_td_m for r in records])
+    wt = 1e3 * np.concatenate([r.w_td_m for r in records])
+    ok = np.isfinite(xt) & np.isfinite(wt)
+    inv_r = float(xt[ok] @ wt[ok] / (xt[ok] @ xt[ok])) if ok.sum() >= 4 else 1.0
+    ratio = 1.0 / inv_r if inv_r > 0 else math.nan
+    w_resid = wt[ok] - inv_r * xt[ok]
+    # the LIP's times in whole ms, its physics step (the gait decides its switches on 10 ms ticks)
+    params = LipParams(h_mm=float(h_mm), foot_mm=toe - heel, period_ms=float(cycle_ms),
+                       pivots_given_mm=(heel, centre, toe), exchange_ms=float(round(exchange)),
+                       swing_window_ms=(float(round(lift_off)), float(round(touch_down))),
+                       ankle_w_ratio=ratio if math.isfinite(ratio) and ratio > 0 else 1.0)
+
+    def spread(v: np.ndarray) -> dict:
+        v = v[np.isfinite(v)]
+        if not len(v):
+            return {"n": 0}
+        q = np.percentile(v, (5, 25, 50, 75, 95))
+        return {"n": int(len(v)), "median": float(q[2]), "iqr": float(q[3] - q[1]), "p5": float(q[0]),
+                "p95": float(q[4]), "sd": float(np.std(v))}
+
+    report = {
+        "h_mm": float(h_mm),
+        "h_fit_residual_rms_mm_s2": float(np.sqrt(np.mean(resid**2))),
+        "h_fit_r2": r2,
+        "h_fit_samples": int(len(x)),
+        "com_height_single_support_mean_mm": float(z.mean()),
+        "pivot_heel_mm": heel, "pivot_centre_mm": centre, "pivot_toe_mm": toe,
+        "pivot_span_mm": toe - heel, "cop_median_mm": median_p,
+        "pivot_percentiles": list(PIVOT_PERCENTILES),
+        "exchange_ms": params.exchange_ms, "exchange_median_ms": exchange, "exchange_spread_ms": spread(steps_ms),
+        "swing_lift_off_ms": params.swing_window_ms[0], "swing_touch_down_ms": params.swing_window_ms[1],
+        "foot_lift_off_ms": lift_phys, "foot_lift_off_spread_ms": spread(lift_ms),
+        "foot_touch_down_ms": down_phys, "foot_touch_down_spread_ms": spread(down_ms),
+        "gait_swing_start_ms": gait_swing_ms[0], "gait_swing_end_ms": gait_swing_ms[1],
+        "steps_never_lifted": int((~lifted).sum()), "steps_not_down_before_exchange": int((~landed).sum()),
+        "period_ms": float(cycle_ms), "period_from_steps_ms": 2.0 * exchange,
+        "ankle_w_ratio": params.ankle_w_ratio,
+        "w_ratio_fit_residual_rms_mm": float(np.sqrt(np.mean(w_resid**2))) if ok.any() else math.nan,
+        "w_ratio_fit_steps": int(ok.sum()),
+        "walks": [{"goal": r.goal, "seed": r.seed, "fell_at_s": r.fell_at_s, "steps": len(r.step_s)}
+                  for r in records],
+    }
+    samples = {"u_mm": u, "a_mm_s2": a, "k_per_s2": k, "p_mm": p, "steps_ms": steps_ms, "lift_ms": lift_ms,
+               "down_ms": down_ms, "x_td_mm": xt[ok], "w_td_mm": wt[ok]}
+    return Fit(params, report, samples)
+
+
+def paper_values(robot: str, cycle_ms: float) -> dict:
+    """What the paper's LIP (lipctl.params presets) and its robots' gait assume, in the report's keys."""
+    pre = robot_preset(robot)
+    heel, centre, toe = pre.pivot_mm
+    q = 0.25 * pre.period_ms * (1.0 - 2.0 * MOV_FRAC)  # D/4 (section V-A)
+    return {"h_mm": pre.h_mm, "pivot_heel_mm": heel, "pivot_centre_mm": centre, "pivot_toe_mm": toe,
+            "pivot_span_mm": toe - heel, "exchange_ms": 0.5 * pre.period_ms,
+            "swing_lift_off_ms": q, "swing_touch_down_ms": 0.5 * pre.period_ms - q,
+            "period_ms": pre.period_ms, "ankle_w_ratio": W_RATIO}
+
+
+TABLE_ROWS = (  # (report key, label, residual / spread key)
+    ("h_mm", "h (mm)", "h_fit_residual_rms_mm_s2"),
+    ("pivot_heel_mm", "heel pivot (mm)", None),
+    ("pivot_centre_mm", "centre pivot (mm)", None),
+    ("pivot_toe_mm", "toe pivot (mm)", None),
+    ("pivot_span_mm", "pivot span (mm)", None),
+    ("exchange_ms", "exchange (ms into the step)", "exchange_spread_ms"),
+    ("swing_lift_off_ms", "swing window from (ms)", "foot_lift_off_spread_ms"),
+    ("swing_touch_down_ms", "swing window to (ms)", "foot_touch_down_spread_ms"),
+    ("period_ms", "period T (ms)", None),
+    ("ankle_w_ratio", "per-step loss: w = x / r, r", "w_ratio_fit_residual_rms_mm"),
+)
+
+
+def table(report: dict, paper: dict) -> str:
+    lines = [f"{'parameter':<30} {'fitted':>9} {'paper':>9}  fit residual / spread"]
+    for key, label, extra in TABLE_ROWS:
+        note = ""
+        if extra is not None:
+            v = report[extra]
+            if isinstance(v, dict):
+                if key.startswith("swing"):
+                    which = "lift-off" if key.endswith("lift_off_ms") else "touch-down"
+                    note = (f"the foot's {which} {report['foot_' + key[6:]]:.1f}, gait's "
+                            f"{report['gait_swing_' + ('start' if which == 'lift-off' else 'end') + '_ms']:.0f}; ")
+                note += (f"IQR {v['iqr']:.1f}, 5-95 % {v['p5']:.1f}..{v['p95']:.1f} (n {v['n']})" if v.get("n")
+                        else "no data")
+            elif key == "h_mm":
+                note = f"RMS {v:.0f} mm/s^2, R^2 {report['h_fit_r2']:.3f} (n {report['h_fit_samples']})"
+            else:
+                note = f"RMS {v:.1f} mm (n {report['w_ratio_fit_steps']})"
+        if key == "period_ms":
+            note = f"gait's T; 2 x median step {report['period_from_steps_ms']:.0f}"
+        lines.append(f"{label:<30} {report[key]:>9.2f} {paper[key]:>9.2f}  {note}")
+    return "\n".join(lines)
+
+
+def plot(path: Path, robot: str, fit: Fit) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s, r = fit.samples, fit.report
+    fig, ax = plt.subplots(2, 2, figsize=(11, 8))
+    a0 = ax[0, 0]
+    a0.plot(s["u_mm"], s["a_mm_s2"], ",", alpha=0.3)
+    uu = np.linspace(s["u_mm"].min(), s["u_mm"].max(), 2)
+    a0.plot(uu, s["k_per_s2"] * uu, "r-", label=f"g/h, h = {r['h_mm']:.0f} mm")
+    a0.set(xlabel="x - p (mm)", ylabel="x-ddot (mm/s^2)", title="single support: x-ddot = (g/h)(x - p)")
+    a0.legend()
+    a1 = ax[0, 1]
+    a1.hist(s["p_mm"], bins=80)
+    for key in ("pivot_heel_mm", "pivot_centre_mm", "pivot_toe_mm"):
+        a1.axvline(r[key], color="r")
+    a1.set(xlabel="true CoP - foot centre (mm)", title="CoP in single support, pivots")
+    a2 = ax[1, 0]
+    bins = np.linspace(0, max(1.0, float(np.nanmax(s["steps_ms"]))) * 1.05, 60)
+    for key, label in (("steps_ms", "exchange"), ("lift_ms", "lift-off"), ("down_ms", "touch-down")):
+        v = s[key][np.isfinite(s[key])]
+        a2.hist(v, bins=bins, alpha=0.5, label=label)
+    a2.set(xlabel="ms after the step's start", title="step timing")
+    a2.legend()
+    a3 = ax[1, 1]
+    a3.plot(s["x_td_mm"], s["w_td_mm"], ".")
+    xx = np.linspace(-40, 40, 2)
+    a3.plot(xx, xx / r["ankle_w_ratio"], "r-", label=f"w = x / {r['ankle_w_ratio']:.2f}")
+    a3.set(xlabel="x at touch-down (mm)", ylabel="w at touch-down (mm)", title="per-step loss")
+    a3.legend()
+    fig.suptitle(f"{robot}: identified LIP")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _git_commit() -> str:
+    root = Path(__file__).resolve().parent.parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head.stdout.strip() + ("+uncommitted changes" if dirty.stdout.strip() else "")
+
+
+def _versions() -> dict:
+    import pinocchio
+
+    return {"mujoco": mujoco.__version__, "pinocchio": pinocchio.__version__, "numpy": np.__version__}
+
+
+def identify(robot: str, seeds: int, seconds: float, progress=None) -> tuple[Fit, float]:  # noqa: ANN001
+    """Run the walks (3 goals x seeds) and fit. Returns (the fit, the gait's cycle in ms)."""
+    records = []
+    for goal in GOALS:
+        for seed in range(seeds):
+            records.append(record_walk(robot, goal, seed, seconds))
+            if progress is not None:
+                progress(1)
+    gp = make_gait(Physics(robot)).p
+    q = 0.25 * gp.double_support_s  # the gait moves the swing foot over [q, Ts - q] (sim3d.gait_kernel)
+    cycle_ms = 1e3 * gp.cycle_s
+    return fit_lip(robot, records, cycle_ms, (1e3 * q, 1e3 * (gp.step_s - q))), cycle_ms
+
+
+def main(argv: list[str] | None = None) -> int:
+    from sim3d.cli import OneLineErrorParser, check_writable_file, positive_int
+
+    prog = "python -m sim3d.identify"
+    ap = OneLineErrorParser(prog=prog, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robot", required=True, choices=sorted(ROBOTS))
+    ap.add_argument("--out", type=Path, required=True, help="the JSON file to write")
+    ap.add_argument("--seeds", type=positive_int, default=DEFAULT_SEEDS,
+                    help=f"walks per goal, seeds 0 .. N-1 (default {DEFAULT_SEEDS})")
+    ap.add_argument("--seconds", type=float, default=DEFAULT_SECONDS,
+                    help=f"simulated seconds per walk, > {SETTLE_S:g} (default {DEFAULT_SECONDS:g})")
+    ap.add_argument("--plot", type=Path, default=None, metavar="PNG", help="also draw the fits (matplotlib)")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    args = ap.parse_args(argv)
+    if not (math.isfinite(args.seconds) and args.seconds > SETTLE_S + 1.0):
+        ap.error(f"argument --seconds: must exceed {SETTLE_S + 1.0:g} s (the start ramp and one second), "
+                 f"got {args.seconds:g}")
+    check_writable_file(prog, args.out)
+    if args.plot is not None:
+        check_writable_file(prog, args.plot, "--plot", image=True)
+    from tqdm import tqdm
+
+    t0 = time.perf_counter()
+    with tqdm(total=len(GOALS) * args.seeds, unit="walk", file=sys.stderr, disable=args.no_progress,
+              desc=f"{args.robot} walks") as bar:
+        try:
+            fit, cycle_ms = identify(args.robot, args.seeds, args.seconds, bar.update)
+        except RuntimeError as e:
+            print(f"{prog}: error: {e}", file=sys.stderr)
+            return 1
+    paper = paper_values(args.robot, cycle_ms)
+    print(table(fit.report, paper))
+    doc = {
+        "format": LIP_FILE_FORMAT,
+        "robot": args.robot,
+        "lip_params": fit.params.to_dict(),
+        "fitted": fit.report,
+        "paper": paper,
+        "seeds": list(range(args.seeds)),
+        "goals": list(GOALS),
+        "speed_mm_s": DEFAULT_WALK_SPEED_MM_S,
+        "seconds_per_walk_s": args.seconds,
+        "settle_s": SETTLE_S,
+        "command": " ".join([prog, *(sys.argv[1:] if argv is None else argv)]),
+        "git_commit": _git_commit(),
+        "versions": _versions(),
+        "wall_time_s": time.perf_counter() - t0,
+    }
+    try:
+        args.out.write_text(json.dumps(doc, indent=1) + "\n")
+        if args.plot is not None:
+            plot(args.plot, args.robot, fit)
+    except OSError as e:
+        print(f"{prog}: error: cannot write: {e}", file=sys.stderr)
+        return 2
+    fell = [w for w in fit.report["walks"] if w["fell_at_s"] is not None]
+    print(f"wrote {args.out}{' and ' + str(args.plot) if args.plot else ''} ({len(fell)} of "
+          f"{len(fit.report['walks'])} walks fell; {time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
