@@ -6,9 +6,14 @@ File format (version 1): a NumPy .npz (zip, compressed) holding
   - `meta`: a 0-d unicode array with a JSON object: format_version, robot, goal, velocity_mm_s, h_mm,
     period_ms, foot_mm, ankle_only, grid (the bins, see `lipctl.mdp.Grid.to_dict`), trials, seed, learner
     (gamma, alpha, lambda, epsilon, steps per trial), learning_curve {trials, avg_reward_per_step},
-    final_reward_per_step, outside ("clip" or "zero"), source;
+    final_reward_per_step, outside ("clip" or "zero"), source, and (tables trained since issue 21) lip: the
+    LipParams trained on (`LipParams.to_dict`) and lip_source: "paper" (lipctl.params' presets) or
+    "identified <file> sha256:<hex>" (an identification file, lipctl.identified); files without them are read as
+    before (lip None, lip_source None: not recorded);
   - optionally `q`: float16 Q table (n_states, n_actions).
 `load_policy` checks all of it and raises `PolicyError` (a ValueError) naming the file.
+
+`check_lip_match` says whether a table's LIP (period, pivot span) fits the robot it is to run on.
 
 Lookup (`Policy.action`): t wraps at the period, each value maps to the nearest grid value (lipctl.mdp). Off the
 grid, a policy with outside="clip" uses the nearest edge cell (the tables we learn); outside="zero" returns (0, 0)
@@ -30,6 +35,7 @@ import numpy as np
 from numba import njit
 
 from lipctl.mdp import GOALS, Grid, RewardSpec, action_tables, check_goal, flat_index, raw_nearest
+from lipctl.identified import PAPER_SOURCE
 from lipctl.params import LipParams, robot_preset
 
 FORMAT_VERSION = 1
@@ -59,6 +65,24 @@ class PolicyMeta:
     outside: str = "clip"
     source: str = "lipctl.train"
     format_version: int = FORMAT_VERSION
+    lip: dict | None = None  # the LipParams trained on (LipParams.to_dict); None: not recorded (older files)
+    lip_source: str | None = None  # "paper" or "identified <file> sha256:<hex>"; None: not recorded
+
+    @property
+    def lip_params(self) -> LipParams | None:
+        """The LIP the table was trained on: `lip` if recorded, else the paper's LIP of h, period and foot (what
+        every table before issue 21 was trained on), None when the foot is unknown."""
+        if self.lip is not None:
+            return LipParams.from_dict(self.lip)
+        if self.foot_mm is None:
+            return None
+        return LipParams(h_mm=self.h_mm, foot_mm=self.foot_mm, period_ms=self.period_ms)
+
+    @property
+    def pivot_span_mm(self) -> float | None:
+        """Toe pivot minus heel pivot of the LIP trained on (None: unknown)."""
+        lip = self.lip_params
+        return None if lip is None else lip.pivot_span_mm
 
     def to_json(self) -> str:
         d = asdict(self)
@@ -89,6 +113,8 @@ class PolicyMeta:
             outside=str(d.get("outside", "clip")),
             source=str(d.get("source", "")),
             format_version=int(d["format_version"]),
+            lip=None if d.get("lip") is None else dict(d["lip"]),
+            lip_source=None if d.get("lip_source") is None else str(d["lip_source"]),
         )
 
 
@@ -142,8 +168,10 @@ class Policy:
             np.savez_compressed(f, **arrays)
 
     @staticmethod
-    def from_training(result, robot: str, spec: RewardSpec, params: LipParams) -> Policy:
-        """Policy from a `lipctl.qlearning.TrainResult`."""
+    def from_training(result, robot: str, spec: RewardSpec, params: LipParams, lip_source: str = PAPER_SOURCE
+                      ) -> Policy:
+        """Policy from a `lipctl.qlearning.TrainResult` trained on `params` (lip_source: where they came from,
+        lipctl.identified.IdentifiedLip.source for an identification file)."""
         c, d = result.greedy_tables()
         cfg = result.config
         meta = PolicyMeta(
@@ -162,6 +190,8 @@ class Policy:
             curve_trials=tuple(int(v) for v in result.curve_trials),
             curve_reward_per_step=tuple(float(v) for v in result.curve_reward_per_step),
             final_reward_per_step=result.final_reward_per_step,
+            lip=params.to_dict(),
+            lip_source=lip_source,
         )
         return Policy(c, d, meta, result.q)
 
@@ -182,6 +212,11 @@ def _check_tables(c, d, meta: PolicyMeta, q, name: str) -> None:
     if meta.ankle_only == meta.grid.has_w:
         raise PolicyError(f"{name}: ankle_only={meta.ankle_only} but the bins {'have' if meta.grid.has_w else 'lack'}"
                           " a w axis")
+    if meta.lip is not None:
+        try:
+            LipParams.from_dict(meta.lip)
+        except (TypeError, ValueError) as e:
+            raise PolicyError(f"{name}: bad lip in the metadata ({e})") from None
     if meta.ankle_only and np.any(d != 0):
         raise PolicyError(f"{name}: ankle-only table with non-zero d")
     if q is not None:
@@ -238,16 +273,28 @@ def load_policy(path: str | os.PathLike, goal: str | None = None) -> Policy:
     return pol
 
 
-def shipped_name(robot: str, goal: str, ankle_only: bool) -> str:
-    return f"{robot}_{goal}_{'ankle' if ankle_only else 'ankle_foot'}.npz"
+LIP_VARIANTS = ("paper", "identified")  # the shipped tables' two sets: the paper's LIP, the robot's identified LIP
 
 
-def shipped_policy(robot: str, goal: str, ankle_only: bool = True) -> Policy:
-    """A policy shipped in lipctl/policies (made by tools/train_all.py). Read once per process and file version
-    (every episode asks for three)."""
+def check_lip_variant(lip: str) -> str:
+    if lip not in LIP_VARIANTS:
+        raise ValueError(f"unknown LIP variant {lip!r}; valid: {', '.join(LIP_VARIANTS)}")
+    return lip
+
+
+def shipped_name(robot: str, goal: str, ankle_only: bool, lip: str = "paper") -> str:
+    """e.g. nao_like_balance_ankle.npz (the paper's LIP), nao_like_balance_ankle_foot_identified.npz."""
+    suffix = "" if check_lip_variant(lip) == "paper" else f"_{lip}"
+    return f"{robot}_{goal}_{'ankle' if ankle_only else 'ankle_foot'}{suffix}.npz"
+
+
+def shipped_policy(robot: str, goal: str, ankle_only: bool = True, lip: str = "paper") -> Policy:
+    """A policy shipped in lipctl/policies (made by tools/train_all.py), trained on the paper's LIP (lip="paper")
+    or on the robot's identified one (lip="identified"). Read once per process and file version (every episode asks
+    for three)."""
     robot_preset(robot)  # KeyError listing the valid robots
     check_goal(goal)
-    path = POLICY_DIR / shipped_name(robot, goal, ankle_only)
+    path = POLICY_DIR / shipped_name(robot, goal, ankle_only, lip)
     try:
         st = path.stat()
     except OSError:
@@ -258,6 +305,31 @@ def shipped_policy(robot: str, goal: str, ankle_only: bool = True) -> Policy:
 @functools.lru_cache(maxsize=32)
 def _shipped(path: str, goal: str, mtime_ns: int, size: int) -> Policy:
     return load_policy(path, goal)  # shared by every caller in the process: a Policy's tables are read-only
+
+
+# check_lip_match's default tolerances (our choice): half a time bin of Table I (20 ms), two x bins (5 mm each)
+PERIOD_TOLERANCE_MS = 10.0
+PIVOT_SPAN_TOLERANCE_MM = 10.0
+
+
+def check_lip_match(policy: Policy, period_ms: float, pivot_span_mm: float,
+                    tol_period_ms: float = PERIOD_TOLERANCE_MS, tol_span_mm: float = PIVOT_SPAN_TOLERANCE_MM
+                    ) -> str | None:
+    """None if the table's LIP matches a robot whose walk cycle is period_ms and whose CoP can span pivot_span_mm
+    (heel to toe) within the tolerances; else one line saying what differs. A table whose pivot span is unknown
+    (no foot in its metadata) is judged on its period only."""
+    meta = policy.meta
+    where = "the paper's LIP" if meta.lip_source in (None, PAPER_SOURCE) else "an identified LIP"
+    problems = []
+    if not abs(meta.period_ms - period_ms) <= tol_period_ms:
+        problems.append(f"period {meta.period_ms:g} ms, the robot's {period_ms:g} ms")
+    span = meta.pivot_span_mm
+    if span is not None and not abs(span - pivot_span_mm) <= tol_span_mm:
+        problems.append(f"pivot span {span:g} mm, the robot's {pivot_span_mm:g} mm")
+    if not problems:
+        return None
+    return (f"the {meta.robot} {meta.goal} table was trained on {where} with " + " and ".join(problems)
+            + f" (tolerance {tol_period_ms:g} ms, {tol_span_mm:g} mm)")
 
 
 _FAR = 1e15  # |v| beyond this (mm, mm/s, ms) is outside every grid: no float -> int conversion of it

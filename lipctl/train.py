@@ -1,6 +1,8 @@
 """Train a LIP policy table with Q(lambda) and write it as a .npz policy file.
 
 Example: python -m lipctl.train --robot nao_like --goal forward --velocity 100 --trials 100000 --out fwd.npz
+         python -m lipctl.train --lip-params nao_like.json --goal forward --out fwd_identified.npz
+(--lip-params: a LIP identified from the robot by `python -m sim3d.identify`, instead of the robot's paper preset.)
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import sys
 from pathlib import Path
 
 from lipctl.files import check_writable
+from lipctl.identified import PAPER_SOURCE, read_lip_file
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, TABLE_I_GRID, RewardSpec, check_goal
 from lipctl.params import DEFAULT_ROBOT, ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy
@@ -35,8 +38,11 @@ def build_parser() -> argparse.ArgumentParser:
         "the random 20 %, 100-transition trials from random states) and write "
         "the greedy table as a .npz policy file.",
     )
-    p.add_argument("--robot", default=DEFAULT_ROBOT, help=f"robot preset: {', '.join(sorted(ROBOT_PRESETS))} "
-                   f"(default {DEFAULT_ROBOT}); sets h and the foot length")
+    p.add_argument("--robot", default=None, help=f"robot preset: {', '.join(sorted(ROBOT_PRESETS))} "
+                   f"(default {DEFAULT_ROBOT}, or the --lip-params file's robot); sets h and the foot length")
+    p.add_argument("--lip-params", default=None, metavar="FILE.json",
+                   help="train on the LIP identified from the robot (python -m sim3d.identify's output) instead of "
+                   "the robot's paper preset; the table's metadata records the file's name and SHA-256")
     p.add_argument("--goal", required=True, help=f"one of {', '.join(GOALS)}")
     p.add_argument("--velocity", type=float, default=None, metavar="MM_PER_S",
                    help=f"walking speed for forward/backward, mm/s > 0 (the goal sets the sign; default "
@@ -55,10 +61,19 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    lip_source = PAPER_SOURCE
     try:
-        params = robot_preset(args.robot)
+        if args.lip_params is not None:
+            ident = read_lip_file(args.lip_params, args.robot)
+            params, lip_source, args.robot = ident.params, ident.source, ident.robot
+            robot_preset(args.robot)
+            if args.foot_mm is not None:
+                parser.error("--foot-mm does not apply with --lip-params (the identified pivots are the foot)")
+        else:
+            args.robot = args.robot or DEFAULT_ROBOT
+            params = robot_preset(args.robot)
         check_goal(args.goal)
-    except (KeyError, ValueError) as err:
+    except (KeyError, ValueError) as err:  # LipFileError is a ValueError
         parser.error(err.args[0])
     if not 1 <= args.trials <= MAX_TRAINING_TRIALS:
         parser.error(f"--trials must be in [1, {MAX_TRAINING_TRIALS:,}], got {args.trials}")
@@ -86,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     with tqdm(total=args.trials, unit="trial", file=sys.stderr, disable=args.quiet,
               desc=f"{args.robot} {args.goal}{' ankle-only' if args.ankle_only else ''}") as bar:
         result = train(params, spec, args.ankle_only, args.trials, args.seed, chunk_trials=2000, progress=bar.update)
-    policy = Policy.from_training(result, args.robot, spec, params)
+    policy = Policy.from_training(result, args.robot, spec, params, lip_source)
     try:
         policy.save(out, include_q=args.save_q)
     except OSError as e:

@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from cli_check import one_line_error
 
 from lipctl.identified import LIP_FILE_FORMAT, LipFileError, read_lip_file
 from sim3d import identify
 from sim3d.identify import WalkRecord, fit_lip, swing_times
-from tests.cli_check import one_line_error
 
 G_M_S2 = 9.81
 
