@@ -1,9 +1,14 @@
-"""Make the shipped policy tables: both robots x balance/forward/backward x ankle-only/ankle+foot (12 files).
+"""Make the shipped policy tables: both robots x balance/forward/backward x ankle-only/ankle+foot (12 files per LIP).
 
     python tools/train_all.py [--trials 100000] [--foot-trials 1000000] [--seed 0] [--out-dir lipctl/policies]
+    python tools/train_all.py --lip identified --lip-params-dir DIR     # DIR/<robot>.json from sim3d.identify
+    python tools/train_all.py --lip both --lip-params-dir DIR [--robots nao_like]
 
-Each table: the robot's h and foot, Table I bins, seed --seed (default 0), walking speed
-lipctl.mdp.DEFAULT_WALK_SPEED_MM_S (forward +, backward -). Greedy tables only (int8, compressed), no Q.
+Each table: Table I bins, seed --seed (default 0), walking speed lipctl.mdp.DEFAULT_WALK_SPEED_MM_S (forward +,
+backward -). Greedy tables only (int8, compressed), no Q. The LIP (--lip): `paper` (default), the robot's h and foot
+of lipctl.params, named <robot>_<goal>_<mode>.npz; `identified`, the LIP `python -m sim3d.identify --robot R --out
+DIR/R.json` fitted to the robot, named <robot>_<goal>_<mode>_identified.npz (lipctl.policy.shipped_name); `both`.
+Each table's metadata records its LIP and, for an identified one, the file's name and SHA-256.
 
 Trials: the ankle-only tables use the paper's 100,000. The ankle + foot tables have a 3x larger action space
 (9 actions, not 3) and a 21x larger state space (w); at 100,000 trials their learning curve is still climbing
@@ -19,9 +24,10 @@ import time
 
 from tqdm import tqdm
 
+from lipctl.identified import PAPER_SOURCE, LipFileError, read_lip_file
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, RewardSpec
 from lipctl.params import ROBOT_PRESETS, robot_preset
-from lipctl.policy import POLICY_DIR, Policy, shipped_name
+from lipctl.policy import LIP_VARIANTS, POLICY_DIR, Policy, shipped_name
 from lipctl.qlearning import train
 from lipctl.train import FOOT_TRIALS, PAPER_TRIALS
 
@@ -36,22 +42,46 @@ def main(argv=None) -> int:
     ap.add_argument("--foot-trials", type=training_trials, default=FOOT_TRIALS,
                     help=f"trials for the ankle + foot tables (default {FOOT_TRIALS:,}: see Trials above)")
     ap.add_argument("--seed", type=nonnegative_int, default=0)
-    ap.add_argument("--out-dir", type=folder, default=POLICY_DIR, help="folder for the 12 tables (created)")
+    ap.add_argument("--out-dir", type=folder, default=POLICY_DIR, help="folder for the tables (created)")
+    ap.add_argument("--lip", choices=(*LIP_VARIANTS, "both"), default="paper",
+                    help="train on the paper's LIP (default), the identified one, or both sets")
+    ap.add_argument("--lip-params-dir", type=folder, default=None, metavar="DIR",
+                    help="with --lip identified / both: the folder of <robot>.json files from sim3d.identify")
+    ap.add_argument("--robots", default=",".join(sorted(ROBOT_PRESETS)),
+                    help=f"comma-separated robots (default {','.join(sorted(ROBOT_PRESETS))})")
     args = ap.parse_args(argv)
+    robots = [r for r in args.robots.split(",") if r]
+    for r in robots:
+        if r not in ROBOT_PRESETS:
+            ap.error(f"argument --robots: unknown robot {r!r}; valid: {', '.join(sorted(ROBOT_PRESETS))}")
+    lips = list(LIP_VARIANTS) if args.lip == "both" else [args.lip]
+    lip_of: dict[tuple[str, str], tuple] = {}  # (robot, variant) -> (LipParams, lip_source)
+    for robot in robots:
+        lip_of[(robot, "paper")] = (robot_preset(robot), PAPER_SOURCE)
+        if "identified" in lips:
+            if args.lip_params_dir is None:
+                ap.error("--lip identified / both needs --lip-params-dir (the folder of sim3d.identify's files)")
+            try:
+                ident = read_lip_file(args.lip_params_dir / f"{robot}.json", robot)
+            except LipFileError as e:
+                ap.error(f"argument --lip-params-dir: {e}")
+            lip_of[(robot, "identified")] = (ident.params, ident.source)
     make_writable_dir(prog, args.out_dir, "--out-dir")
-    jobs = [(r, g, a) for r in sorted(ROBOT_PRESETS) for g in GOALS for a in (True, False)]
+    jobs = [(r, v, g, a) for v in lips for r in robots for g in GOALS for a in (True, False)]
     t0 = time.perf_counter()
-    total = sum(args.trials if a else args.foot_trials for _, _, a in jobs)
+    total = sum(args.trials if a else args.foot_trials for *_, a in jobs)
     with tqdm(total=total, unit="trial", file=sys.stderr) as bar:
-        for robot, goal, ankle_only in jobs:
-            params = robot_preset(robot)
+        for robot, variant, goal, ankle_only in jobs:
+            params, source = lip_of[(robot, variant)]
             spec = RewardSpec.for_goal(goal, DEFAULT_WALK_SPEED_MM_S, params.period_ms)
             n = args.trials if ankle_only else args.foot_trials
+            t_job = time.perf_counter()
             res = train(params, spec, ankle_only, n, args.seed, progress=bar.update)
-            path = args.out_dir / shipped_name(robot, goal, ankle_only)
-            Policy.from_training(res, robot, spec, params).save(path)
+            path = args.out_dir / shipped_name(robot, goal, ankle_only, variant)
+            Policy.from_training(res, robot, spec, params, source).save(path)
             tqdm.write(f"{path.name}: final avg reward/step {res.final_reward_per_step:8.1f}, "
-                       f"{res.total_steps} steps, {path.stat().st_size // 1024} KiB", file=sys.stderr)
+                       f"{res.total_steps} steps, {time.perf_counter() - t_job:.1f} s, "
+                       f"{path.stat().st_size // 1024} KiB", file=sys.stderr)
     print(f"wrote {len(jobs)} policies to {args.out_dir} in {time.perf_counter() - t0:.0f} s")
     return 0
 
