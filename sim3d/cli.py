@@ -1,4 +1,5 @@
-"""What the scenario CLIs share: common flags, one-line user errors (exit 2), the summary or --json output.
+"""What the scenario CLIs share: common flags, one-line user errors (exit 2), the summary or --json output (the
+summary's first line is the outcome: FELL, or the scenario's other outcomes, e.g. climbed / stalled).
 
 sim3d.scenario (MuJoCo, rerun, numba, ...) is imported only inside the functions that need it (the scenario CLIs'
 parser and checks, and the episode itself), so that the tools which only take this module's argparse types and
@@ -191,10 +192,12 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
     if args.json:
         print(json.dumps(result.to_dict(), sort_keys=True))
     else:
-        head = "FELL" if result.fell else "survived"
+        head = "FELL" if result.fell else result.outcome
         lines = [f"{head}: {result.robot}, controller {result.controller}, seed {result.seed}"]
         if result.fell:
-            lines.append(f"  fell {result.fall_direction} at t = {result.fall_time_s:.2f} s ({result.fall_reason})")
+            where = f", {result.fall_where.replace('_', ' ')}" if result.fall_where else ""
+            lines.append(f"  fell {result.fall_direction} at t = {result.fall_time_s:.2f} s "
+                         f"({result.fall_reason}{where})")
         lines.append(f"  largest torso tilt {result.max_tilt_deg:.1f} deg over {result.duration_s:.2f} s simulated")
         lines += [f"  {line}" for line in summary(result)]
         lines.append(f"  real-time factor {result.rtf:.1f}")

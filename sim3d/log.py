@@ -3,12 +3,15 @@
 A run is logged as follows:
 - the robot's and the scene's geometry once, static: one entity per MuJoCo body under ``/world/robot/<body>``
   (the world body's geoms - floor, obstacles - under ``/world/scene``), each geom a child with its local pose;
-- every control tick, each body's world pose (``Transform3D``) and the 3-D markers (CoM, CoP, support foot), at
-  the simulated time after the tick (the state the physics reached);
+- every control tick, each body's world pose (``Transform3D``) and the 3-D markers (CoM, the true CoP, the
+  support foot), at the simulated time after the tick (the state the physics reached);
 - time series under ``/plots/...`` (true and estimated x and x-dot, the FSR forces and IMU the robot sensed, the
-  policy action c and the ankle change delta-f as step-style lines, the walk-cycle time t) at the time of the
-  readings the control loop decided them from, one control tick before the state above (the torso tilt, a
-  property of that state, goes with it).
+  policy action c and the ankle change delta-f as step-style lines, the walk-cycle time t, the support foot, the
+  estimated w and the walk command) and the CoP marker of the sensed FSRs, at the time of the readings the control
+  loop decided them from, one control tick before the state above (the torso tilt and the true w, properties of
+  that state, go with it);
+- events (first contact with an obstacle, both feet on top of a step, a fall and its direction) as text entries
+  under ``/events`` at the time they happened (`RunLog.event`).
 
 Per-tick values are buffered in numpy arrays and written with ``send_columns`` every ``flush_every`` ticks, so a
 tick costs a few array copies; ``NullLog`` has the same methods and does nothing (logging off costs nothing).
@@ -37,7 +40,9 @@ ROBOT = "/world/robot"
 SCENE = "/world/scene"
 COM = "/world/markers/com"  # ground truth CoM, m
 COM_GROUND = "/world/markers/com_ground"  # CoM projected on the floor, m
-COP = "/world/markers/cop"  # CoP over both feet: the 8 FSR sites weighted by their simulated (noise-free) forces, m
+COP = "/world/markers/cop"  # CoP over both feet the robot senses: the 8 FSR points weighted by the readings the
+#                             control loop got (after any sensor model), where the FSRs were when read, m
+COP_TRUE = "/world/markers/cop_true"  # CoP of MuJoCo's foot contacts (points weighted by normal forces; truth), m
 SUPPORT_FOOT = "/world/markers/support_foot"  # centre of the gait's support foot (RobotSpec.foot_centre_m), true, m
 
 X_TRUE = "/plots/x/true"  # mm, CoM relative to the support-foot centre (MuJoCo ground truth)
@@ -53,6 +58,12 @@ DELTA_F = "/plots/control/delta_f"  # commanded support-ankle pitch change this 
 PHASE_T = "/plots/phase/t"  # t, the time in the walk cycle (the estimator's: the policy's input, re-synchronised
 #                             to the gait's at each support switch), ms
 TORSO_TILT = "/plots/torso/tilt"  # deg, ground truth
+SUPPORT = "/plots/gait/support"  # the gait's support foot at the start of the tick: SUPPORT_VALUE (1 left, -1 right)
+SUPPORT_VALUE = {"l": 1.0, "r": -1.0}
+W_EST = "/plots/w/estimate"  # mm, w (swing-foot centre minus CoM) as the loop had it
+W_TRUE = "/plots/w/true"  # mm, MuJoCo ground truth
+WALK_COMMAND = "/plots/gait/command"  # mm/s, the forward speed the walk was commanded this tick
+EVENTS = "/events"  # text entries: what happened when
 
 # Static series styling: names per component and whether the series is piecewise constant.
 _SERIES: dict[str, tuple[tuple[str, ...], bool]] = {
@@ -68,11 +79,16 @@ _SERIES: dict[str, tuple[tuple[str, ...], bool]] = {
     DELTA_F: (("delta f",), True),
     PHASE_T: (("t",), False),
     TORSO_TILT: (("tilt",), False),
+    SUPPORT: (("support (1 left, -1 right)",), True),
+    W_EST: (("w estimate",), False),
+    W_TRUE: (("w true",), False),
+    WALK_COMMAND: (("walk command",), True),
 }
 _MARKER_COLOURS = {
     COM: (230, 60, 60),
     COM_GROUND: (230, 60, 60),
     COP: (60, 120, 230),
+    COP_TRUE: (240, 170, 40),
     SUPPORT_FOOT: (60, 200, 90),
 }
 
@@ -98,19 +114,26 @@ def geom_path(parent: str, geom: str) -> str:
 
 
 def blueprint() -> rrb.Blueprint:
-    """The default layout: the 3-D scene on the left, the time series in three columns on the right. c (-1..1) and
-    delta-f (~0.01 rad) get a view each: on one axis delta-f would be a flat line."""
+    """The default layout: the 3-D scene and the events on the left, the time series in three columns on the right.
+    c (-1..1) and delta-f (~0.01 rad) get a view each: on one axis delta-f would be a flat line."""
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(name="scene", origin=WORLD),
+            rrb.Vertical(
+                rrb.Spatial3DView(name="scene", origin=WORLD),
+                rrb.TextLogView(name="events", origin=EVENTS),
+                row_shares=[4, 1],
+            ),
             rrb.Vertical(
                 rrb.TimeSeriesView(name="x (mm)", origin=parent_path(X_TRUE)),
                 rrb.TimeSeriesView(name="x-dot (mm/s)", origin=parent_path(XDOT_TRUE)),
+                rrb.TimeSeriesView(name="w (mm)", origin=parent_path(W_EST)),
                 rrb.TimeSeriesView(name="torso tilt (deg)", origin=parent_path(TORSO_TILT)),
             ),
             rrb.Vertical(
                 rrb.TimeSeriesView(name="FSR (N)", origin=parent_path(FSR_LEFT)),
                 rrb.TimeSeriesView(name="IMU", origin=parent_path(IMU_ACC)),
+                rrb.TimeSeriesView(name="support foot (1 left, -1 right), walk command (mm/s)",
+                                   origin=parent_path(SUPPORT)),
             ),
             rrb.Vertical(
                 rrb.TimeSeriesView(name="policy action c (-1 heel, 0 centre, 1 toe)", origin=ACTION_C),
@@ -267,7 +290,7 @@ class RunLog:
     ) -> None:
         """Buffer one control tick, by entity path: body poses from `data`, scalar `series` and 3-D `markers`, all
         of the state at `time_s`; `loop_series`, what the control loop decided from the readings it took at
-        `loop_time_s` (default time_s), stamped with that time."""
+        `loop_time_s` (default time_s), stamped with that time (a marker's path among them is logged as a marker)."""
         self._times.append(float(time_s))
         self._loop_times.append(float(time_s if loop_time_s is None else loop_time_s))
         self._xpos.append(data.xpos.copy())
@@ -280,6 +303,11 @@ class RunLog:
             self._columns[path].append(np.asarray(value, dtype=np.float64).reshape(3))
         if len(self._times) >= self._flush_every:
             self.flush()
+
+    def event(self, time_s: float, text: str, level: str = "INFO") -> None:
+        """A text entry on the timeline at `time_s` (simulated s): what happened then."""
+        self._rec.send_columns(EVENTS, indexes=[rr.TimeColumn(TIMELINE, duration=np.array([float(time_s)]))],
+                               columns=rr.TextLog.columns(text=[text], level=[level]))  # stamped as a tick is
 
     def flush(self) -> None:
         """Write the buffered ticks as columns."""
@@ -325,6 +353,9 @@ class NullLog:
         pass
 
     def tick(self, time_s, data, series=None, markers=None, loop_time_s=None, loop_series=None) -> None:
+        pass
+
+    def event(self, time_s: float, text: str, level: str = "INFO") -> None:
         pass
 
     def flush(self) -> None:

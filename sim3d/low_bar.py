@@ -8,8 +8,11 @@ body while the gait keeps stepping. Touching the bar is not a fall; falling over
 floor, torso tilt > 45 deg, or a collapsed torso height).
 
 The bar's near face lies --distance mm ahead of the robot's foremost colliding point (at any height) in `home`
-(default: seeded U(60, 110) mm). Reported: whether it fell, first contact time with the bar and the body part
-that touched it.
+(default: seeded U(60, 110) mm). Reported: the outcome - stayed_up (it touched the bar and did not fall: pushed
+back and still up at the end), no_contact (it never reached the bar and did not fall) or fell, and for a fall
+`fall_where`: at_bar (touching it at the fall), after_bar (it had touched it before) or elsewhere (never touched) -
+the first contact time with the bar and the body part that touched it. `sim3d.fall_curve --scenario low_bar` sweeps
+the bar height.
 
 Examples:
     python -m sim3d.low_bar
@@ -31,6 +34,8 @@ from sim3d.physics import Box, Physics
 from sim3d.scenario import OBSTACLE_DISTANCE_DEFAULT_HELP, UserError, WalkIntoBox
 
 BAR_HALF_M = (0.01, 0.3, 0.01)  # half extents: x (thickness), y (width), z
+MIN_BAR_HEIGHT_MM, MAX_BAR_HEIGHT_MM = 20.0, 1000.0  # --height's range (the bar's centre above the floor)
+OUTCOMES = ("stayed_up", "no_contact", "fell")
 
 
 def _geom_front_x_m(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
@@ -63,12 +68,16 @@ class LowBar(WalkIntoBox):
 
     name = "low_bar"
     approach = "into the bar"
+    obstacle = "bar"
+    outcomes = OUTCOMES
     height_mm: float | None = None  # bar centre above the floor; None = the robot's hip height in home
 
     def validate(self) -> None:
         super().validate()
-        if self.height_mm is not None and not (math.isfinite(self.height_mm) and 20 <= self.height_mm <= 1000):
-            raise UserError(f"--height must be in [20, 1000] mm, got {self.height_mm:g}")
+        if self.height_mm is not None and not (math.isfinite(self.height_mm)
+                                               and MIN_BAR_HEIGHT_MM <= self.height_mm <= MAX_BAR_HEIGHT_MM):
+            raise UserError(f"--height must be in [{MIN_BAR_HEIGHT_MM:g}, {MAX_BAR_HEIGHT_MM:g}] mm, "
+                            f"got {self.height_mm:g}")
 
     def fall_config(self) -> FallConfig:
         return FallConfig(obstacle_contact_is_fall=False)
@@ -79,6 +88,13 @@ class LowBar(WalkIntoBox):
         face_x = foremost_x_m(spec.name) + 1e-3 * dist
         bar = Box("bar", pos_m=(face_x + BAR_HALF_M[0], 0.0, 1e-3 * height_mm), half_size_m=BAR_HALF_M)
         return self.place(bar, bar_height_mm=float(height_mm), bar_distance_mm=float(dist))
+
+    def outcome(self, walker) -> tuple[str, str | None]:  # noqa: ANN001 (sim3d.scenario.Walker)
+        touched = self.extras["first_contact_s"] is not None
+        if walker.fall.fallen:
+            at_bar = bool(walker.bodies_touching(self._box.geom_name))
+            return "fell", "at_bar" if at_bar else "after_bar" if touched else "elsewhere"
+        return ("stayed_up" if touched else "no_contact"), None
 
 
 def _summary(result) -> list[str]:  # noqa: ANN001

@@ -5,8 +5,11 @@ to the scene through MjSpec), the Walk2014-style gait, the kinematic observer, t
 optionally the policy controller - and the fall detector that referees it (ground truth; never fed back).
 
 A `Scenario` owns an episode: what obstacles the scene gets, what happens at every control tick (walk command,
-policy goal, external forces), when the episode ends and what it reports. `run_episode` runs one; the CLIs
-(`sim3d.step_obstacle`, `sim3d.push`, `sim3d.low_bar`, `sim3d.reverse`) and the fall-curve sweeps call it.
+policy goal, external forces), when the episode ends and what it reports: its `outcome` (one of the scenario's
+`outcomes`, judged from ground truth: 'fell' whenever the referee saw a fall) and, for a fall, where it happened.
+Events worth a look on the rerun timeline (first contact, a fall) are noted on the walker (`Walker.note`).
+`run_episode` runs one; the CLIs (`sim3d.step_obstacle`, `sim3d.push`, `sim3d.low_bar`, `sim3d.reverse`) and the
+fall-curve sweeps call it.
 
 Randomness: one `numpy.random.Generator` per episode from its seed, split into independent streams for the
 initial perturbation, the scenario's own draws (obstacle distance, push phase) and the sensor noise.
@@ -20,6 +23,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, TABLE_I_GRID
@@ -28,7 +32,7 @@ from sim3d.controller import ControllerConfig, ControlLoop, SagittalController
 from sim3d.estimator import LipStateEstimator
 from sim3d.fall import FallConfig, FallDetector
 from sim3d.gait import make_gait
-from sim3d.observe import KinematicObserver, true_foot_centre_m
+from sim3d.observe import KinematicObserver, true_foot_centre_m, true_w_mm
 from sim3d.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Box, Physics, any_contact_between
 from sim3d.robots import get_robot
 from sim3d.sensors import MIN_CONTACT_FORCE_N, SensorModel, SensorRealism
@@ -138,11 +142,17 @@ class Walker:
         self.forward_mm_s = 0.0
         self.max_tilt_deg = 0.0
         self.last = None  # the last TickRecord
+        self.events: list[tuple[float, str]] = []  # (simulated time s, what happened), for the rerun timeline
         self._geom_ids: dict[str, tuple] = {}  # name -> (id, its mask, all geoms), for bodies_touching
+        self._foot_bodies = {self.phys.model.body(self.spec.foot_body(s)).id for s in ("l", "r")}
 
     @property
     def time_s(self) -> float:
         return self.phys.time_s
+
+    def note(self, text: str) -> None:
+        """Record an event at the current simulated time (a text entry on the rerun timeline)."""
+        self.events.append((self.time_s, text))
 
     def set_goal(self, goal: str) -> None:
         """Switch the policy (no-op with the controller off)."""
@@ -174,14 +184,30 @@ class Walker:
                 out.append(m.body(int(m.geom_bodyid[g2 if g1 == g else g1])).name)
         return out
 
-    def measured_cop_world_m(self) -> np.ndarray:
-        """Force-weighted mean of the 8 FSR sites in the world (m), from the simulated forces (no sensor model);
-        NaN when no foot is loaded (for display)."""
-        f = self.phys.fsr_all_n()
-        total = float(np.sum(f))
-        if total < MIN_CONTACT_FORCE_N:
-            return np.full(3, np.nan)
-        return (f[:, None] * self.phys.data.site_xpos[self.phys.fsr_sites]).sum(axis=0) / total
+    def true_cop_world_m(self) -> np.ndarray:
+        """The centre of pressure under the feet in the world (m), from MuJoCo's contacts (ground truth): the points
+        of every contact between a foot and the floor or an obstacle, weighted by their normal forces; NaN when no
+        foot is loaded. For the log (a Python loop over the contacts)."""
+        m, d = self.phys.model, self.phys.data
+        f6, total, moment = np.zeros(6), 0.0, np.zeros(3)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if {int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])} & self._foot_bodies:
+                mujoco.mj_contactForce(m, d, i, f6)
+                total += f6[0]
+                moment += f6[0] * c.pos
+        return moment / total if total >= MIN_CONTACT_FORCE_N else np.full(3, np.nan)
+
+
+def sensed_cop_world_m(fsr_n: np.ndarray, sites_m: np.ndarray) -> np.ndarray:
+    """The CoP the robot's FSRs show (m): their 8 points (`sites_m`, (8, 3), where they were when read) weighted
+    by the 8 readings as the loop got them (after any sensor model), left then right; NaN below
+    MIN_CONTACT_FORCE_N in all."""
+    f = np.asarray(fsr_n, dtype=float)
+    total = float(np.sum(f))
+    if not total >= MIN_CONTACT_FORCE_N:
+        return np.full(3, np.nan)
+    return (f[:, None] * sites_m).sum(axis=0) / total
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -193,6 +219,7 @@ class Scenario:
     """Base scenario: walk forward at `speed_mm_s` with the forward policy for `duration_s`."""
 
     name = "walk"
+    outcomes = ("survived", "fell")  # what `outcome` can say
     duration_s: float = 8.0
     speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S
     extras: dict[str, Any] = field(default_factory=dict)
@@ -222,6 +249,11 @@ class Scenario:
         """Called after control tick k; return True to end the episode early (the fall ends it anyway)."""
         return False
 
+    def outcome(self, walker: Walker) -> tuple[str, str | None]:
+        """After the last tick (a fall's tick, if it fell): (one of `outcomes`, where the fall happened or None),
+        from ground truth. Here: 'fell' or 'survived', no place."""
+        return ("fell", None) if walker.fall.fallen else ("survived", None)
+
 
 # the walk-into-an-obstacle scenarios (sim3d.step_obstacle, sim3d.low_bar): how far ahead the box is placed
 OBSTACLE_DISTANCE_MIN_MM = 60.0  # default: U(min, min + span) mm ahead, seeded: the gait phase at contact then
@@ -241,6 +273,7 @@ class WalkIntoBox(Scenario):
 
     distance_mm: float | None = None
     approach = "into the obstacle"  # for the messages: "the robot must walk forward <approach>"
+    obstacle = "obstacle"  # its name in the events
     _box = None  # the box `after_tick` watches (set by `place`; None: no box)
 
     def validate(self) -> None:
@@ -273,6 +306,7 @@ class WalkIntoBox(Scenario):
             if touching:
                 self.extras.update(first_contact_s=walker.time_s, contact_body=touching[0],
                                    **self.contact_extras(walker))
+                walker.note(f"first contact with the {self.obstacle}: {touching[0]}")
         return False
 
 
@@ -287,6 +321,8 @@ class EpisodeResult:
     seed: int
     duration_s: float  # simulated
     fell: bool
+    outcome: str  # one of the scenario's `outcomes` ('fell' exactly when fell)
+    fall_where: str | None  # for a fall, where it happened (scenario-specific; None: not a fall, or no place)
     fall_time_s: float | None
     fall_reason: str | None
     fall_direction: str | None  # 'forward', 'backward', 'left', 'right' (torso lean at the fall)
@@ -299,7 +335,8 @@ class EpisodeResult:
         return {
             "scenario": self.scenario, "robot": self.robot, "controller": self.controller,
             "controller_on": self.controller_on, "seed": self.seed, "duration_s": round(self.duration_s, 3),
-            "fell": self.fell, "fall_time_s": None if self.fall_time_s is None else round(self.fall_time_s, 3),
+            "fell": self.fell, "outcome": self.outcome, "fall_where": self.fall_where,
+            "fall_time_s": None if self.fall_time_s is None else round(self.fall_time_s, 3),
             "fall_reason": self.fall_reason, "fall_direction": self.fall_direction,
             "max_tilt_deg": round(self.max_tilt_deg, 4),
             **{k: _jsonable(v) for k, v in self.extras.items()},
@@ -340,53 +377,82 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
     n = int(round(scenario.duration_s / walker.spec.control_dt_s))
     try:
         log.log_model(walker.phys.model)
+        tick_log = _TickLog(log, walker) if log.enabled else None
         t0 = time.perf_counter()
         for k in tqdm(range(n), desc=f"{scenario.name} {robot}", unit="tick", disable=not progress, leave=False):
             scenario.before_tick(walker, k)
             fallen = walker.tick()
-            if log.enabled:
-                _log_tick(log, walker)
+            if tick_log is not None:
+                tick_log()
             if scenario.after_tick(walker, k) or fallen:
                 break
         wall = time.perf_counter() - t0
+        outcome, where = scenario.outcome(walker)  # on the last tick's state: a fall's, if it fell
+        f = walker.fall.fall
+        if f is not None:
+            walker.events.append((f.time_s, f"fell {f.direction} ({f.reason})" + (f" {where}" if where else "")))
+        event = getattr(log, "event", None)  # a log without events (a hashing one, say) is given none
+        if event is not None:
+            for t, text in walker.events:
+                event(t, text)
     finally:  # a recording cut short by an error still gets its footer (it can be read back)
         log.close()
-    f = walker.fall.fall
     return EpisodeResult(
         scenario=scenario.name, robot=robot, controller=controller.label,
         controller_on=controller.kind != "off", seed=seed, duration_s=walker.time_s,
-        fell=f is not None, fall_time_s=None if f is None else f.time_s, fall_reason=None if f is None else f.reason,
+        fell=f is not None, outcome=outcome, fall_where=where,
+        fall_time_s=None if f is None else f.time_s, fall_reason=None if f is None else f.reason,
         fall_direction=None if f is None else f.direction,
         max_tilt_deg=walker.max_tilt_deg, extras=dict(scenario.extras),
         rtf=walker.time_s / wall if wall > 0 else math.nan,
     )
 
 
-def _log_tick(log: slog.RunLog, walker: Walker) -> None:
-    """One tick: the state the physics reached (poses, markers, tilt) at its time, and what the control loop
-    decided (and the truth it is compared with, and the readings it got) at the time of its readings."""
-    rec, phys = walker.last, walker.phys
-    ctl, sensed = rec.control, walker.loop.last_readings
-    com = phys.truth.com_m()
-    log.tick(
-        phys.time_s, phys.data,
-        series={slog.TORSO_TILT: walker.fall.tilt_deg},  # measured by the referee on this state
-        markers={
-            slog.COM: com, slog.COM_GROUND: np.array([com[0], com[1], 0.0]),
-            slog.COP: walker.measured_cop_world_m(),
-            slog.SUPPORT_FOOT: true_foot_centre_m(phys, walker.gait.support),  # after this tick's switch, if any
-        },
-        loop_time_s=rec.time_s,
-        loop_series={
-            slog.X_TRUE: _nan(rec.x_true_mm), slog.X_EST: rec.x_est_mm,
-            slog.XDOT_TRUE: _nan(rec.xdot_true_mm_s), slog.XDOT_EST: rec.xdot_est_mm_s,
-            slog.FSR_LEFT: sensed.fsr_l_n, slog.FSR_RIGHT: sensed.fsr_r_n,
-            slog.IMU_ACC: sensed.imu_acc_m_s2, slog.IMU_GYRO: sensed.imu_gyro_rad_s,
-            slog.ACTION_C: math.nan if ctl is None else ctl.c,
-            slog.DELTA_F: 0.0 if ctl is None else ctl.delta_f_rad,
-            slog.PHASE_T: rec.t_ms,
-        },
-    )
+class _TickLog:
+    """Logs every tick: the state the physics reached (poses, markers, tilt, the true w and CoP) at its time, and
+    what the control loop decided (and the truth it is compared with, the readings it got and the CoP they show,
+    the support foot and the walk command it used) at the time of its readings."""
+
+    def __init__(self, log: slog.RunLog, walker: Walker):
+        self.log, self.walker = log, walker
+        self._sites_m = self._fsr_sites_m()  # where the FSRs were when the next tick's readings are taken
+
+    def _fsr_sites_m(self) -> np.ndarray:
+        phys = self.walker.phys
+        return phys.data.site_xpos[phys.fsr_sites].copy()
+
+    def __call__(self) -> None:
+        walker = self.walker
+        rec, phys = walker.last, walker.phys
+        ctl, sensed = rec.control, walker.loop.last_readings
+        com = phys.truth.com_m()
+        fsr = np.concatenate([sensed.fsr_l_n, sensed.fsr_r_n])
+        sensed_cop = sensed_cop_world_m(fsr, self._sites_m)
+        self._sites_m = self._fsr_sites_m()
+        self.log.tick(
+            phys.time_s, phys.data,
+            series={slog.TORSO_TILT: walker.fall.tilt_deg,  # measured by the referee on this state
+                    slog.W_TRUE: true_w_mm(phys, walker.gait.support)},
+            markers={
+                slog.COM: com, slog.COM_GROUND: np.array([com[0], com[1], 0.0]),
+                slog.COP_TRUE: walker.true_cop_world_m(),
+                slog.SUPPORT_FOOT: true_foot_centre_m(phys, walker.gait.support),  # after this tick's switch, if any
+            },
+            loop_time_s=rec.time_s,
+            loop_series={
+                slog.X_TRUE: _nan(rec.x_true_mm), slog.X_EST: rec.x_est_mm,
+                slog.XDOT_TRUE: _nan(rec.xdot_true_mm_s), slog.XDOT_EST: rec.xdot_est_mm_s,
+                slog.FSR_LEFT: sensed.fsr_l_n, slog.FSR_RIGHT: sensed.fsr_r_n,
+                slog.IMU_ACC: sensed.imu_acc_m_s2, slog.IMU_GYRO: sensed.imu_gyro_rad_s,
+                slog.ACTION_C: math.nan if ctl is None else ctl.c,
+                slog.DELTA_F: 0.0 if ctl is None else ctl.delta_f_rad,
+                slog.PHASE_T: rec.t_ms,
+                slog.COP: sensed_cop,  # a marker: the CoP the readings show, where the FSRs were when read
+                slog.SUPPORT: slog.SUPPORT_VALUE[rec.support],
+                slog.W_EST: rec.w_est_mm,
+                slog.WALK_COMMAND: walker.forward_mm_s,
+            },
+        )
 
 
 def _nan(v: float | None) -> float:

@@ -27,8 +27,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--robot", default="nao_like", choices=sorted(ROBOTS), help="which model (default nao_like)")
     ap.add_argument("--keyframe", default="home", help="keyframe to start from (default home)")
     ap.add_argument("--step-height-mm", type=float, default=0.0,
-                    help="add the experiments' step (sim3d.physics.step_box) of this height, its near edge at "
-                         "world x = 0.15 m (default 0: none)")
+                    help="add a step (sim3d.physics.step_box, STEP_LENGTH_M long) of this height, its near edge "
+                         "at world x = 0.15 m (default 0: none)")
     ap.add_argument("--paused", action="store_true", help="show the posture without simulating")
     args = ap.parse_args(argv)
     if args.step_height_mm < 0:

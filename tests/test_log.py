@@ -103,3 +103,20 @@ def test_rrd_and_viewer_both_get_the_whole_run(tmp_path, monkeypatch):
     log.close()
     for path in (tmp_path / "run.rrd", viewer):
         assert len(times(entities(path), slog.body_path("torso"))) == 7, path
+
+
+def test_events_are_text_entries_at_their_time(tmp_path):
+    from rrd_read import entities
+
+    rrd = tmp_path / "events.rrd"
+    log = slog.RunLog.open(rrd=rrd)
+    log.log_model(mujoco.MjModel.from_xml_string(_XML))
+    log.event(0.25, "first contact with the step: l_foot")
+    log.event(1.5, "fell forward (tilt) near_edge", level="WARN")
+    log.close()
+    rows = [c.to_record_batch() for c in entities(rrd)[slog.EVENTS] if not c.is_static]
+    got = [(t.value, text[0]) for b in rows for t, text in zip(b.column("sim_time"),
+                                                               b.column("TextLog:text").to_pylist(), strict=True)]
+    assert got == [(250_000_000, "first contact with the step: l_foot"),
+                   (1_500_000_000, "fell forward (tilt) near_edge")]
+    slog.NullLog().event(0.0, "nothing")  # the same method, doing nothing

@@ -15,8 +15,8 @@ from sim3d import low_bar, push, reverse, step_obstacle
 from sim3d.robots import get_robot
 from sim3d.scenario import OBSTACLE_DISTANCE_MIN_MM, OBSTACLE_DISTANCE_SPAN_MM
 
-COMMON_KEYS = {"scenario", "robot", "controller", "controller_on", "seed", "duration_s", "fell", "fall_time_s",
-               "fall_reason", "fall_direction", "max_tilt_deg"}
+COMMON_KEYS = {"scenario", "robot", "controller", "controller_on", "seed", "duration_s", "fell", "outcome",
+               "fall_where", "fall_time_s", "fall_reason", "fall_direction", "max_tilt_deg"}
 
 
 def run_json(main, argv, capsys):
@@ -30,7 +30,8 @@ def run_json(main, argv, capsys):
     ("main", "argv", "extra_keys", "values"),
     [
         (step_obstacle.main, ["--height", "8", "--duration", "2.5"],
-         {"height_mm", "edge_distance_mm", "first_contact_s", "contact_phase_ms", "contact_body"},
+         {"height_mm", "edge_distance_mm", "first_contact_s", "contact_phase_ms", "contact_body", "on_top_s",
+          "stepped_off_s", "step_length_mm", "plank", "end_com_past_edge_mm"},
          lambda o: o["height_mm"] == 8.0 and OBSTACLE_DISTANCE_MIN_MM <= o["edge_distance_mm"]
          <= OBSTACLE_DISTANCE_MIN_MM + OBSTACLE_DISTANCE_SPAN_MM),
         (push.main, ["--impulse", "0.5", "--duration", "2.5", "--at", "1.0"],
@@ -51,6 +52,7 @@ def test_cli_json_schema(main, argv, extra_keys, values, capsys):
     assert isinstance(out["fell"], bool)
     assert out["duration_s"] > 0
     assert (out["fall_time_s"] is None) == (not out["fell"])
+    assert (out["outcome"] == "fell") == out["fell"] and (out["fall_where"] is None) == (not out["fell"])
     assert values(out), out
 
 
@@ -80,16 +82,17 @@ def test_rrd_recording_has_the_expected_entities(tmp_path, capsys):
     chunks = entities(rrd)
     step_geom = slog.geom_path(slog.scene_path("step"), "step_geom")
     for path in (slog.body_path("torso"), slog.body_path("l_foot"), step_geom, slog.geom_path(slog.SCENE, "floor"),
-                 slog.COM, slog.COM_GROUND, slog.COP, slog.SUPPORT_FOOT, slog.X_TRUE, slog.X_EST, slog.XDOT_TRUE,
-                 slog.XDOT_EST, slog.FSR_LEFT, slog.FSR_RIGHT, slog.IMU_ACC, slog.IMU_GYRO, slog.ACTION_C,
-                 slog.DELTA_F, slog.PHASE_T, slog.TORSO_TILT):
+                 slog.COM, slog.COM_GROUND, slog.COP, slog.COP_TRUE, slog.SUPPORT_FOOT, slog.X_TRUE, slog.X_EST,
+                 slog.XDOT_TRUE, slog.XDOT_EST, slog.FSR_LEFT, slog.FSR_RIGHT, slog.IMU_ACC, slog.IMU_GYRO,
+                 slog.ACTION_C, slog.DELTA_F, slog.PHASE_T, slog.TORSO_TILT, slog.SUPPORT, slog.W_EST, slog.W_TRUE,
+                 slog.WALK_COMMAND):  # the events: test_the_rrd_has_the_events_... (1 s meets no step)
         assert path in chunks, path
     torso_rows = sum(c.to_record_batch().num_rows for c in chunks[slog.body_path("torso")] if not c.is_static)
     assert torso_rows == 100  # 1 s at 100 Hz
     assert all(c.is_static for c in chunks[step_geom])
     assert len(RrdReader(str(rrd)).blueprints()) == 1
 
-    for marker in (slog.COM, slog.COP, slog.SUPPORT_FOOT):  # static data would hide the per-tick positions
+    for marker in (slog.COM, slog.COP, slog.COP_TRUE, slog.SUPPORT_FOOT):  # static data would hide per-tick ones
         assert not any("Points3D:positions" in c.to_record_batch().schema.names
                        for c in chunks[marker] if c.is_static), marker
         times, positions = temporal(chunks, marker, "Points3D:positions")
@@ -126,6 +129,8 @@ def test_rrd_recording_has_the_expected_entities(tmp_path, capsys):
         (push.main, ["--push-ms", "5"], "--push-ms"),
         (reverse.main, ["--switch-at", "0.5"], "--switch-at"),
         (low_bar.main, ["--height", "5"], "--height"),
+        (step_obstacle.main, ["--height", "8", "--step-length", "0"], "--step-length"),
+        (step_obstacle.main, ["--height", "0", "--step-length", "300"], "--step-length"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(main, argv, needle, capsys):
@@ -285,3 +290,124 @@ def test_a_step_episode_makes_no_mujoco_warning():
             break
     assert scen.extras["first_contact_s"] is not None  # it met the step
     assert w.phys.warnings() == {}
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the step experiment's outcome (issue 19)
+
+
+def _run_step(scen, controller="on", seed=0, robot="nao_like"):
+    """Run a step episode tick by tick as run_episode does, with the soles' foremost x over the run (truth)."""
+    from sim3d.fall import SoleCorners
+    from sim3d.scenario import ControllerChoice, make_walker
+
+    w = make_walker(scen, robot, ControllerChoice(controller), seed=seed)
+    soles, front_x = SoleCorners(w.phys), -np.inf
+    for k in range(int(round(scen.duration_s / w.spec.control_dt_s))):
+        scen.before_tick(w, k)
+        fallen = w.tick()
+        front_x = max(front_x, float(soles.world_m()[:, 0, :].max()))
+        if scen.after_tick(w, k) or fallen:
+            break
+    outcome, where = scen.outcome(w)
+    return w, outcome, where, front_x
+
+
+def test_the_step_is_a_platform_no_walk_of_the_run_leaves():
+    """At 2 mm (8 s at 100 mm/s, the default) no sole goes past the far edge, and the platform is longer than
+    twice the commanded walk; the outcome is climbed with both feet on top, or a fall."""
+    scen = step_obstacle.StepObstacle(height_mm=2.0)
+    w, outcome, where, front_x = _run_step(scen, seed=1)
+    e = scen.extras
+    far_x = e["edge_x_m"] + 1e-3 * e["step_length_mm"]
+    assert e["step_length_mm"] >= 2 * scen.speed_mm_s * scen.duration_s and not e["plank"]
+    assert front_x < far_x - 0.5 and e["stepped_off_s"] is None
+    assert outcome in ("climbed", "fell"), outcome
+    if outcome == "climbed":
+        assert e["on_top_s"] is not None and scen.both_on_top(scen._soles.world_m())
+    else:
+        assert where in ("near_edge", "on_top", "elsewhere")
+
+
+def test_a_plank_is_stepped_up_onto_and_down_from():
+    """--step-length makes a plank: a trial that does not fall first gets both feet on top, then a sole past the
+    far edge (recorded when the soles' truth says so, not before)."""
+    down = []
+    for seed in range(3):
+        scen = step_obstacle.StepObstacle(height_mm=2.0, length_mm=300.0, distance_mm=0.0, duration_s=6.0)
+        w, outcome, where, front_x = _run_step(scen, controller="off", seed=seed)
+        e = scen.extras
+        far_x = e["edge_x_m"] + 0.3
+        assert e["plank"] and e["step_length_mm"] == pytest.approx(300.0)
+        assert (e["stepped_off_s"] is not None) == (front_x > far_x)
+        if e["stepped_off_s"] is not None:
+            assert e["on_top_s"] is not None and e["on_top_s"] < e["stepped_off_s"]
+            down.append(seed)
+        if outcome == "fell":
+            assert where in ("near_edge", "far_edge", "on_top", "elsewhere")
+    assert down, "no plank trial stepped down"
+
+
+def test_a_high_step_open_loop_is_stalled_or_fell_never_climbed_without_both_feet_on_top():
+    scen = step_obstacle.StepObstacle(height_mm=20.0, duration_s=5.0)
+    w, outcome, where, _ = _run_step(scen, controller="off", seed=2)
+    assert outcome in ("stalled", "fell", "climbed")
+    if outcome == "climbed":
+        assert scen.extras["on_top_s"] is not None and scen.both_on_top(scen._soles.world_m())
+    else:
+        assert scen.extras["on_top_s"] is None or outcome == "fell"
+    if outcome == "stalled":  # stopped at the riser: the CoM behind the edge, no sole fully on top
+        assert scen.extras["end_com_past_edge_mm"] < 100.0
+
+
+def test_outcome_and_fall_place_are_judged_from_the_soles_corners():
+    """Synthetic corners ((2, 3, 4): foot, axis, corner) against a 10 mm step whose edge is at x = 0.2 m."""
+    scen = step_obstacle.StepObstacle(height_mm=10.0, length_mm=400.0, distance_mm=0.0)
+    scen._box = object()  # a step is there
+    scen._edge_x_m, scen._far_x_m = 0.2, 0.6
+
+    def corners(x_rear, x_front, z=0.010):  # both feet alike, 100 mm apart in y
+        x = np.array([x_front, x_front, x_rear, x_rear])
+        return np.stack([np.stack([x, y, np.full(4, z)]) for y in (np.array([.1, .05, .1, .05]),
+                                                                  -np.array([.1, .05, .1, .05]))])
+
+    assert scen.both_on_top(corners(0.25, 0.4)) and scen.fall_place(corners(0.25, 0.4)) == "on_top"
+    assert not scen.both_on_top(corners(0.15, 0.3)) and scen.fall_place(corners(0.15, 0.3)) == "near_edge"
+    assert scen.fall_place(corners(0.0, 0.185)) == "near_edge"  # the toe 15 mm behind the riser
+    assert scen.fall_place(corners(0.0, 0.17, z=0.0)) == "elsewhere"  # 30 mm behind it: beyond EDGE_BAND_MM
+    assert scen.fall_place(corners(-0.1, 0.05, z=0.0)) == "elsewhere"  # on the floor, 150 mm before the edge
+    assert scen.fall_place(corners(0.55, 0.7, z=0.0)) == "far_edge"
+    assert not scen.both_on_top(corners(0.25, 0.4, z=0.005))  # below the top: not on it
+    scen.length_mm = None  # a platform has no far edge to fall at
+    assert scen.fall_place(corners(0.65, 0.8, z=0.0)) == "elsewhere"
+
+
+def _rows(chunks, path, column):
+    """(sim_time in ns, values of `column`) of an entity's per-tick rows (rrd_read.temporal's, read as integers: a
+    3 s run has times such as 1599999999 ns, which datetime's microseconds cannot hold)."""
+    batches = [c.to_record_batch() for c in chunks[path] if not c.is_static]
+    return ([t.value for b in batches for t in b.column("sim_time")],
+            [v for b in batches for v in b.column(column).to_pylist()])
+
+
+def test_the_rrd_has_the_events_the_sensed_cop_and_the_gait_series(tmp_path, capsys):
+    rrd = tmp_path / "step.rrd"
+    out = run_json(step_obstacle.main, ["--height", "8", "--duration", "3", "--rrd", str(rrd)], capsys)
+    chunks = entities(rrd)
+    _, texts = _rows(chunks, slog.EVENTS, "TextLog:text")
+    texts = [t[0] for t in texts]
+    assert any(t.startswith("first contact with the step") for t in texts), texts
+    assert any(t.startswith("fell") for t in texts) == out["fell"], texts
+    assert any("both feet on top" in t for t in texts) == (out["on_top_s"] is not None), texts
+    est_t, _ = _rows(chunks, slog.X_EST, "Scalars:scalars")
+    tilt_t, _ = _rows(chunks, slog.TORSO_TILT, "Scalars:scalars")
+    cop_t, cop = _rows(chunks, slog.COP, "Points3D:positions")
+    true_t, true_cop = _rows(chunks, slog.COP_TRUE, "Points3D:positions")
+    assert cop_t == est_t and true_t == tilt_t  # sensed: the readings' time; true: the state's
+    cop, true_cop = np.array([p[0] for p in cop]), np.array([p[0] for p in true_cop])
+    both = ~np.isnan(cop[1:, 0]) & ~np.isnan(true_cop[:-1, 0])  # the same state: the readings one tick on
+    assert both.sum() > 100
+    assert np.median(np.linalg.norm(cop[1:][both, :2] - true_cop[:-1][both, :2], axis=1)) < 0.03  # 30 mm
+    _, support = _rows(chunks, slog.SUPPORT, "Scalars:scalars")
+    _, command = _rows(chunks, slog.WALK_COMMAND, "Scalars:scalars")
+    assert {v[0] for v in support} == {1.0, -1.0} and {v[0] for v in command} == {100.0}
