@@ -1,21 +1,30 @@
-"""Falling-probability curves: P(fall) against step height (or push impulse), with and without the controller.
+"""Falling-probability curves: P(fall) against step height (or push impulse, or bar height), with and without the
+controller, beside the probabilities of the other outcomes.
 
 The testbed's version of the paper's Fig. 10. A Monte Carlo sweep over level x controller x trials; every trial is
-one seeded episode of sim3d.step_obstacle (or sim3d.push). Trial k at level i uses the same seed for every
-controller (common random numbers: the same obstacle distance / push phase and initial perturbation), so the
-curves differ by the controller, not by the draws.
+one seeded episode of sim3d.step_obstacle (or sim3d.push, or sim3d.low_bar). Trial k at level i uses the same seed
+for every controller (common random numbers: the same obstacle distance / push phase and initial perturbation), so
+the curves differ by the controller, not by the draws.
+
+Every trial has an outcome (the scenario's, from ground truth): step_obstacle climbed / stalled / fell (a step a
+platform longer than the walk, or with --step-length a plank), low_bar stayed_up / no_contact / fell, push
+survived / fell. P(fall) is the paper's curve and the headline's; the others are reported beside it.
 
 Writes into --out DIR:
     trials.csv      every trial, inputs and outcome, appended as each finishes (a rerun resumes; none is lost)
-    summary.csv     per controller and level: falls, trials, P(fall), 95 % Wilson interval, and how many of the
-                    falls were forward / backward (torso lean at the fall; the rest sideways)
+    summary.csv     per controller and level: falls, trials, P(fall), 95 % Wilson interval, how many of the falls
+                    were forward / backward (torso lean at the fall; the rest sideways), and per outcome its count
+                    (n_<outcome>), rate (p_<outcome>) and 95 % Wilson interval (<outcome>_ci_low / _ci_high)
     headline.json   the lowest level at which P(fall) reaches 0.5 per controller (first upward crossing, linear
-                    interpolation), its 95 % bootstrap interval, and the gain of each controller over 'off' in %
-    fall_curve.png  the curves with their intervals
+                    interpolation), its 95 % bootstrap interval, the gain of each controller over 'off' in %, and
+                    the provenance: MuJoCo, Pinocchio, numpy and Python versions and the git commit
+    fall_curve.png  one panel per outcome (P(fall) first), each curve with its interval
 
 Examples:
     python -m sim3d.fall_curve --robot nao_like --heights 0:20:2 --trials 50 --out out/fall_nao
+    python -m sim3d.fall_curve --heights 2:12:2 --step-length 300 --trials 20 --out out/plank_nao
     python -m sim3d.fall_curve --scenario push --impulses 0:3:0.5 --trials 20 --out out/push_nao
+    python -m sim3d.fall_curve --scenario low_bar --bar-heights 80:240:40 --trials 20 --out out/bar_nao
     python -m sim3d.fall_curve --controller on,off,../shared/reference/runswift2014-controller.rl --out out/f10
 """
 
@@ -32,11 +41,13 @@ import numpy as np
 
 from sim3d import stats
 from sim3d.cli import OneLineErrorParser, fail, folder, make_writable_dir, nonnegative_int, worker_count
-from sim3d.sweep import ERROR, ResumeError, SweepStopped, run_sweep
+from sim3d.sweep import ERROR, ResumeError, SweepStopped, provenance, run_sweep
 
-SCENARIOS = ("step_obstacle", "push")
-UNITS = {"step_obstacle": "mm", "push": "N s"}
-LEVEL_NAME = {"step_obstacle": "step height", "push": "push impulse"}
+SCENARIOS = ("step_obstacle", "push", "low_bar")
+UNITS = {"step_obstacle": "mm", "push": "N s", "low_bar": "mm"}
+LEVEL_NAME = {"step_obstacle": "step height", "push": "push impulse", "low_bar": "bar height"}
+LEVEL_FLAG = {"step_obstacle": "--heights", "push": "--impulses", "low_bar": "--bar-heights"}
+DEFAULT_LEVELS = {"step_obstacle": "0:20:2", "push": "0:3:0.5", "low_bar": "80:240:40"}
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -44,26 +55,44 @@ LEVEL_NAME = {"step_obstacle": "step height", "push": "push impulse"}
 
 
 def scenario_class(scenario: str):  # noqa: ANN201
-    """StepObstacle ('step_obstacle') or Push ('push')."""
+    """StepObstacle ('step_obstacle'), Push ('push') or LowBar ('low_bar')."""
     if scenario == "step_obstacle":
         from sim3d.step_obstacle import StepObstacle
 
         return StepObstacle
+    if scenario == "low_bar":
+        from sim3d.low_bar import LowBar
+
+        return LowBar
     from sim3d.push import Push
 
     return Push
 
 
-LEVEL_FIELD = {"step_obstacle": "height_mm", "push": "impulse_ns"}  # the scenario field a sweep's level sets
+def outcomes(scenario: str) -> tuple[str, ...]:
+    """The outcomes a scenario's trials can have ('fell' among them)."""
+    return scenario_class(scenario).outcomes
 
 
-def make_scenario(scenario: str, level: float, duration_s: float):  # noqa: ANN201
-    """The sweep's scenario at one level: the step height (mm) or the push impulse (N s)."""
-    return scenario_class(scenario)(**{LEVEL_FIELD[scenario]: level}, duration_s=duration_s)
+# the scenario field a sweep's level sets: the step height (mm), the push impulse (N s), the bar height (mm)
+LEVEL_FIELD = {"step_obstacle": "height_mm", "push": "impulse_ns", "low_bar": "height_mm"}
 
 
-OUTCOME_COLUMNS = ("fell", "fall_time_s", "fall_reason", "fall_direction", "max_tilt_deg", "first_contact_s",
-                   "contact_phase_ms", "obstacle_distance_mm", "push_phase_ms", "wall_s", ERROR)
+def make_scenario(scenario: str, level: float, duration_s: float, step_length_mm: float | None = None):  # noqa: ANN201
+    """The sweep's scenario at one level; step_length_mm: a plank of that length (step_obstacle only; None: the
+    platform longer than the walk)."""
+    extra = {} if step_length_mm is None else {"length_mm": step_length_mm}
+    return scenario_class(scenario)(**{LEVEL_FIELD[scenario]: level}, duration_s=duration_s, **extra)
+
+
+OUTCOME_COLUMNS = ("fell", "outcome", "fall_where", "fall_time_s", "fall_reason", "fall_direction", "max_tilt_deg",
+                   "first_contact_s", "contact_body", "contact_phase_ms", "on_top_s", "stepped_off_s",
+                   "end_com_past_edge_mm", "obstacle_distance_mm", "push_phase_ms", "wall_s", ERROR)
+
+
+def _blank(v, digits: int):  # noqa: ANN001, ANN202
+    """A result for the CSV: '' for None (or a missing key), else rounded."""
+    return "" if v is None else round(v, digits)
 
 
 def trial_worker(spec: dict) -> dict:
@@ -76,7 +105,9 @@ def trial_worker(spec: dict) -> dict:
     t0 = time.perf_counter()
     try:
         choice = ControllerChoice.parse(spec["controller"], foot_placement=bool(int(spec["foot_placement"])))
-        scen = make_scenario(spec["scenario"], float(spec["level"]), float(spec["duration_s"]))
+        length = spec.get("step_length_mm", "")
+        scen = make_scenario(spec["scenario"], float(spec["level"]), float(spec["duration_s"]),
+                             float(length) if length != "" else None)
         noisy = bool(int(spec["sensor_noise"]))
         res = run_episode(scen, spec["robot"], choice, seed=int(spec["seed"]),
                           realism=SENSOR_NOISE if noisy else None)
@@ -85,16 +116,23 @@ def trial_worker(spec: dict) -> dict:
         out.update({ERROR: f"{type(err).__name__}: {err}"[:300], "wall_s": round(time.perf_counter() - t0, 3)})
         return out
     e = res.extras
+    distance = e.get("edge_distance_mm", e.get("bar_distance_mm"))
     return {
         "fell": int(res.fell),
-        "fall_time_s": "" if res.fall_time_s is None else round(res.fall_time_s, 3),
+        "outcome": res.outcome,
+        "fall_where": res.fall_where or "",
+        "fall_time_s": _blank(res.fall_time_s, 3),
         "fall_reason": res.fall_reason or "",
         "fall_direction": res.fall_direction or "",
         "max_tilt_deg": round(res.max_tilt_deg, 3),
-        "first_contact_s": "" if e.get("first_contact_s") is None else round(e["first_contact_s"], 3),
-        "contact_phase_ms": "" if e.get("contact_phase_ms") is None else round(e["contact_phase_ms"], 1),
-        "obstacle_distance_mm": round(e["edge_distance_mm"], 2) if "edge_distance_mm" in e else "",
-        "push_phase_ms": "" if e.get("push_phase_ms") is None else round(e["push_phase_ms"], 1),  # as pushed
+        "first_contact_s": _blank(e.get("first_contact_s"), 3),
+        "contact_body": e.get("contact_body") or "",
+        "contact_phase_ms": _blank(e.get("contact_phase_ms"), 1),
+        "on_top_s": _blank(e.get("on_top_s"), 3),
+        "stepped_off_s": _blank(e.get("stepped_off_s"), 3),
+        "end_com_past_edge_mm": _blank(e.get("end_com_past_edge_mm"), 1),
+        "obstacle_distance_mm": _blank(distance, 2),
+        "push_phase_ms": _blank(e.get("push_phase_ms"), 1),  # as pushed
         "wall_s": round(time.perf_counter() - t0, 3),
         ERROR: "",
     }
@@ -104,13 +142,17 @@ MAX_TRIALS = 10_000  # trial_specs packs (seed, level index, trial) into one see
 MAX_LEVELS = 1_000  # ... and fewer levels than this
 
 
-def check_levels(scenario: str, levels: list[float], duration_s: float) -> None:
+def check_levels(scenario: str, levels: list[float], duration_s: float, step_length_mm: float | None = None) -> None:
     """Before any trial runs: the level count trial_specs can pack, and each level's own scenario check
     (ValueError, or sim3d.scenario.UserError, one line each)."""
     if not 1 <= len(levels) < MAX_LEVELS:
         raise ValueError(f"1 to {MAX_LEVELS - 1} levels per sweep, got {len(levels)}")
+    if step_length_mm is not None and scenario != "step_obstacle":
+        raise ValueError("--step-length belongs to --scenario step_obstacle")
     for level in levels:
-        make_scenario(scenario, level, duration_s).validate()
+        if step_length_mm is not None and level == 0:
+            continue  # flat ground: no step to make a plank of (its trials run without one)
+        make_scenario(scenario, level, duration_s, step_length_mm).validate()
 
 
 def level_text(level: float) -> str:
@@ -121,10 +163,13 @@ def level_text(level: float) -> str:
 
 
 def trial_specs(scenario: str, robot: str, levels: list[float], controllers: list[str], trials: int,
-                seed: int, duration_s: float, foot_placement: bool = False, sensor_noise: bool = False) -> list[dict]:
+                seed: int, duration_s: float, foot_placement: bool = False, sensor_noise: bool = False,
+                step_length_mm: float | None = None) -> list[dict]:
     """Every trial of the sweep; trial k at level i gets seed (seed * 1000 + i) * 10000 + k for every controller.
     The trial id names every setting of the trial (not the code, nor a policy file's contents), so a folder resumes
-    only trials of the same settings."""
+    only trials of the same settings. A plank (step_length_mm) adds '|plank<L>mm' to the id (the flat-ground level
+    0 has no step, so no plank: its trials are the platform's); without one the ids are as before the platform
+    replaced the 400 mm step, whose folders lack the outcome columns and are refused (sim3d.sweep)."""
     if not (1 <= trials < MAX_TRIALS and len(levels) < MAX_LEVELS and seed >= 0):
         raise ValueError(f"the seed packing needs 1 <= trials < {MAX_TRIALS}, fewer than {MAX_LEVELS} levels and "
                          f"seed >= 0; got {trials} trials, {len(levels)} levels, seed {seed}")
@@ -133,13 +178,16 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
     seconds = level_text(duration_s)  # exact (8 -> '8', as before; 8.0000001 no longer resumes 8 s trials)
     for i, level in enumerate(levels):
         text = level_text(level)
+        length = "" if step_length_mm is None or level == 0 else level_text(step_length_mm)
+        plank = f"|plank{length}mm" if length else ""
         for k in range(trials):
             s = (seed * 1000 + i) * 10000 + k
             for ctl in controllers:
                 specs.append({
-                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{text}|{s}|{seconds}s{noise}",
+                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{text}|{s}|{seconds}s{noise}{plank}",
                     "scenario": scenario, "robot": robot, "controller": ctl, "foot_placement": int(foot_placement),
                     "level": text, "seed": s, "duration_s": duration_s, "sensor_noise": int(sensor_noise),
+                    "step_length_mm": length,
                 })
     return specs
 
@@ -156,7 +204,12 @@ def run_trials(specs: list[dict], out_csv: Path, workers: int | None, progress: 
 # summary, headline, figure
 
 
-def summarise(rows: list[dict], controllers: list[str], levels: list[float]) -> list[dict]:
+def summarise(rows: list[dict], controllers: list[str], levels: list[float],
+              kinds: tuple[str, ...] | None = None) -> list[dict]:
+    """Per controller and level: falls and P(fall) with its Wilson interval, forward / backward falls, and for
+    each outcome in `kinds` (default: the rows' scenario's) its count n_<o>, rate p_<o> and Wilson interval."""
+    if kinds is None:
+        kinds = outcomes(rows[0]["scenario"]) if rows else ()
     out = []
     for ctl in controllers:
         for level in levels:
@@ -165,9 +218,14 @@ def summarise(rows: list[dict], controllers: list[str], levels: list[float]) -> 
             falls = sum(int(r["fell"]) for r in sel)
             rate = stats.wilson(falls, len(sel))
             by_dir = {d: sum(r.get("fall_direction") == d for r in sel) for d in ("forward", "backward")}
-            out.append({"controller": ctl, "level": level, "falls": falls, "trials": len(sel),
-                        "p_fall": rate.p, "ci_low": rate.low, "ci_high": rate.high,
-                        "falls_forward": by_dir["forward"], "falls_backward": by_dir["backward"]})
+            cell = {"controller": ctl, "level": level, "falls": falls, "trials": len(sel),
+                    "p_fall": rate.p, "ci_low": rate.low, "ci_high": rate.high,
+                    "falls_forward": by_dir["forward"], "falls_backward": by_dir["backward"]}
+            for kind in kinds:
+                r = stats.wilson(sum(row.get("outcome") == kind for row in sel), len(sel))
+                cell.update({f"n_{kind}": r.falls, f"p_{kind}": r.p, f"{kind}_ci_low": r.low,
+                             f"{kind}_ci_high": r.high})
+            out.append(cell)
     return out
 
 
@@ -197,34 +255,41 @@ def _fmt_level(v: float, unit: str) -> str:
 
 
 def plot(summary: list[dict], head: dict, controllers: list[str], scenario: str, robot: str, path: Path) -> None:
+    """One panel per outcome, P(fall) first (with the backward falls dashed and each h50 dotted), the others beside
+    it; every curve with its 95 % Wilson band."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
-    for ctl in controllers:
-        sel = [s for s in summary if s["controller"] == ctl]
-        h = np.array([s["level"] for s in sel])
-        p = np.array([s["p_fall"] for s in sel])
-        lo = np.array([s["ci_low"] for s in sel])
-        hi = np.array([s["ci_high"] for s in sel])
-        label = {"on": "with controller", "off": "without controller"}.get(ctl, Path(ctl).name)
-        line, = ax.plot(h, p, marker="o", label=label)
-        ax.fill_between(h, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
-        back = np.array([s["falls_backward"] / s["trials"] if s["trials"] else np.nan for s in sel])
-        ax.plot(h, back, linestyle="--", linewidth=1, color=line.get_color(), label=f"{label}: backward falls")
-        h50 = head["h50"][ctl]["estimate"]
-        if math.isfinite(h50):
-            ax.axvline(h50, color=line.get_color(), linestyle=":", linewidth=1)
-    ax.axhline(0.5, color="grey", linewidth=0.6)
-    ax.set_xlabel(f"{LEVEL_NAME[scenario]} ({UNITS[scenario]})")
-    ax.set_ylabel("P(fall)")
-    ax.set_ylim(-0.02, 1.02)
+    kinds = ["fell", *(k for k in outcomes(scenario) if k != "fell")]
+    fig, axes = plt.subplots(1, len(kinds), figsize=(4.2 * len(kinds), 4.2), dpi=110, sharey=True, squeeze=False)
+    for ax, kind in zip(axes[0], kinds, strict=True):
+        for ctl in controllers:
+            sel = [s for s in summary if s["controller"] == ctl]
+            h = np.array([s["level"] for s in sel])
+            p = np.array([s[f"p_{kind}"] for s in sel])
+            lo = np.array([s[f"{kind}_ci_low"] for s in sel])
+            hi = np.array([s[f"{kind}_ci_high"] for s in sel])
+            label = {"on": "with controller", "off": "without controller"}.get(ctl, Path(ctl).name)
+            line, = ax.plot(h, p, marker="o", label=label)
+            ax.fill_between(h, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
+            if kind == "fell":
+                back = np.array([s["falls_backward"] / s["trials"] if s["trials"] else np.nan for s in sel])
+                ax.plot(h, back, linestyle="--", linewidth=1, color=line.get_color(), label=f"{label}: backward")
+                h50 = head["h50"][ctl]["estimate"]
+                if math.isfinite(h50):
+                    ax.axvline(h50, color=line.get_color(), linestyle=":", linewidth=1)
+        if kind == "fell":
+            ax.axhline(0.5, color="grey", linewidth=0.6)
+        ax.set_xlabel(f"{LEVEL_NAME[scenario]} ({UNITS[scenario]})")
+        ax.set_title(f"P({kind.replace('_', ' ')})", fontsize=9)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=7)
+    axes[0][0].set_ylabel("probability")
     n = max(s["trials"] for s in summary)
-    ax.set_title(f"{robot}: probability of falling ({n} trials per point, 95 % Wilson bands)", fontsize=9)
-    ax.legend(loc="upper left", fontsize=8)
-    ax.grid(alpha=0.3)
+    fig.suptitle(f"{robot}, {scenario}: outcomes ({n} trials per point, 95 % Wilson bands)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -242,7 +307,8 @@ def write_outputs(out: Path, rows: list[dict], scenario: str, robot: str, levels
         w.writerows(summary)
     head = headline(summary, controllers, np.random.default_rng(seed))
     head.update(scenario=scenario, robot=robot, unit=UNITS[scenario],
-                trials_per_point=int(max(s["trials"] for s in summary)))
+                trials_per_point=int(max(s["trials"] for s in summary)), outcomes=list(outcomes(scenario)),
+                provenance=provenance())
     (out / "headline.json").write_text(json.dumps(head, indent=2, default=_json_default) + "\n")
     plot(summary, head, controllers, scenario, robot, out / "fall_curve.png")
     return head, summary
@@ -299,11 +365,19 @@ def main(argv: list[str] | None = None) -> int:
                             formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="nao_like (default) or cycloid_like")
     ap.add_argument("--scenario", default="step_obstacle", choices=SCENARIOS,
-                    help="step_obstacle (default: levels are step heights, mm) or push (levels are impulses, N s)")
+                    help="step_obstacle (default: levels are step heights, mm), push (levels are impulses, N s) or "
+                         "low_bar (levels are bar heights, mm)")
     ap.add_argument("--heights", default=None, metavar="A:B:STEP",
-                    help="step heights in mm (step_obstacle), default 0:20:2 (0 = flat ground)")
+                    help=f"step heights in mm (step_obstacle), default {DEFAULT_LEVELS['step_obstacle']} "
+                         "(0 = flat ground)")
+    ap.add_argument("--step-length", type=float, default=None, metavar="MM",
+                    help="make every step a plank this long, mm (up and down again; not at height 0); default: a "
+                         "platform longer than the walk")
     ap.add_argument("--impulses", default=None, metavar="A:B:STEP",
-                    help="push impulses in N s (push), default 0:3:0.5")
+                    help=f"push impulses in N s (push), default {DEFAULT_LEVELS['push']}")
+    ap.add_argument("--bar-heights", default=None, metavar="A:B:STEP",
+                    help=f"bar heights in mm (low_bar: the bar's centre above the floor), default "
+                         f"{DEFAULT_LEVELS['low_bar']}")
     ap.add_argument("--trials", type=int, default=50, help="trials per level and controller (default 50)")
     ap.add_argument("--controller", default="on,off", metavar="LIST",
                     help="comma list of on, off, or policy files (.npz / the 2011 .rl); default on,off")
@@ -313,8 +387,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sensor-noise", action="store_true",
                     help="noisy, biased, one-tick-late sensors in every trial (sim3d.scenario.SENSOR_NOISE, seeded)")
     ap.add_argument("--duration", type=float, default=None,
-                    help=f"simulated seconds per trial (default {scenario_class('step_obstacle').duration_s:g} for "
-                         f"step_obstacle, {scenario_class('push').duration_s:g} for push)")
+                    help="simulated seconds per trial (default " + ", ".join(
+                        f"{scenario_class(s).duration_s:g} for {s}" for s in SCENARIOS) + ")")
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="base seed of the sweep (default 0)")
     ap.add_argument("--workers", type=worker_count, default=None, help="worker processes (default: all cores)")
     ap.add_argument("--out", type=folder, required=True, metavar="DIR", help="output folder (created)")
@@ -325,15 +399,16 @@ def main(argv: list[str] | None = None) -> int:
         _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
     if not 1 <= args.trials < MAX_TRIALS:
         _fail(f"--trials must be in [1, {MAX_TRIALS}), got {args.trials}")
-    if args.scenario == "step_obstacle" and args.impulses is not None:
-        _fail("--impulses belongs to --scenario push; use --heights for step_obstacle")
-    if args.scenario == "push" and args.heights is not None:
-        _fail("--heights belongs to --scenario step_obstacle; use --impulses for push")
+    given = {"step_obstacle": args.heights, "push": args.impulses, "low_bar": args.bar_heights}
+    for other, text in given.items():
+        if other != args.scenario and text is not None:
+            _fail(f"{LEVEL_FLAG[other]} belongs to --scenario {other}; use {LEVEL_FLAG[args.scenario]} for "
+                  f"{args.scenario}")
+    if args.step_length is not None and args.scenario != "step_obstacle":
+        _fail("--step-length belongs to --scenario step_obstacle")
     try:
-        if args.scenario == "step_obstacle":
-            levels = parse_range("0:20:2" if args.heights is None else args.heights, "--heights")
-        else:
-            levels = parse_range("0:3:0.5" if args.impulses is None else args.impulses, "--impulses")
+        text = given[args.scenario]
+        levels = parse_range(DEFAULT_LEVELS[args.scenario] if text is None else text, LEVEL_FLAG[args.scenario])
         controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
         if not controllers or len(set(controllers)) != len(controllers):
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
@@ -342,13 +417,13 @@ def main(argv: list[str] | None = None) -> int:
             if choice.kind != "off":
                 load_policies(choice, args.robot)
         duration = args.duration if args.duration is not None else scenario_class(args.scenario).duration_s
-        check_levels(args.scenario, levels, duration)
+        check_levels(args.scenario, levels, duration, args.step_length)
     except (ValueError, UserError) as err:
         _fail(str(err))
     make_writable_dir(PROG, args.out)
 
     specs = trial_specs(args.scenario, args.robot, levels, controllers, args.trials, args.seed, duration,
-                        args.foot_placement, args.sensor_noise)
+                        args.foot_placement, args.sensor_noise, args.step_length)
     workers = default_workers() if args.workers is None else args.workers
     t0 = time.perf_counter()
     try:
@@ -360,7 +435,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG}: {err}", file=sys.stderr)
         return err.status
     wall = time.perf_counter() - t0
-    head, _ = write_outputs(args.out, rows, args.scenario, args.robot, levels, controllers, args.seed)
+    head, summary = write_outputs(args.out, rows, args.scenario, args.robot, levels, controllers, args.seed)
     unit = UNITS[args.scenario]
     print(f"{len(rows)} trials ({len(rows) - resumed} run now, {resumed} resumed) in {wall:.0f} s with {workers} "
           f"worker(s); outputs in {args.out}")
@@ -380,7 +455,21 @@ def main(argv: list[str] | None = None) -> int:
                 else "above what the range measures" if g == math.inf
                 else "below what the range measures" if g == -math.inf else f"{g:+.0f} %")
         print(f"  gain of {ctl} over off: {text} (paper: +72 %)")
+    print("\n".join(outcome_table(summary, controllers, levels, args.scenario)))
     return 0
+
+
+def outcome_table(summary: list[dict], controllers: list[str], levels: list[float], scenario: str) -> list[str]:
+    """Lines of a plain table: per level, each controller's outcome counts (in `outcomes(scenario)`'s order)."""
+    kinds = outcomes(scenario)
+    lines = [f"  {LEVEL_NAME[scenario]} ({UNITS[scenario]}); per controller " + " / ".join(kinds) + " of trials:"]
+    for level in levels:
+        cells = []
+        for ctl in controllers:
+            s = next(s for s in summary if s["controller"] == ctl and s["level"] == level)
+            cells.append(f"{ctl}: " + "/".join(str(s[f"n_{k}"]) for k in kinds) + f" of {s['trials']}")
+        lines.append(f"  {level:>8g}  " + "   ".join(cells))
+    return lines
 
 
 if __name__ == "__main__":

@@ -1,11 +1,14 @@
 """Regression of fall rates: a CI-sized, fixed-seed sweep compared with a checked-in baseline.
 
 The baseline (`tests/fall_baseline.json`) holds, for every (scenario, controller, level) cell of the CI sweep, the
-falls and trials of the run that made it, and optionally a full sweep's numbers at the reference step heights
+falls and trials of the run that made it and its outcome counts ("outcomes": {outcome: trials}, e.g. climbed /
+stalled / fell for the step; a baseline written before outcomes existed has none, and only its falls are
+checked until it is re-baselined), and optionally a full sweep's numbers at the reference step heights
 (REFERENCE_LEVELS_MM, which the CI sweep includes), from which the direction of the controller's effect at each
 of them is taken: asserted only where the full sweep shows a significant one (Fisher's exact test, p < 0.05).
 
-What it can and cannot see. A cell passes while its falls stay inside the baseline's 95 % Wilson interval: with 6
+What it can and cannot see. A cell passes while its falls, and each of its outcome counts, stay inside the
+baseline's 95 % Wilson interval: with 6
 trials, 0/6 accepts 0-2, 2/6 accepts 1-4, 6/6 accepts 4-6 (the pushes too). On one machine the sweep is
 deterministic and reproduces the baseline exactly, so in practice it is a check that the counts did not move. The
 slack does not make it robust to a change of rounding alone (another CPU's BLAS kernels, a reordered sum), after
@@ -33,7 +36,7 @@ from scipy.stats import fisher_exact
 
 from sim3d import stats
 from sim3d.cli import OneLineErrorParser, fail
-from sim3d.fall_curve import summarise, trial_specs, trial_worker
+from sim3d.fall_curve import outcomes, summarise, trial_specs, trial_worker
 
 PROG = "sim3d.fall_regression"  # the name in its one-line errors and re-baseline hints
 BASELINE = Path(__file__).resolve().parents[1] / "tests" / "fall_baseline.json"
@@ -65,15 +68,26 @@ def run_ci_sweep(progress: bool = False) -> list[dict]:
         specs = trial_specs(scenario, CI_ROBOT, levels, CI_CONTROLLERS, CI_TRIALS_BY_SCENARIO[scenario], CI_SEED,
                             duration)
         rows = [{**s, **trial_worker(s)} for s in tqdm(specs, desc=scenario, disable=not progress)]
-        for cell in summarise(rows, CI_CONTROLLERS, levels):
+        kinds = outcomes(scenario)
+        for cell in summarise(rows, CI_CONTROLLERS, levels, kinds):
             cells.append({"scenario": scenario, "controller": cell["controller"], "level": cell["level"],
-                          "falls": cell["falls"], "trials": cell["trials"]})
+                          "falls": cell["falls"], "trials": cell["trials"],
+                          "outcomes": {k: cell[f"n_{k}"] for k in kinds}})
     return cells
 
 
+def _outside(count: int, base_count: int, trials: int) -> tuple[float, float] | None:
+    """The baseline's 95 % Wilson interval of base_count / trials when count / trials is outside it, else None."""
+    interval = stats.wilson(base_count, trials)
+    p = count / trials
+    return None if interval.low - 1e-12 <= p <= interval.high + 1e-12 else (interval.low, interval.high)
+
+
 def check(cells: list[dict], baseline: dict) -> list[str]:
-    """Problems (empty = pass): a rate outside the baseline's 95 % Wilson interval, a cell missing from the baseline
-    or from the CI sweep, or the direction of the controller's effect opposite to the one the full sweep showed."""
+    """Problems (empty = pass): a rate of falls, or of an outcome the baseline's cell counts, outside the
+    baseline's 95 % Wilson interval, a cell missing from the baseline or from the CI sweep, or the direction of the
+    controller's effect opposite to the one the full sweep showed. A baseline cell without "outcomes" (written
+    before they existed) has only its falls checked."""
     problems = []
     base = {(c["scenario"], c["controller"], float(c["level"])): c for c in baseline["cells"]}
     swept = {(c["scenario"], c["controller"], float(c["level"])) for c in cells}
@@ -86,11 +100,16 @@ def check(cells: list[dict], baseline: dict) -> list[str]:
         if c["trials"] != b["trials"]:
             problems.append(f"{key}: {c['trials']} valid trials, the baseline has {b['trials']} (errored trials?)")
             continue
-        interval = stats.wilson(b["falls"], b["trials"])
-        p = c["falls"] / c["trials"]
-        if not interval.low - 1e-12 <= p <= interval.high + 1e-12:
+        band = _outside(c["falls"], b["falls"], b["trials"])
+        if band is not None:
             problems.append(f"{key}: P(fall) {c['falls']}/{c['trials']} left the baseline's interval "
-                            f"[{interval.low:.2f}, {interval.high:.2f}] (baseline {b['falls']}/{b['trials']})")
+                            f"[{band[0]:.2f}, {band[1]:.2f}] (baseline {b['falls']}/{b['trials']})")
+        for kind, base_n in (b.get("outcomes") or {}).items():
+            n = (c.get("outcomes") or {}).get(kind, 0)
+            band = _outside(n, base_n, b["trials"])
+            if band is not None:
+                problems.append(f"{key}: P({kind}) {n}/{c['trials']} left the baseline's interval "
+                                f"[{band[0]:.2f}, {band[1]:.2f}] (baseline {base_n}/{b['trials']})")
     problems += [f"{key}: in the baseline but not in the CI sweep (re-baseline: python -m {PROG} --write)"
                  for key in base if key not in swept]
     full = baseline.get("full_sweep", {})
@@ -156,6 +175,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.write:
         problems = check(cells, old)
         print("\n".join(problems) if problems else "fall rates match the baseline")
+        if not all("outcomes" in c for c in old.get("cells", [])):
+            print(f"the baseline has no outcome counts (written before outcomes existed): only falls were checked; "
+                  f"re-baseline with python -m {PROG} --write")
         return 1 if problems else 0
     baseline = {
         "about": f"CI fall-rate baseline; regenerate with: python -m {PROG} --write [--full DIR]",

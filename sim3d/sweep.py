@@ -97,6 +97,29 @@ def _check_header(out_csv: Path, header: list[str] | None, specs: list[dict], co
                           "use a new folder")
 
 
+def provenance() -> dict[str, str]:
+    """What made a results folder's numbers: the versions of MuJoCo, Pinocchio, numpy and Python and the git commit
+    of this checkout ('+ uncommitted changes' when it differs from it; 'unknown' outside a git checkout)."""
+    import platform
+    import subprocess
+
+    import mujoco
+    import numpy
+    import pinocchio
+
+    repo = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True,
+                              timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=repo,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        head, dirty = "", ""
+    return {"mujoco": mujoco.__version__, "pinocchio": pinocchio.__version__, "numpy": numpy.__version__,
+            "python": platform.python_version(),
+            "git_commit": (head or "unknown") + (" + uncommitted changes" if head and dirty else "")}
+
+
 def default_workers() -> int:
     """The cores this process may use."""
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)

@@ -33,8 +33,21 @@ def test_tiny_sweep_writes_every_output_and_resumes(tmp_path, capsys):
     rows = list(csv.DictReader((tmp_path / "summary.csv").open()))
     assert {(r["controller"], float(r["level"])) for r in rows} == {(c, h) for c in ("on", "off") for h in (0, 4)}
     assert all(int(r["trials"]) == 2 for r in rows)
+    for r in rows:  # every trial has one outcome; 'fell' is the falls
+        assert sum(int(r[f"n_{k}"]) for k in ("climbed", "stalled", "fell")) == 2 and r["n_fell"] == r["falls"]
+        assert float(r["climbed_ci_low"]) <= float(r["p_climbed"]) <= float(r["climbed_ci_high"])
+    trials = list(csv.DictReader((tmp_path / "trials.csv").open()))
+    for t in trials:
+        assert t["outcome"] in ("climbed", "stalled", "fell") and (t["outcome"] == "fell") == (t["fell"] == "1")
+        assert (t["fall_where"] != "") == (t["fell"] == "1") and t["stepped_off_s"] == ""  # a platform
     head = json.loads((tmp_path / "headline.json").read_text())
-    assert set(head["h50"]) == {"on", "off"}
+    assert set(head["h50"]) == {"on", "off"} and head["outcomes"] == ["climbed", "stalled", "fell"]
+    assert set(head["provenance"]) == {"mujoco", "pinocchio", "numpy", "python", "git_commit"}
+    import mujoco
+    import numpy
+    import pinocchio
+    assert (head["provenance"]["mujoco"], head["provenance"]["pinocchio"], head["provenance"]["numpy"]) == (
+        mujoco.__version__, pinocchio.__version__, numpy.__version__)
     assert fc.main(argv) == 0
     assert "8 trials (0 run now, 8 resumed)" in capsys.readouterr().out
 
@@ -67,6 +80,10 @@ def test_trial_ids_name_the_duration_and_the_seed_packing_is_guarded():
         (["--robot", "asimo"], "valid robots"),
         (["--heights", "0:20:0"], "--heights"),
         (["--scenario", "push", "--heights", "0:4:2"], "--impulses"),
+        (["--bar-heights", "80"], "--bar-heights belongs"),
+        (["--scenario", "low_bar", "--bar-heights", "5"], "--height"),
+        (["--scenario", "push", "--step-length", "300"], "--step-length"),
+        (["--step-length", "-300"], "--step-length"),
         (["--controller", "on,on"], "distinct"),
         (["--heights", "0,500"], "--height"),
         (["--workers", "100000"], "at most"),
@@ -131,3 +148,27 @@ def test_a_level_that_g_would_round_keeps_its_exact_value():
     rows = [{**specs[0], "fell": "1", "fall_direction": "forward"}]
     (cell,) = fc.summarise(rows, ["on"], [0.333333333])
     assert cell["trials"] == 1 and cell["falls"] == 1
+
+
+def test_a_plank_has_its_own_trial_ids_and_the_platform_keeps_the_old_ones():
+    platform = fc.trial_specs("step_obstacle", "nao_like", [0.0, 4.0], ["on"], 1, 0, 8.0)
+    plank = fc.trial_specs("step_obstacle", "nao_like", [0.0, 4.0], ["on"], 1, 0, 8.0, step_length_mm=300.0)
+    assert platform[1]["trial_id"] == "step_obstacle|nao_like|on|0|4|10000|8s"  # as before the platform
+    assert plank[1]["trial_id"] == "step_obstacle|nao_like|on|0|4|10000|8s|plank300mm"
+    assert plank[1]["step_length_mm"] == "300" and platform[1]["step_length_mm"] == ""
+    assert plank[0]["trial_id"] == platform[0]["trial_id"]  # flat ground: no step, no plank
+    out = fc.trial_worker(dict(plank[1], duration_s=1.0))
+    assert out["error"] == "" and out["outcome"] in ("climbed", "stalled", "fell")
+
+
+def test_a_low_bar_sweep_reports_its_outcomes(tmp_path, capsys):
+    argv = ["--scenario", "low_bar", "--bar-heights", "230", "--trials", "1", "--duration", "2.5", "--workers", "1",
+            "--no-progress", "--controller", "off", "--out", str(tmp_path)]
+    assert fc.main(argv) == 0
+    assert "stayed_up / no_contact / fell" in capsys.readouterr().out
+    (t,) = list(csv.DictReader((tmp_path / "trials.csv").open()))
+    assert t["scenario"] == "low_bar" and t["outcome"] in ("stayed_up", "no_contact", "fell")
+    assert (t["outcome"] == "no_contact") == (t["first_contact_s"] == "") or t["outcome"] == "fell"
+    assert float(t["obstacle_distance_mm"]) > 0
+    (cell,) = list(csv.DictReader((tmp_path / "summary.csv").open()))
+    assert sum(int(cell[f"n_{k}"]) for k in ("stayed_up", "no_contact", "fell")) == 1

@@ -75,3 +75,21 @@ def test_write_full_rejects_a_folder_of_another_robot_before_any_sweep(tmp_path,
     (tmp_path / "headline.json").write_text(json.dumps({"robot": "nao_like", "scenario": "step_obstacle"}))
     section = fr.full_sweep_section(tmp_path)
     assert [r["level"] for r in section["references"]] == fr.REFERENCE_LEVELS_MM
+
+
+def test_the_check_counts_outcomes_not_only_falls():
+    """The same falls with the climbs turned into stalls is caught; a baseline without outcome counts (written
+    before they existed) is checked on its falls alone."""
+    base = {"scenario": "step_obstacle", "controller": "on", "level": 14.0, "falls": 1, "trials": 6,
+            "outcomes": {"climbed": 5, "stalled": 0, "fell": 1}}
+    now = dict(base, outcomes={"climbed": 0, "stalled": 5, "fell": 1})
+    problems = fr.check([now], {"cells": [base]})
+    assert any("P(climbed)" in p for p in problems) and any("P(stalled)" in p for p in problems)
+    assert not any("P(fall)" in p for p in problems)
+    old = {k: v for k, v in base.items() if k != "outcomes"}
+    assert fr.check([now], {"cells": [old]}) == []
+
+
+def test_the_ci_sweep_cells_carry_outcome_counts(cells):
+    for c in cells:
+        assert sum(c["outcomes"].values()) == c["trials"] and c["outcomes"]["fell"] == c["falls"], c
