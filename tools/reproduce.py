@@ -7,7 +7,8 @@
 Writes into --out DIR: report.md (the paper's claim, what this run measured and a verdict per figure), one PNG per
 figure (fig10 one per robot), figN.json (each figure's numbers, budget and mode; the report is assembled from all
 of them, so `--only` refreshes parts) and fig10_<robot>_<duration>/ (the sim3d.fall_curve sweep: trials.csv,
-summary.csv, headline.json; resumable - an interrupted full run continues where it stopped).
+summary.csv, headline.json with the MuJoCo, Pinocchio, numpy and Python versions and the git commit that made it;
+resumable - an interrupted full run continues where it stopped).
 
 What is reused: lipctl.qlearning.train (Figs 3, 5, 6), lipctl.policy.shipped_policy (Figs 4, 7), lipctl.evaluate
 (impulse trials, Figs 4, 5), tools.fig9_estimate.run (Fig 9), sim3d.fall_curve / sim3d.sweep (Fig 10). The LIP
@@ -939,7 +940,10 @@ def fig10(ctx: Context) -> FigureResult:
         pngs.append(png)
         gains = {c: gain_bootstrap(summary, c, ctx.rng(10, zlib.crc32(robot.encode()), i))
                  for i, c in enumerate(controllers) if c != "off"}
-        per_robot[robot] = {"h50": head["h50"], "gains": gains, "wall_s": wall, "trials": len(got), "resumed": resumed}
+        per_robot[robot] = {"h50": head["h50"], "gains": gains, "wall_s": wall, "trials": len(got), "resumed": resumed,
+                            "outcomes": {c: {f"{s['level']:g}": {k: s[f"n_{k}"] for k in head["outcomes"]}
+                                             for s in summary if s["controller"] == c} for c in controllers},
+                            "provenance": head["provenance"]}
         for c, g in gains.items():
             verdicts[(robot, c)] = fig10_verdict(g)
         md += [f"**{robot}** ({len(got)} trials, {b.fig10_trials} per point, {len(got) - resumed} run now in "
@@ -958,13 +962,15 @@ def fig10(ctx: Context) -> FigureResult:
                 und = f", {g['undefined_replicates']}/{g['n_boot']} undefined" if g["undefined_replicates"] else ""
                 md.append(f"| {label[c]} | {cell_h} | {_fmt(g['estimate'], '+.0f')} ({_fmt(g['ci95'][0], '+.0f')} .. "
                           f"{_fmt(g['ci95'][1], '+.0f')}{und}) | {verdicts[(robot, c)]} |")
-        md += ["", "| height mm | " + " | ".join(label[c] for c in controllers) + " |",
+        md += ["", "Outcomes per height, fell / stalled / climbed of the trials (sim3d.step_obstacle: climbed = both "
+               "feet on top and no fall; stalled = no fall, never both feet on top):", "",
+               "| height mm | " + " | ".join(label[c] for c in controllers) + " |",
                "|---" * (len(controllers) + 1) + "|"]
         for level in levels:
             cells = []
             for c in controllers:
                 s = next(s for s in summary if s["controller"] == c and s["level"] == level)
-                cells.append(f"{s['falls']}/{s['trials']}")
+                cells.append(f"{s['n_fell']} / {s['n_stalled']} / {s['n_climbed']} of {s['trials']}")
             md.append(f"| {level:g} | " + " | ".join(cells) + " |")
         md.append("")
         censored = [label[c] for c in controllers if c != "off" and math.isinf(gains[c]["estimate"])]
@@ -979,8 +985,13 @@ def fig10(ctx: Context) -> FigureResult:
                    "read it in the table above.", ""]
     ours = [verdicts[(r, "on")] for r in b.fig10_robots]
     verdict = REPRODUCED if all(v == REPRODUCED for v in ours) else NOT if all(v == NOT for v in ours) else PARTLY
-    notes = [f"Scenario sim3d.step_obstacle: {b.fig10_duration_s:g} s walks toward a step; heights "
-             f"{b.fig10_heights} mm (0 = flat ground); the same seeds for every controller (common random numbers).",
+    prov = per_robot[b.fig10_robots[0]]["provenance"]
+    notes = [f"Scenario sim3d.step_obstacle: {b.fig10_duration_s:g} s walks toward a step, a platform longer than the "
+             f"walk (nothing steps down again); heights {b.fig10_heights} mm (0 = flat ground); the same seeds for "
+             "every controller (common random numbers). The rule is on P(fall) as the paper's; a trial that did not "
+             "fall either climbed (both feet on top) or stalled at the riser, which the outcome table separates.",
+             f"Made with MuJoCo {prov['mujoco']}, Pinocchio {prov['pinocchio']}, numpy {prov['numpy']}, Python "
+             f"{prov['python']}, commit {prov['git_commit']} (also in each folder's headline.json).",
              "h50 = the lowest height where the observed P(fall) reaches 0.5, interpolated at its first upward "
              "crossing (sim3d.stats); +-inf = outside the swept range: the gain is then censored (+-inf) when only the "
              "controller's crossing is outside, undefined when the one without control is (stats.gain_percent). "
