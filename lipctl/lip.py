@@ -98,12 +98,16 @@ def advance(x, xd, w, t, c, d, lip, ankle_only):
     ex2 = half + ex1
     skip1 = half - ex1  # t's jump at an exchange (0 in the paper's LIP)
     skip2 = period - ex2
+    lift_off = lip[L_LIFT_OFF]
+    touch_down = lip[L_TOUCH_DOWN]
     dt_ms = lip[L_DT]
     dt_s = dt_ms * 1e-3
     n = int(lip[L_STEPS])
     g = lip[L_G]
     inv_ratio = 1.0 / lip[L_W_RATIO]
-    if swing_in_air(t, lip):
+    always_in_air = lift_off == -math.inf and touch_down == math.inf  # the paper's LIP: no phase test per step
+    tp = t if t < half else t - half  # swing_in_air, inlined here and below
+    if always_in_air or lift_off <= tp < touch_down:
         if ankle_only:
             w = x * inv_ratio
         else:
@@ -114,11 +118,16 @@ def advance(x, xd, w, t, c, d, lip, ankle_only):
         x_old = x
         x = x + xd * dt_s + 0.5 * acc * dt_s * dt_s  # eq 1
         xd = xd + acc * dt_s  # eq 2
-        if swing_in_air(t, lip):
+        if always_in_air:
             if ankle_only:
                 w = x * inv_ratio
-        else:  # the swing foot stands on the floor while the CoM moves on
-            w = w - (x - x_old)
+        else:
+            tp = t if t < half else t - half
+            if lift_off <= tp < touch_down:
+                if ankle_only:
+                    w = x * inv_ratio
+            else:  # the swing foot stands on the floor while the CoM moves on
+                w = w - (x - x_old)
         t_old = t
         t = t + dt_ms  # eq 5
         if t_old < ex1 and t >= ex1:  # support exchange, eqs 6-7
