@@ -18,7 +18,8 @@ Rewards per transition, on the state reached: -1000 on leaving the range (the tr
 otherwise +1000 when the goal's "close" conditions all hold; plus -1 if c != 0 (toe or heel pressure) and -10 if
 d != 0 (swing-foot move), always.
 Balance goal: x, x-dot and w close to 0. Walk goals: x close to 0, x-dot close to the desired velocity, t near
-T/4 or 3T/4 (w is free).
+T/4 or 3T/4 (w is free; for a LIP identified with an earlier exchange E, near the middle of its step, E/2 and
+T/2 + E/2: RewardSpec.for_lip).
 
 Actions: c in {-1, 0, +1} (heel, centre, toe pivot), d in {-1, 0, +1} (w changes by d * 5 mm). Internally an
 action is an index; index 0 is always the no-op (c = 0, d = 0), so that ties in Q (e.g. never-visited states)
@@ -175,27 +176,40 @@ def training_grid(ankle_only: bool) -> Grid:
 
 @dataclass(frozen=True)
 class RewardSpec:
-    """The goal's reward parameters (see the module docstring). Use `for_goal` for the signed velocity."""
+    """The goal's reward parameters (see the module docstring). Use `for_goal` (or `for_lip`) for the signed
+    velocity."""
 
     goal: str
     velocity_mm_s: float  # desired x-dot (0 for balance)
-    period_ms: float  # T; walk goals reward t near T/4 and 3T/4
+    period_ms: float  # T; walk goals reward t near T/4 and 3T/4 (the middle of each step) ...
+    # ... or, for a LIP whose feet exchange before T/2 (LipParams.exchange_ms), near the middle of its step:
+    # mid_step_ms after each step's start (t = 0 and T/2); None: T/4
+    mid_step_ms: float | None = None
 
     def __post_init__(self):
         check_goal(self.goal)
 
     @staticmethod
     def for_goal(goal: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
-                 period_ms: float = PAPER_PERIOD_MS) -> RewardSpec:
+                 period_ms: float = PAPER_PERIOD_MS, mid_step_ms: float | None = None) -> RewardSpec:
         """balance -> velocity 0; forward -> +speed; backward -> -speed."""
         check_goal(goal)
         v = {"balance": 0.0, "forward": abs(speed_mm_s), "backward": -abs(speed_mm_s)}[goal]
-        return RewardSpec(goal, v, period_ms)
+        return RewardSpec(goal, v, period_ms, mid_step_ms)
+
+    @staticmethod
+    def for_lip(goal: str, params, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S) -> RewardSpec:  # noqa: ANN001
+        """for_goal on a LIP (lipctl.params.LipParams): its period and, if it exchanges at a given time, the middle
+        of its step (the paper's LIP: T/4 and 3T/4, as for_goal)."""
+        mid = None if params.exchange_ms is None else 0.5 * params.exchange_ms
+        return RewardSpec.for_goal(goal, speed_mm_s, params.period_ms, mid)
 
     def as_array(self) -> np.ndarray:
         """[walk (0/1), x-dot target mm/s, t target 1 ms, t target 2 ms] for numba."""
         walk = 0.0 if self.goal == "balance" else 1.0
-        return np.array([walk, self.velocity_mm_s, 0.25 * self.period_ms, 0.75 * self.period_ms])
+        if self.mid_step_ms is None:
+            return np.array([walk, self.velocity_mm_s, 0.25 * self.period_ms, 0.75 * self.period_ms])
+        return np.array([walk, self.velocity_mm_s, self.mid_step_ms, 0.5 * self.period_ms + self.mid_step_ms])
 
 
 # ---- numba kernels (shared by the learner and the Python wrappers below) ----

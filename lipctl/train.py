@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         check_writable(out)
     except OSError as e:
         parser.error(f"cannot write output file {out}: {e.strerror or e}")
-    spec = RewardSpec.for_goal(args.goal, speed, params.period_ms)
+    spec = RewardSpec.for_lip(args.goal, params, speed)
 
     from tqdm import tqdm
 

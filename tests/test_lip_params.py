@@ -184,3 +184,19 @@ def test_dict_round_trip_and_with_foot():
         p.with_foot(40.0)
     with pytest.raises(ValueError, match="unknown"):
         LipParams.from_dict({**p.to_dict(), "bogus_mm": 1.0})
+
+
+def test_walk_reward_at_the_middle_of_an_identified_step():
+    from lipctl.mdp import TABLE_I_GRID, reward_of
+
+    paper = robot_preset("nao_like")
+    for goal in ("balance", "forward", "backward"):
+        assert np.array_equal(RewardSpec.for_lip(goal, paper).as_array(), RewardSpec.for_goal(goal).as_array())
+    ident = LipParams(h_mm=180.0, foot_mm=120.0, period_ms=483.0, exchange_ms=210.0)
+    spec = RewardSpec.for_lip("forward", ident)
+    assert list(spec.as_array()[2:]) == [105.0, 241.5 + 105.0]
+    # x = 0 and x-dot = 100 mm/s: the goal's reward in the bin of the step's middle (105 ms), not of T/4 (121 ms)
+    assert reward_of(0.0, 100.0, 0.0, 105.0, 0, 0, TABLE_I_GRID, spec)[0] == 1000.0
+    assert reward_of(0.0, 100.0, 0.0, 125.0, 0, 0, TABLE_I_GRID, spec)[0] == 0.0
+    assert reward_of(0.0, 100.0, 0.0, 125.0, 0, 0, TABLE_I_GRID, RewardSpec.for_goal("forward", period_ms=483.0))[0] \
+        == 1000.0

@@ -1,6 +1,9 @@
 """Benchmark the Q(lambda) learner: trials/s and learner steps/s for 100,000 and 1,000,000 trials.
 
-    python tools/bench_learner.py [--robot nao_like] [--goal balance]
+    python tools/bench_learner.py [--robot nao_like] [--goal balance] [--lip-params FILE.json]
+
+--lip-params: the LIP identified by sim3d.identify instead of the robot's paper preset (its early exchange and swing
+window take the same kernel's other branches). The last column is the speed over the target, LEARNER_TARGET_M_STEPS_S.
 
 One run per (mode, trial count) after a small warm-up run that triggers the numba compile (the kernels are not cached).
 A learner step = one action: 10 physics steps of eqs 1-7, the reward, the greedy look-ups and the trace update.
@@ -12,9 +15,12 @@ from __future__ import annotations
 import os
 import time
 
+from lipctl.identified import LipFileError, read_lip_file
 from lipctl.mdp import GOALS, RewardSpec
 from lipctl.params import DEFAULT_ROBOT, ROBOT_PRESETS, robot_preset
 from lipctl.qlearning import train
+
+LEARNER_TARGET_M_STEPS_S = 4.0  # issue 21: the learner stays at or above 4 M learner steps/s
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -24,15 +30,21 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--robot", default=DEFAULT_ROBOT, choices=sorted(ROBOT_PRESETS))
     ap.add_argument("--goal", default="balance", choices=GOALS)
     ap.add_argument("--seed", type=nonnegative_int, default=0)
+    ap.add_argument("--lip-params", default=None, metavar="FILE.json", help="an identified LIP (sim3d.identify)")
     args = ap.parse_args(argv)
     params = robot_preset(args.robot)
-    spec = RewardSpec.for_goal(args.goal)
+    if args.lip_params is not None:
+        try:
+            params = read_lip_file(args.lip_params, args.robot).params
+        except LipFileError as e:
+            ap.error(f"argument --lip-params: {e}")
+    spec = RewardSpec.for_lip(args.goal, params)
     t0 = time.perf_counter()
     train(params, spec, False, 10, args.seed)
     train(params, spec, True, 10, args.seed)
     print(f"warm-up (numba compile): {time.perf_counter() - t0:.2f} s; cpu count {os.cpu_count()}")
     print(f"{'mode':<11} {'trials':>9} {'time s':>7} {'trials/s':>10} {'steps':>11} {'steps/trial':>11} "
-          f"{'M steps/s':>9}")
+          f"{'M steps/s':>9} {'/ target':>8}")
     for ankle_only in (True, False):
         for n in (100_000, 1_000_000):
             t0 = time.perf_counter()
@@ -40,7 +52,8 @@ def main(argv: list[str] | None = None) -> None:
             dt = time.perf_counter() - t0
             mode = "ankle" if ankle_only else "ankle+foot"
             print(f"{mode:<11} {n:>9,} {dt:>7.2f} {n / dt:>10,.0f} {res.total_steps:>11,} "
-                  f"{res.total_steps / n:>11.1f} {res.total_steps / dt / 1e6:>9.2f}")
+                  f"{res.total_steps / n:>11.1f} {res.total_steps / dt / 1e6:>9.2f} "
+                  f"{res.total_steps / dt / 1e6 / LEARNER_TARGET_M_STEPS_S:>8.2f}")
 
 
 if __name__ == "__main__":

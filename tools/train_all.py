@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     with tqdm(total=total, unit="trial", file=sys.stderr) as bar:
         for robot, variant, goal, ankle_only in jobs:
             params, source = lip_of[(robot, variant)]
-            spec = RewardSpec.for_goal(goal, DEFAULT_WALK_SPEED_MM_S, params.period_ms)
+            spec = RewardSpec.for_lip(goal, params, DEFAULT_WALK_SPEED_MM_S)
             n = args.trials if ankle_only else args.foot_trials
             t_job = time.perf_counter()
             res = train(params, spec, ankle_only, n, args.seed, progress=bar.update)
