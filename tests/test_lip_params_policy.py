@@ -109,3 +109,10 @@ def test_shipped_identified_policy_missing_names_the_file(monkeypatch, tmp_path)
     monkeypatch.setattr(policy, "POLICY_DIR", tmp_path)
     with pytest.raises(PolicyError, match="nao_like_balance_ankle_identified.npz: no such file"):
         policy.shipped_policy("nao_like", "balance", True, lip="identified")
+
+
+def test_lipctl_reads_identified_files_without_mujoco():
+    code = ("import sys, lipctl.train, lipctl.identified, lipctl.policy, lipctl.evaluate; "
+            "assert not {'mujoco', 'pinocchio'} & set(sys.modules), 'lipctl imported MuJoCo'")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
