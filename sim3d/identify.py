@@ -266,6 +266,9 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
         "ankle_w_ratio": params.ankle_w_ratio,
         "w_ratio_fit_residual_rms_mm": float(np.sqrt(np.mean(w_resid**2))) if ok.any() else math.nan,
         "w_ratio_fit_steps": int(ok.sum()),
+        # diagnostic only (the LIP has no offset): w = slope x + offset at touch-down
+        "w_touch_down_slope": float(np.polyfit(xt[ok], wt[ok], 1)[0]) if ok.sum() >= 4 else math.nan,
+        "w_touch_down_offset_mm": float(np.polyfit(xt[ok], wt[ok], 1)[1]) if ok.sum() >= 4 else math.nan,
         "walks": [{"goal": r.goal, "seed": r.seed, "fell_at_s": r.fell_at_s, "steps": len(r.step_s)}
                   for r in records],
     }
