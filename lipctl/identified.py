@@ -17,6 +17,9 @@ from pathlib import Path
 from lipctl.params import LipParams
 
 LIP_FILE_FORMAT = "biped-feet identified LIP, version 1"
+# where the identification files the shipped *_identified tables were trained on live, one <robot>.json each
+# (tools/train_all.py's default --lip-params-dir; the controller can read a robot's identified pivot span there)
+SHIPPED_LIP_DIR = Path(__file__).resolve().parent / "policies" / "identified_lip"
 PAPER_SOURCE = "paper"  # a policy's lip_source when it was trained on the paper's LIP (lipctl.params presets)
 
 
@@ -35,6 +38,11 @@ class IdentifiedLip:
     def source(self) -> str:
         """What a policy trained on it records as its lip_source: 'identified <file name> sha256:<hex>'."""
         return f"identified {self.path.name} sha256:{self.sha256}"
+
+
+def shipped_lip_path(robot: str) -> Path:
+    """The shipped identification file of a robot (it may not exist yet)."""
+    return SHIPPED_LIP_DIR / f"{robot}.json"
 
 
 def read_lip_file(path: str | os.PathLike, robot: str | None = None) -> IdentifiedLip:

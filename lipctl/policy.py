@@ -34,8 +34,8 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from lipctl.mdp import GOALS, Grid, RewardSpec, action_tables, check_goal, flat_index, raw_nearest
 from lipctl.identified import PAPER_SOURCE
+from lipctl.mdp import GOALS, Grid, RewardSpec, action_tables, check_goal, flat_index, raw_nearest
 from lipctl.params import LipParams, robot_preset
 
 FORMAT_VERSION = 1

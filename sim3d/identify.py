@@ -123,7 +123,6 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
     phys.reset("home", rng=np.random.default_rng(seed), perturb_qpos_rad=PERTURB_QPOS_RAD, perturb_qvel=PERTURB_QVEL)
     gait = make_gait(phys)
     det = FallDetector(phys)
-    truth = phys.truth
     m, d = phys.model, phys.data
     torso = m.body(spec.torso_body).id
     foot_body = {s: m.body(spec.foot_body(s)).id for s in SIDES}

@@ -35,7 +35,7 @@ def test_both_sets_for_one_robot(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize(("argv", "needle"), [
-    (["--lip", "identified"], "needs --lip-params-dir"),
+    (["--lip", "identified", "--lip-params-dir", "/nonexistent"], "/nonexistent/cycloid_like.json: cannot read"),
     (["--lip", "identified", "--lip-params-dir", "."], "cycloid_like.json: cannot read"),
     (["--robots", "asimo"], "unknown robot 'asimo'"),
     (["--lip", "2011"], "invalid choice"),

@@ -1,14 +1,15 @@
 """Make the shipped policy tables: both robots x balance/forward/backward x ankle-only/ankle+foot (12 files per LIP).
 
     python tools/train_all.py [--trials 100000] [--foot-trials 1000000] [--seed 0] [--out-dir lipctl/policies]
-    python tools/train_all.py --lip identified --lip-params-dir DIR     # DIR/<robot>.json from sim3d.identify
+    python tools/train_all.py --lip identified [--lip-params-dir DIR]   # DIR/<robot>.json from sim3d.identify
     python tools/train_all.py --lip both --lip-params-dir DIR [--robots nao_like]
 
 Each table: Table I bins, seed --seed (default 0), walking speed lipctl.mdp.DEFAULT_WALK_SPEED_MM_S (forward +,
 backward -). Greedy tables only (int8, compressed), no Q. The LIP (--lip): `paper` (default), the robot's h and foot
 of lipctl.params, named <robot>_<goal>_<mode>.npz; `identified`, the LIP `python -m sim3d.identify --robot R --out
-DIR/R.json` fitted to the robot, named <robot>_<goal>_<mode>_identified.npz (lipctl.policy.shipped_name); `both`.
-Each table's metadata records its LIP and, for an identified one, the file's name and SHA-256.
+DIR/R.json` fitted to the robot (DIR default lipctl/policies/identified_lip), named
+<robot>_<goal>_<mode>_identified.npz (lipctl.policy.shipped_name); `both`. Each table's metadata records its LIP
+and, for an identified one, the file's name and SHA-256.
 
 Trials: the ankle-only tables use the paper's 100,000. The ankle + foot tables have a 3x larger action space
 (9 actions, not 3) and a 21x larger state space (w); at 100,000 trials their learning curve is still climbing
@@ -24,7 +25,7 @@ import time
 
 from tqdm import tqdm
 
-from lipctl.identified import PAPER_SOURCE, LipFileError, read_lip_file
+from lipctl.identified import PAPER_SOURCE, SHIPPED_LIP_DIR, LipFileError, read_lip_file
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, RewardSpec
 from lipctl.params import ROBOT_PRESETS, robot_preset
 from lipctl.policy import LIP_VARIANTS, POLICY_DIR, Policy, shipped_name
@@ -45,8 +46,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out-dir", type=folder, default=POLICY_DIR, help="folder for the tables (created)")
     ap.add_argument("--lip", choices=(*LIP_VARIANTS, "both"), default="paper",
                     help="train on the paper's LIP (default), the identified one, or both sets")
-    ap.add_argument("--lip-params-dir", type=folder, default=None, metavar="DIR",
-                    help="with --lip identified / both: the folder of <robot>.json files from sim3d.identify")
+    ap.add_argument("--lip-params-dir", type=folder, default=SHIPPED_LIP_DIR, metavar="DIR",
+                    help="with --lip identified / both: the folder of <robot>.json files from sim3d.identify "
+                    "(default lipctl/policies/identified_lip, the shipped ones)")
     ap.add_argument("--robots", default=",".join(sorted(ROBOT_PRESETS)),
                     help=f"comma-separated robots (default {','.join(sorted(ROBOT_PRESETS))})")
     args = ap.parse_args(argv)
@@ -59,8 +61,6 @@ def main(argv=None) -> int:
     for robot in robots:
         lip_of[(robot, "paper")] = (robot_preset(robot), PAPER_SOURCE)
         if "identified" in lips:
-            if args.lip_params_dir is None:
-                ap.error("--lip identified / both needs --lip-params-dir (the folder of sim3d.identify's files)")
             try:
                 ident = read_lip_file(args.lip_params_dir / f"{robot}.json", robot)
             except LipFileError as e:
