@@ -10,8 +10,8 @@ A run is logged as follows:
   estimated w and the walk command) and the CoP marker of the sensed FSRs, at the time of the readings the control
   loop decided them from, one control tick before the state above (the torso tilt and the true w, properties of
   that state, go with it);
-- events (first contact with an obstacle, both feet on top of a step, a fall and its direction) as text entries
-  under ``/events`` at the time they happened (`RunLog.event`).
+- events (first contact with an obstacle, both feet on top of a step, a fall and its direction, the episode's
+  outcome at its end) as text entries under ``/events`` at the time they happened (`RunLog.event`).
 
 Per-tick values are buffered in numpy arrays and written with ``send_columns`` every ``flush_every`` ticks, so a
 tick costs a few array copies; ``NullLog`` has the same methods and does nothing (logging off costs nothing).

@@ -391,6 +391,7 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
         f = walker.fall.fall
         if f is not None:
             walker.events.append((f.time_s, f"fell {f.direction} ({f.reason})" + (f" {where}" if where else "")))
+        walker.events.append((walker.time_s, f"outcome: {outcome}" + (f" ({where})" if where else "")))
         event = getattr(log, "event", None)  # a log without events (a hashing one, say) is given none
         if event is not None:
             for t, text in walker.events:

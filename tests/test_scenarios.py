@@ -399,6 +399,7 @@ def test_the_rrd_has_the_events_the_sensed_cop_and_the_gait_series(tmp_path, cap
     assert any(t.startswith("first contact with the step") for t in texts), texts
     assert any(t.startswith("fell") for t in texts) == out["fell"], texts
     assert any("both feet on top" in t for t in texts) == (out["on_top_s"] is not None), texts
+    assert texts[-1].startswith(f"outcome: {out['outcome']}"), texts
     est_t, _ = _rows(chunks, slog.X_EST, "Scalars:scalars")
     tilt_t, _ = _rows(chunks, slog.TORSO_TILT, "Scalars:scalars")
     cop_t, cop = _rows(chunks, slog.COP, "Points3D:positions")
