@@ -37,26 +37,28 @@ def pendulum_accel_mm_s2(x_mm: float, p_mm: float, h_mm: float, g_mm_s2: float =
 #     on the floor (outside LipParams.swing_window_ms, in either mode) keeps the foot's place: w <- w - (x' - x);
 #   - support exchange when t passes the exchange time of a step (T/2 and T in the paper; E and T/2 + E for an
 #     identified exchange E after each step's start): eqs 6-7, applied simultaneously with the pre-exchange
-#     values, x <- -w, w <- -x; x-dot is unchanged; t moves on to the next step's start by the same amount
-#     (t <- t + T/2 - E, then wraps: t >= T -> t - T; with E = T/2 that is the paper's t unchanged / t - T).
+#     values, x <- -w, w <- -x; x-dot is unchanged (times exchange_xdot_ratio, 1 in the paper); t moves on to the
+#     next step's start by the same amount (t <- t + T/2 - E, then wraps: t >= T -> t - T; with E = T/2 that is
+#     the paper's t unchanged / t - T).
 # Eq 3 is evaluated as g*sin(theta)*cos(theta) = g*u*h/(h^2 + u^2) with u = x - p (tan(theta) = u/h): the same
 # number without three transcendental calls (tests check it against `pendulum_accel_mm_s2`).
 
 # lip_array's slots (the numba kernels' view of LipParams)
 (L_H, L_FOOT, L_PERIOD, L_DT, L_STEPS, L_SWING_STEP, L_G, L_HEEL, L_CENTRE, L_TOE, L_EXCHANGE, L_LIFT_OFF,
- L_TOUCH_DOWN, L_W_RATIO) = range(14)
-N_LIP = L_W_RATIO + 1
+ L_TOUCH_DOWN, L_W_RATIO, L_XDOT_RATIO) = range(15)
+N_LIP = L_XDOT_RATIO + 1
 
 
 def lip_array(params: LipParams) -> np.ndarray:
     """LipParams as the float64 vector the numba kernels take (the L_* slots): [h_mm, foot_mm, period_ms,
     physics_dt_ms, physics_steps_per_action, swing_step_mm, g_mm_s2, heel, centre and toe pivots mm, exchange ms
-    after a step's start, swing lift-off and touch-down ms after it (-inf, +inf: always in the air), ankle_w_ratio]."""
+    after a step's start, swing lift-off and touch-down ms after it (-inf, +inf: always in the air), ankle_w_ratio,
+    exchange_xdot_ratio]."""
     lift_off, touch_down = params.swing_window_ms if params.swing_window_ms is not None else (-math.inf, math.inf)
     return np.array([params.h_mm, params.foot_mm, params.period_ms, params.physics_dt_ms,
                      float(params.physics_steps_per_action), params.swing_step_mm, params.g_mm_s2,
                      *params.pivot_mm, params.exchange_time_ms, float(lift_off), float(touch_down),
-                     params.ankle_w_ratio])
+                     params.ankle_w_ratio, params.exchange_xdot_ratio])
 
 
 @njit
@@ -105,6 +107,7 @@ def advance(x, xd, w, t, c, d, lip, ankle_only):
     n = int(lip[L_STEPS])
     g = lip[L_G]
     inv_ratio = 1.0 / lip[L_W_RATIO]
+    xdot_ratio = lip[L_XDOT_RATIO]
     always_in_air = lift_off == -math.inf and touch_down == math.inf  # the paper's LIP: no phase test per step
     tp = t if t < half else t - half  # swing_in_air, inlined here and below
     if always_in_air or lift_off <= tp < touch_down:
@@ -134,11 +137,13 @@ def advance(x, xd, w, t, c, d, lip, ankle_only):
             x_pre = x
             x = -w
             w = -x_pre
+            xd = xd * xdot_ratio
             t = t + skip1
         elif t_old < ex2 and t >= ex2:
             x_pre = x
             x = -w
             w = -x_pre
+            xd = xd * xdot_ratio
             t = t + skip2 - period
     return x, xd, w, t
 

@@ -22,9 +22,10 @@ PAPER_PERIOD_MS = 480.0  # the paper's walk cycle T (section III, the MDP instan
 class LipParams:
     """Constants of the paper's linear inverted pendulum with a discretised pivot.
 
-    The last four fields describe a LIP identified from a full-body robot (sim3d.identify, issue 21); each default
+    The last five fields describe a LIP identified from a full-body robot (sim3d.identify, issue 21); each default
     (None, 1.0) is the paper's model, bit for bit: pivots at -foot/2, 0, +foot/2, the exchange at T/2 and T, the swing
-    foot free the whole step, the ankle-only swing foot mirroring the support foot (w = x)."""
+    foot free the whole step, the ankle-only swing foot mirroring the support foot (w = x), x-dot kept through the
+    exchange."""
 
     h_mm: float  # CoM height above the pivot (constant: a *linear* inverted pendulum)
     # support-foot length; pivots at -1/2, 0, +1/2 of it (heel, centre, toe). Read as the heel-to-toe pivot span:
@@ -51,6 +52,9 @@ class LipParams:
     # ankle-only mode: while in the air the swing foot is put at w = x / ankle_w_ratio (1: the paper's mirror; the
     # robots' gait aims at x / 1.2, section V-B, and lands short: the per-step loss)
     ankle_w_ratio: float = 1.0
+    # x-dot is multiplied by this at each support exchange (1: the paper's LIP, x-dot unchanged; < 1: the speed the
+    # robot loses over its double support, the other half of the per-step loss)
+    exchange_xdot_ratio: float = 1.0
 
     def __post_init__(self) -> None:
         half = 0.5 * self.period_ms
@@ -75,6 +79,8 @@ class LipParams:
                                  f"got {self.swing_window_ms} ms")
         if not (math.isfinite(self.ankle_w_ratio) and self.ankle_w_ratio > 0):
             raise ValueError(f"ankle_w_ratio must be positive, got {self.ankle_w_ratio}")
+        if not (math.isfinite(self.exchange_xdot_ratio) and self.exchange_xdot_ratio > 0):
+            raise ValueError(f"exchange_xdot_ratio must be positive, got {self.exchange_xdot_ratio}")
 
     @property
     def action_dt_ms(self) -> float:
@@ -108,7 +114,7 @@ class LipParams:
     def is_paper(self) -> bool:
         """True when the identified-LIP fields are all at their defaults (the paper's model)."""
         return (self.pivots_given_mm is None and self.exchange_ms is None and self.swing_window_ms is None
-                and self.ankle_w_ratio == 1.0)
+                and self.ankle_w_ratio == 1.0 and self.exchange_xdot_ratio == 1.0)
 
     def to_dict(self) -> dict:
         """Plain JSON-able fields (lists for the tuples); LipParams.from_dict reads them back."""

@@ -144,6 +144,15 @@ def test_ankle_only_w_ratio_in_the_air():
     assert w == pytest.approx(x / 1.5, rel=1e-15)
 
 
+def test_exchange_xdot_ratio_scales_xdot_at_the_exchange_only():
+    p = one_ms(exchange_xdot_ratio=0.8)
+    s = step(LipState(10.0, 100.0, -20.0, 200.0), 0, 0, p)  # no exchange: x-dot as the paper's LIP
+    assert s.xdot_mm_s == step(LipState(10.0, 100.0, -20.0, 200.0), 0, 0, one_ms()).xdot_mm_s
+    s = step(LipState(10.0, 100.0, -20.0, 239.0), 0, 0, p)  # 239 -> 240: exchange
+    ref = step(LipState(10.0, 100.0, -20.0, 239.0), 0, 0, one_ms())
+    assert s.xdot_mm_s == pytest.approx(0.8 * ref.xdot_mm_s, rel=1e-15) and s.x_mm == ref.x_mm
+
+
 def test_asymmetric_pivots():
     p = one_ms(pivots_given_mm=(-40.0, 5.0, 30.0), foot_mm=70.0)
     assert p.pivot_mm == (-40.0, 5.0, 30.0) and p.pivot_span_mm == 70.0
@@ -168,7 +177,7 @@ def test_start_phases_skip_the_phases_the_walk_never_visits():
     {"exchange_ms": 0.0}, {"exchange_ms": 250.0}, {"swing_window_ms": (50.0, 20.0)},
     {"exchange_ms": 200.0, "swing_window_ms": (20.0, 210.0)}, {"pivots_given_mm": (10.0, 0.0, 30.0)},
     {"pivots_given_mm": (-60.0, 0.0, 50.0)},  # foot_mm 120 is not the span 110
-    {"ankle_w_ratio": 0.0}, {"h_mm": -1.0}, {"period_ms": math.nan},
+    {"ankle_w_ratio": 0.0}, {"exchange_xdot_ratio": -0.5}, {"h_mm": -1.0}, {"period_ms": math.nan},
 ])
 def test_bad_params_are_refused(kw):
     with pytest.raises(ValueError):
@@ -177,7 +186,7 @@ def test_bad_params_are_refused(kw):
 
 def test_dict_round_trip_and_with_foot():
     p = LipParams(h_mm=180.0, foot_mm=60.0, period_ms=483.4, pivots_given_mm=(-33.0, 0.0, 27.0), exchange_ms=210.0,
-                  swing_window_ms=(24.0, 205.0), ankle_w_ratio=1.4)
+                  swing_window_ms=(24.0, 205.0), ankle_w_ratio=1.4, exchange_xdot_ratio=0.9)
     assert LipParams.from_dict(p.to_dict()) == p
     assert not p.is_paper and robot_preset("nao_like").is_paper
     with pytest.raises(ValueError):
