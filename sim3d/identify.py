@@ -22,7 +22,10 @@ sim3d.walk_check uses), records every 1 ms physics step after the start ramp (si
 - the period: the gait's cycle T (the t axis the controller's table lookups use, sim3d.gait.Gait.lip), and, for
   comparison, twice the median step.
 - the per-step loss: the ratio r of x to w at touch-down (w = swing-foot centre minus CoM), least squares of
-  w = x / r: what the paper folds into w = x / 1.2 (the ankle-only LIP puts the swing foot at w = x / r).
+  w = x / r: what the paper folds into w = x / 1.2 (the ankle-only LIP puts the swing foot at w = x / r); and the
+  share of x-dot kept through the exchange, least squares of the CoM velocity at the next lift-off against that at
+  touch-down (the LIP multiplies x-dot by it at the exchange). The paper's LIP has neither loss (r = 1, x-dot kept):
+  its robots' w = x / 1.2 stood for both.
 
 Prints a table, fitted against the paper's values, and writes plain JSON (lipctl.identified reads its `lip_params`;
 units in the key names). Bad flags or an output that cannot be written: one line, exit 2, before the walks start.
@@ -78,6 +81,8 @@ class WalkRecord:
     touch_down_s: list[float] = field(default_factory=list)  # after the step's start (nan: not before the switch)
     x_td_m: list[float] = field(default_factory=list)  # x at touch-down
     w_td_m: list[float] = field(default_factory=list)  # swing-foot centre - CoM at touch-down
+    v_td_m_s: list[float] = field(default_factory=list)  # CoM velocity along the heading at touch-down
+    v_lift_m_s: list[float] = field(default_factory=list)  # ... at this step's lift-off (after the exchange)
 
 
 def _feet_contacts(phys: Physics, foot_body: dict[str, int], f6: np.ndarray) -> dict[str, np.ndarray]:
@@ -102,18 +107,18 @@ def _feet_contacts(phys: Physics, foot_body: dict[str, int], f6: np.ndarray) -> 
     return out
 
 
-def swing_times(t_s: np.ndarray, loaded: np.ndarray) -> tuple[float, float, int]:
-    """(lift-off s, touch-down s, touch-down's sample index) of one step's swing foot from its samples (time, load
-    above CONTACT_FRAC): lift-off = the first unloaded sample; touch-down = the start of the loaded stretch that ends
-    the step (a brief touch and rebound in between does not count: from touch-down on the foot stays down). NaN
-    (index -1) when the foot never lifts or is not down again at the step's end."""
+def swing_times(t_s: np.ndarray, loaded: np.ndarray) -> tuple[float, float, int, int]:
+    """(lift-off s, touch-down s, their sample indices) of one step's swing foot from its samples (time, load above
+    CONTACT_FRAC): lift-off = the first unloaded sample; touch-down = the start of the loaded stretch that ends the
+    step (a brief touch and rebound in between does not count: from touch-down on the foot stays down). NaN (index
+    -1) when the foot never lifts or is not down again at the step's end."""
     if not len(t_s) or loaded.all():
-        return math.nan, math.nan, -1
+        return math.nan, math.nan, -1, -1
     first_up = int(np.argmin(loaded))  # first False
     if not loaded[-1]:
-        return float(t_s[first_up]), math.nan, -1
+        return float(t_s[first_up]), math.nan, first_up, -1
     last_up = len(loaded) - 1 - int(np.argmin(loaded[::-1]))  # last False
-    return float(t_s[first_up]), float(t_s[last_up + 1]), last_up + 1
+    return float(t_s[first_up]), float(t_s[last_up + 1]), first_up, last_up + 1
 
 
 def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
@@ -132,7 +137,8 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
     rec = WalkRecord(goal, seed)
     cmd = WalkCommand(forward_mm_s=GOAL_SPEED_MM_S[goal])
     step_start_s, switches = math.nan, gait.state.switches
-    step_t, step_loaded, step_x, step_w = [], [], [], []  # this step's samples: the swing foot's load, x, w
+    step_t, step_loaded, step_x, step_w, step_v = [], [], [], [], []  # this step's samples: swing load, x, w, v
+    com_prev = None
     n_ticks = int(round(seconds / spec.control_dt_s))
     for _ in range(n_ticks):
         tick_start_s = phys.time_s
@@ -141,13 +147,15 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
             switches = gait.state.switches
             if step_start_s >= SETTLE_S:
                 rec.step_s.append(float(gait.state.last_step_s))
-                lift, down, i_down = swing_times(np.array(step_t), np.array(step_loaded, dtype=bool))
+                lift, down, i_lift, i_down = swing_times(np.array(step_t), np.array(step_loaded, dtype=bool))
                 rec.lift_off_s.append(lift - step_start_s)
                 rec.touch_down_s.append(down - step_start_s)
                 rec.x_td_m.append(step_x[i_down] if i_down >= 0 else math.nan)
                 rec.w_td_m.append(step_w[i_down] if i_down >= 0 else math.nan)
+                rec.v_td_m_s.append(step_v[i_down] if i_down >= 0 else math.nan)
+                rec.v_lift_m_s.append(step_v[i_lift] if i_lift >= 0 else math.nan)
             step_start_s = tick_start_s
-            step_t, step_loaded, step_x, step_w = [], [], [], []
+            step_t, step_loaded, step_x, step_w, step_v = [], [], [], [], []
         sup, swg = gait.support, gait.swing
         for _k in range(spec.control_steps):
             phys.step(1)
@@ -166,6 +174,9 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
             step_loaded.append(swing_fz >= CONTACT_FRAC * weight_n)
             step_x.append(x)
             step_w.append(float((d.xpos[foot_body[swg]] + Rs @ centre[swg] - com) @ heading))
+            # the CoM's velocity from its last 1 ms (a backward difference: 0.5 ms late)
+            step_v.append(math.nan if com_prev is None else float((com - com_prev) @ heading) / spec.physics_dt_s)
+            com_prev = com.copy()
             if t_s < SETTLE_S:
                 continue
             total = feet["l"] + feet["r"]
@@ -232,11 +243,19 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
     inv_r = float(xt[ok] @ wt[ok] / (xt[ok] @ xt[ok])) if ok.sum() >= 4 else 1.0
     ratio = 1.0 / inv_r if inv_r > 0 else math.nan
     w_resid = wt[ok] - inv_r * xt[ok]
+    # x-dot through the exchange: the velocity at a step's touch-down against the next step's lift-off (the same
+    # walk; the double support between them, ~10 ms, also holds a little of the pendulum's own acceleration)
+    vb = 1e3 * np.concatenate([np.asarray(r.v_td_m_s[:-1]) for r in records if len(r.v_td_m_s) > 1] or [[]])
+    va = 1e3 * np.concatenate([np.asarray(r.v_lift_m_s[1:]) for r in records if len(r.v_lift_m_s) > 1] or [[]])
+    okv = np.isfinite(vb) & np.isfinite(va)
+    xdot_ratio = float(vb[okv] @ va[okv] / (vb[okv] @ vb[okv])) if okv.sum() >= 4 else 1.0
+    v_resid = va[okv] - xdot_ratio * vb[okv]
     # the LIP's times in whole ms, its physics step (the gait decides its switches on 10 ms ticks)
     params = LipParams(h_mm=float(h_mm), foot_mm=toe - heel, period_ms=float(cycle_ms),
                        pivots_given_mm=(heel, centre, toe), exchange_ms=float(round(exchange)),
                        swing_window_ms=(float(round(lift_off)), float(round(touch_down))),
-                       ankle_w_ratio=ratio if math.isfinite(ratio) and ratio > 0 else 1.0)
+                       ankle_w_ratio=ratio if math.isfinite(ratio) and ratio > 0 else 1.0,
+                       exchange_xdot_ratio=xdot_ratio if math.isfinite(xdot_ratio) and xdot_ratio > 0 else 1.0)
 
     def spread(v: np.ndarray) -> dict:
         v = v[np.isfinite(v)]
@@ -265,6 +284,9 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
         "ankle_w_ratio": params.ankle_w_ratio,
         "w_ratio_fit_residual_rms_mm": float(np.sqrt(np.mean(w_resid**2))) if ok.any() else math.nan,
         "w_ratio_fit_steps": int(ok.sum()),
+        "exchange_xdot_ratio": params.exchange_xdot_ratio,
+        "xdot_ratio_fit_residual_rms_mm_s": float(np.sqrt(np.mean(v_resid**2))) if okv.any() else math.nan,
+        "xdot_ratio_fit_exchanges": int(okv.sum()),
         # diagnostic only (the LIP has no offset): w = slope x + offset at touch-down
         "w_touch_down_slope": float(np.polyfit(xt[ok], wt[ok], 1)[0]) if ok.sum() >= 4 else math.nan,
         "w_touch_down_offset_mm": float(np.polyfit(xt[ok], wt[ok], 1)[1]) if ok.sum() >= 4 else math.nan,
@@ -284,7 +306,7 @@ def paper_values(robot: str, cycle_ms: float) -> dict:
     return {"h_mm": pre.h_mm, "pivot_heel_mm": heel, "pivot_centre_mm": centre, "pivot_toe_mm": toe,
             "pivot_span_mm": toe - heel, "exchange_ms": 0.5 * pre.period_ms,
             "swing_lift_off_ms": q, "swing_touch_down_ms": 0.5 * pre.period_ms - q,
-            "period_ms": pre.period_ms, "ankle_w_ratio": W_RATIO}
+            "period_ms": pre.period_ms, "ankle_w_ratio": W_RATIO, "exchange_xdot_ratio": 1.0}
 
 
 TABLE_ROWS = (  # (report key, label, residual / spread key)
@@ -298,6 +320,7 @@ TABLE_ROWS = (  # (report key, label, residual / spread key)
     ("swing_touch_down_ms", "swing window to (ms)", "foot_touch_down_spread_ms"),
     ("period_ms", "period T (ms)", None),
     ("ankle_w_ratio", "per-step loss: w = x / r, r", "w_ratio_fit_residual_rms_mm"),
+    ("exchange_xdot_ratio", "x-dot kept at the exchange", "xdot_ratio_fit_residual_rms_mm_s"),
 )
 
 
@@ -316,8 +339,10 @@ def table(report: dict, paper: dict) -> str:
                         else "no data")
             elif key == "h_mm":
                 note = f"RMS {v:.0f} mm/s^2, R^2 {report['h_fit_r2']:.3f} (n {report['h_fit_samples']})"
+            elif key == "ankle_w_ratio":
+                note = f"RMS {v:.1f} mm (n {report['w_ratio_fit_steps']}); the paper's LIP: 1"
             else:
-                note = f"RMS {v:.1f} mm (n {report['w_ratio_fit_steps']})"
+                note = f"RMS {v:.1f} mm/s (n {report['xdot_ratio_fit_exchanges']})"
         if key == "period_ms":
             note = f"gait's T; 2 x median step {report['period_from_steps_ms']:.0f}"
         lines.append(f"{label:<30} {report[key]:>9.2f} {paper[key]:>9.2f}  {note}")

@@ -21,8 +21,8 @@ def test_swing_times_ignore_a_touch_and_rebound():
     loaded[5:100] = False  # lifts at 5 ms
     loaded[100:104] = True  # brushes the floor
     loaded[104:180] = False
-    lift, down, i = swing_times(t, loaded)  # down for good from 180 ms
-    assert lift == pytest.approx(0.005) and down == pytest.approx(0.180) and i == 180
+    lift, down, i_lift, i_down = swing_times(t, loaded)  # down for good from 180 ms
+    assert lift == pytest.approx(0.005) and down == pytest.approx(0.180) and (i_lift, i_down) == (5, 180)
     loaded[-1] = False
     assert math.isnan(swing_times(t, loaded)[1])
     assert math.isnan(swing_times(t, np.ones(len(t), dtype=bool))[0])
@@ -41,6 +41,9 @@ def synthetic(h_m: float, n: int, rng: np.random.Generator) -> WalkRecord:
     r.touch_down_s = list(np.full(40, 0.195))
     xt = rng.uniform(-0.02, 0.02, 40)
     r.x_td_m, r.w_td_m = list(xt), list(xt / 1.3)
+    vt = rng.uniform(0.05, 0.15, 40)
+    r.v_td_m_s = list(vt)
+    r.v_lift_m_s = [math.nan] + list(0.9 * vt[:-1])  # the next step's lift-off keeps 90 % of it
     return r
 
 
@@ -55,6 +58,7 @@ def test_fit_recovers_known_parameters():
     assert p.exchange_ms == 210.0 and p.period_ms == 483.4
     assert p.swing_window_ms == (24.0, 195.0)  # the gait starts moving the foot at 24 ms; it lands at 195 ms
     assert p.ankle_w_ratio == pytest.approx(1.3, rel=1e-9)
+    assert p.exchange_xdot_ratio == pytest.approx(0.9, rel=1e-9) and rep["xdot_ratio_fit_exchanges"] == 39
     assert "h (mm)" in identify.table(rep, identify.paper_values("nao_like", 483.4))
 
 
@@ -88,6 +92,7 @@ def test_short_run_writes_a_file_lipctl_reads(tmp_path, capsys):
     assert 100.0 < p.h_mm < 400.0 and p.pivot_mm[0] < 0.0 < p.pivot_mm[2]
     assert 0.5 * p.period_ms * 0.7 < p.exchange_ms <= 0.5 * p.period_ms
     assert 0.0 <= p.swing_window_ms[0] < p.swing_window_ms[1] <= p.exchange_ms
+    assert 0.3 < p.exchange_xdot_ratio < 1.5 and doc["fitted"]["xdot_ratio_fit_exchanges"] > 4
     assert ident.source.startswith("identified nao.json sha256:")
     assert "pivot span" in capsys.readouterr().out
     with pytest.raises(LipFileError, match="cycloid_like"):
