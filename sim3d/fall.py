@@ -122,9 +122,9 @@ class SoleCorners:
         self._geoms = np.array(geoms)
         self._local = np.array(local)  # (2, 3, 4): per foot, the corners' x, y, z rows in its box's frame
 
-    def centres_x_m(self) -> np.ndarray:
-        """(2,) world x of each sole box's centre: a cheap first look before `world_m`."""
-        return self._data.geom_xpos[self._geoms, 0]
+    def centres_m(self) -> np.ndarray:
+        """(2, 3) world position of each sole box's centre: a cheap first look before `world_m`."""
+        return self._data.geom_xpos[self._geoms]
 
     def world_m(self) -> np.ndarray:
         """(2, 3, 4): [foot (left, right), axis (x, y, z), corner] in the world, m."""

@@ -43,26 +43,30 @@ class Box:
 
 
 STEP_LENGTH_M = 0.4  # a step's length (x) when none is given: a plank (the viewer, a test's fixture)
-STEP_HALF_WIDTH_M = 0.3  # the step's half width (y): both feet step up onto it
+STEP_HALF_WIDTH_M = 0.3  # a step's half width (y) when none is given: both feet step up onto it
 WALK_DISTANCE_FACTOR = 2.0  # a walk covers at most this times its command's distance (the calibrated walks: <= 1.03)
 PLATFORM_MARGIN_M = 0.5  # and a platform for a walk is this much longer still
 
 
 def platform_length_m(speed_m_s: float, duration_s: float) -> float:
     """The length of a step longer than any walk of `duration_s` at a `speed_m_s` command, so that nothing walks
-    off its far end: WALK_DISTANCE_FACTOR times the commanded distance plus PLATFORM_MARGIN_M."""
+    off its far end: WALK_DISTANCE_FACTOR times the commanded distance plus PLATFORM_MARGIN_M. Such a platform
+    is as wide on either side of the path as it is long (half width = length), so that a walk that veers does not
+    step off its side either (the Cycloid-like drifts up to 0.3 m sideways in 8 s)."""
     return WALK_DISTANCE_FACTOR * abs(speed_m_s) * duration_s + PLATFORM_MARGIN_M
 
 
-def step_box(height_m: float, edge_x_m: float, length_m: float = STEP_LENGTH_M) -> Box:
-    """A step of height_m and length_m (x) whose near edge is at x = edge_x_m (world), across the robot's path: a
-    platform (`platform_length_m`) or a plank (up and down again)."""
+def step_box(height_m: float, edge_x_m: float, length_m: float = STEP_LENGTH_M,
+             half_width_m: float = STEP_HALF_WIDTH_M) -> Box:
+    """A step of height_m, length_m (x) and half_width_m (y, either side of the path) whose near edge is at
+    x = edge_x_m (world), across the robot's path: a platform (`platform_length_m`) or a plank (up and down
+    again)."""
     if not height_m > 0:
         raise ValueError(f"step height must be positive, got {height_m} m")
-    if not length_m > 0:
-        raise ValueError(f"step length must be positive, got {length_m} m")
+    if not (length_m > 0 and half_width_m > 0):
+        raise ValueError(f"step length and half width must be positive, got {length_m} m, {half_width_m} m")
     return Box("step", pos_m=(edge_x_m + 0.5 * length_m, 0.0, 0.5 * height_m),
-               half_size_m=(0.5 * length_m, STEP_HALF_WIDTH_M, 0.5 * height_m))
+               half_size_m=(0.5 * length_m, half_width_m, 0.5 * height_m))
 
 
 # the episodes' seeded start (Physics.reset's perturbation of `home`, in sim3d.scenario and sim3d.walk_check)

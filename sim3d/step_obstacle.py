@@ -4,26 +4,27 @@ The robot walks forward with the forward policy (or open loop with --controller 
 --height mm placed across its path; it steps onto it with its toe, which pushes it backward. The run reports what
 happened (`outcome`), when it fell if it did, the largest torso tilt, and whether the controller was on.
 
-The step is a platform 600 mm wide (both feet step up onto it) added to the scene through MjSpec, longer than any
-walk of the run's --duration at its --speed (sim3d.physics.platform_length_m: twice the commanded distance + 0.5 m),
-so that nothing steps down again; --step-length MM makes it a plank of that length instead (up and down again, a
-separate case). Its near edge lies --distance mm ahead of the leading toe at the start; by default that distance is
-drawn from U(60, 110) mm with the episode's seed, which spreads the gait phase at which the toe meets the edge over
-about two steps.
+The step is a platform added to the scene through MjSpec, longer than any walk of the run's --duration at its
+--speed (sim3d.physics.platform_length_m: twice the commanded distance + 0.5 m) and as wide on either side of the
+path, so that nothing steps down again, off its far end or its sides; --step-length MM makes it a plank of that
+length and 600 mm wide instead (up and down again, a separate case). Its near edge lies --distance mm ahead of the
+leading toe at the start; by default that distance is drawn from U(60, 110) mm with the episode's seed, which
+spreads the gait phase at which the toe meets the edge over about two steps.
 
 Outcome, from ground truth (the soles' corners, sim3d.fall.SoleCorners; never what the robot senses):
     climbed   both feet on top of the step at once (every corner of both soles over its top) and no fall to the end
               of the run (so still up 2 s later, or at the end); on flat ground (--height 0): both feet past the line
               where the edge would be
     stalled   no fall, never both feet on top: stopped at the riser, or walking in place
-    fell      a fall (sim3d.fall), whenever it happened; `fall_where` says where the soles were then: near_edge (a
-              sole within EDGE_BAND_MM of the near edge, either side), far_edge (a plank's far edge, the same way),
-              on_top (both soles over the top), elsewhere (before the step, beside it, beyond a plank, flat ground)
+    fell      a fall (sim3d.fall), whenever it happened; `fall_where` says where the soles were then: near_edge
+              (a sole within 20 mm of the near edge, either side: EDGE_BAND_MM), far_edge (a plank's far edge, the
+              same way), on_top (both soles over the top), elsewhere (before the step, beside it, beyond a plank,
+              flat ground)
 `fell` (true / false) is kept; `fall_direction` and `fall_time_s` say which way and when.
 Also reported: the first contact with the step (time, body; contacts are looked for once per 10 ms control tick)
 and the walk-cycle time t at that tick (the estimator's t, the policy's input), when both feet were first on top
-(`on_top_s`), when a sole first went past the far edge (`stepped_off_s`: None on a platform), and where the true
-CoM ended, ahead of the near edge (`end_com_past_edge_mm`, negative: behind it).
+(`on_top_s`), when a sole first went past the far edge or a side (`stepped_off_s`: None on a platform), and where
+the true CoM ended, ahead of the near edge (`end_com_past_edge_mm`, negative: behind it).
 Any robot part but a foot touching the step counts as a fall (sim3d.fall), as on the floor: on a step higher than
 a shin's lowest point in `home` (35 mm Nao-like, 32 mm Cycloid-like) that includes a shin stopped by the riser.
 
@@ -51,7 +52,8 @@ MAX_HEIGHT_MM = 100.0  # above this the "step" is a wall for robots of this size
 MAX_STEP_LENGTH_MM = 100_000.0  # a sanity bound on --step-length
 EDGE_BAND_MM = 20.0  # a fall with a sole within this of an edge (either side of it) happened at that edge
 ON_TOP_TOLERANCE_MM = 2.0  # a sole over the top is on it if no corner is lower than the top by more (contact depth)
-OFF_FAR_EDGE_LOOK_M = 0.3  # soles' corners are looked at for `stepped_off_s` once a sole's centre is this close
+OFF_EDGE_LOOK_M = 0.3  # soles' corners are looked at for `stepped_off_s` once a sole's centre is this close to the
+#                        far edge or a side
 OUTCOMES = ("climbed", "stalled", "fell")
 
 
@@ -84,21 +86,24 @@ class StepObstacle(WalkIntoBox):
             if self.height_mm == 0:
                 raise UserError("--step-length needs a step: --height > 0")
 
-    def step_length_m(self) -> float:
-        """The plank's length, or the platform's: longer than any walk of this duration at this speed."""
+    def step_size_m(self) -> tuple[float, float]:
+        """(length, half width): the plank's, or the platform's, longer than any walk of this duration at this speed
+        and as wide on either side."""
         if self.length_mm is not None:
-            return 1e-3 * self.length_mm
-        return platform_length_m(1e-3 * self.speed_mm_s, self.duration_s)
+            return 1e-3 * self.length_mm, STEP_HALF_WIDTH_M
+        length = platform_length_m(1e-3 * self.speed_mm_s, self.duration_s)
+        return length, length
 
     def obstacles(self, spec, rng: np.random.Generator) -> tuple[Box, ...]:  # noqa: ANN001
         dist = self.distance_drawn_mm(rng)
         edge_x = leading_toe_x_m(spec.name) + 1e-3 * dist
-        length_m = self.step_length_m()
-        # height 0: the flat-ground baseline of a sweep, no step at all (its edge and far end are lines on the floor)
-        box = None if self.height_mm == 0 else step_box(1e-3 * self.height_mm, edge_x, length_m)
-        self._edge_x_m, self._far_x_m = edge_x, edge_x + length_m
+        length_m, half_width_m = self.step_size_m()
+        # height 0: the flat-ground baseline of a sweep, no step at all (its edges are lines on the floor)
+        box = None if self.height_mm == 0 else step_box(1e-3 * self.height_mm, edge_x, length_m, half_width_m)
+        self._edge_x_m, self._far_x_m, self._half_width_m = edge_x, edge_x + length_m, half_width_m
         return self.place(box, height_mm=float(self.height_mm), edge_distance_mm=float(dist), edge_x_m=edge_x,
-                          step_length_mm=1000.0 * length_m, plank=self.length_mm is not None,
+                          step_length_mm=1000.0 * length_m, step_half_width_mm=1000.0 * half_width_m,
+                          plank=self.length_mm is not None,
                           contact_phase_ms=None, on_top_s=None, stepped_off_s=None, end_com_past_edge_mm=None)
 
     def contact_extras(self, walker: Walker) -> dict[str, float]:
@@ -110,16 +115,18 @@ class StepObstacle(WalkIntoBox):
 
     def after_tick(self, walker: Walker, k: int) -> bool:
         super().after_tick(walker, k)
-        e, centres_x = self.extras, self._soles.centres_x_m()
+        e, centres = self.extras, self._soles.centres_m()
         # both feet on top: looked for once both soles' centres are past the edge (a cheap first look)
-        if e["on_top_s"] is None and centres_x.min() > self._edge_x_m and self.both_on_top(self._soles.world_m()):
+        if e["on_top_s"] is None and centres[:, 0].min() > self._edge_x_m and self.both_on_top(self._soles.world_m()):
             e["on_top_s"] = walker.time_s
             walker.note("both feet on top of the step" if self._box is not None
                         else "both feet past the edge line (flat ground: no step)")
-        if (e["stepped_off_s"] is None and centres_x.max() > self._far_x_m - OFF_FAR_EDGE_LOOK_M
-                and self._soles.world_m()[:, 0, :].max() > self._far_x_m):
-            e["stepped_off_s"] = walker.time_s
-            walker.note("a foot past the step's far edge")
+        if e["stepped_off_s"] is None and (centres[:, 0].max() > self._far_x_m - OFF_EDGE_LOOK_M
+                                           or np.abs(centres[:, 1]).max() > self._half_width_m - OFF_EDGE_LOOK_M):
+            c = self._soles.world_m()
+            if c[:, 0, :].max() > self._far_x_m or np.abs(c[:, 1, :]).max() > self._half_width_m:
+                e["stepped_off_s"] = walker.time_s
+                walker.note("a foot past the step's far edge or side")
         return False
 
     def both_on_top(self, corners: np.ndarray) -> bool:
@@ -128,7 +135,7 @@ class StepObstacle(WalkIntoBox):
         x, y, z = corners[:, 0, :], corners[:, 1, :], corners[:, 2, :]
         top_m = 1e-3 * (self.height_mm - ON_TOP_TOLERANCE_MM)
         return bool((x > self._edge_x_m).all() and (x < self._far_x_m).all()
-                    and (np.abs(y) < STEP_HALF_WIDTH_M).all() and (z > top_m).all())
+                    and (np.abs(y) < self._half_width_m).all() and (z > top_m).all())
 
     def fall_place(self, corners: np.ndarray) -> str:
         """Where a fall happened, from the soles' corners then ((2, 3, 4) world m): near_edge, far_edge (a plank's),
@@ -168,7 +175,7 @@ def _summary(result) -> list[str]:  # noqa: ANN001
     if e["on_top_s"] is not None:
         lines.append(f"both feet on top at t = {e['on_top_s']:.2f} s")
     if e["stepped_off_s"] is not None:
-        lines.append(f"a foot past the far edge at t = {e['stepped_off_s']:.2f} s")
+        lines.append(f"a foot past the far edge or a side at t = {e['stepped_off_s']:.2f} s")
     lines.append(f"the CoM ended {e['end_com_past_edge_mm']:.0f} mm past the near edge (negative: behind it)")
     return lines
 

@@ -141,12 +141,13 @@ def com_height_profile(robot: str, speed_mm_s: float, cycles: float = 3.0, **gai
 def run_step(robot: str, height_mm: float, seed: int, seconds: float = 7.0,
              speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S, edge_min_m: float = 0.15, **gait_overrides: float
              ) -> WalkResult:
-    """Walk forward open loop into a step of height_mm, a platform longer than the walk (physics.platform_length_m:
-    nothing steps down again); the edge is at edge_min_m + U(0, 0.05) m (seeded), so the toe meets it at a random
-    point of the stride. result.fell says if it toppled."""
+    """Walk forward open loop into a step of height_mm, a platform longer and wider than the walk
+    (physics.platform_length_m: nothing steps down again); the edge is at edge_min_m + U(0, 0.05) m (seeded), so
+    the toe meets it at a random point of the stride. result.fell says if it toppled."""
     rng = np.random.default_rng(10_000 + seed)
     edge = edge_min_m + float(rng.uniform(0.0, 0.05))
-    step = step_box(1e-3 * height_mm, edge, platform_length_m(1e-3 * speed_mm_s, seconds))
+    length_m = platform_length_m(1e-3 * speed_mm_s, seconds)
+    step = step_box(1e-3 * height_mm, edge, length_m, half_width_m=length_m)
     return run_walk(robot, "forward", seconds, seed, speed_mm_s=speed_mm_s, obstacles=[step], **gait_overrides)
 
 

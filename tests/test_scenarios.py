@@ -31,7 +31,7 @@ def run_json(main, argv, capsys):
     [
         (step_obstacle.main, ["--height", "8", "--duration", "2.5"],
          {"height_mm", "edge_distance_mm", "first_contact_s", "contact_phase_ms", "contact_body", "on_top_s",
-          "stepped_off_s", "step_length_mm", "plank", "end_com_past_edge_mm"},
+          "stepped_off_s", "step_length_mm", "step_half_width_mm", "plank", "end_com_past_edge_mm"},
          lambda o: o["height_mm"] == 8.0 and OBSTACLE_DISTANCE_MIN_MM <= o["edge_distance_mm"]
          <= OBSTACLE_DISTANCE_MIN_MM + OBSTACLE_DISTANCE_SPAN_MM),
         (push.main, ["--impulse", "0.5", "--duration", "2.5", "--at", "1.0"],
@@ -242,8 +242,9 @@ def test_push_reports_the_phase_it_happened_at(capsys):
 
 
 def test_the_bar_distance_is_measured_from_the_foremost_colliding_point():
-    """At --distance 0 the bar (at hip height, where the Nao-like's hands are its foremost point) almost touches the
-    robot: the distance used to count the visual-only geoms' bounding spheres too, 24 mm more."""
+    """At --distance 0 the bar (at hip height, where the Nao-like's hands are its foremost point at that height; the
+    toes, further ahead, are far below) almost touches the robot: the distance used to count the visual-only geoms'
+    bounding spheres too, 24 mm more."""
     import mujoco
 
     from sim3d.physics import Physics
@@ -302,26 +303,31 @@ def _run_step(scen, controller="on", seed=0, robot="nao_like"):
     from sim3d.scenario import ControllerChoice, make_walker
 
     w = make_walker(scen, robot, ControllerChoice(controller), seed=seed)
-    soles, front_x = SoleCorners(w.phys), -np.inf
+    soles, front_x, side_y = SoleCorners(w.phys), -np.inf, 0.0
     for k in range(int(round(scen.duration_s / w.spec.control_dt_s))):
         scen.before_tick(w, k)
         fallen = w.tick()
         front_x = max(front_x, float(soles.world_m()[:, 0, :].max()))
+        side_y = max(side_y, float(np.abs(soles.world_m()[:, 1, :]).max()))
         if scen.after_tick(w, k) or fallen:
             break
     outcome, where = scen.outcome(w)
+    w.side_y_m = side_y  # the soles' farthest reach to either side of the path (truth)
     return w, outcome, where, front_x
 
 
 def test_the_step_is_a_platform_no_walk_of_the_run_leaves():
-    """At 2 mm (8 s at 100 mm/s, the default) no sole goes past the far edge, and the platform is longer than
-    twice the commanded walk; the outcome is climbed with both feet on top, or a fall."""
+    """At 2 mm (8 s at 100 mm/s, the default) no sole goes past the far edge or a side, and the platform is longer
+    than twice the commanded walk and as wide either side; the outcome is climbed with both feet on top, or a fall.
+    (The Cycloid-like veers most: 0.3 m sideways in 8 s, beyond the 400 x 600 mm step of old.)"""
     scen = step_obstacle.StepObstacle(height_mm=2.0)
-    w, outcome, where, front_x = _run_step(scen, seed=1)
+    w, outcome, where, front_x = _run_step(scen, seed=20000, robot="cycloid_like")
     e = scen.extras
     far_x = e["edge_x_m"] + 1e-3 * e["step_length_mm"]
     assert e["step_length_mm"] >= 2 * scen.speed_mm_s * scen.duration_s and not e["plank"]
-    assert front_x < far_x - 0.5 and e["stepped_off_s"] is None
+    assert e["step_half_width_mm"] == e["step_length_mm"]
+    assert front_x < far_x - 0.5 and w.side_y_m < 1e-3 * e["step_half_width_mm"] - 0.5
+    assert e["stepped_off_s"] is None
     assert outcome in ("climbed", "fell"), outcome
     if outcome == "climbed":
         assert e["on_top_s"] is not None and scen.both_on_top(scen._soles.world_m())
@@ -364,7 +370,7 @@ def test_outcome_and_fall_place_are_judged_from_the_soles_corners():
     """Synthetic corners ((2, 3, 4): foot, axis, corner) against a 10 mm step whose edge is at x = 0.2 m."""
     scen = step_obstacle.StepObstacle(height_mm=10.0, length_mm=400.0, distance_mm=0.0)
     scen._box = object()  # a step is there
-    scen._edge_x_m, scen._far_x_m = 0.2, 0.6
+    scen._edge_x_m, scen._far_x_m, scen._half_width_m = 0.2, 0.6, 0.3
 
     def corners(x_rear, x_front, z=0.010):  # both feet alike, 100 mm apart in y
         x = np.array([x_front, x_front, x_rear, x_rear])
@@ -378,6 +384,9 @@ def test_outcome_and_fall_place_are_judged_from_the_soles_corners():
     assert scen.fall_place(corners(-0.1, 0.05, z=0.0)) == "elsewhere"  # on the floor, 150 mm before the edge
     assert scen.fall_place(corners(0.55, 0.7, z=0.0)) == "far_edge"
     assert not scen.both_on_top(corners(0.25, 0.4, z=0.005))  # below the top: not on it
+    scen._half_width_m = 0.08  # a sole beside the step, on the floor
+    assert not scen.both_on_top(corners(0.25, 0.4)) and scen.fall_place(corners(0.25, 0.4, z=0.0)) == "elsewhere"
+    scen._half_width_m = 0.3
     scen.length_mm = None  # a platform has no far edge to fall at
     assert scen.fall_place(corners(0.65, 0.8, z=0.0)) == "elsewhere"
 
