@@ -17,9 +17,10 @@ Outcome, from ground truth (the soles' corners, sim3d.fall.SoleCorners; never wh
               where the edge would be
     stalled   no fall, never both feet on top: stopped at the riser, or walking in place
     fell      a fall (sim3d.fall), whenever it happened; `fall_where` says where the soles were then: near_edge
-              (a sole within 20 mm of the near edge, either side: EDGE_BAND_MM), far_edge (a plank's far edge, the
-              same way), on_top (both soles over the top), elsewhere (before the step, beside it, beyond a plank,
-              flat ground)
+              (a sole within 20 mm of the near edge, either side: EDGE_BAND_MM; or the step touched and never both
+              feet on top: stopped at the riser, feet further back), far_edge (a plank's far edge, within the same
+              band), on_top (both soles over the top), elsewhere (before the step, beside it, beyond a plank, flat
+              ground)
 `fell` (true / false) is kept; `fall_direction` and `fall_time_s` say which way and when.
 Also reported: the first contact with the step (time, body; contacts are looked for once per 10 ms control tick)
 and the walk-cycle time t at that tick (the estimator's t, the policy's input), when both feet were first on top
@@ -138,8 +139,8 @@ class StepObstacle(WalkIntoBox):
                     and (np.abs(y) < self._half_width_m).all() and (z > top_m).all())
 
     def fall_place(self, corners: np.ndarray) -> str:
-        """Where a fall happened, from the soles' corners then ((2, 3, 4) world m): near_edge, far_edge (a plank's),
-        on_top or elsewhere (see the module's docstring)."""
+        """Where a fall happened, from the soles' corners then ((2, 3, 4) world m) and whether the step had been
+        touched and climbed: near_edge, far_edge (a plank's), on_top or elsewhere (see the module's docstring)."""
         if self._box is None:
             return "elsewhere"
         x = corners[:, 0, :]
@@ -154,6 +155,8 @@ class StepObstacle(WalkIntoBox):
             return "far_edge"
         if self.both_on_top(corners):
             return "on_top"
+        if self.extras["first_contact_s"] is not None and self.extras["on_top_s"] is None:
+            return "near_edge"  # at the riser, the soles further back (the body pitched over them, say)
         return "elsewhere"
 
     def outcome(self, walker: Walker) -> tuple[str, str | None]:

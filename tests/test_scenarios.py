@@ -371,6 +371,7 @@ def test_outcome_and_fall_place_are_judged_from_the_soles_corners():
     scen = step_obstacle.StepObstacle(height_mm=10.0, length_mm=400.0, distance_mm=0.0)
     scen._box = object()  # a step is there
     scen._edge_x_m, scen._far_x_m, scen._half_width_m = 0.2, 0.6, 0.3
+    scen.extras.update(first_contact_s=None, on_top_s=None)  # not yet at the step
 
     def corners(x_rear, x_front, z=0.010):  # both feet alike, 100 mm apart in y
         x = np.array([x_front, x_front, x_rear, x_rear])
@@ -381,6 +382,11 @@ def test_outcome_and_fall_place_are_judged_from_the_soles_corners():
     assert not scen.both_on_top(corners(0.15, 0.3)) and scen.fall_place(corners(0.15, 0.3)) == "near_edge"
     assert scen.fall_place(corners(0.0, 0.185)) == "near_edge"  # the toe 15 mm behind the riser
     assert scen.fall_place(corners(0.0, 0.17, z=0.0)) == "elsewhere"  # 30 mm behind it: beyond EDGE_BAND_MM
+    scen.extras["first_contact_s"] = 1.0  # ... unless it had met the riser and never got on top (stopped there)
+    assert scen.fall_place(corners(0.0, 0.17, z=0.0)) == "near_edge"
+    scen.extras["on_top_s"] = 2.0  # it had climbed: a fall back there is no longer at the edge
+    assert scen.fall_place(corners(0.0, 0.17, z=0.0)) == "elsewhere"
+    scen.extras.update(first_contact_s=None, on_top_s=None)
     assert scen.fall_place(corners(-0.1, 0.05, z=0.0)) == "elsewhere"  # on the floor, 150 mm before the edge
     assert scen.fall_place(corners(0.55, 0.7, z=0.0)) == "far_edge"
     assert not scen.both_on_top(corners(0.25, 0.4, z=0.005))  # below the top: not on it
