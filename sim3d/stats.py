@@ -13,7 +13,8 @@ from scipy.stats import binomtest
 
 @dataclass(frozen=True)
 class Rate:
-    """Falls out of trials at one setting, with a 95 % Wilson score interval."""
+    """Falls (or trials of any one outcome: sim3d.fall_curve counts climbed and stalled ones too) out of trials at
+    one setting, with a 95 % Wilson score interval."""
 
     falls: int
     trials: int
@@ -26,7 +27,7 @@ class Rate:
 
 
 def wilson(falls: int, trials: int, confidence: float = 0.95) -> Rate:
-    """P(fall) with its Wilson score interval (scipy's binomtest)."""
+    """P(fall), or of any outcome counted in `falls`, with its Wilson score interval (scipy's binomtest)."""
     if trials <= 0:
         return Rate(falls, trials, float("nan"), float("nan"))
     ci = binomtest(int(falls), int(trials)).proportion_ci(confidence_level=confidence, method="wilson")
