@@ -53,8 +53,8 @@ MAX_HEIGHT_MM = 100.0  # above this the "step" is a wall for robots of this size
 MAX_STEP_LENGTH_MM = 100_000.0  # a sanity bound on --step-length
 EDGE_BAND_MM = 20.0  # a fall with a sole within this of an edge (either side of it) happened at that edge
 ON_TOP_TOLERANCE_MM = 2.0  # a sole over the top is on it if no corner is lower than the top by more (contact depth)
-OFF_EDGE_LOOK_M = 0.3  # soles' corners are looked at for `stepped_off_s` once a sole's centre is this close to the
-#                        far edge or a side
+OFF_EDGE_LOOK_M = 0.15  # soles' corners are looked at for `stepped_off_s` once a sole's centre is this close to the
+#                         far edge or a side (more than a sole's half diagonal, 92 mm on the Nao-like)
 OUTCOMES = ("climbed", "stalled", "fell")
 
 
