@@ -93,3 +93,16 @@ def test_the_check_counts_outcomes_not_only_falls():
 def test_the_ci_sweep_cells_carry_outcome_counts(cells):
     for c in cells:
         assert sum(c["outcomes"].values()) == c["trials"] and c["outcomes"]["fell"] == c["falls"], c
+
+
+def test_write_stores_the_outcome_counts_and_the_check_reads_them_back(tmp_path, monkeypatch, capsys):
+    cells = [{"scenario": "step_obstacle", "controller": "on", "level": 14.0, "falls": 1, "trials": 6,
+              "outcomes": {"climbed": 0, "stalled": 5, "fell": 1}}]
+    monkeypatch.setattr(fr, "run_ci_sweep", lambda progress=False: [dict(c) for c in cells])
+    monkeypatch.setattr(fr, "BASELINE", tmp_path / "baseline.json")
+    assert fr.main(["--write"]) == 0
+    written = json.loads((tmp_path / "baseline.json").read_text())
+    assert written["cells"][0]["outcomes"] == cells[0]["outcomes"]
+    assert fr.main([]) == 0 and "match the baseline" in capsys.readouterr().out
+    cells[0]["outcomes"] = {"climbed": 5, "stalled": 0, "fell": 1}  # the same falls, the stalls now climbs
+    assert fr.main([]) == 1 and "P(climbed)" in capsys.readouterr().out
