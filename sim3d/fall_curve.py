@@ -1,14 +1,14 @@
-"""Falling-probability curves: P(fall) against step height (or push impulse, or bar height), with and without the
-controller, beside the probabilities of the other outcomes.
+"""Falling-probability curves: P(fall) against step height (or push impulse, or bar height, or walk speed into a
+bar), with and without the controller, beside the probabilities of the other outcomes.
 
 The testbed's version of the paper's Fig. 10. A Monte Carlo sweep over level x controller x trials; every trial is
-one seeded episode of sim3d.step_obstacle (or sim3d.push, or sim3d.low_bar). Trial k at level i uses the same seed
-for every controller (common random numbers: the same obstacle distance / push phase and initial perturbation), so
-the curves differ by the controller, not by the draws.
+one seeded episode of sim3d.step_obstacle (or sim3d.push, or sim3d.low_bar over the bar height or the walk speed).
+Trial k at level i uses the same seed for every controller (common random numbers: the same obstacle distance /
+push phase and initial perturbation), so the curves differ by the controller, not by the draws.
 
 Every trial has an outcome (the scenario's, from ground truth): step_obstacle climbed / stalled / fell (a step a
-platform longer than the walk, or with --step-length a plank), low_bar stayed_up / no_contact / fell, push
-survived / fell. P(fall) is the paper's curve and the headline's; the others are reported beside it.
+platform longer than the walk, or with --step-length a plank), low_bar and low_bar_speed stayed_up / no_contact /
+fell, push survived / fell. P(fall) is the paper's curve and the headline's; the others are reported beside it.
 
 Writes into --out DIR:
     trials.csv      every trial, inputs and outcome, appended as each finishes (a rerun resumes; none is lost)
@@ -25,6 +25,7 @@ Examples:
     python -m sim3d.fall_curve --heights 2:12:2 --step-length 300 --trials 20 --out out/plank_nao
     python -m sim3d.fall_curve --scenario push --impulses 0:3:0.5 --trials 20 --out out/push_nao
     python -m sim3d.fall_curve --scenario low_bar --bar-heights 80:240:40 --trials 20 --out out/bar_nao
+    python -m sim3d.fall_curve --scenario low_bar_speed --speeds 50:200:50 --trials 20 --out out/bar_speed_nao
     python -m sim3d.fall_curve --controller on,off,../shared/reference/runswift2014-controller.rl --out out/f10
 """
 
@@ -43,11 +44,14 @@ from sim3d import stats
 from sim3d.cli import OneLineErrorParser, fail, folder, make_writable_dir, nonnegative_int, worker_count
 from sim3d.sweep import ERROR, ResumeError, SweepStopped, provenance, run_sweep
 
-SCENARIOS = ("step_obstacle", "push", "low_bar")
-UNITS = {"step_obstacle": "mm", "push": "N s", "low_bar": "mm"}
-LEVEL_NAME = {"step_obstacle": "step height", "push": "push impulse", "low_bar": "bar height"}
-LEVEL_FLAG = {"step_obstacle": "--heights", "push": "--impulses", "low_bar": "--bar-heights"}
-DEFAULT_LEVELS = {"step_obstacle": "0:20:2", "push": "0:3:0.5", "low_bar": "80:240:40"}
+# low_bar_speed: sim3d.low_bar (the bar at hip height) at each walk speed
+SCENARIOS = ("step_obstacle", "push", "low_bar", "low_bar_speed")
+UNITS = {"step_obstacle": "mm", "push": "N s", "low_bar": "mm", "low_bar_speed": "mm/s"}
+LEVEL_NAME = {"step_obstacle": "step height", "push": "push impulse", "low_bar": "bar height",
+              "low_bar_speed": "walk speed"}
+LEVEL_FLAG = {"step_obstacle": "--heights", "push": "--impulses", "low_bar": "--bar-heights",
+              "low_bar_speed": "--speeds"}
+DEFAULT_LEVELS = {"step_obstacle": "0:20:2", "push": "0:3:0.5", "low_bar": "80:240:40", "low_bar_speed": "50:200:50"}
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -55,12 +59,12 @@ DEFAULT_LEVELS = {"step_obstacle": "0:20:2", "push": "0:3:0.5", "low_bar": "80:2
 
 
 def scenario_class(scenario: str):  # noqa: ANN201
-    """StepObstacle ('step_obstacle'), Push ('push') or LowBar ('low_bar')."""
+    """StepObstacle ('step_obstacle'), Push ('push') or LowBar ('low_bar', 'low_bar_speed')."""
     if scenario == "step_obstacle":
         from sim3d.step_obstacle import StepObstacle
 
         return StepObstacle
-    if scenario == "low_bar":
+    if scenario in ("low_bar", "low_bar_speed"):
         from sim3d.low_bar import LowBar
 
         return LowBar
@@ -74,8 +78,10 @@ def outcomes(scenario: str) -> tuple[str, ...]:
     return scenario_class(scenario).outcomes
 
 
-# the scenario field a sweep's level sets: the step height (mm), the push impulse (N s), the bar height (mm)
-LEVEL_FIELD = {"step_obstacle": "height_mm", "push": "impulse_ns", "low_bar": "height_mm"}
+# the scenario field a sweep's level sets: the step height (mm), the push impulse (N s), the bar height (mm), the
+# walk speed (mm/s)
+LEVEL_FIELD = {"step_obstacle": "height_mm", "push": "impulse_ns", "low_bar": "height_mm",
+               "low_bar_speed": "speed_mm_s"}
 
 
 def make_scenario(scenario: str, level: float, duration_s: float, step_length_mm: float | None = None):  # noqa: ANN201
@@ -365,8 +371,9 @@ def main(argv: list[str] | None = None) -> int:
                             formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="nao_like (default) or cycloid_like")
     ap.add_argument("--scenario", default="step_obstacle", choices=SCENARIOS,
-                    help="step_obstacle (default: levels are step heights, mm), push (levels are impulses, N s) or "
-                         "low_bar (levels are bar heights, mm)")
+                    help="step_obstacle (default: levels are step heights, mm), push (levels are impulses, N s), "
+                         "low_bar (levels are bar heights, mm) or low_bar_speed (the bar at hip height; levels are "
+                         "walk speeds, mm/s)")
     ap.add_argument("--heights", default=None, metavar="A:B:STEP",
                     help=f"step heights in mm (step_obstacle), default {DEFAULT_LEVELS['step_obstacle']} "
                          "(0 = flat ground)")
@@ -378,6 +385,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--bar-heights", default=None, metavar="A:B:STEP",
                     help=f"bar heights in mm (low_bar: the bar's centre above the floor), default "
                          f"{DEFAULT_LEVELS['low_bar']}")
+    ap.add_argument("--speeds", default=None, metavar="A:B:STEP",
+                    help=f"walk speeds in mm/s (low_bar_speed), default {DEFAULT_LEVELS['low_bar_speed']}")
     ap.add_argument("--trials", type=int, default=50, help="trials per level and controller (default 50)")
     ap.add_argument("--controller", default="on,off", metavar="LIST",
                     help="comma list of on, off, or policy files (.npz / the 2011 .rl); default on,off")
@@ -399,7 +408,8 @@ def main(argv: list[str] | None = None) -> int:
         _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
     if not 1 <= args.trials < MAX_TRIALS:
         _fail(f"--trials must be in [1, {MAX_TRIALS}), got {args.trials}")
-    given = {"step_obstacle": args.heights, "push": args.impulses, "low_bar": args.bar_heights}
+    given = {"step_obstacle": args.heights, "push": args.impulses, "low_bar": args.bar_heights,
+             "low_bar_speed": args.speeds}
     for other, text in given.items():
         if other != args.scenario and text is not None:
             _fail(f"{LEVEL_FLAG[other]} belongs to --scenario {other}; use {LEVEL_FLAG[args.scenario]} for "

@@ -83,6 +83,8 @@ def test_trial_ids_name_the_duration_and_the_seed_packing_is_guarded():
         (["--bar-heights", "80"], "--bar-heights belongs"),
         (["--scenario", "low_bar", "--bar-heights", "5"], "--height"),
         (["--scenario", "push", "--step-length", "300"], "--step-length"),
+        (["--scenario", "low_bar_speed", "--speeds", "0:100:50"], "--speed"),
+        (["--speeds", "100"], "--speeds belongs"),
         (["--step-length", "-300"], "--step-length"),
         (["--controller", "on,on"], "distinct"),
         (["--heights", "0,500"], "--height"),
@@ -172,3 +174,12 @@ def test_a_low_bar_sweep_reports_its_outcomes(tmp_path, capsys):
     assert float(t["obstacle_distance_mm"]) > 0
     (cell,) = list(csv.DictReader((tmp_path / "summary.csv").open()))
     assert sum(int(cell[f"n_{k}"]) for k in ("stayed_up", "no_contact", "fell")) == 1
+
+
+def test_a_low_bar_speed_sweep_walks_at_each_speed():
+    (spec,) = fc.trial_specs("low_bar_speed", "nao_like", [50.0], ["off"], 1, 0, 1.0)
+    assert spec["trial_id"].startswith("low_bar_speed|") and spec["level"] == "50"
+    scen = fc.make_scenario("low_bar_speed", 50.0, 1.0)
+    assert scen.speed_mm_s == 50.0 and scen.height_mm is None  # the bar at hip height
+    out = fc.trial_worker(spec)
+    assert out["error"] == "" and out["outcome"] in fc.outcomes("low_bar_speed")
