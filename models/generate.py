@@ -99,7 +99,8 @@ def total_mass(b: Body) -> float:
     return b.mass + sum(total_mass(c) for c in b.children)
 
 
-FSR_CONTACTS = 4  # contacts each FSR sensor reports (a sole corner on the floor makes 1; a step's edge a few more)
+SOLE_CONTACTS = 16  # contacts each foot's sole-load sensor reports, strongest first: a flat sole on the floor makes 4,
+# a sole across a step's edge 4 on the floor and up to 8 on the step; sim3d.physics warns if more ever match
 
 
 def deg(a: float, b: float) -> tuple[float, float]:
@@ -133,7 +134,8 @@ def default_block(motors: dict[str, Motor], foot_friction: float) -> str:
                      f'forcerange="{fmt((-m.torque_nm, m.torque_nm))}" inheritrange="1"/>')
         lines.append('      </default>')
     lines += [
-        '      <!-- Foot collision box: its 4 bottom vertices are the 4 force-sensing points (library-notes 2A). -->',
+        '      <!-- Foot collision box: the whole sole. Its load (one contact sensor per foot) is shared among the -->',
+        '      <!-- 4 FSR points by sim3d.physics (a rigid plate on 4 load cells); the fsr sites only mark them.  -->',
         '      <!-- Feet collide with the floor, obstacles and each other; other robot geoms only with the floor. -->',
         '      <!-- priority 1: the foot\'s condim, friction, solref and solimp govern its contacts (else MuJoCo -->',
         '      <!-- averages solref/solimp with the other geom\'s). -->',
@@ -146,7 +148,7 @@ def default_block(motors: dict[str, Motor], foot_friction: float) -> str:
         '        <geom type="box" contype="0" conaffinity="0" group="2" rgba="0.3 0.3 0.35 1"/>',
         '      </default>',
         '      <default class="fsr">',
-        '        <site type="box" size="0.008 0.008 0.006" group="4" rgba="1 0.8 0 0.6"/>',
+        '        <site type="sphere" size="0.004" group="4" rgba="1 0.8 0 0.6"/>',
         '      </default>',
         '    </default>',
         '  </default>']
@@ -233,12 +235,15 @@ def nao_like() -> dict:
         hroll = deg(-21.74, 45.29) if lft else deg(-45.29, 21.74)
         aroll = deg(-22.79, 44.06) if lft else deg(-44.06, 22.79)
         hyp_axis = (0.0, S2, -S2) if lft else (0.0, S2, S2)
-        # Foot: collision box = rectangle through the published FSR positions (ankle frame, m):
-        # left FL (0.07025, 0.0299) FR (0.07025, -0.0231) RL (-0.03025, 0.0299) RR (-0.02965, -0.0191).
-        # Rectangle: front 0.07025, rear mean -0.02995, outer 0.0299, inner mean -0.0211 (<= 2 mm from each).
+        # Sole (collision and visual): 162 x 86 mm, BH robotDimensions: front +114, back -48, outer 48, inner 38 mm
+        # from the ankle. The FSRs sit inside it at the published positions (ankle frame, m): left FL (0.07025,
+        # 0.0299) FR (0.07025, -0.0231) RL (-0.03025, 0.0299) RR (-0.02965, -0.0191), taken as the rectangle front
+        # 0.07025, rear mean -0.02995, outer 0.0299, inner mean -0.0211 (<= 2 mm from each point): sim3d.physics
+        # shares the sole's load among these four points as a rigid plate on four load cells does.
         front, rear, outer, inner = 0.07025, -0.02995, 0.0299, -0.0211
-        cx, cy = 0.5 * (front + rear), sg * 0.5 * (outer + inner)
-        hx, hy, hz = 0.5 * (front - rear), 0.5 * (outer - inner), 0.01
+        sole_front, sole_rear, sole_outer, sole_inner = 0.114, -0.048, 0.048, -0.038
+        cx, cy = 0.5 * (sole_front + sole_rear), sg * 0.5 * (sole_outer + sole_inner)
+        hx, hy, hz = 0.5 * (sole_front - sole_rear), 0.5 * (sole_outer - sole_inner), 0.01
         if lft:
             fsr = {"fl": (front, outer), "fr": (front, inner), "rl": (rear, outer), "rr": (rear, inner)}
         else:  # right foot: the outer side is -y, so fl/rl are the inner (+y) column and fr/rr the outer one
@@ -249,9 +254,8 @@ def nao_like() -> dict:
             geoms=[
                 f'<geom name="{s}_foot_collision" class="foot" pos="{fmt((cx, cy, sole_z + hz))}" '
                 f'size="{fmt((hx, hy, hz))}"/>',
-                # visual sole 162 x 86 mm (BH: front +114, back -48, inner 38, outer 48 mm from the ankle)
-                f'<geom name="{s}_sole_visual" class="sole_visual" pos="{fmt((0.033, sg * 0.005, sole_z + 0.006))}" '
-                f'size="0.081 0.043 0.006"/>',
+                f'<geom name="{s}_sole_visual" class="sole_visual" pos="{fmt((cx, cy, sole_z + 0.006))}" '
+                f'size="{fmt((hx, hy, 0.006))}"/>',
                 f'<geom name="{s}_foot_shell" type="box" contype="0" conaffinity="0" group="2" '
                 f'pos="{fmt((0.02, sg * 0.004, -0.025))}" size="0.05 0.035 0.014" rgba="0.9 0.9 0.92 1"/>',
             ],
@@ -464,13 +468,11 @@ def robot_xml(r: dict, keyframe: str = "") -> str:
     lines.append('  </actuator>')
     lines.append('  <sensor>')
     for s in ("l", "r"):
-        for k in ("fl", "fr", "rl", "rr"):
-            # the foot's 4 strongest contacts inside the site: force (contact frame, N) and normal (world, toward the
-            # foot); sim3d.physics reads the normal forces' components along the sole's normal, as a force-sensing
-            # resistor under the sole does (a touch sensor would add the whole normal force of any contact there,
-            # e.g. a step's riser pushing on the toe)
-            lines.append(f'    <contact name="{s}_fsr_{k}" site="{s}_fsr_{k}" body2="{s}_foot" data="force normal" '
-                         f'reduce="maxforce" num="{FSR_CONTACTS}"/>')
+        # the sole's contacts with anything (floor, step, obstacle, the other foot), strongest first: whether found,
+        # force (contact frame, N), normal (world, from the foot outward) and position (world). sim3d.physics turns
+        # them into the sole's load along its normal and its CoP, then into the 4 FSR readings
+        lines.append(f'    <contact name="{s}_sole_load" geom1="{s}_foot_collision" data="found force pos normal" '
+                     f'reduce="maxforce" num="{SOLE_CONTACTS}"/>')
     lines += ['    <accelerometer name="imu_acc" site="imu"/>', '    <gyro name="imu_gyro" site="imu"/>']
     for j in joints:
         lines.append(f'    <jointpos name="{j.name}_pos" joint="{j.name}"/>')
@@ -483,7 +485,8 @@ def robot_xml(r: dict, keyframe: str = "") -> str:
 
 def solve_home(r: dict, xml: str) -> str:
     """Walking posture: feet flat under the hips, knees bent to the hip height, torso upright, arms down; the
-    hip-to-ankle fore-aft offset is solved so that the whole-body CoM lies over the foot-collision centre."""
+    hip-to-ankle fore-aft offset is solved so that the whole-body CoM lies over the centre of the FSR rectangle (the
+    LIP's foot centre, RobotSpec.foot_centre_m)."""
     import mujoco
 
     m = mujoco.MjModel.from_xml_string(xml)
@@ -522,7 +525,7 @@ def solve_home(r: dict, xml: str) -> str:
         mid = 0.5 * (lo + hi)
         set_pose(mid)
         com_x = d.subtree_com[1][0]
-        centre_x = d.geom("l_foot_collision").xpos[0]
+        centre_x = sum(d.site(f"l_fsr_{k}").xpos[0] for k in ("fl", "fr", "rl", "rr")) / 4
         # dx > 0 moves the ankle forward of the hip, i.e. the CoM backward relative to the foot
         if com_x - centre_x > 0:
             lo = mid
@@ -535,7 +538,7 @@ def solve_home(r: dict, xml: str) -> str:
         jid = m.actuator_trnid[i, 0]
         ctrl.append(d.qpos[m.jnt_qposadr[jid]])
     c = fmt(ctrl, 10)
-    return (f'  <!-- home: walking posture, hip {hip_h * 1000:.1f} mm above the ground, CoM over the foot centre -->\n'
+    return (f'  <!-- home: walking posture, hip {hip_h * 1000:.1f} mm above the ground, CoM over the FSR centre -->\n'
             f'  <keyframe>\n    <key name="home" qpos="{q}"\n         ctrl="{c}"/>\n  </keyframe>')
 
 

@@ -425,8 +425,10 @@ WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
 
 # speed_scale_forward / _backward (Walk2014 5.4 item 1.6): measured with `python -m tools.walk_table --calibrate`
 #   (sim3d.walk_check.calibrate_speed: 3 seeds x 10 s each way at +-100 mm/s, scale = command / reached, then
-#   secant steps until within 5 %). Reached with scale 1: Nao-like 79.5 / -67.6 mm/s, Cycloid-like 61.9 / -50.3;
-#   with these scales 100.5 / -103.6 and 97.4 / -97.0. The loss is not ground slip here (the support foot moves
+#   secant steps until within 5 %). Re-measured with the real soles (2026-12-21, mujoco 4.2.0): with scale 1 Nao-like
+#   75.0 / -58.9 mm/s, Cycloid-like 61.3 / -50.4; with these scales 97.2 / -97.8 and 98.2 / -97.7 (the earlier
+#   model, a sole the size of the FSR span: 79.5 / -67.6 and 61.9 / -50.3, scales 1.258 / 1.479 and 1.616 / 1.594).
+#   The loss is not ground slip here (the support foot moves
 #   < 4 mm/s in the world): the swing foot lands short of its target (servo lag, kp/kv of the position actuators:
 #   Nao-like ~5 mm of a 22 mm step, Cycloid-like ~8 mm of 20 mm), and the hips then travel only from where it landed.
 #   Neither the foot-placement limit nor the swing foot limits the Cycloid-like's large scales: |x| stays < 25 mm
@@ -435,9 +437,9 @@ WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
 #   (+5 / +7 mm/s), an offset a factor cannot cancel (`python -m tools.walk_table --speed-table 50,100`).
 GAIT_PRESETS: dict[str, dict[str, float]] = {
     "nao_like": {"foot_lift_m": 0.012, "sway_gain": 0.0,
-                 "speed_scale_forward": 1.258, "speed_scale_backward": 1.479},
+                 "speed_scale_forward": 1.333, "speed_scale_backward": 1.585},
     "cycloid_like": {"foot_lift_m": 0.009, "sway_gain": 0.0,
-                     "speed_scale_forward": 1.616, "speed_scale_backward": 1.594},
+                     "speed_scale_forward": 1.632, "speed_scale_backward": 1.607},
 }
 
 

@@ -7,7 +7,7 @@ it is a hand on the Nao-like, a forearm on the Cycloid-like: the arms hang ahead
 body while the gait keeps stepping. Touching the bar is not a fall; falling over is (sim3d.fall: a body on the
 floor, torso tilt > 45 deg, or a collapsed torso height).
 
-The bar's near face lies --distance mm ahead of the robot's foremost colliding point (at any height) in `home`
+The bar's near face lies --distance mm ahead of the robot's foremost colliding point at the bar's height in `home`
 (default: seeded U(60, 110) mm). Reported: the outcome - stayed_up (it touched the bar and did not fall: pushed
 back and still up at the end), no_contact (it never reached the bar and did not fall) or fell, and for a fall
 `fall_where`: at_bar (touching it at the fall), after_bar (it had touched it before) or elsewhere (never touched) -
@@ -38,28 +38,38 @@ MIN_BAR_HEIGHT_MM, MAX_BAR_HEIGHT_MM = 20.0, 1000.0  # --height's range (the bar
 OUTCOMES = ("stayed_up", "no_contact", "fell")
 
 
-def _geom_front_x_m(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
-    """World x of geom g's foremost point: exact for spheres, capsules and boxes, else its rotated local AABB's."""
+def _geom_extent_m(m: mujoco.MjModel, d: mujoco.MjData, g: int, axis: int) -> tuple[float, float]:
+    """(lowest, highest) world coordinate along `axis` (0 = x, 2 = z) of geom g: exact for spheres, capsules and
+    boxes, else its rotated local AABB's."""
     pos, rot, size = d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
     kind = m.geom_type[g]
     if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-        return float(pos[0] + size[0])
-    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:  # segment of half-length size[1] along the local z, radius size[0]
-        return float(pos[0] + abs(rot[0, 2]) * size[1] + size[0])
-    if kind == mujoco.mjtGeom.mjGEOM_BOX:
-        return float(pos[0] + np.abs(rot[0]) @ size[:3])
-    centre, half = m.geom_aabb[g][:3], m.geom_aabb[g][3:]
-    return float(pos[0] + rot[0] @ centre + np.abs(rot[0]) @ half)
+        half = size[0]
+        centre = pos[axis]
+    elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:  # segment of half-length size[1] along the local z, radius size[0]
+        half = abs(rot[axis, 2]) * size[1] + size[0]
+        centre = pos[axis]
+    elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+        half = np.abs(rot[axis]) @ size[:3]
+        centre = pos[axis]
+    else:
+        box_centre, box_half = m.geom_aabb[g][:3], m.geom_aabb[g][3:]
+        half = np.abs(rot[axis]) @ box_half
+        centre = pos[axis] + rot[axis] @ box_centre
+    return float(centre - half), float(centre + half)
 
 
-@functools.cache  # a property of the model in `home`: once per robot and process
-def foremost_x_m(robot: str) -> float:
-    """World x of the robot's foremost colliding point in `home`, m (geoms that cannot touch the bar, such as
-    visual-only soles and shells, do not count)."""
+@functools.cache  # a property of the model in `home`: once per robot, bar height and process
+def foremost_x_m(robot: str, z_low_m: float = -math.inf, z_high_m: float = math.inf) -> float:
+    """World x of the robot's foremost colliding point in `home` among the geoms that reach into the heights
+    [z_low_m, z_high_m] (a bar's; all of them if none does), m. Geoms that cannot touch the bar, such as visual-only
+    soles and shells, do not count."""
     phys = Physics(robot)
     m, d = phys.model, phys.data
     colliding = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0 and (m.geom_contype[g] or m.geom_conaffinity[g])]
-    return max(_geom_front_x_m(m, d, g) for g in colliding)
+    at_height = [g for g in colliding if _geom_extent_m(m, d, g, 2)[1] >= z_low_m
+                 and _geom_extent_m(m, d, g, 2)[0] <= z_high_m]
+    return max(_geom_extent_m(m, d, g, 0)[1] for g in (at_height or colliding))
 
 
 @dataclass
@@ -85,8 +95,9 @@ class LowBar(WalkIntoBox):
     def obstacles(self, spec, rng: np.random.Generator) -> tuple[Box, ...]:  # noqa: ANN001
         height_mm = self.height_mm if self.height_mm is not None else 1000.0 * spec.home_hip_height_m
         dist = self.distance_drawn_mm(rng)
-        face_x = foremost_x_m(spec.name) + 1e-3 * dist
-        bar = Box("bar", pos_m=(face_x + BAR_HALF_M[0], 0.0, 1e-3 * height_mm), half_size_m=BAR_HALF_M)
+        z_m = 1e-3 * height_mm
+        face_x = foremost_x_m(spec.name, z_m - BAR_HALF_M[2], z_m + BAR_HALF_M[2]) + 1e-3 * dist
+        bar = Box("bar", pos_m=(face_x + BAR_HALF_M[0], 0.0, z_m), half_size_m=BAR_HALF_M)
         return self.place(bar, bar_height_mm=float(height_mm), bar_distance_mm=float(dist))
 
     def outcome(self, walker) -> tuple[str, str | None]:  # noqa: ANN001 (sim3d.scenario.Walker)
@@ -112,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--height", type=float, default=None, metavar="MM",
                     help="bar centre above the floor in mm (default: the robot's hip height in home)")
     ap.add_argument("--distance", type=float, default=None, metavar="MM",
-                    help=f"bar ahead of the robot's foremost point at the start, mm (default: "
+                    help=f"bar ahead of the robot's foremost point at the bar's height at the start, mm (default: "
                          f"{OBSTACLE_DISTANCE_DEFAULT_HELP})")
     args = ap.parse_args(argv)
     return cli.run_cli(prog, args, lambda: LowBar(height_mm=args.height, distance_mm=args.distance), _summary)

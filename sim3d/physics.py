@@ -231,25 +231,65 @@ def any_contact_between(geoms: np.ndarray, mask_a: np.ndarray, mask_b: np.ndarra
     return False
 
 
+SOLE_FIELDS = 10  # a sole-load sensor's numbers per contact: found, force (3, contact frame), position (3), normal (3)
+
+
 @njit(cache=True)
-def fsr_readings(raw: np.ndarray, xmat: np.ndarray, foot_bodies: np.ndarray) -> np.ndarray:
-    """(2, 4) FSR readings (N), left then right foot, from the 8 FSR sensors' contact rows (raw: for each sensor,
-    its contacts' (fn, ft1, ft2, nx, ny, nz): force in the contact frame, normal in the world pointing into the
-    foot; xmat: MjData.xmat): the sum of the contacts' normal forces fn times the cosine between their normal and
-    the foot's sole normal (the foot body's z axis), a contact with a negative cosine left out - the load pressing
-    the sole. A force-sensing
-    resistor under the sole feels that, not a push across the sole (a step's riser on the toe: cosine 0) nor the
-    friction of such a contact."""
-    contacts = raw.size // (8 * 6)
+def sole_load(raw: np.ndarray, xpos: np.ndarray, xmat: np.ndarray, body: int) -> tuple[float, float, float]:
+    """(load N, CoP x m, CoP y m) of one sole from its sensor's contact slots (raw: SOLE_FIELDS numbers a slot, the
+    strongest contact first, empty slots zero; the normal points from the foot outward): the load is the sum of
+    the contacts' normal forces fn times the cosine between the force on the foot (along minus the normal) and the
+    sole's normal (the foot body's z axis), a contact with a negative cosine left out; the CoP is the mean of the
+    contacts' positions weighted by those loads, in the foot body's (ankle) frame. What presses the sole counts,
+    not a push across it (a step's riser on the toe: cosine 0) nor friction. (0, NaN, NaN) without load."""
+    zx, zy, zz = xmat[body, 2], xmat[body, 5], xmat[body, 8]
+    load = 0.0
+    mx = 0.0
+    my = 0.0
+    for c in range(raw.size // SOLE_FIELDS):
+        k = c * SOLE_FIELDS
+        if raw[k] <= 0.0:  # found = 0: this slot and the rest are empty
+            break
+        cos = -(raw[k + 7] * zx + raw[k + 8] * zy + raw[k + 9] * zz)
+        if cos <= 0.0:
+            continue
+        f = raw[k + 1] * cos
+        dx, dy, dz = raw[k + 4] - xpos[body, 0], raw[k + 5] - xpos[body, 1], raw[k + 6] - xpos[body, 2]
+        load += f
+        mx += f * (dx * xmat[body, 0] + dy * xmat[body, 3] + dz * xmat[body, 6])  # along the foot's x axis
+        my += f * (dx * xmat[body, 1] + dy * xmat[body, 4] + dz * xmat[body, 7])  # along its y axis
+    if load <= 0.0:
+        return 0.0, math.nan, math.nan
+    return load, mx / load, my / load
+
+
+@njit(cache=True)
+def rigid_plate_shares(cop_x: float, cop_y: float, rect: np.ndarray) -> np.ndarray:
+    """The shares (fl, fr, rl, rr; sum 1) of a rigid plate's load on four push-only cells at the corners of the
+    rectangle rect = (x_rear, x_front, y_right, y_left) (m, foot frame; 'l' is the +y column) for a CoP at
+    (cop_x, cop_y): bilinear weights, whose force-weighted mean of the corners is the CoP itself inside the
+    rectangle; outside it the CoP is taken to the rectangle's nearest edge (no cell can pull), as the sensed CoP of
+    a real foot saturates at its sensors' span."""
+    u = (cop_x - rect[0]) / (rect[1] - rect[0])
+    v = (cop_y - rect[2]) / (rect[3] - rect[2])
+    u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+    v = 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
+    return np.array([u * v, u * (1.0 - v), (1.0 - u) * v, (1.0 - u) * (1.0 - v)])
+
+
+@njit(cache=True)
+def fsr_readings(raw: np.ndarray, xpos: np.ndarray, xmat: np.ndarray, foot_bodies: np.ndarray,
+                 rects: np.ndarray) -> np.ndarray:
+    """(2, 4) FSR readings (N), left then right foot, FSR_ORDER: each sole's load (`sole_load`, from raw: the two
+    sole sensors' slots, left then right) shared among its four FSR points (rects[side]) as a rigid plate on four
+    load cells shares it (`rigid_plate_shares`). The readings sum to the sole's load; eq 8 on them gives its CoP
+    inside the FSR rectangle and the rectangle's edge beyond it."""
+    n = raw.size // 2
     out = np.zeros((2, 4))
     for side in range(2):
-        zx, zy, zz = xmat[foot_bodies[side], 2], xmat[foot_bodies[side], 5], xmat[foot_bodies[side], 8]
-        for i in range(4):
-            for c in range(contacts):
-                k = ((side * 4 + i) * contacts + c) * 6
-                cos = raw[k + 3] * zx + raw[k + 4] * zy + raw[k + 5] * zz
-                if cos > 0.0:
-                    out[side, i] += raw[k] * cos
+        load, cx, cy = sole_load(raw[side * n:(side + 1) * n], xpos, xmat, foot_bodies[side])
+        if load > 0.0:
+            out[side] = load * rigid_plate_shares(cx, cy, rects[side])
     return out
 
 
@@ -278,6 +318,16 @@ def servo_ramp(ctrl: np.ndarray, target: np.ndarray, max_step: np.ndarray, n: in
     return rows[:k]
 
 
+def fsr_rectangle_m(fsr_pos_m) -> tuple[float, float, float, float]:  # noqa: ANN001 (RobotSpec.fsr_pos_m)
+    """(x_rear, x_front, y_right, y_left) of a foot's 4 FSR points (FSR_ORDER fl, fr, rl, rr; ankle frame, m),
+    which must form a rectangle (the models place them so)."""
+    (fl, fr, rl, rr) = (np.asarray(p, dtype=float) for p in fsr_pos_m)
+    if not (fl[0] == fr[0] and rl[0] == rr[0] and fl[1] == rl[1] and fr[1] == rr[1] and fl[0] > rl[0]
+            and fl[1] > fr[1]):
+        raise ValueError(f"the FSR points must form a rectangle in FSR order (fl, fr, rl, rr), got {fsr_pos_m}")
+    return float(rl[0]), float(fl[0]), float(fr[1]), float(fl[1])
+
+
 class Physics:
     """MjModel/MjData of one robot's scene with named readings, 100 Hz servo control and ground truth."""
 
@@ -289,30 +339,35 @@ class Physics:
         self.model = self.mjspec.compile()
         self.data = mujoco.MjData(self.model)  # never replaced: the views below are of its arrays
         self._ctrl, self._sensordata, self._xmat = self.data.ctrl, self.data.sensordata, self.data.xmat
+        self._xpos = self.data.xpos
         self.servo_speed_limit = servo_speed_limit
         m = self.model
         names = [m.actuator(i).name for i in range(m.nu)]
         if tuple(names) != self.spec.actuator_names:
             raise RuntimeError(f"{self.spec.name}: model actuators {names} differ from the spec")
-        # each FSR sensor: the foot's strongest contacts inside its site, (force in the contact frame, normal in the
-        # world) each, read as the normal forces' components along the sole's normal: see `_fsr_from`
+        # each foot's sole-load sensor: its contacts' (found, force, position, normal), read by `fsr_readings`
         data = mujoco.mjtConDataField
-        fields = (1 << int(data.mjCONDATA_FORCE)) | (1 << int(data.mjCONDATA_NORMAL))  # data="force normal"
+        fields = sum(1 << int(f) for f in (data.mjCONDATA_FOUND, data.mjCONDATA_FORCE, data.mjCONDATA_POS,
+                                           data.mjCONDATA_NORMAL))
+        sole_ids = [m.sensor(self.spec.sole_load_sensor(s)).id for s in SIDES]
+        dims = {int(m.sensor_dim[i]) for i in sole_ids}
+        if ({int(m.sensor_type[i]) for i in sole_ids} != {int(mujoco.mjtSensor.mjSENS_CONTACT)}
+                or {int(m.sensor_intprm[i, 0]) for i in sole_ids} != {fields} or len(dims) != 1
+                or dims.pop() % SOLE_FIELDS):
+            raise RuntimeError(f"{self.spec.name}: the sole-load sensors must be contact sensors with "
+                               f'data="found force pos normal"')
+        self._sole_dim = int(m.sensor_dim[sole_ids[0]])
+        sole_adr = np.concatenate([m.sensor_adr[i] + np.arange(self._sole_dim) for i in sole_ids])
+        self._foot_bodies = np.array([m.body(self.spec.foot_body(s)).id for s in SIDES])
         fsr_names = [n for s in SIDES for n in self.spec.fsr_sensors(s)]  # left then right, FSR_ORDER
-        fsr_ids = [m.sensor(n).id for n in fsr_names]
-        dims = {int(m.sensor_dim[i]) for i in fsr_ids}
-        if ({int(m.sensor_type[i]) for i in fsr_ids} != {int(mujoco.mjtSensor.mjSENS_CONTACT)}
-                or {int(m.sensor_intprm[i, 0]) for i in fsr_ids} != {fields} or len(dims) != 1):
-            raise RuntimeError(f"{self.spec.name}: the FSR sensors must be contact sensors with data=\"force normal\"")
-        self._fsr_dim = dims.pop()
-        fsr_adr = np.concatenate([m.sensor_adr[i] + np.arange(self._fsr_dim) for i in fsr_ids])
-        self._foot_bodies = np.array([m.body(self.spec.foot_body(s)).id for s in SIDES])  # z axis: the sole normal
-        self.fsr_sites = [m.site(n).id for n in fsr_names]  # at the sole corners
+        self.fsr_sites = [m.site(n).id for n in fsr_names]  # markers of the FSR points (no sensing of their own)
+        self._fsr_rects = np.array([fsr_rectangle_m(self.spec.fsr_pos_m(s)) for s in SIDES])
+        self._sole_geoms = [m.geom(f"{s}_foot_collision").id for s in SIDES]
         self._acc_adr = m.sensor(self.spec.imu_acc_sensor).adr[0]
         self._gyro_adr = m.sensor(self.spec.imu_gyro_sensor).adr[0]
         self._enc_adr = np.array([m.sensor(n).adr[0] for n in self.spec.encoder_sensors])
-        # everything the robot senses in one gather: fsr contacts l (4 sensors), r (4), acc (3), gyro (3), encoders
-        self._sensed_adr = np.concatenate([fsr_adr, self._acc_adr + np.arange(3), self._gyro_adr + np.arange(3),
+        # everything the robot senses in one gather: sole contacts l, r, acc (3), gyro (3), encoders
+        self._sensed_adr = np.concatenate([sole_adr, self._acc_adr + np.arange(3), self._gyro_adr + np.arange(3),
                                            self._enc_adr])
         self._max_step_rad = np.asarray(self.spec.actuator_speed_rad_s) * m.opt.timestep
         self._ctrl_lo = m.actuator_ctrlrange[:, 0].copy()
@@ -365,13 +420,24 @@ class Physics:
             x = d.qpos[m.jnt_qposadr[j2]] - m.qpos0[m.jnt_qposadr[j2]] if j2 >= 0 else 0.0
             d.qpos[a1] = m.qpos0[a1] + sum(c * x**i for i, c in enumerate(m.eq_data[e, :5]))
 
+    def sole_corners_m(self) -> np.ndarray:
+        """(8, 3) world positions of the 4 bottom corners of each sole (left then right), from the current
+        kinematics (MjData.geom_xpos / geom_xmat)."""
+        m, d = self.model, self.data
+        out = []
+        for g in self._sole_geoms:
+            hx, hy, hz = m.geom_size[g]
+            rot = d.geom_xmat[g].reshape(3, 3)
+            out += [d.geom_xpos[g] + rot @ np.array([sx * hx, sy * hy, -hz]) for sx in (1, -1) for sy in (1, -1)]
+        return np.array(out)
+
     def _put_lowest_sole_corner_on_the_floor(self) -> None:
-        """Move the base up or down so that the lowest of the 8 sole corners (the FSR sites) is at z = 0 after a
-        perturbed reset (perturbed hinges left a sole up to ~1.4 mm in the floor or above it: an impact at the
-        start instead of the intended small offset)."""
+        """Move the base up or down so that the lowest of the 8 sole corners is at z = 0 after a perturbed reset
+        (perturbed hinges left a sole up to ~1.4 mm in the floor or above it: an impact at the start instead of the
+        intended small offset)."""
         m, d = self.model, self.data
         mujoco.mj_kinematics(m, d)
-        d.qpos[2] -= float(d.site_xpos[self.fsr_sites, 2].min())
+        d.qpos[2] -= float(self.sole_corners_m()[:, 2].min())
 
     # -- control --------------------------------------------------------------------------------------------
     def set_targets_rad(self, targets: np.ndarray) -> None:
@@ -408,8 +474,24 @@ class Physics:
 
     # -- what the robot senses ------------------------------------------------------------------------------
     def _fsr_from(self, raw: np.ndarray) -> np.ndarray:
-        """(2, 4) FSR readings (N) from the 8 sensors' contact rows: see `fsr_readings`."""
-        return fsr_readings(raw, self._xmat, self._foot_bodies)
+        """(2, 4) FSR readings (N) from the two sole sensors' contact slots: see `fsr_readings`."""
+        return fsr_readings(raw, self._xpos, self._xmat, self._foot_bodies, self._fsr_rects)
+
+    def sole_load(self, side: str) -> tuple[float, float, float]:
+        """(load N, CoP x m, CoP y m in the ankle frame) of one sole, before it is shared among the FSRs: what a
+        perfect plate would measure (see `sole_load`); the FSR readings are this, split."""
+        i = SIDES.index(check_side(side))
+        raw = self.data.sensordata[self._sensed_adr[i * self._sole_dim:(i + 1) * self._sole_dim]]
+        return sole_load(raw, self._xpos, self._xmat, int(self._foot_bodies[i]))
+
+    def sole_contacts_found(self, side: str) -> int:
+        """How many contacts the sole's sensor matched (more than its slots: the weakest were not read)."""
+        i = SIDES.index(check_side(side))
+        return int(self.data.sensordata[self._sensed_adr[i * self._sole_dim]])
+
+    @property
+    def sole_contact_slots(self) -> int:
+        return self._sole_dim // SOLE_FIELDS
 
     def fsr_n(self, side: str) -> np.ndarray:
         """The 4 FSR readings (N) of one foot in FSR order fl, fr, rl, rr: the load along the sole's normal."""
@@ -421,13 +503,13 @@ class Physics:
         sensor data (the per-tick read). Like all of MuJoCo's sensor data after mj_step, they describe the state at
         the start of the last physics step, 1 ms before `time_s` and qpos (a 1 ms sensing delay, not corrected)."""
         v = self._sensordata[self._sensed_adr]
-        k = 8 * self._fsr_dim
+        k = 2 * self._sole_dim
         fsr = self._fsr_from(v[:k])
         return fsr[0], fsr[1], v[k:k + 3], v[k + 3:k + 6], v[k + 6:]
 
     def fsr_all_n(self) -> np.ndarray:
         """All 8: left (fl, fr, rl, rr) then right."""
-        return self._fsr_from(self.data.sensordata[self._sensed_adr[:8 * self._fsr_dim]]).ravel()
+        return self._fsr_from(self.data.sensordata[self._sensed_adr[:2 * self._sole_dim]]).ravel()
 
     def imu_acc_m_s2(self) -> np.ndarray:
         """Accelerometer (IMU site frame): +g along z when upright and still."""

@@ -83,12 +83,15 @@ class RobotSpec:
     thigh_m: float  # hip point to knee axis
     tibia_m: float  # knee axis to ankle point
     ankle_to_sole_m: float  # ankle point to the sole plane (the `s_sole` site lies straight below the ankle)
-    # feet: collision box = the rectangle whose 4 bottom corners are the force-sensing points
-    fsr_pos_left_m: tuple[tuple[float, float, float], ...]  # ankle frame, FSR_ORDER, left foot
+    # feet: the sole (collision box `s_foot_collision`, what touches anything) and, inside it, the rectangle of
+    # the 4 force-sensing points among which sim3d.physics shares the sole's load
+    fsr_pos_left_m: tuple[tuple[float, float, float], ...]  # ankle frame, FSR_ORDER, left foot (a rectangle)
     foot_centre_left_m: tuple[float, float, float]  # centre of the sensing rectangle on the sole, ankle frame
-    foot_length_m: float  # support (collision/sensing) length, x
-    foot_width_m: float  # support width, y
-    sole_length_m: float  # visual sole length (on the Nao longer than the sensing span; see models README)
+    foot_length_m: float  # sensing (FSR) rectangle length, x: the span the sensed CoP can show
+    foot_width_m: float  # sensing rectangle width, y
+    sole_centre_left_m: tuple[float, float, float]  # centre of the sole's bottom face, ankle frame, left foot
+    sole_length_m: float  # sole length, x (on the Nao longer than the sensing span; see models README)
+    sole_width_m: float  # sole width, y
     mass_kg: float  # total mass
     home_hip_height_m: float  # hip point above the ground in `home`
     home_com_height_m: float  # CoM above the ground in `home` (measured from the model, see README)
@@ -119,8 +122,17 @@ class RobotSpec:
         return f"{check_side(side)}_sole"
 
     def fsr_sensors(self, side: str) -> tuple[str, ...]:
-        """FSR sensor names of one foot in FSR_ORDER (contact-force sensors; their sites have the same names)."""
+        """The names of one foot's 4 FSR readings in FSR_ORDER, which are also the names of the sites that mark
+        their points in the model (the readings are derived from `sole_load_sensor` by sim3d.physics)."""
         return tuple(f"{check_side(side)}_fsr_{k}" for k in FSR_ORDER)
+
+    def sole_load_sensor(self, side: str) -> str:
+        """The contact sensor on one foot's sole (its contacts' force, position and normal)."""
+        return f"{check_side(side)}_sole_load"
+
+    def sole_centre_m(self, side: str) -> tuple[float, float, float]:
+        """Centre of that foot's sole (bottom face of its collision box) in its ankle frame (m)."""
+        return _mirror(self.sole_centre_left_m, side)
 
     def fsr_pos_m(self, side: str) -> tuple[tuple[float, float, float], ...]:
         """FSR sensing points in that foot's ankle frame (m), FSR_ORDER. Right foot: left mirrored in y, which
@@ -204,7 +216,9 @@ NAO_LIKE = RobotSpec(
     foot_centre_left_m=(0.02015, 0.0044, -0.04519),
     foot_length_m=0.1002,
     foot_width_m=0.0510,
+    sole_centre_left_m=(0.033, 0.005, -0.04519),  # BH: front +114, back -48, outer 48, inner 38 mm
     sole_length_m=0.162,
+    sole_width_m=0.086,
     mass_kg=5.30535,
     home_hip_height_m=0.230,
     home_com_height_m=0.2637,
@@ -257,7 +271,9 @@ CYCLOID_LIKE = RobotSpec(
     foot_centre_left_m=(0.0, 0.004, -0.032),
     foot_length_m=0.106,
     foot_width_m=0.064,
+    sole_centre_left_m=(0.0, 0.004, -0.032),  # the foot plate, FSRs at its corners (guessed, see its README)
     sole_length_m=0.106,
+    sole_width_m=0.064,
     mass_kg=2.53,
     home_hip_height_m=0.16926,
     home_com_height_m=0.1875,

@@ -72,10 +72,12 @@ def test_the_gait_never_reads_ground_truth() -> None:
         assert re.search(pattern, src) is None, pattern
 
 
-@pytest.mark.parametrize(("robot", "low_mm", "high_mm"), [("nao_like", 1.0, 8.0), ("cycloid_like", 2.0, 10.0)])
+@pytest.mark.parametrize(("robot", "low_mm", "high_mm"), [("nao_like", 4.0, 10.0), ("cycloid_like", 4.0, 10.0)])
 def test_open_loop_gait_is_toppled_by_a_step_but_not_by_a_lower_one(robot: str, low_mm: float, high_mm: float) -> None:
-    """tools/walk_table.py (10 walks per height): Nao-like 0/10 falls at 1 mm, 10/10 at 8 mm; Cycloid-like 0/10 at
-    2 mm, 9/10 at 10 mm. Two walks each here."""
+    """tools/walk_table.py (10 walks per height, the real soles, 2026-12-21): Nao-like 0/10 falls at 1-6 mm, 1/10
+    at 8 mm, 4/10 at 10 mm; Cycloid-like 0/10 at 1-5 mm, 2/10 at 6 mm, 9/10 at 10 mm. Two walks each here (seeds 0,
+    1: both up at 4 mm, at least one down at 10 mm; the earlier model, on a sole the size of the FSR span, fell at
+    8 mm on the Nao-like 10 times of 10)."""
     from sim3d.walk_check import run_step
 
     for seed in (0, 1):

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim3d.physics import Physics, build_model
+from sim3d.physics import SOLE_FIELDS, Physics, build_model
 from sim3d.robots import FSR_ORDER, G_M_S2, ROBOTS, SIDES, get_robot
 
 ROBOT_NAMES = sorted(ROBOTS)
@@ -41,12 +41,14 @@ def test_scene_compiles_with_the_contract_names(name):
             m.joint(j)
         m.body(spec.foot_body(s))
         m.site(spec.sole_site(s))
-        for n in spec.fsr_sensors(s):  # the force on the foot inside the FSR's site (sim3d.physics projects it)
-            assert m.sensor(n).type == mujoco.mjtSensor.mjSENS_CONTACT and m.sensor(n).dim % 6 == 0
-            sensor = m.sensor(n)
-            assert sensor.objtype[0] == mujoco.mjtObj.mjOBJ_SITE and m.site(int(sensor.objid[0])).name == n
-            assert sensor.reftype[0] == mujoco.mjtObj.mjOBJ_BODY and m.body(int(sensor.refid[0])).name == \
-                spec.foot_body(s)  # forces on the foot, whichever geom MuJoCo lists first in the contact
+        for n in spec.fsr_sensors(s):  # the FSR points are marked by sites; their readings come from the sole
+            assert m.site(n).bodyid[0] == m.body(spec.foot_body(s)).id
+        # one contact sensor per sole: every contact of the foot's collision geom, the foot first (normal outward)
+        sensor = m.sensor(spec.sole_load_sensor(s))
+        assert sensor.type == mujoco.mjtSensor.mjSENS_CONTACT and sensor.dim % SOLE_FIELDS == 0
+        assert sensor.objtype[0] == mujoco.mjtObj.mjOBJ_GEOM and m.geom(int(sensor.objid[0])).name == \
+            f"{s}_foot_collision"
+        assert sensor.reftype[0] == mujoco.mjtObj.mjOBJ_UNKNOWN  # with anything
     assert m.sensor(spec.imu_acc_sensor).type == mujoco.mjtSensor.mjSENS_ACCELEROMETER
     assert m.sensor(spec.imu_gyro_sensor).type == mujoco.mjtSensor.mjSENS_GYRO
     imu = m.site(spec.imu_site)
@@ -74,7 +76,7 @@ def test_random_control_across_the_ranges_two_seconds_no_warning(name):
 def test_standing_ten_seconds_torso_tilt_below_two_degrees(standing):
     phys, max_tilt = standing
     assert np.degrees(max_tilt) < 2.0
-    # 8 foot contacts (the box vertices), governed by the foot class (priority): solref 0.005, condim 3, mu 0.7
+    # 8 foot contacts (the soles' box vertices), governed by the foot class (priority): solref 0.005, condim 3, mu 0.7
     d = phys.data
     assert d.ncon == 8
     for i in range(d.ncon):
@@ -126,17 +128,23 @@ def test_mass_and_link_lengths_match_the_spec(name):
         np.testing.assert_allclose(m.jnt_axis[m.joint(f"{s}_hip_yaw").id], spec.hip_yaw_axis(s), atol=1e-9)
         for n, p in zip(spec.fsr_sensors(s), spec.fsr_pos_m(s), strict=True):
             np.testing.assert_allclose(m.site(n).pos, p, atol=1e-9)
-        # the FSR points are the 4 bottom vertices of the foot's collision box
+        # the sole is the collision box (the visual sole the same size); the FSR rectangle lies inside it, on its
+        # bottom face, and its centre is the LIP's foot centre
         g = m.geom(f"{s}_foot_collision")
         assert g.type == mujoco.mjtGeom.mjGEOM_BOX
         hx, hy, hz = g.size
-        assert 2 * hx == pytest.approx(spec.foot_length_m, abs=1e-9)
-        assert 2 * hy == pytest.approx(spec.foot_width_m, abs=1e-9)
-        assert 2 * m.geom(f"{s}_sole_visual").size[0] == pytest.approx(spec.sole_length_m, abs=1e-9)
-        corners = {(g.pos[0] + a * hx, g.pos[1] + b * hy, g.pos[2] - hz) for a in (1, -1) for b in (1, -1)}
-        fsr = {tuple(p) for p in spec.fsr_pos_m(s)}
-        assert all(min(np.linalg.norm(np.subtract(c, p)) for p in fsr) < 1e-9 for c in corners)
-        np.testing.assert_allclose(np.r_[g.pos[:2], g.pos[2] - hz], spec.foot_centre_m(s), atol=1e-9)
+        assert 2 * hx == pytest.approx(spec.sole_length_m, abs=1e-9)
+        assert 2 * hy == pytest.approx(spec.sole_width_m, abs=1e-9)
+        np.testing.assert_allclose(np.r_[g.pos[:2], g.pos[2] - hz], spec.sole_centre_m(s), atol=1e-9)
+        vis = m.geom(f"{s}_sole_visual")
+        np.testing.assert_allclose(vis.size[:2], g.size[:2], atol=1e-9)
+        np.testing.assert_allclose(vis.pos[:2], g.pos[:2], atol=1e-9)
+        fsr = np.array(spec.fsr_pos_m(s))
+        assert np.all(np.abs(fsr[:, 0] - g.pos[0]) <= hx + 1e-12) and np.all(np.abs(fsr[:, 1] - g.pos[1]) <= hy + 1e-12)
+        np.testing.assert_allclose(fsr[:, 2], g.pos[2] - hz, atol=1e-9)
+        assert np.ptp(fsr[:, 0]) == pytest.approx(spec.foot_length_m, abs=1e-9)
+        assert np.ptp(fsr[:, 1]) == pytest.approx(spec.foot_width_m, abs=1e-9)
+        np.testing.assert_allclose(fsr.mean(axis=0), spec.foot_centre_m(s), atol=1e-9)
         # FSR order fl, fr, rl, rr: front pair ahead, left column at +y
         fl, fr, rl, rr = spec.fsr_pos_m(s)
         assert fl[0] > rl[0] and fr[0] > rr[0] and fl[1] > fr[1] and rl[1] > rr[1]
@@ -151,7 +159,7 @@ def test_mass_and_link_lengths_match_the_spec(name):
     mujoco.mj_forward(m, d)
     assert d.xpos[m.body("l_pelvis").id][2] == pytest.approx(spec.home_hip_height_m, abs=1e-4)
     assert d.subtree_com[torso][2] == pytest.approx(spec.home_com_height_m, abs=1e-3)
-    centre_x = d.geom_xpos[m.geom("l_foot_collision").id][0]
+    centre_x = np.mean([d.site_xpos[m.site(n).id][0] for n in spec.fsr_sensors("l")])  # the FSR centre
     assert d.subtree_com[torso][0] == pytest.approx(centre_x, abs=1e-4)
     for s in SIDES:
         assert d.site_xpos[m.site(spec.sole_site(s)).id][2] == pytest.approx(0.0, abs=1e-6)

@@ -141,8 +141,8 @@ def test_truth_com_and_feet_at_home():
 
 
 def test_fsrs_read_the_load_on_the_sole_not_a_riser_pushing_on_the_toe():
-    """Toes 0.5 mm into a 4 mm step's riser: the riser pushes on each toe face, inside the FSR sites. The FSRs read
-    the normal forces of the floor's contacts on the soles; a touch sensor added the riser's normal force too."""
+    """Toes 0.5 mm into a 4 mm step's riser: the riser pushes on each toe face. The FSRs read the normal forces of
+    the floor's contacts on the soles (the sole's load), not the riser's push."""
     import mujoco
 
     from sim3d.physics import step_box
@@ -151,8 +151,7 @@ def test_fsrs_read_the_load_on_the_sole_not_a_riser_pushing_on_the_toe():
     phys = Physics("nao_like", obstacles=[step_box(0.004, leading_toe_x_m("nao_like") - 0.0005)])
     phys.reset("home")
     m, d = phys.model, phys.data
-    for _ in range(3):
-        phys.tick()
+    phys.tick()  # the riser pushes the robot off within ~20 ms: read it on the first tick
     floor, riser, f6 = 0.0, 0.0, np.zeros(6)
     for i in range(d.ncon):
         mujoco.mj_contactForce(m, d, i, f6)
@@ -174,27 +173,8 @@ def test_a_perturbed_reset_keeps_the_hip_coupling_and_stands_on_the_floor(robot)
         yaw = [d.qpos[m.jnt_qposadr[m.joint(j).id]] for j in ("l_hip_yaw", "r_hip_yaw")]
         if m.neq:
             assert yaw[0] == yaw[1]  # the equality constraint holds from the start (in position: the docstring)
-        corners = d.site_xpos[[m.site(n).id for s in ("l", "r") for n in phys.spec.fsr_sensors(s)], 2]
+        corners = phys.sole_corners_m()[:, 2]
         assert corners.min() == pytest.approx(0.0, abs=1e-12) and corners.max() > 1e-4  # one on, others above
-
-
-def test_fsr_readings_are_the_normal_forces_times_the_cosine_to_the_sole_normal():
-    """The kernel against the formula in numpy, on random contact rows and foot orientations (a negative cosine: a
-    contact pulling the sole from above is not pressed on it, counts 0)."""
-    from scipy.spatial.transform import Rotation
-
-    from sim3d.physics import fsr_readings
-
-    rng = np.random.default_rng(3)
-    contacts = 4
-    raw = rng.normal(size=8 * contacts * 6)
-    xmat = Rotation.random(3, random_state=4).as_matrix().reshape(3, 9)
-    feet = np.array([2, 0])
-    rows = raw.reshape(2, 4, contacts, 6)
-    soles = xmat[feet][:, 2::3]
-    cos = np.einsum("sicj,sj->sic", rows[..., 3:6], soles)
-    expected = np.einsum("sic,sic->si", rows[..., 0], np.maximum(cos, 0.0))
-    np.testing.assert_allclose(fsr_readings(raw, xmat, feet), expected, rtol=1e-12, atol=1e-12)
 
 
 def test_targets_are_clipped_to_the_ranges_as_numpy_clips():

@@ -18,7 +18,8 @@
         <joint armature="0.01" damping="0.3" frictionloss="0.03"/>
         <position kp="9.375" kv="0.242779" forcerange="-1.5 1.5" inheritrange="1"/>
       </default>
-      <!-- Foot collision box: its 4 bottom vertices are the 4 force-sensing points (library-notes 2A). -->
+      <!-- Foot collision box: the whole sole. Its load (one contact sensor per foot) is shared among the -->
+      <!-- 4 FSR points by sim3d.physics (a rigid plate on 4 load cells); the fsr sites only mark them.  -->
       <!-- Feet collide with the floor, obstacles and each other; other robot geoms only with the floor. -->
       <!-- priority 1: the foot's condim, friction, solref and solimp govern its contacts (else MuJoCo -->
       <!-- averages solref/solimp with the other geom's). -->
@@ -31,7 +32,7 @@
         <geom type="box" contype="0" conaffinity="0" group="2" rgba="0.3 0.3 0.35 1"/>
       </default>
       <default class="fsr">
-        <site type="box" size="0.008 0.008 0.006" group="4" rgba="1 0.8 0 0.6"/>
+        <site type="sphere" size="0.004" group="4" rgba="1 0.8 0 0.6"/>
       </default>
     </default>
   </default>
@@ -209,14 +210,8 @@
     <position name="r_ankle_roll" joint="r_ankle_roll" class="dx117"/>
   </actuator>
   <sensor>
-    <contact name="l_fsr_fl" site="l_fsr_fl" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="l_fsr_fr" site="l_fsr_fr" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="l_fsr_rl" site="l_fsr_rl" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="l_fsr_rr" site="l_fsr_rr" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="r_fsr_fl" site="r_fsr_fl" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="r_fsr_fr" site="r_fsr_fr" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="r_fsr_rl" site="r_fsr_rl" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="r_fsr_rr" site="r_fsr_rr" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="l_sole_load" geom1="l_foot_collision" data="found force pos normal" reduce="maxforce" num="16"/>
+    <contact name="r_sole_load" geom1="r_foot_collision" data="found force pos normal" reduce="maxforce" num="16"/>
     <accelerometer name="imu_acc" site="imu"/>
     <gyro name="imu_gyro" site="imu"/>
     <jointpos name="waist_yaw_pos" joint="waist_yaw"/>
@@ -243,7 +238,7 @@
     <jointpos name="r_ankle_pitch_pos" joint="r_ankle_pitch"/>
     <jointpos name="r_ankle_roll_pos" joint="r_ankle_roll"/>
   </sensor>
-  <!-- home: walking posture, hip 169.3 mm above the ground, CoM over the foot centre -->
+  <!-- home: walking posture, hip 169.3 mm above the ground, CoM over the FSR centre -->
   <keyframe>
     <key name="home" qpos="-0.003455304318 0 0.20926 1 0 0 0 0 0 0 1.45 0.15 -1.2 -0.45 1.45 -0.15 1.2 0.45 0 0 -0.4395718585 0.8288074979 -0.3892356394 0 0 0 -0.4395718585 0.8288074979 -0.3892356394 0"
          ctrl="0 0 0 1.45 0.15 -1.2 -0.45 1.45 -0.15 1.2 0.45 0 0 -0.4395718585 0.8288074979 -0.3892356394 0 0 0 -0.4395718585 0.8288074979 -0.3892356394 0"/>

@@ -38,7 +38,8 @@
         <joint armature="0.00020491" damping="0.01" frictionloss="0.005"/>
         <position kp="2.54688" kv="0.0165496" forcerange="-0.4075 0.4075" inheritrange="1"/>
       </default>
-      <!-- Foot collision box: its 4 bottom vertices are the 4 force-sensing points (library-notes 2A). -->
+      <!-- Foot collision box: the whole sole. Its load (one contact sensor per foot) is shared among the -->
+      <!-- 4 FSR points by sim3d.physics (a rigid plate on 4 load cells); the fsr sites only mark them.  -->
       <!-- Feet collide with the floor, obstacles and each other; other robot geoms only with the floor. -->
       <!-- priority 1: the foot's condim, friction, solref and solimp govern its contacts (else MuJoCo -->
       <!-- averages solref/solimp with the other geom's). -->
@@ -51,7 +52,7 @@
         <geom type="box" contype="0" conaffinity="0" group="2" rgba="0.3 0.3 0.35 1"/>
       </default>
       <default class="fsr">
-        <site type="box" size="0.008 0.008 0.006" group="4" rgba="1 0.8 0 0.6"/>
+        <site type="sphere" size="0.004" group="4" rgba="1 0.8 0 0.6"/>
       </default>
     </default>
   </default>
@@ -146,7 +147,7 @@
                 <body name="l_foot" pos="0 0 0">
                   <inertial pos="0.02542 0.0033 -0.03239" mass="0.17184" fullinertia="8.72911e-05 0.000353024 0.000412846 8.71925e-06 -2.10563e-06 3.73459e-07"/>
                   <joint name="l_ankle_roll" class="leg_201" axis="1 0 0" range="-0.397761 0.768992"/>
-                  <geom name="l_foot_collision" class="foot" pos="0.02015 0.0044 -0.03519" size="0.0501 0.0255 0.01"/>
+                  <geom name="l_foot_collision" class="foot" pos="0.033 0.005 -0.03519" size="0.081 0.043 0.01"/>
                   <geom name="l_sole_visual" class="sole_visual" pos="0.033 0.005 -0.03919" size="0.081 0.043 0.006"/>
                   <geom name="l_foot_shell" type="box" contype="0" conaffinity="0" group="2" pos="0.02 0.004 -0.025" size="0.05 0.035 0.014" rgba="0.9 0.9 0.92 1"/>
                   <site name="l_sole" pos="0 0 -0.04519" size="0.005"/>
@@ -183,7 +184,7 @@
                 <body name="r_foot" pos="0 0 0">
                   <inertial pos="0.02542 -0.0033 -0.03239" mass="0.17184" fullinertia="8.72911e-05 0.000353024 0.000412846 -8.71925e-06 -2.10563e-06 -3.73459e-07"/>
                   <joint name="r_ankle_roll" class="leg_201" axis="1 0 0" range="-0.768992 0.397761"/>
-                  <geom name="r_foot_collision" class="foot" pos="0.02015 -0.0044 -0.03519" size="0.0501 0.0255 0.01"/>
+                  <geom name="r_foot_collision" class="foot" pos="0.033 -0.005 -0.03519" size="0.081 0.043 0.01"/>
                   <geom name="r_sole_visual" class="sole_visual" pos="0.033 -0.005 -0.03919" size="0.081 0.043 0.006"/>
                   <geom name="r_foot_shell" type="box" contype="0" conaffinity="0" group="2" pos="0.02 -0.004 -0.025" size="0.05 0.035 0.014" rgba="0.9 0.9 0.92 1"/>
                   <site name="r_sole" pos="0 0 -0.04519" size="0.005"/>
@@ -230,14 +231,8 @@
     <position name="r_ankle_roll" joint="r_ankle_roll" class="leg_201"/>
   </actuator>
   <sensor>
-    <contact name="l_fsr_fl" site="l_fsr_fl" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="l_fsr_fr" site="l_fsr_fr" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="l_fsr_rl" site="l_fsr_rl" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="l_fsr_rr" site="l_fsr_rr" body2="l_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="r_fsr_fl" site="r_fsr_fl" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="r_fsr_fr" site="r_fsr_fr" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="r_fsr_rl" site="r_fsr_rl" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
-    <contact name="r_fsr_rr" site="r_fsr_rr" body2="r_foot" data="force normal" reduce="maxforce" num="4"/>
+    <contact name="l_sole_load" geom1="l_foot_collision" data="found force pos normal" reduce="maxforce" num="16"/>
+    <contact name="r_sole_load" geom1="r_foot_collision" data="found force pos normal" reduce="maxforce" num="16"/>
     <accelerometer name="imu_acc" site="imu"/>
     <gyro name="imu_gyro" site="imu"/>
     <jointpos name="head_yaw_pos" joint="head_yaw"/>
@@ -265,7 +260,7 @@
     <jointpos name="r_ankle_pitch_pos" joint="r_ankle_pitch"/>
     <jointpos name="r_ankle_roll_pos" joint="r_ankle_roll"/>
   </sensor>
-  <!-- home: walking posture, hip 230.0 mm above the ground, CoM over the foot centre -->
+  <!-- home: walking posture, hip 230.0 mm above the ground, CoM over the FSR centre -->
   <keyframe>
     <key name="home" qpos="0.01130049887 0 0.315 1 0 0 0 0 0 1.45 0.15 -1.2 -0.45 0 1.45 -0.15 1.2 0.45 0 0 0 -0.3667160938 0.8427605852 -0.4760444914 0 0 0 -0.3667160938 0.8427605852 -0.4760444914 0"
          ctrl="0 0 1.45 0.15 -1.2 -0.45 0 1.45 -0.15 1.2 0.45 0 0 0 -0.3667160938 0.8427605852 -0.4760444914 0 0 0 -0.3667160938 0.8427605852 -0.4760444914 0"/>
