@@ -6,7 +6,9 @@ Sensed (what the filter may use):
   measured along the walking direction, the torso's heading);
 - torso pitch (pitch_source 'foot', the default): the gyro's pitch rate integrated and pulled (gain
   `foot_pitch_gain` 0.05 per tick, a 0.2 s time constant) toward the pitch the encoders give with the support foot
-  flat on the ground -- section V: "the support foot is assumed to be close to flat on the ground". The
+  flat on the ground -- section V: "the support foot is assumed to be close to flat on the ground" -- except while
+  the foot-flat pitch and the gyro-carried one differ by more than a gate (`FOOT_TILT_GATE_RAD`: the foot stands
+  across an edge or rolls), when it is pulled toward the accelerometer's pitch instead (`pitch_update`). The
   accelerometer's pitch (pitch_source 'imu', the filter above) sees the walk's fore-aft accelerations as tilt: its
   pitch error was 10-16 mrad RMS while walking, i.e. 2.7-3.4 mm of x over the ~250 mm lever, against 4-6 mrad
   for the foot-flat pitch (the true support-foot pitch), measured on both robots (marking time and 100 mm/s, 4 seeds,
@@ -162,7 +164,7 @@ class KinematicObserver:
     """
 
     def __init__(self, robot: str | RobotSpec = "nao_like", pitch_source: str = "foot", foot_pitch_gain: float = 0.05,
-                 velocity: bool = True):
+                 velocity: bool = True, foot_tilt_gate_rad: float | None = None):
         import pinocchio  # only needed here (true_x_mm and friends work without it)
 
         from sim3d.kinematics import Kinematics
@@ -177,6 +179,10 @@ class KinematicObserver:
         self.tilt = ImuTiltFilter(dt_s=self.spec.control_dt_s)
         self.pitch_source = pitch_source
         self.foot_pitch_gain = foot_pitch_gain  # per control tick
+        self.foot_tilt_gate_rad = (FOOT_TILT_GATE_RAD.get(self.spec.name, math.inf) if foot_tilt_gate_rad is None
+                                   else float(foot_tilt_gate_rad))
+        if not self.foot_tilt_gate_rad > 0.0:
+            raise ValueError(f"foot_tilt_gate_rad must be positive (inf: never), got {self.foot_tilt_gate_rad}")
         self.velocity = velocity
         self._foot_fid = {s: self.kin.frame_id(self.spec.foot_body(s)) for s in SIDES}
         self._centre = {s: np.asarray(self.spec.foot_centre_m(s), dtype=float) for s in SIDES}
@@ -186,7 +192,7 @@ class KinematicObserver:
         self._feet_of = {s: (self._foot_fid[s], self._foot_fid[o], d.oMf[self._foot_fid[s]], d.oMf[self._foot_fid[o]],
                              self._centre[s], self._centre[o]) for s, o in (("l", "r"), ("r", "l"))}
         self._vcom = d.vcom[0]
-        self._pitch_foot = np.zeros(2)  # the 'foot' pitch filter's state: [pitch (rad), started]
+        self._pitch_foot = np.zeros(3)  # the 'foot' pitch filter's state: [pitch (rad), started, foot tilted]
         n = len(self.spec.actuator_names)
         self._prev_enc = np.zeros(n)  # the last finite encoder reading, for the joint rates, if _has_prev
         self._has_prev = False
@@ -195,8 +201,13 @@ class KinematicObserver:
 
     def reset(self) -> None:
         self.tilt.reset()
-        self._pitch_foot[:] = (0.0, 0.0)
+        self._pitch_foot[:] = 0.0
         self._has_prev = False
+
+    @property
+    def support_foot_tilted(self) -> bool:
+        """Whether, at the last tick, the support foot's flat-foot pitch disagreed with the gyro's (pitch_update)."""
+        return bool(self._pitch_foot[2])
 
     def foot_flat_pitch_rad(self, encoders_rad: np.ndarray, support: str) -> float:
         """Torso pitch (rad, the Ry of rot_rp) that puts the support foot's sole flat, from the encoders alone."""
@@ -225,7 +236,8 @@ class KinematicObserver:
         foot_rot = self._upright_foot_rot(q, support) if has_ref else _ID3
         moving = enc_ok and self.velocity and self._has_prev and gyro_ok
         pitch = observe_pose(self._pitch_foot, foot_pitch, has_ref, foot_rot, tilt.v, gyro_ok, enc_ok, moving, gyro,
-                             enc, self._prev_enc, q, v, self.kin.actuator_v_idx, tilt.dt_s, self.foot_pitch_gain)
+                             enc, self._prev_enc, q, v, self.kin.actuator_v_idx, tilt.dt_s, self.foot_pitch_gain,
+                             self.foot_tilt_gate_rad, tilt.acc_gain)
         roll = float(tilt.v[T_ROLL])
         self._has_prev = enc_ok  # no joint rates across a lost reading
         if enc_ok:
@@ -273,14 +285,16 @@ def observe_start(tv: np.ndarray, dt_s: float, acc_gain: float, startup_gain: fl
 @njit(cache=True)
 def observe_pose(pitch_state: np.ndarray, foot_pitch: bool, has_ref: bool, foot_rot: np.ndarray, tv: np.ndarray,
                  gyro_ok: bool, enc_ok: bool, moving: bool, gyro: np.ndarray, enc: np.ndarray, prev_enc: np.ndarray,
-                 q: np.ndarray, v: np.ndarray, v_idx: np.ndarray, dt_s: float, gain: float) -> float:
+                 q: np.ndarray, v: np.ndarray, v_idx: np.ndarray, dt_s: float, gain: float, tilt_gate_rad: float,
+                 imu_gain: float) -> float:
     """The torso pitch (the 'foot' pitch filter's, pitch_update, pulled toward the foot-flat pitch of the support
-    foot's rotation foot_rot in an upright base's frame when has_ref; or the tilt filter's) and, with the encoders
-    read, q and v for it (tilted_state); returns the pitch (rad)."""
+    foot's rotation foot_rot in an upright base's frame when has_ref and the foot seems flat, else toward the tilt
+    filter's; or the tilt filter's) and, with the encoders read, q and v for it (tilted_state); returns the pitch
+    (rad)."""
     roll, pitch = tv[T_ROLL], tv[T_PITCH]
     if foot_pitch:
         ref = foot_flat_pitch(foot_rot) if has_ref else math.nan
-        pitch = pitch_update(pitch_state, ref, pitch, gyro_ok, gyro, roll, dt_s, gain)
+        pitch = pitch_update(pitch_state, ref, pitch, gyro_ok, gyro, roll, dt_s, gain, tilt_gate_rad, imu_gain)
     if enc_ok:
         tilted_state(q, v, roll, pitch, enc, prev_enc, gyro, v_idx, dt_s, moving)
     return pitch
@@ -318,11 +332,25 @@ def upright_q(q: np.ndarray, enc: np.ndarray, q_idx: np.ndarray) -> None:
         q[q_idx[i]] = enc[i]
 
 
+# pitch_update's gate (rad): the support foot counts as not flat while its flat-foot pitch and the gyro-carried pitch
+# differ by more. Measured on 2 mm step trials (8 seeds, on and off, a 3 m platform; x_est - x_true while the support
+# sole touches floor and step, and after it on flat ground) and on tests/test_controller_walk.py's 10 s flat walks:
+# Nao-like, no gate +3.4..+3.6 mm on the edge, 0.65 mm RMS on the flat forward walk; 8 mrad +1.8..+2.2 mm on the
+# edge, 0.67 mm flat; 5 mrad +1.1..+1.2 mm on the edge but 2.2 mm RMS on the flat walk (the gate trips there too and
+# the accelerometer's pitch is biased while walking). Cycloid-like: no gate +1.2 mm on the edge, 1.3-1.4 mm RMS
+# after it; 5-8 mrad made flat ground worse (-0.6..-2.8 mm mean, 1.8-3.3 mm RMS), so it has none.
+FOOT_TILT_GATE_RAD: dict[str, float] = {"nao_like": 0.008, "cycloid_like": math.inf}
+
+
 @njit(cache=True)
 def pitch_update(state: np.ndarray, ref: float, imu_pitch: float, gyro_ok: bool, gyro: np.ndarray, roll: float,
-                 dt_s: float, gain: float) -> float:
-    """The 'foot' pitch filter (state: [pitch, started]): the gyro's pitch rate integrated (not when gyro_ok is
-    False), pulled toward the foot-flat pitch `ref` (NaN: none this tick); its first value is ref, or the IMU's
+                 dt_s: float, gain: float, tilt_gate_rad: float, imu_gain: float) -> float:
+    """The 'foot' pitch filter (state: [pitch, started, foot tilted]): the gyro's pitch rate integrated (not when
+    gyro_ok is False), then pulled by `gain` toward the foot-flat pitch `ref` (NaN: none this tick) while the two
+    agree within tilt_gate_rad. Where they differ by more, the support foot is not flat (it stands across an edge,
+    or rolls on its toe or heel: the encoders then put the torso where a flat foot would have it, the gyro does not
+    follow) and the pitch is pulled by `imu_gain` toward the accelerometer's (`imu_pitch`, the tilt filter's)
+    instead, as with pitch_source 'imu'; state[2] says which (1: not flat). Its first value is ref, or the IMU's
     pitch without one. Returns the new pitch (rad)."""
     if state[1] == 0.0:
         state[0], state[1] = (imu_pitch if math.isnan(ref) else ref), 1.0
@@ -330,7 +358,13 @@ def pitch_update(state: np.ndarray, ref: float, imu_pitch: float, gyro_ok: bool,
     if gyro_ok:
         state[0] += dt_s * (math.cos(roll) * gyro[1] - math.sin(roll) * gyro[2])
     if not math.isnan(ref):
-        state[0] += gain * (ref - state[0])
+        innovation = ref - state[0]
+        if abs(innovation) > tilt_gate_rad:
+            state[2] = 1.0
+            state[0] += imu_gain * (imu_pitch - state[0])
+        else:
+            state[2] = 0.0
+            state[0] += gain * innovation
     return state[0]
 
 
