@@ -4,7 +4,16 @@ Format (../shared/reference/README.md): `//` comment lines; a first line `3 21 2
 actions); then `goal x xdot t action` integers, goal 0 walk backwards, 1 balance, 2 walk forward; x -50..50 mm
 (5 mm), x-dot -250..250 mm/s (25 mm/s), t 0..480 ms (20 ms), action c in {-1, 0, 1}. It has no w dimension
 (ankle-only: on the robots the swing foot followed a fixed rule); the release's loader returned action 0 for a
-state off the grid, which `Policy` reproduces with outside="zero" (off the grid = nearest index outside [0, n)).
+state off the grid.
+
+Read as the robot read it (issue 20; rUNSWift 2014 `RLPlanner.cpp`): the cell of a state is found by C's
+float-to-int truncation, `int((x + 50) / 5)`, `int((xdot + 250) / 25)`, `int(t / 20)`, so a listed value is its
+cell's LOWER EDGE, not its centre (x in [0, 5) mm is the line x = 0), an index outside the 21 x 21 x 25 grid gives
+action 0, and, truncation being toward zero, x in (-55, -50) mm and x-dot in (-275, -250) mm/s still read cell 0.
+`load_rl` gives a `Policy` whose nearest-value rule (lipctl.policy.lookup, everywhere a table is looked up) does
+exactly that: its grid's values are the cells' centres (lower edge + step / 2), with one more cell below x and
+x-dot holding cell 0's actions for that band (`robot_read_grid`, `robot_read_table`). `rl_goal` picks the goal as
+the loader did from the forward command: forward above +20 mm/s, backward below -20, else balance.
 
 Metadata: h = 300 mm and the 120 mm CoP span are the rUNSWift 2014 Nao values (robot-parameters.md); the
 desired walking velocity of goals 0 and 2 is not recorded in the file (velocity_mm_s = None).
@@ -16,11 +25,40 @@ from pathlib import Path
 
 import numpy as np
 
-from lipctl.mdp import RL2011_GRID, check_goal
+from lipctl.mdp import RL2011_GRID, Axis, Grid, check_goal
 from lipctl.params import ROBOT_PRESETS
 from lipctl.policy import Policy, PolicyError, PolicyMeta
 
 RL_GOALS = {"backward": 0, "balance": 1, "forward": 2}  # goal name -> the file's goal number
+RL_GOAL_SPEED_MM_S = 20.0  # RLPlanner: goal 2 above +this forward command, 0 below -this, else 1
+
+
+def rl_goal(forward_mm_s: float) -> str:
+    """The goal RLPlanner read the table with for a forward walk command (mm/s)."""
+    if forward_mm_s > RL_GOAL_SPEED_MM_S:
+        return "forward"
+    if forward_mm_s < -RL_GOAL_SPEED_MM_S:
+        return "backward"
+    return "balance"
+
+
+def _cell_centres(axis: Axis, band_below: bool) -> Axis:
+    """The axis of the robot's truncated cells as nearest values: lower edge + step / 2, and with band_below one
+    more cell first, for (start - step, start), which C's truncation toward zero reads as cell 0."""
+    extra = 1 if band_below else 0
+    return Axis(axis.name, axis.start + 0.5 * axis.step - extra * axis.step, axis.step, axis.n + extra, axis.unit)
+
+
+def robot_read_grid(grid: Grid = RL2011_GRID) -> Grid:
+    """The grid whose nearest values read the 2011 table as RLPlanner's truncation did (module docstring): the band
+    below x and x-dot (a negative quotient truncates to 0), none below t (t >= 0)."""
+    return Grid(x_mm=_cell_centres(grid.x_mm, True), xdot_mm_s=_cell_centres(grid.xdot_mm_s, True),
+                t_ms=_cell_centres(grid.t_ms, False), w_mm=None)
+
+
+def robot_read_table(c: np.ndarray) -> np.ndarray:
+    """One goal's c table (n_x, n_xdot, 1, n_t) on robot_read_grid: cell 0 of x and of x-dot repeated in front."""
+    return np.concatenate([c[:1], c], axis=0)[:, np.r_[0, 0:c.shape[1]]]
 
 
 def read_rl_tables(path: str | Path) -> np.ndarray:
@@ -72,10 +110,11 @@ def read_rl_tables(path: str | Path) -> np.ndarray:
 
 
 def load_rl(path: str | Path, goal: str = "balance") -> Policy:
-    """One goal of the 2011 table as a `Policy` (ankle-only, d = 0, action (0, 0) off the grid)."""
+    """One goal of the 2011 table as a `Policy` that reads it as the robot did (truncated cells, the module
+    docstring; ankle-only, d = 0, action (0, 0) off the grid)."""
     check_goal(goal)
     tables = read_rl_tables(path)
-    c = tables[RL_GOALS[goal]]
+    c = robot_read_table(tables[RL_GOALS[goal]])
     nao = ROBOT_PRESETS["nao_like"]  # the release's h = 300 mm, 120 mm lever span and 480 ms cycle (lipctl.params)
     meta = PolicyMeta(
         robot="runswift2014_nao",
@@ -85,7 +124,7 @@ def load_rl(path: str | Path, goal: str = "balance") -> Policy:
         period_ms=nao.period_ms,
         foot_mm=nao.foot_mm,
         ankle_only=True,
-        grid=RL2011_GRID,
+        grid=robot_read_grid(),
         outside="zero",
         source=f"rUNSWift 2014 controller.rl ({Path(path).name}), goal {RL_GOALS[goal]}",
     )

@@ -112,13 +112,14 @@ def test_rl_import_matches_hand_read_lines():
     pols = {g: load_policy(RL, goal=g) for g in GOALS}
     for goal, x, xd, t, c in HAND_LINES:
         p = pols[goal]
-        assert p.c[(x + 50) // 5, (xd + 250) // 25, 0, t // 20] == c, (goal, x, xd, t)
+        # the table as the robot read it (lipctl.rl2011): one cell more below x and x-dot
+        assert p.c[(x + 50) // 5 + 1, (xd + 250) // 25 + 1, 0, t // 20] == c, (goal, x, xd, t)
         if t < 480:
-            assert p.action(x + 1.0, xd - 5.0, 99.0, t + 4.0) == (c, 0)  # nearest cell, w ignored
+            assert p.action(x + 4.0, xd + 20.0, 99.0, t + 19.0) == (c, 0)  # truncated to the listed value; w ignored
     bal = pols["balance"]
-    assert bal.meta.ankle_only and bal.meta.grid.shape == (21, 21, 1, 25) and bal.meta.outside == "zero"
-    assert bal.action(0.0, 25.0, 0.0, 475.0) == (int(bal.c[10, 11, 0, 24]), 0)  # nearest t value 480
-    assert bal.action(0.0, 280.0, 0.0, 40.0) == (0, 0)  # off the grid (x-dot > 262.5): action 0
+    assert bal.meta.ankle_only and bal.meta.grid.shape == (22, 22, 1, 25) and bal.meta.outside == "zero"
+    assert bal.action(0.0, 25.0, 0.0, 475.0) == (int(bal.c[11, 12, 0, 23]), 0)  # truncated t: the line t = 460
+    assert bal.action(0.0, 280.0, 0.0, 40.0) == (0, 0)  # off the grid (x-dot cell 21): action 0
     assert bal.action(0.0, 25.0, 0.0, 40.0 + 480.0) == (1, 0)  # t wraps
 
 
