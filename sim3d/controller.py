@@ -7,8 +7,8 @@ Per control tick (100 Hz):
 3. inside the single-support windows of eq 9 only, the ankle action is the section V-B table (`ANKLE_TABLE`):
    no change when the CoP already is where c wants it, delta_f one bin away, 2 delta_f at the other end;
    outside the windows the action is 0;
-4. the action is accumulated into the support ankle's pitch offset (clipped to +-`max_offset_rad`), which the gait
-   adds to that ankle's pitch target;
+4. the action sets the support ankle's pitch offset, which the gait adds to that ankle's pitch target
+   (`ControllerConfig.ankle_mode`, see "The mapping" below);
 5. with foot placement on, the policy's d goes to the gait, which moves the swing-foot target by d x 5 mm (eq 4);
    otherwise the gait keeps its own rule w = x / 1.2 (section V-B, sim3d.gait).
 
@@ -18,12 +18,33 @@ p = 0 -> a = +delta_f). The models' ankle pitch rotates about +y (y left), so a 
 CoP forward. Hence the joint offset changes by -a * delta_f (`ANKLE_JOINT_SIGN` = -1): a CoP to the front (c = +1)
 drives the ankle pitch positive. The table is equivalently a = p - c.
 
+The mapping (issue 20). The paper: "If the control action is already in force there is no change. At the other
+extreme, if the current CoP is at the other end of the foot we accelerate the ankle control action by moving it
+through twice the usual rotation." Two readings, both here (`ANKLE_MODES`):
+- 'displace' (default): a is the ankle's rotation from the gait's own ankle angle, this tick: offset = -a delta_f
+  (joint sign), recomputed every tick from (c, p), so bounded by 2 delta_f. "Already in force" (p = c) leaves the
+  gait's ankle as it is; "twice the usual rotation" is the CoP at the other end. The table is a = p - c, i.e. the
+  rotation between the ankle angle that would hold the CoP at p and the one for c, which is what a bounded
+  action moving the CoP toward c by the distance it lacks is.
+- 'integrate' (the reading before issue 20): a is added to the offset on every tick (clipped at `max_offset_rad`):
+  while p != c persists the ankle winds up, an integrator. Measured (issue 20): after a backward push p sits at -1
+  and c = 0 / +1 add toe-down every tick; the held toe-down does not move the CoP forward but leans the whole body
+  back about the ankle (torso pitch ~ -1.03 x offset), and the lean becomes a step error.
+Measured (nao_like, backward pushes while marking time, 16 trials a level, the swing foot in the torso frame;
+`python -m sim3d.fall_curve --scenario push --impulses 1.0:1.6:0.1 --trials 16`): falls at 1.0-1.6 N s 'integrate'
+0/0/0/0/0/3/2, 'displace' 0/0/0/0/0/0/3, off 0/0/0/0/0/1/4; at 1.8 and 2.0 N s 6 and 16, 10 and 14, off 13 and 15;
+Cycloid-like at 1.0/1.1/1.2 N s 0/3/16, 0/1/15, off 0/0/15. The two readings do not differ beyond the intervals;
+'displace' is the default as the bounded action the paper's text describes.
+The delta_f of each reading is its own (`DELTA_F_RAD`): 0.5 deg per tick to integrate (below); 1.5 deg to displace,
+so that 2 delta_f = 3 deg, the offset whose torque kp * theta puts the whole weight's CoP at the foot edge (below).
+
 Choices (stated, not tuned to an outcome). Measured on both models standing in `home` (both ankles +0.02 rad):
 the CoP jumps forward at once (Nao-like 20.7 -> 47 mm from the ankle within 2 ms, Cycloid-like -1.5 -> 16 mm),
 the CoM then accelerates backward and the CoP follows it back within ~200 ms -- the sign above is confirmed.
-- delta_f = 0.5 deg (8.7 mrad) per 10 ms tick. With the ankle servo stiffness (kp 48.75 N m/rad Nao-like, 23.1
-  Cycloid-like) one delta_f changes the ankle torque by 0.42 / 0.20 N m, moving the CoP of the whole weight on one
-  foot (52 / 25 N) by ~8 mm; 2 delta_f per tick sweeps half the foot in ~3-4 ticks, inside the 192 ms window.
+- delta_f = 0.5 deg (8.7 mrad) per 10 ms tick ('integrate'). With the ankle servo stiffness (kp 48.75 N m/rad
+  Nao-like, 23.1 Cycloid-like) one delta_f changes the ankle torque by 0.42 / 0.20 N m, moving the CoP of the whole
+  weight on one foot (52 / 25 N) by ~8 mm; 2 delta_f per tick sweeps half the foot in ~3-4 ticks, inside the 192 ms
+  window.
 - max_offset = 6 deg (0.105 rad): the offset whose torque kp * theta puts the whole weight's CoP at the foot edge
   is ~3 deg on both robots (Nao-like 52 N x 50 mm / 48.75; Cycloid-like 25 N x 53 mm / 23.1); twice that allows
   for the servo and contact compliance (0.02 rad gave 26 mm where a rigid foot would give 37 mm).
@@ -75,6 +96,14 @@ ANKLE_TABLE: dict[tuple[int, int], int] = {
 }
 
 
+# section V-B's readings of a (see "The mapping" in the module docstring), and the kernel's code of each
+ANKLE_MODES = ("displace", "integrate")
+_MODE_CODE = {mode: i for i, mode in enumerate(ANKLE_MODES)}
+MODE_DISPLACE, MODE_INTEGRATE = (_MODE_CODE[mode] for mode in ANKLE_MODES)
+# delta_f per reading: 'integrate' adds it every tick; 'displace' holds up to 2 delta_f = 3 deg, the CoP at the edge
+DELTA_F_RAD = {"displace": math.radians(1.5), "integrate": math.radians(0.5)}
+
+
 class PolicyLike(Protocol):
     def action(self, x_mm: float, xdot_mm_s: float, w_mm: float, t_ms: float) -> tuple[int, int]: ...
 
@@ -83,19 +112,29 @@ class PolicyLike(Protocol):
 class ControllerConfig:
     """Ankle / swing-foot control parameters (units in the names)."""
 
-    delta_f_rad: float = math.radians(0.5)  # ankle-pitch step per control tick
-    max_offset_rad: float = math.radians(6.0)  # bound of the accumulated ankle offset
+    ankle_mode: str = "displace"  # ANKLE_MODES: a as this tick's displacement, or added to the offset every tick
+    delta_f_rad: float | None = None  # the paper's small ankle-pitch movement; None: DELTA_F_RAD[ankle_mode]
+    max_offset_rad: float = math.radians(6.0)  # bound of the ankle offset
     cop_threshold_frac: float = 0.25  # |p| > frac * foot length (from the foot centre) -> back / front
     mov_frac: float = MOV_FRAC  # eq 9 windows (sim3d.sensors.MOV_FRAC)
     foot_placement: bool = False  # True: the gait moves w by the policy's d (SWING_STEP_MM per tick, eq 4), else x/1.2
 
     def __post_init__(self) -> None:
+        if self.ankle_mode not in ANKLE_MODES:
+            raise ValueError(f"unknown ankle_mode {self.ankle_mode!r}; valid: {', '.join(ANKLE_MODES)}")
+        if self.delta_f_rad is None:
+            object.__setattr__(self, "delta_f_rad", DELTA_F_RAD[self.ankle_mode])
         if not (math.isfinite(self.delta_f_rad) and self.delta_f_rad >= 0):
             raise ValueError(f"delta_f_rad must be finite and >= 0, got {self.delta_f_rad}")
         if not self.max_offset_rad > 0:
             raise ValueError(f"max_offset_rad must be positive, got {self.max_offset_rad}")
         if not 0 < self.cop_threshold_frac < 0.5:
             raise ValueError(f"cop_threshold_frac must be in (0, 0.5), got {self.cop_threshold_frac}")
+
+    @property
+    def ankle_mode_code(self) -> int:
+        """ankle_mode as the kernel's code (MODE_DISPLACE / MODE_INTEGRATE)."""
+        return _MODE_CODE[self.ankle_mode]
 
 
 def discretise_cop(p_centre_mm: float | None, foot_mm: float, threshold_frac: float = 0.25) -> int | None:
@@ -129,13 +168,13 @@ def foot_cops_centre(fsr_l: np.ndarray, fsr_r: np.ndarray, x_l_mm: np.ndarray, x
 def policy_ankle_tick(c_flat: np.ndarray, d_flat: np.ndarray, pgrid: np.ndarray, zero_outside: bool,
                       period_ms: float, x_mm: float, xdot_mm_s: float, w_mm: float, t_policy_ms: float,
                       offsets: np.ndarray, table: np.ndarray, support: int, cop_l_mm: float, cop_r_mm: float,
-                      foot_mm: float, threshold_frac: float, delta_f_rad: float, max_offset_rad: float
-                      ) -> tuple[int, int, int, int, float]:
+                      foot_mm: float, threshold_frac: float, delta_f_rad: float, max_offset_rad: float,
+                      mode: int) -> tuple[int, int, int, int, float]:
     """A lipctl Policy's lookup (lipctl.policy.lookup on its kernel_table; the state must be finite) and
     ankle_tick in one call: (c, d, p, a, delta_f)."""
     c, d = lookup(c_flat, d_flat, pgrid, zero_outside, period_ms, x_mm, xdot_mm_s, w_mm, t_policy_ms)
     p, a, delta_f = ankle_tick(c, offsets, table, support, cop_l_mm, cop_r_mm, foot_mm, threshold_frac, delta_f_rad,
-                               max_offset_rad)
+                               max_offset_rad, mode)
     return c, d, p, a, delta_f
 
 
@@ -147,12 +186,14 @@ ANKLE_ARRAY = np.array([[ANKLE_TABLE[(c, p)] for p in (-1, 0, 1)] for c in (-1, 
 
 @njit(cache=True)
 def ankle_tick(c: int, offsets: np.ndarray, table: np.ndarray, support: int, cop_l_mm: float, cop_r_mm: float,
-               foot_mm: float, threshold_frac: float, delta_f_rad: float, max_offset_rad: float
+               foot_mm: float, threshold_frac: float, delta_f_rad: float, max_offset_rad: float, mode: int
                ) -> tuple[int, int, float]:
     """Section V-B's ankle action for policy action c and the support foot (0 left, 1 right, -1 none: outside the
-    eq-9 windows), accumulated into offsets (rad, left and right; the other foot returns toward flat at 2 delta_f
-    per tick). Returns (p, or NO_COP when the support foot's CoP is unknown or there is no support foot; a; this
-    tick's change delta_f, joint sign)."""
+    eq-9 windows) into offsets (rad, left and right): MODE_DISPLACE sets the support foot's offset to a x delta_f
+    (joint sign), MODE_INTEGRATE adds it; every other foot returns toward flat at 2 delta_f per tick, and so does
+    a support foot whose CoP is unknown under MODE_DISPLACE. Returns (p, or NO_COP when the support foot's CoP is
+    unknown or there is no support foot; a; a x delta_f, joint sign: the change under MODE_INTEGRATE, the offset
+    under MODE_DISPLACE)."""
     p = NO_COP
     a = 0
     if support >= 0:
@@ -163,8 +204,10 @@ def ankle_tick(c: int, offsets: np.ndarray, table: np.ndarray, support: int, cop
     delta_f = ANKLE_JOINT_SIGN * a * delta_f_rad
     for foot in range(2):
         off = offsets[foot]
-        if foot == support:
+        if foot == support and mode == MODE_INTEGRATE:
             off += delta_f
+        elif foot == support and p != NO_COP:
+            off = delta_f
         else:  # back toward flat (parallel to the ground) once the foot leaves its window
             off -= math.copysign(pymin(abs(off), step), off)
         offsets[foot] = pymax(-max_offset_rad, pymin(max_offset_rad, off))
@@ -179,7 +222,7 @@ class ControlOutput(NamedTuple):
     p: int | None  # discretised measured CoP of the support foot (None: no contact / unknown)
     a: int  # section V-B action in units of delta_f (paper sign)
     support: Foot | None  # foot in its single-support window (eq 9), else None
-    delta_f_rad: float  # this tick's change of the support ankle's offset, joint sign (a x delta_f, before the clip)
+    delta_f_rad: float  # a x delta_f, joint sign, before the clip: the offset's change ('integrate') or the offset
     ankle_offset_l_rad: float  # add to l_ankle_pitch target (joint sign: + = toe down)
     ankle_offset_r_rad: float  # add to r_ankle_pitch target
     goal: str
@@ -247,7 +290,7 @@ class SagittalController:
 
     @property
     def offset_rad(self) -> dict[str, float]:
-        """The accumulated ankle-pitch offsets (rad, joint sign) per foot."""
+        """The ankle-pitch offsets (rad, joint sign) per foot."""
         return {"l": float(self._offsets[0]), "r": float(self._offsets[1])}
 
     def step(
@@ -274,7 +317,7 @@ class SagittalController:
         cop_l = math.nan if cop_l_centre_mm is None else float(cop_l_centre_mm)
         cop_r = math.nan if cop_r_centre_mm is None else float(cop_r_centre_mm)
         ankle = (self._offsets, ANKLE_ARRAY, side, cop_l, cop_r, self.foot_length_mm, cfg.cop_threshold_frac,
-                 cfg.delta_f_rad, cfg.max_offset_rad)
+                 cfg.delta_f_rad, cfg.max_offset_rad, cfg.ankle_mode_code)
         if finite and self._kernel_table is not None:  # a lipctl Policy: its lookup and the ankle in one call
             c, d, p, a, delta_f = policy_ankle_tick(*self._kernel_table, float(x_mm), float(xdot_mm_s), float(w_mm),
                                                     float(self.policy_time_ms(t_ms)), *ankle)
@@ -291,7 +334,7 @@ class SagittalController:
             p = None
             if support is not None:
                 cop = cop_l_centre_mm if support == "l" else cop_r_centre_mm
-                reasons.append(f"support foot {support}: no CoP ({cop!r}), ankle unchanged")
+                reasons.append(f"support foot {support}: no CoP ({cop!r}), no section V-B action")
         off_l, off_r = self._offsets.tolist()
         return ControlOutput(
             c=int(c), d=int(d), p=p, a=int(a), support=support, delta_f_rad=delta_f,

@@ -53,8 +53,9 @@ def test_discretise_cop_thresholds():
 
 @pytest.mark.parametrize("c,cop_mm,joint_steps", [(1, -50.0, 2), (1, 0.0, 1), (1, 50.0, 0), (-1, 50.0, -2),
                                                    (0, 50.0, -1), (0, -50.0, 1)])
-def test_offset_accumulates_on_the_support_ankle_with_the_joint_sign(c, cop_mm, joint_steps):
-    cfg = ControllerConfig()
+@pytest.mark.parametrize("mode", ["displace", "integrate"])
+def test_first_tick_offset_is_a_delta_f_on_the_support_ankle_with_the_joint_sign(c, cop_mm, joint_steps, mode):
+    cfg = ControllerConfig(ankle_mode=mode)
     ctl = SagittalController(FakePolicy(c), LIP, cfg)
     out = ctl.step(0.0, 0.0, 0.0, T_RIGHT, cop_l_centre_mm=None, cop_r_centre_mm=cop_mm)
     assert out.support == "r"
@@ -65,8 +66,37 @@ def test_offset_accumulates_on_the_support_ankle_with_the_joint_sign(c, cop_mm, 
     assert out.ankle_offset_l_rad == 0.0
 
 
-def test_no_action_outside_windows_and_offset_returns_to_flat():
+def test_integrate_accumulates_while_p_differs_from_c():
+    cfg = ControllerConfig(ankle_mode="integrate")
+    ctl = SagittalController(FakePolicy(1), LIP, cfg)
+    for k in range(5):
+        ctl.step(0.0, 0.0, 0.0, 30.0 + 10 * k, None, -50.0)
+    assert ctl.offset_rad["r"] == pytest.approx(10 * cfg.delta_f_rad)
+
+
+def test_displace_is_bounded_while_p_differs_from_c_and_follows_p():
+    """Issue 20: the paper's a as this tick's rotation from the gait's ankle, not added up while p != c persists."""
     cfg = ControllerConfig()
+    assert cfg.ankle_mode == "displace" and cfg.delta_f_rad == pytest.approx(math.radians(1.5))
+    ctl = SagittalController(FakePolicy(1), LIP, cfg)
+    for k in range(10):  # CoP at the heel, wanted at the toe: twice the usual rotation, held, not wound up
+        out = ctl.step(0.0, 0.0, 0.0, 30.0 + 10 * k, None, -50.0)
+        assert out.ankle_offset_r_rad == pytest.approx(2 * cfg.delta_f_rad)
+    out = ctl.step(0.0, 0.0, 0.0, 140.0, None, 0.0)  # the CoP moved to the middle: one delta_f
+    assert out.ankle_offset_r_rad == pytest.approx(cfg.delta_f_rad)
+    out = ctl.step(0.0, 0.0, 0.0, 150.0, None, 50.0)  # the action is in force: the gait's own ankle
+    assert out.a == 0 and out.ankle_offset_r_rad == 0.0
+    out = ctl.step(0.0, 0.0, 0.0, 160.0, None, None)  # no CoP: no action, back toward flat
+    assert out.p is None and out.ankle_offset_r_rad == 0.0
+
+
+def test_ankle_mode_is_checked():
+    with pytest.raises(ValueError, match="ankle_mode"):
+        ControllerConfig(ankle_mode="sum")
+
+
+def test_no_action_outside_windows_and_offset_returns_to_flat():
+    cfg = ControllerConfig(ankle_mode="integrate")
     ctl = SagittalController(FakePolicy(1), LIP, cfg)
     for k in range(5):
         ctl.step(0.0, 0.0, 0.0, 30.0 + 10 * k, None, -50.0)
@@ -79,8 +109,8 @@ def test_no_action_outside_windows_and_offset_returns_to_flat():
     assert out.ankle_offset_r_rad == 0.0
 
 
-def test_offset_is_clipped():
-    cfg = ControllerConfig()
+def test_integrated_offset_is_clipped():
+    cfg = ControllerConfig(ankle_mode="integrate")
     ctl = SagittalController(FakePolicy(1), LIP, cfg)
     for _ in range(100):
         out = ctl.step(0.0, 0.0, 0.0, T_LEFT, -50.0, None)
