@@ -89,12 +89,15 @@ class OneLineErrorParser(argparse.ArgumentParser):
 def parser(prog: str, description: str, default_duration_s: float,
            default_speed_mm_s: float) -> argparse.ArgumentParser:
     """The scenario CLIs' shared flags; the defaults shown are the scenario's own (its dataclass fields)."""
-    from sim3d.scenario import CONTROLLER_CHOICES
+    from sim3d.scenario import CONTROLLER_CHOICES, DEFAULT_SHIPPED_LIP
 
     ap = OneLineErrorParser(prog=prog, description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="robot model: nao_like (default) or cycloid_like")
-    ap.add_argument("--controller", default="on", metavar="on|off|PATH",
-                    help=f"sagittal controller: {CONTROLLER_CHOICES}; default on")
+    ap.add_argument("--controller", default="on", metavar="on|off|paper|identified|PATH",
+                    help=f"sagittal controller: {CONTROLLER_CHOICES}; default on ({DEFAULT_SHIPPED_LIP} tables)")
+    ap.add_argument("--allow-mismatch", action="store_true",
+                    help="run a table trained for another walk period or pivot span than the robot's (refused "
+                         "otherwise; the result's controller_lip_mismatch says what differs)")
     ap.add_argument("--foot-placement", action="store_true",
                     help="use the ankle + swing-foot placement tables (default: ankle-only, as on the real robots)")
     ap.add_argument("--seed", type=nonnegative_int, default=0,
@@ -148,7 +151,7 @@ def check_writable_file(prog: str, path: Path, flag: str = "--out", image: bool 
 def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
     """Validate the shared flags; returns the controller choice. Exits 2 with one line on bad input."""
     from sim3d.robots import ROBOTS
-    from sim3d.scenario import ControllerChoice, UserError
+    from sim3d.scenario import ControllerChoice, UserError, load_policies
 
     if args.robot not in ROBOTS:
         fail(prog, f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
@@ -161,7 +164,11 @@ def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
         if problem is not None:
             fail(prog, f"--spawn: {problem}")
     try:
-        return ControllerChoice.parse(args.controller, foot_placement=args.foot_placement)
+        choice = ControllerChoice.parse(args.controller, foot_placement=args.foot_placement,
+                                        allow_mismatch=args.allow_mismatch)
+        if choice.kind != "off":  # a bad or mismatched table: one line now, before any file is opened
+            load_policies(choice, args.robot)
+        return choice
     except UserError as err:
         fail(prog, str(err))
 

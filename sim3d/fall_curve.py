@@ -110,7 +110,9 @@ def trial_worker(spec: dict) -> dict:
 
     t0 = time.perf_counter()
     try:
-        choice = ControllerChoice.parse(spec["controller"], foot_placement=bool(int(spec["foot_placement"])))
+        # the sweep's front end refused a mismatched table unless --allow-mismatch (main): not asked again here
+        choice = ControllerChoice.parse(spec["controller"], foot_placement=bool(int(spec["foot_placement"])),
+                                        allow_mismatch=True)
         length = spec.get("step_length_mm", "")
         scen = make_scenario(spec["scenario"], float(spec["level"]), float(spec["duration_s"]),
                              float(length) if length != "" else None)
@@ -389,10 +391,14 @@ def main(argv: list[str] | None = None) -> int:
                     help=f"walk speeds in mm/s (low_bar_speed), default {DEFAULT_LEVELS['low_bar_speed']}")
     ap.add_argument("--trials", type=int, default=50, help="trials per level and controller (default 50)")
     ap.add_argument("--controller", default="on,off", metavar="LIST",
-                    help="comma list of on, off, or policy files (.npz / the 2011 .rl); default on,off")
+                    help="comma list of on, off, paper, identified or policy files (.npz / the 2011 .rl), each but "
+                         "off also as NAME+foot (its ankle + swing-foot placement tables); default on,off")
     ap.add_argument("--foot-placement", action="store_true",
                     help="ankle + swing-foot placement tables: the shipped ones for 'on'; a policy file in the list "
                          "must have them (the 2011 .rl table has none)")
+    ap.add_argument("--allow-mismatch", action="store_true",
+                    help="run tables trained for another walk period or pivot span than the robot's (refused "
+                         "otherwise: sim3d.scenario.load_policies)")
     ap.add_argument("--sensor-noise", action="store_true",
                     help="noisy, biased, one-tick-late sensors in every trial (sim3d.scenario.SENSOR_NOISE, seeded)")
     ap.add_argument("--duration", type=float, default=None,
@@ -423,7 +429,8 @@ def main(argv: list[str] | None = None) -> int:
         if not controllers or len(set(controllers)) != len(controllers):
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
         for c in controllers:  # load every table now: a file that is no usable policy fails here, not per trial
-            choice = ControllerChoice.parse(c, foot_placement=args.foot_placement)
+            choice = ControllerChoice.parse(c, foot_placement=args.foot_placement,
+                                            allow_mismatch=args.allow_mismatch)
             if choice.kind != "off":
                 load_policies(choice, args.robot)
         duration = args.duration if args.duration is not None else scenario_class(args.scenario).duration_s

@@ -17,6 +17,7 @@ initial perturbation, the scenario's own draws (obstacle distance, push phase) a
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field, replace
@@ -56,40 +57,106 @@ class UserError(ValueError):
 # ---------------------------------------------------------------------------------------------------------------
 # controller selection
 
-CONTROLLER_CHOICES = "on | off | PATH (a policy .npz from lipctl.train, or the 2011 .rl table)"
+CONTROLLER_CHOICES = ("on | off | paper | identified | PATH (a policy .npz from lipctl.train, or the 2011 .rl "
+                      "table), each but off also NAME+foot for its ankle + swing-foot placement tables")
+# the shipped tables `on` means: trained on the paper's LIP ('paper') or on the LIP identified from the robot
+# ('identified', sim3d.identify; lipctl/policies/*_identified.npz)
+SHIPPED_LIPS = ("paper", "identified")
+FOOT_SUFFIX = "+foot"  # a controller name's suffix for its ankle + swing-foot placement tables
+DEFAULT_SHIPPED_LIP = "identified"
 
 
 @dataclass(frozen=True)
 class ControllerChoice:
-    """What closes the sagittal loop: nothing ('off'), the shipped tables ('on') or the tables of a file."""
+    """What closes the sagittal loop: nothing ('off'), the shipped tables ('on', trained on the `lip` LIP) or the
+    tables of a file. allow_mismatch: run tables trained for another walk period or pivot span than the robot's
+    (load_policies refuses them otherwise)."""
 
     kind: str  # 'off', 'on' or 'file'
     path: Path | None = None
     foot_placement: bool = False  # ankle + swing-foot placement tables (policy d) instead of ankle-only
+    lip: str = DEFAULT_SHIPPED_LIP  # which shipped set 'on' loads (SHIPPED_LIPS)
+    allow_mismatch: bool = False
 
     @property
     def label(self) -> str:
-        base = self.kind if self.kind != "file" else f"file:{self.path.name}"
+        if self.kind == "file":
+            base = f"file:{self.path.name}"
+        elif self.kind == "on" and self.lip != DEFAULT_SHIPPED_LIP:
+            base = self.lip
+        else:
+            base = self.kind
         return base + ("+foot" if self.foot_placement and self.kind != "off" else "")
 
     @staticmethod
-    def parse(text: str, foot_placement: bool = False) -> ControllerChoice:
+    def parse(text: str, foot_placement: bool = False, allow_mismatch: bool = False) -> ControllerChoice:
+        """A --controller value; a name ending in '+foot' (on+foot, paper+foot, identified+foot, PATH+foot) asks for
+        the ankle + swing-foot placement tables as --foot-placement does, so that one sweep can hold both modes."""
+        if text.endswith(FOOT_SUFFIX) and text != FOOT_SUFFIX:
+            text, foot_placement = text[:-len(FOOT_SUFFIX)], True
+            if text == "off":
+                raise UserError(f"--controller: off{FOOT_SUFFIX}: no control has no foot placement")
         if text in ("on", "off"):
-            return ControllerChoice(text, None, foot_placement)
+            return ControllerChoice(text, None, foot_placement, allow_mismatch=allow_mismatch)
+        if text in SHIPPED_LIPS:
+            return ControllerChoice("on", None, foot_placement, lip=text, allow_mismatch=allow_mismatch)
         path = Path(text)
         if not path.is_file():
-            raise UserError(f"--controller: {text!r} is neither on, off nor an existing policy file")
-        return ControllerChoice("file", path, foot_placement)
+            raise UserError(f"--controller: {text!r} is neither on, off, {', '.join(SHIPPED_LIPS)} nor an existing "
+                            f"policy file")
+        return ControllerChoice("file", path, foot_placement, allow_mismatch=allow_mismatch)
+
+
+@functools.cache
+def robot_lip_facts(robot: str) -> tuple[float, float, str]:
+    """(walk period ms, heel-to-toe pivot span mm, where from) of the robot, for lipctl.policy.check_lip_match: the
+    shipped identification (lipctl/policies/identified_lip/<robot>.json, sim3d.identify) when there is one, else the
+    gait's cycle and the FSR span (the CoP the robot can sense)."""
+    from lipctl.identified import LipFileError, read_lip_file, shipped_lip_path
+
+    try:
+        lip = read_lip_file(shipped_lip_path(robot), robot).params
+        return float(lip.period_ms), float(lip.pivot_span_mm), f"identified ({shipped_lip_path(robot).name})"
+    except LipFileError:
+        phys = Physics(robot)
+        return (1000.0 * make_gait(phys).p.cycle_s, 1000.0 * phys.spec.foot_length_m,
+                "the gait's cycle and the FSR span")
+
+
+def lip_mismatches(policies: dict, robot: str) -> list[str]:
+    """One line per distinct table whose LIP does not fit the robot (lipctl.policy.check_lip_match)."""
+    from lipctl.policy import check_lip_match
+
+    period_ms, span_mm, source = robot_lip_facts(robot)
+    out = []
+    for pol in {id(p): p for p in policies.values()}.values():
+        why = check_lip_match(pol, period_ms, span_mm)
+        if why is not None:
+            out.append(f"{why}; the {robot}'s from {source}")
+    return out
 
 
 def load_policies(choice: ControllerChoice, robot: str) -> dict:
     """goal -> Policy for every goal the choice provides (not for 'off'); UserError (one line) for a file that is not
-    a usable policy, or that lacks the swing-foot action the choice asks for."""
+    a usable policy, that lacks the swing-foot action the choice asks for, or (unless choice.allow_mismatch) whose
+    LIP's period or pivot span does not fit the robot."""
+    policies = _read_policies(choice, robot)
+    if not choice.allow_mismatch:
+        problems = lip_mismatches(policies, robot)
+        if problems:
+            raise UserError(f"--controller {choice.label}: {problems[0]} (--allow-mismatch runs it anyway)")
+    return policies
+
+
+def _read_policies(choice: ControllerChoice, robot: str) -> dict:
     from lipctl.policy import PolicyError, load_policy, shipped_policy
     from sim3d.controller import GOALS
 
     if choice.kind == "on":
-        return {g: shipped_policy(robot, g, ankle_only=not choice.foot_placement) for g in GOALS}
+        try:
+            return {g: shipped_policy(robot, g, ankle_only=not choice.foot_placement, lip=choice.lip) for g in GOALS}
+        except (PolicyError, OSError) as err:
+            raise UserError(f"--controller {choice.label}: {err}") from None
     try:
         if choice.path.suffix == ".rl":  # the 2011 table holds all three goals
             if choice.foot_placement:
@@ -128,9 +195,12 @@ class Walker:
         self.lip = self.gait.lip(self.spec.lip)
         self.estimator = LipStateEstimator(self.lip)
         self.controller = None
+        self.lip_mismatch: str | None = None  # what differs between the tables' LIP and the robot's, if allowed
         if controller.kind != "off":
             cfg = ControllerConfig(foot_placement=controller.foot_placement)
-            self.controller = SagittalController(load_policies(controller, robot), self.lip, cfg,
+            policies = load_policies(controller, robot)
+            self.lip_mismatch = "; ".join(lip_mismatches(policies, robot)) or None
+            self.controller = SagittalController(policies, self.lip, cfg,
                                                  foot_length_mm=1000.0 * self.spec.foot_length_m)
         if realism is None:
             sensor_model = SensorModel()
@@ -404,7 +474,8 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
         fell=f is not None, outcome=outcome, fall_where=where,
         fall_time_s=None if f is None else f.time_s, fall_reason=None if f is None else f.reason,
         fall_direction=None if f is None else f.direction,
-        max_tilt_deg=walker.max_tilt_deg, extras=dict(scenario.extras),
+        max_tilt_deg=walker.max_tilt_deg,
+        extras={**scenario.extras, "controller_lip_mismatch": walker.lip_mismatch},
         rtf=walker.time_s / wall if wall > 0 else math.nan,
     )
 

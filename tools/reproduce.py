@@ -891,6 +891,15 @@ def _fig10_summary(robot: str, gains: dict, verdicts: dict, rl_path: Path | None
     return text
 
 
+# Fig 10's shipped tables: `on` (sim3d.scenario.DEFAULT_SHIPPED_LIP's set) and the other LIP's, ankle-only and with
+# swing-foot placement; those trained for another walk than the robot's run as an experiment (the sweep allows the
+# mismatch, and the report names it)
+FIG10_SHIPPED = ("on", "on+foot", "paper", "paper+foot")
+FIG10_LABELS = {"on": "shipped tables (on)", "on+foot": "on, + foot placement", "paper": "paper-LIP tables",
+                "paper+foot": "paper-LIP, + foot placement", "identified": "identified-LIP tables",
+                "identified+foot": "identified-LIP, + foot placement", "off": "no control"}
+
+
 def fig10_sweeps(ctx: Context) -> tuple[list[float], list[str], dict[str, tuple[Path, list[dict]]]]:
     """Fig 10's heights, its controllers (on, off and the 2011 table if there is one) and, per robot, its
     sim3d.fall_curve folder and trial specs."""
@@ -898,7 +907,7 @@ def fig10_sweeps(ctx: Context) -> tuple[list[float], list[str], dict[str, tuple[
 
     b = ctx.budget
     levels = parse_range(b.fig10_heights, "--fig10-heights")
-    controllers = ["on", "off"] + ([str(ctx.rl_path)] if ctx.rl_path is not None else [])
+    controllers = [*FIG10_SHIPPED, "off"] + ([str(ctx.rl_path)] if ctx.rl_path is not None else [])
     sweeps = {robot: (ctx.out / f"fig10_{robot}_{b.fig10_duration_s:g}s",
                       trial_specs("step_obstacle", robot, levels, controllers, b.fig10_trials, ctx.seed,
                                   b.fig10_duration_s))
@@ -924,7 +933,10 @@ def fig10(ctx: Context) -> FigureResult:
 
     b = ctx.budget
     levels, controllers, sweeps = fig10_sweeps(ctx)
-    label = {"on": "our shipped tables", "off": "no control"}
+    from sim3d.scenario import DEFAULT_SHIPPED_LIP, ControllerChoice, lip_mismatches, load_policies
+
+    label = dict(FIG10_LABELS)
+    label["on"] = f"shipped tables (on: {DEFAULT_SHIPPED_LIP} LIP)"
     if ctx.rl_path is not None:
         label[str(ctx.rl_path)] = "2011 table"
     md, pngs, verdicts, per_robot = [], [], {}, {}
@@ -1001,6 +1013,13 @@ def fig10(ctx: Context) -> FigureResult:
              "so with a coarse grid they are narrower than that bracket."]
     if ctx.rl_path is None:
         notes.append("The 2011 table was not found, so its curve is skipped (pass --rl-table PATH).")
+    for robot in b.fig10_robots:
+        for c in controllers:
+            if c == "off":
+                continue
+            choice = ControllerChoice.parse(c, allow_mismatch=True)
+            for line in lip_mismatches(load_policies(choice, robot), robot):
+                notes.append(f"{robot}, {label[c]}: run although {line}.")
     resumed_all = sum(per_robot[r]["resumed"] for r in b.fig10_robots)
     if resumed_all:
         notes.append(f"{resumed_all} of {sum(per_robot[r]['trials'] for r in b.fig10_robots)} trials were resumed "
