@@ -7,8 +7,15 @@ import sys
 
 import pytest
 
-from sim3d.scenario import (DEFAULT_SHIPPED_LIP, SHIPPED_LIPS, ControllerChoice, UserError, lip_mismatches,
-                            load_policies, robot_lip_facts)
+from sim3d.scenario import (
+    DEFAULT_SHIPPED_LIP,
+    SHIPPED_LIPS,
+    ControllerChoice,
+    UserError,
+    lip_mismatches,
+    load_policies,
+    robot_lip_facts,
+)
 
 
 def test_names_and_the_foot_suffix():
