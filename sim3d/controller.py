@@ -34,7 +34,8 @@ Measured (nao_like, backward pushes while marking time, 16 trials a level, the s
 `python -m sim3d.fall_curve --scenario push --impulses 1.0:1.6:0.1 --trials 16`): falls at 1.0-1.6 N s 'integrate'
 0/0/0/0/0/3/2, 'displace' 0/0/0/0/0/0/3, off 0/0/0/0/0/1/4; at 1.8 and 2.0 N s 6 and 16, 10 and 14, off 13 and 15;
 Cycloid-like at 1.0/1.1/1.2 N s 0/3/16, 0/1/15, off 0/0/15. The two readings do not differ beyond the intervals;
-'displace' is the default as the bounded action the paper's text describes.
+'displace' is the default as the bounded action the paper's text describes. What the loop lost by was the lean's
+step error (sim3d.gait_kernel.swing_in_ground_frame), not the ankle's reading.
 The delta_f of each reading is its own (`DELTA_F_RAD`): 0.5 deg per tick to integrate (below); 1.5 deg to displace,
 so that 2 delta_f = 3 deg, the offset whose torque kp * theta puts the whole weight's CoP at the foot edge (below).
 
@@ -347,6 +348,9 @@ class SagittalController:
 # The closed loop on the simulated robot: sensors -> observations -> estimator -> controller -> gait -> servos
 
 
+SWING_FRAME_DEFAULT = "ground"  # ControlLoop's swing_frame (issue 20; its docstring)
+
+
 class TickRecord(NamedTuple):
     """One control tick of the loop (paper units). x_true_mm / xdot_true_mm_s are MuJoCo truth, for evaluation only."""
 
@@ -385,14 +389,27 @@ class ControlLoop:
     0/0 with "estimate", 2/0 with "gait" (the policy counts on the catching step the gait then does not make).
     With the earlier estimator (accelerometer pitch, differenced x) "estimate" made the open-loop robot fall on
     flat ground 6/6.
+
+    swing_frame: "ground" (default, issue 20: the swing foot placed at the support foot plus the estimated x + w in
+    the ground frame of the observer's torso pitch, and kept parallel to the ground, section V) or "torso" (before:
+    the gait's plan in the torso frame as if upright, the swing foot parallel to the torso). In the torso frame each
+    degree of lean moved the landing by the ankle's depth below the hip times 17 mrad (Nao-like 0.185 m: 3.2 mm;
+    the issue measured 4.8 mm per degree of ankle offset, the CoM moving too): after a 1.8 N s backward push the
+    Nao-like's catching steps landed 33-120 mm ahead of the CoM where the rule asks for a step behind it, on and
+    off alike (instrumented seeds 80000-80001: both fell; in the ground frame within 21 mm, both stood).
     """
 
     W_RULE_X = ("estimate", "gait")
+    SWING_FRAMES = ("torso", "ground")
 
     def __init__(self, phys, gait, estimator, observer, controller: SagittalController | None = None,  # noqa: ANN001
-                 sensor_model=None, record_truth: bool = True, w_rule_x: str = "estimate") -> None:  # noqa: ANN001
+                 sensor_model=None, record_truth: bool = True, w_rule_x: str = "estimate",  # noqa: ANN001
+                 swing_frame: str = SWING_FRAME_DEFAULT) -> None:
         if w_rule_x not in self.W_RULE_X:
             raise ValueError(f"unknown w_rule_x {w_rule_x!r}; valid: {', '.join(self.W_RULE_X)}")
+        if swing_frame not in self.SWING_FRAMES:
+            raise ValueError(f"unknown swing_frame {swing_frame!r}; valid: {', '.join(self.SWING_FRAMES)}")
+        self.swing_frame = swing_frame
         self.w_rule_x = w_rule_x  # x for the swing-foot rule w = x / 1.2: the estimate, or the gait's own plan
 
         for lip in (estimator.lip,) + ((controller.lip,) if controller is not None else ()):
@@ -453,7 +470,8 @@ class ControlLoop:
         x_for_w = x_e if self.w_rule_x == "estimate" else None  # None: the gait's planned x
         per_foot = None if out is None else (out.ankle_offset_l_rad, out.ankle_offset_r_rad)
         # a WalkCommand's fields (valid ones); the gait picks the support's offset after a switch
-        targets = gait.step_with(r, forward_mm_s, x_for_w, placement, per_foot)
+        pitch = o.pitch_rad if self.swing_frame == "ground" else None
+        targets = gait.step_with(r, forward_mm_s, x_for_w, placement, per_foot, pitch)
         new_support = gait.support
         offset = support_offset_rad(per_foot, new_support)  # what the gait added, to the foot it now stands on
         if new_support != support:

@@ -28,7 +28,10 @@ What it does each control tick (`Gait.step(readings, command) -> joint targets`)
    (command.placement_d in {-1, 0, 1}) w moves instead by d * 5 mm per tick (eq 4), starting each step from the
    foot's actual place (eq 7).
 5. Closed-form IK (sim3d.leg_ik) for both legs, torso upright, feet parallel to the ground, hip yaw 0; the ankle-pitch
-   offset of the command (the controller's delta-f, rad) is added to the support foot's ankle pitch.
+   offset of the command (the controller's delta-f, rad) is added to the support foot's ankle pitch. Given the
+   estimated torso pitch (the control loop's, issue 20), the swing foot's landing is placed in the ground frame, at
+   the support foot plus x + w, and the swing foot is kept parallel to the ground, not to a leaning torso
+   (sim3d.gait_kernel.swing_in_ground_frame).
 
 Only sensed quantities enter: encoders (feet positions), the FSRs (CoP) and, if given, the estimator's x. Never
 ground truth. Units: the gait works in m, s, rad internally; the command and the exposed phase are in the paper's
@@ -343,10 +346,13 @@ class Gait:
                               command.ankle_offsets_lr_rad)
 
     def step_with(self, readings: SensorReadings, forward_mm_s: float, x_mm: float | None = None,
-                  placement_d: int | None = None, ankle_offsets_lr_rad: tuple[float, float] | None = None
-                  ) -> np.ndarray:
+                  placement_d: int | None = None, ankle_offsets_lr_rad: tuple[float, float] | None = None,
+                  torso_pitch_rad: float | None = None) -> np.ndarray:
         """`step` on a command's fields, checked as WalkCommand checks them (the control loop's call at every
-        tick, without building a WalkCommand)."""
+        tick, without building a WalkCommand). torso_pitch_rad (the estimate; None: the torso taken as upright):
+        the swing foot lands in the ground frame, at the support foot plus x + w of the CoM, and is kept parallel
+        to the ground (section V), so that a torso lean is not a step error (sim3d.gait_kernel.swing_in_ground_frame;
+        issue 20)."""
         check_command(forward_mm_s, placement_d)
         offset_l, offset_r = (0.0, 0.0) if ankle_offsets_lr_rad is None else ankle_offsets_lr_rad
         d = placement_d
@@ -355,7 +361,8 @@ class Gait:
         status = gk.gait_tick(self.state.v, self._pv, enc, fsr_l, fsr_r, self._leg_idx, self._fsr_y_m, self._home,
                               self.p.feet_speed_m_s(forward_mm_s), x_mm is not None,
                               0.0 if x_mm is None else float(x_mm), d is not None, 0.0 if d is None else float(d),
-                              float(offset_l), float(offset_r), targets)
+                              float(offset_l), float(offset_r), targets, torso_pitch_rad is not None,
+                              0.0 if torso_pitch_rad is None else float(torso_pitch_rad))
         if status == gk.UNREACHABLE:
             self._raise_unreachable(self.last_foot_targets)
         self.last_targets = targets

@@ -26,7 +26,8 @@ SWING_STEP_M = SWING_STEP_MM / 1000.0  # |d| of eq 4 per tick (lipctl.params.SWI
  S_REACH_CLAMPS, S_BLEND_LEFT, S_HAVE_FEET) = range(14)
 S_BLEND = S_HAVE_FEET + 1  # 6 slots: the blend offsets of the left then the right ankle target (m)
 S_FEET = S_BLEND + 6  # 6 slots: the last ankle targets (m from each hip joint), left then right
-N_STATE = S_FEET + 6
+S_SWING_CORR = S_FEET + 6  # 3 slots: the swing target's ground-frame correction at landing (m, torso frame)
+N_STATE = S_SWING_CORR + 3
 
 # parameter slots (sim3d.gait.Gait fills them from GaitParams and GaitRobot)
 (P_STEP_S, P_SWING_Q, P_SWING_SPAN, P_SWITCH_FRAC, P_TIMEOUT_STEPS, P_MAX_ACCEL, P_W_RATIO, P_MAX_X, P_START_RAMP,
@@ -117,6 +118,8 @@ def switch(s: np.ndarray, p: np.ndarray) -> None:
     s[S_X], s[S_W] = -w_old, -x_old  # eqs 6-7: the feet stay where they are on the floor
     s[S_W_TARGET] = s[S_W]
     s[S_SWITCHES] += 1.0
+    for k in range(3):
+        s[S_SWING_CORR + k] = 0.0
     if s[S_HAVE_FEET] != 0.0:
         after = np.empty((2, 3))
         feet_m(s, p, 0.0, 0.0, after)
@@ -127,11 +130,33 @@ def switch(s: np.ndarray, p: np.ndarray) -> None:
 
 
 @njit(cache=True)
+def swing_in_ground_frame(s: np.ndarray, feet: np.ndarray, x_sep_m: float, pitch_rad: float, progress: float,
+                          landed: bool) -> None:
+    """Move the swing foot's target (feet, m from each hip joint, torso frame; in place) toward its place in the
+    ground frame: the support foot's target plus the planned separation, its x taken as x_sep_m (the CoM's x over
+    the support foot plus w), rotated into a torso pitched by pitch_rad (Ry, + = leaning forward). The move grows
+    with progress (0 at lift-off: the foot where it is, 1 at touch-down); once landed, the correction of the
+    touch-down is held (S_SWING_CORR), so that a foot on the floor is not dragged by a changing pitch."""
+    sup = int(s[S_SUPPORT])
+    sw = 1 - sup
+    if not landed:
+        c, sn = math.cos(pitch_rad), math.sin(pitch_rad)
+        dy = feet[sw, 1] - feet[sup, 1]
+        dz = feet[sw, 2] - feet[sup, 2]
+        ground = (feet[sup, 0] + c * x_sep_m - sn * dz, feet[sup, 1] + dy, feet[sup, 2] + sn * x_sep_m + c * dz)
+        for k in range(3):
+            s[S_SWING_CORR + k] = progress * (ground[k] - feet[sw, k])
+    for k in range(3):
+        feet[sw, k] = feet[sw, k] + s[S_SWING_CORR + k]
+
+
+@njit(cache=True)
 def targets_for(s: np.ndarray, p: np.ndarray, feet: np.ndarray, ankle_offset_rad: float, leg_idx: np.ndarray,
-                home_ctrl: np.ndarray, out: np.ndarray) -> int:
-    """Actuator targets (rad, into out) that put each ankle at feet[side] (m from its hip joint), feet flat, the
-    offset added to the support foot's ankle pitch; a target beyond the straight leg is clamped (counted in
-    S_REACH_CLAMPS). Returns 0, or UNREACHABLE."""
+                home_ctrl: np.ndarray, out: np.ndarray, swing_offset_rad: float = 0.0) -> int:
+    """Actuator targets (rad, into out) that put each ankle at feet[side] (m from its hip joint), feet parallel to
+    the torso, the offset added to the support foot's ankle pitch and swing_offset_rad to the swing foot's (-pitch:
+    parallel to the ground); a target beyond the straight leg is clamped (counted in S_REACH_CLAMPS). Returns 0, or
+    UNREACHABLE."""
     out[:] = home_ctrl
     ang = np.empty(6)
     for side in range(2):
@@ -142,8 +167,7 @@ def targets_for(s: np.ndarray, p: np.ndarray, feet: np.ndarray, ankle_offset_rad
         status, _ = solve_kernel(p[P_THIGH], p[P_TIBIA], p[P_ROLL_TO_PITCH], x, y, z, ang)
         if status != SOLVED:
             return UNREACHABLE
-        if side == int(s[S_SUPPORT]):
-            ang[4] += ankle_offset_rad
+        ang[4] += ankle_offset_rad if side == int(s[S_SUPPORT]) else swing_offset_rad
         for k in range(6):
             out[leg_idx[side, k]] = ang[k]
     return 0
@@ -153,9 +177,10 @@ def targets_for(s: np.ndarray, p: np.ndarray, feet: np.ndarray, ankle_offset_rad
 def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, fsr_r: np.ndarray,
               leg_idx: np.ndarray, fsr_y_m: np.ndarray, home_ctrl: np.ndarray, v_cmd: float, has_x: bool,
               x_mm: float, has_d: bool, d: float, offset_l_rad: float, offset_r_rad: float,
-              out: np.ndarray) -> int:
+              out: np.ndarray, has_pitch: bool = False, pitch_rad: float = 0.0) -> int:
     """One 10 ms tick (sim3d.gait.Gait.step) at the commanded feet speed v_cmd (m/s, GaitParams.feet_speed_m_s):
-    the targets go into out; returns 0, or UNREACHABLE."""
+    the targets go into out; returns 0, or UNREACHABLE. has_pitch: the swing foot is placed in the ground frame of
+    a torso pitched by pitch_rad (the estimate) and kept parallel to the ground (swing_in_ground_frame)."""
     ts = p[P_STEP_S]
     s[S_TP] += DT_S
     s[S_ELAPSED] += DT_S
@@ -214,9 +239,14 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
             for j in range(3):
                 feet[side, j] = feet[side, j] + k * s[S_BLEND + 3 * side + j]
         s[S_BLEND_LEFT] = pymax(0.0, s[S_BLEND_LEFT] - DT_S)
+    swing_offset = 0.0
+    if has_pitch:
+        x_over_support = 1e-3 * x_mm if has_x and not switched else s[S_X]
+        swing_in_ground_frame(s, feet, x_over_support + s[S_W], pitch_rad, parabolic_step(s_now), s_prev >= 1.0)
+        swing_offset = -pitch_rad
     for side in range(2):
         for j in range(3):
             s[S_FEET + 3 * side + j] = feet[side, j]
     s[S_HAVE_FEET] = 1.0
     offset = offset_l_rad if support == 0 else offset_r_rad
-    return targets_for(s, p, feet, offset, leg_idx, home_ctrl, out)
+    return targets_for(s, p, feet, offset, leg_idx, home_ctrl, out, swing_offset)

@@ -8,7 +8,9 @@ from lipctl.params import robot_preset
 from sim3d.controller import (
     ANKLE_JOINT_SIGN,
     ANKLE_TABLE,
+    SWING_FRAME_DEFAULT,
     ControllerConfig,
+    ControlLoop,
     SagittalController,
     discretise_cop,
 )
@@ -205,3 +207,9 @@ def test_a_lipctl_policy_gives_what_any_policy_like_gives():
         support = ("l", "r", None)[rng.integers(3)]
         assert fast.step(x, xd, w, t, *cops, gait_support=support) == slow.step(x, xd, w, t, *cops,
                                                                                    gait_support=support)
+
+
+def test_the_loop_places_the_swing_foot_in_the_ground_frame_by_default_and_checks_the_frame():
+    assert SWING_FRAME_DEFAULT == "ground" and SWING_FRAME_DEFAULT in ControlLoop.SWING_FRAMES
+    with pytest.raises(ValueError, match="swing_frame"):
+        ControlLoop(None, None, None, None, swing_frame="hip")

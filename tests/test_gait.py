@@ -237,3 +237,45 @@ def test_state_slots_read_and_write_the_kernel_state() -> None:
     g.state.x_m = 0.01
     assert g.x_mm == pytest.approx(10.0) and g.state.v[gait_kernel.S_X] == 0.01
     assert g.state.v[gait_kernel.S_SUPPORT] == 1.0  # the right foot (sim3d.robots.SIDES order)
+
+
+def _ground_frame(v: np.ndarray, pitch_rad: float) -> np.ndarray:
+    """A torso-frame vector (x, y, z) in the ground frame of a torso pitched by pitch_rad (Ry, + leaning forward)."""
+    c, s = math.cos(pitch_rad), math.sin(pitch_rad)
+    return np.array([c * v[0] + s * v[2], v[1], -s * v[0] + c * v[2]])
+
+
+def test_without_a_pitch_lean_the_ground_frame_swing_is_the_torso_frame_plan() -> None:
+    g0, g1 = Gait(ROBOT, PARAMS, first_support="l"), Gait(ROBOT, PARAMS, first_support="l")
+    for _ in range(30):  # the gait's own x (no estimate): nothing to change at pitch 0
+        a = g0.step_with(readings(g0, "l"), 100.0)
+        b = g1.step_with(readings(g1, "l"), 100.0, torso_pitch_rad=0.0)
+        np.testing.assert_allclose(b, a, atol=1e-12)
+
+
+@pytest.mark.parametrize("pitch_rad", [-0.06, 0.04])
+def test_a_leaning_torso_lands_the_swing_foot_at_x_plus_w_in_the_ground_frame_parallel_to_it(pitch_rad) -> None:
+    """Issue 20: the landing from the support foot and the estimated x (w = x / 1.2) in the ground frame, the swing
+    foot parallel to the ground; in the torso frame (pitch not given) a lean of 0.06 rad moves it ~14 mm."""
+    x_mm = 24.0
+    g, g_torso = Gait(ROBOT, PARAMS, first_support="l"), Gait(ROBOT, PARAMS, first_support="l")
+    while g.swing_fraction() < 1.0:
+        tg = g.step_with(readings(g, "l"), 0.0, x_mm, torso_pitch_rad=pitch_rad)
+        tt = g_torso.step_with(readings(g_torso, "l"), 0.0, x_mm)
+    assert g.support == "l" and g.state.switches == 0
+    f = g.last_foot_targets
+    sep = _ground_frame(f["r"] - f["l"], pitch_rad)  # swing ankle from the support ankle, ground frame
+    assert g.state.w_m == pytest.approx(1e-3 * x_mm / W_RATIO)  # landed at the target w
+    assert 1e3 * sep[0] == pytest.approx(x_mm + x_mm / W_RATIO, abs=1e-9)  # CoM's x over the support + w
+    assert 1e3 * sep[2] == pytest.approx(0.0, abs=1e-9)  # level with the support foot on the ground
+    ft = g_torso.last_foot_targets
+    torso_sep = _ground_frame(ft["r"] - ft["l"], pitch_rad)
+    assert abs(1e3 * (torso_sep[0] - sep[0])) > 4.0  # what the torso-frame plan gets wrong under this lean
+    i = NAMES.index("r_ankle_pitch")  # parallel to the ground: the torso's pitch taken off the swing ankle
+    assert tg[i] - g.targets_for(f)[i] == pytest.approx(-pitch_rad)
+    assert tt[i] == pytest.approx(g_torso.targets_for(ft)[i])
+    # once down, the foot's correction stays that of its landing while the estimate of the lean moves on
+    correction = g.last_foot_targets["r"] - g_torso.last_foot_targets["r"]
+    g.step_with(readings(g, "l"), 0.0, x_mm, torso_pitch_rad=pitch_rad + 0.05)
+    g_torso.step_with(readings(g_torso, "l"), 0.0, x_mm)
+    np.testing.assert_allclose(g.last_foot_targets["r"] - g_torso.last_foot_targets["r"], correction, atol=1e-12)
