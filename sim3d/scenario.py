@@ -193,7 +193,13 @@ class Walker:
         self.spec = self.phys.spec
         self.gait = make_gait(self.phys)
         self.lip = self.gait.lip(self.spec.lip)
-        self.estimator = LipStateEstimator(self.lip)
+        # with foot placement the policy reads the swing foot it commanded (eq 4, w + d: the LIP's w), not the measured
+        # one: the gait's interpolation and the servos let the true w follow a d only over ~150 ms, so a policy fed
+        # the measured w keeps pushing d, overshoots by 20-46 mm and lands where its target was ~110 ms before, and
+        # x grows 1.5-2x a step until it falls (flat ground, Nao-like, 10/10; the commanded w: 0/5 in 20 s, |x|
+        # after each exchange <= 2 mm; helper-4's instrumented episodes, 2026-12-21). Ankle-only: the measured w.
+        w_source = "model" if controller.kind != "off" and controller.foot_placement else "kinematic"
+        self.estimator = LipStateEstimator(self.lip, w_source=w_source)
         self.controller = None
         self.lip_mismatch: str | None = None  # what differs between the tables' LIP and the robot's, if allowed
         if controller.kind != "off":

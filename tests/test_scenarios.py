@@ -267,8 +267,10 @@ def test_foot_placement_in_the_loop_moves_the_swing_target_by_the_policys_d():
 
     w = Walker("nao_like", ControllerChoice("on", foot_placement=True), episode_streams(0))
     w.set_goal("balance")
+    torso = w.phys.model.body(w.spec.torso_body).id
     moved = 0
-    for _ in range(150):
+    for k in range(150):  # marking time the table answers d = 0 throughout: a 1.5 N s push backward makes it step
+        w.phys.data.xfrc_applied[torso, 0] = -15.0 if 50 <= k < 60 else 0.0
         before, support = w.gait.w_target_mm, w.gait.support
         w.tick()
         d = w.last.control.d
