@@ -114,7 +114,7 @@ class ControllerConfig:
     """Ankle / swing-foot control parameters (units in the names)."""
 
     ankle_mode: str = "displace"  # ANKLE_MODES: a as this tick's displacement, or added to the offset every tick
-    delta_f_rad: float | None = None  # the paper's small ankle-pitch movement; None: DELTA_F_RAD[ankle_mode]
+    delta_f_rad: float | None = None  # the paper's small ankle-pitch movement; None: DELTA_F_RAD[ankle_mode] (delta_f)
     max_offset_rad: float = math.radians(6.0)  # bound of the ankle offset
     cop_threshold_frac: float = 0.25  # |p| > frac * foot length (from the foot centre) -> back / front
     mov_frac: float = MOV_FRAC  # eq 9 windows (sim3d.sensors.MOV_FRAC)
@@ -123,14 +123,18 @@ class ControllerConfig:
     def __post_init__(self) -> None:
         if self.ankle_mode not in ANKLE_MODES:
             raise ValueError(f"unknown ankle_mode {self.ankle_mode!r}; valid: {', '.join(ANKLE_MODES)}")
-        if self.delta_f_rad is None:
-            object.__setattr__(self, "delta_f_rad", DELTA_F_RAD[self.ankle_mode])
-        if not (math.isfinite(self.delta_f_rad) and self.delta_f_rad >= 0):
+        if not (math.isfinite(self.delta_f) and self.delta_f >= 0):
             raise ValueError(f"delta_f_rad must be finite and >= 0, got {self.delta_f_rad}")
         if not self.max_offset_rad > 0:
             raise ValueError(f"max_offset_rad must be positive, got {self.max_offset_rad}")
         if not 0 < self.cop_threshold_frac < 0.5:
             raise ValueError(f"cop_threshold_frac must be in (0, 0.5), got {self.cop_threshold_frac}")
+
+    @property
+    def delta_f(self) -> float:
+        """The ankle-pitch movement in force (rad): delta_f_rad, or the ankle mode's default when it is None (so
+        that dataclasses.replace(cfg, ankle_mode=...) takes the new mode's)."""
+        return DELTA_F_RAD[self.ankle_mode] if self.delta_f_rad is None else float(self.delta_f_rad)
 
     @property
     def ankle_mode_code(self) -> int:
@@ -318,7 +322,7 @@ class SagittalController:
         cop_l = math.nan if cop_l_centre_mm is None else float(cop_l_centre_mm)
         cop_r = math.nan if cop_r_centre_mm is None else float(cop_r_centre_mm)
         ankle = (self._offsets, ANKLE_ARRAY, side, cop_l, cop_r, self.foot_length_mm, cfg.cop_threshold_frac,
-                 cfg.delta_f_rad, cfg.max_offset_rad, cfg.ankle_mode_code)
+                 cfg.delta_f, cfg.max_offset_rad, cfg.ankle_mode_code)
         if finite and self._kernel_table is not None:  # a lipctl Policy: its lookup and the ankle in one call
             c, d, p, a, delta_f = policy_ankle_tick(*self._kernel_table, float(x_mm), float(xdot_mm_s), float(w_mm),
                                                     float(self.policy_time_ms(t_ms)), *ankle)

@@ -45,13 +45,14 @@ from sim3d.cli import OneLineErrorParser, fail, folder, make_writable_dir, nonne
 from sim3d.sweep import ERROR, ResumeError, SweepStopped, provenance, run_sweep
 
 # low_bar_speed: sim3d.low_bar (the bar at hip height) at each walk speed
-SCENARIOS = ("step_obstacle", "push", "low_bar", "low_bar_speed")
-UNITS = {"step_obstacle": "mm", "push": "N s", "low_bar": "mm", "low_bar_speed": "mm/s"}
-LEVEL_NAME = {"step_obstacle": "step height", "push": "push impulse", "low_bar": "bar height",
-              "low_bar_speed": "walk speed"}
-LEVEL_FLAG = {"step_obstacle": "--heights", "push": "--impulses", "low_bar": "--bar-heights",
-              "low_bar_speed": "--speeds"}
-DEFAULT_LEVELS = {"step_obstacle": "0:20:2", "push": "0:3:0.5", "low_bar": "80:240:40", "low_bar_speed": "50:200:50"}
+SCENARIOS = ("step_obstacle", "push", "push_forward", "low_bar", "low_bar_speed")
+UNITS = {"step_obstacle": "mm", "push": "N s", "push_forward": "N s", "low_bar": "mm", "low_bar_speed": "mm/s"}
+LEVEL_NAME = {"step_obstacle": "step height", "push": "push impulse", "push_forward": "push impulse",
+              "low_bar": "bar height", "low_bar_speed": "walk speed"}
+LEVEL_FLAG = {"step_obstacle": "--heights", "push": "--impulses", "push_forward": "--impulses",
+              "low_bar": "--bar-heights", "low_bar_speed": "--speeds"}
+DEFAULT_LEVELS = {"step_obstacle": "0:20:2", "push": "0:3:0.5", "push_forward": "0:3:0.5", "low_bar": "80:240:40",
+                  "low_bar_speed": "50:200:50"}
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -59,7 +60,8 @@ DEFAULT_LEVELS = {"step_obstacle": "0:20:2", "push": "0:3:0.5", "low_bar": "80:2
 
 
 def scenario_class(scenario: str):  # noqa: ANN201
-    """StepObstacle ('step_obstacle'), Push ('push') or LowBar ('low_bar', 'low_bar_speed')."""
+    """StepObstacle ('step_obstacle'), Push ('push': backward), PushForward ('push_forward') or LowBar ('low_bar',
+    'low_bar_speed')."""
     if scenario == "step_obstacle":
         from sim3d.step_obstacle import StepObstacle
 
@@ -68,9 +70,9 @@ def scenario_class(scenario: str):  # noqa: ANN201
         from sim3d.low_bar import LowBar
 
         return LowBar
-    from sim3d.push import Push
+    from sim3d.push import Push, PushForward
 
-    return Push
+    return PushForward if scenario == "push_forward" else Push
 
 
 def outcomes(scenario: str) -> tuple[str, ...]:
@@ -80,8 +82,8 @@ def outcomes(scenario: str) -> tuple[str, ...]:
 
 # the scenario field a sweep's level sets: the step height (mm), the push impulse (N s), the bar height (mm), the
 # walk speed (mm/s)
-LEVEL_FIELD = {"step_obstacle": "height_mm", "push": "impulse_ns", "low_bar": "height_mm",
-               "low_bar_speed": "speed_mm_s"}
+LEVEL_FIELD = {"step_obstacle": "height_mm", "push": "impulse_ns", "push_forward": "impulse_ns",
+               "low_bar": "height_mm", "low_bar_speed": "speed_mm_s"}
 
 
 def make_scenario(scenario: str, level: float, duration_s: float, step_length_mm: float | None = None):  # noqa: ANN201
@@ -193,6 +195,7 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
             for ctl in controllers:
                 specs.append({
                     "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{text}|{s}|{seconds}s{noise}{plank}",
+                    # foot_placement: the sweep's --foot-placement flag; a NAME+foot controller is foot placement too
                     "scenario": scenario, "robot": robot, "controller": ctl, "foot_placement": int(foot_placement),
                     "level": text, "seed": s, "duration_s": duration_s, "sensor_noise": int(sensor_noise),
                     "step_length_mm": length,
@@ -373,7 +376,8 @@ def main(argv: list[str] | None = None) -> int:
                             formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="nao_like (default) or cycloid_like")
     ap.add_argument("--scenario", default="step_obstacle", choices=SCENARIOS,
-                    help="step_obstacle (default: levels are step heights, mm), push (levels are impulses, N s), "
+                    help="step_obstacle (default: levels are step heights, mm), push (backward; levels are "
+                         "impulses, N s), push_forward (the same toward the front), "
                          "low_bar (levels are bar heights, mm) or low_bar_speed (the bar at hip height; levels are "
                          "walk speeds, mm/s)")
     ap.add_argument("--heights", default=None, metavar="A:B:STEP",
@@ -414,10 +418,10 @@ def main(argv: list[str] | None = None) -> int:
         _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
     if not 1 <= args.trials < MAX_TRIALS:
         _fail(f"--trials must be in [1, {MAX_TRIALS}), got {args.trials}")
-    given = {"step_obstacle": args.heights, "push": args.impulses, "low_bar": args.bar_heights,
-             "low_bar_speed": args.speeds}
+    given = {"step_obstacle": args.heights, "push": args.impulses, "push_forward": args.impulses,
+             "low_bar": args.bar_heights, "low_bar_speed": args.speeds}
     for other, text in given.items():
-        if other != args.scenario and text is not None:
+        if LEVEL_FLAG[other] != LEVEL_FLAG[args.scenario] and text is not None:
             _fail(f"{LEVEL_FLAG[other]} belongs to --scenario {other}; use {LEVEL_FLAG[args.scenario]} for "
                   f"{args.scenario}")
     if args.step_length is not None and args.scenario != "step_obstacle":
@@ -426,11 +430,12 @@ def main(argv: list[str] | None = None) -> int:
         text = given[args.scenario]
         levels = parse_range(DEFAULT_LEVELS[args.scenario] if text is None else text, LEVEL_FLAG[args.scenario])
         controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
-        if not controllers or len(set(controllers)) != len(controllers):
+        choices = [ControllerChoice.parse(c, foot_placement=args.foot_placement, allow_mismatch=args.allow_mismatch)
+                   for c in controllers]
+        # distinct as parsed: 'on' is the identified set, NAME+foot is NAME with --foot-placement
+        if not controllers or len({(ch.kind, ch.lip, ch.path, ch.foot_placement) for ch in choices}) != len(choices):
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
-        for c in controllers:  # load every table now: a file that is no usable policy fails here, not per trial
-            choice = ControllerChoice.parse(c, foot_placement=args.foot_placement,
-                                            allow_mismatch=args.allow_mismatch)
+        for choice in choices:  # load every table now: a file that is no usable policy fails here, not per trial
             if choice.kind != "off":
                 load_policies(choice, args.robot)
         duration = args.duration if args.duration is not None else scenario_class(args.scenario).duration_s

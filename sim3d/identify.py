@@ -428,7 +428,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=positive_int, default=DEFAULT_SEEDS,
                     help=f"walks per goal, seeds 0 .. N-1 (default {DEFAULT_SEEDS})")
     ap.add_argument("--seconds", type=float, default=DEFAULT_SECONDS,
-                    help=f"simulated seconds per walk, > {SETTLE_S:g} (default {DEFAULT_SECONDS:g})")
+                    help=f"simulated seconds per walk, > {SETTLE_S + 1.0:g} (the start ramp and one second; "
+                         f"default {DEFAULT_SECONDS:g})")
     ap.add_argument("--plot", type=Path, default=None, metavar="PNG", help="also draw the fits (matplotlib)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     args = ap.parse_args(argv)

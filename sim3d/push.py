@@ -104,6 +104,14 @@ class Push(Scenario):
         walker.phys.data.xfrc_applied[self._torso, :3] = self._force_n * self._dir if on else 0.0
 
 
+@dataclass
+class PushForward(Push):
+    """The same push toward the front (0 deg): sim3d.fall_curve's --scenario push_forward."""
+
+    name = "push_forward"
+    direction_deg: float = 0.0
+
+
 def _summary(result) -> list[str]:  # noqa: ANN001
     e = result.extras
     if e["push_time_s"] is None:

@@ -1,6 +1,7 @@
 """Section V-B: the c x p -> delta_f table, the windows, offsets, run-time policy switching (no MuJoCo)."""
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -63,8 +64,8 @@ def test_first_tick_offset_is_a_delta_f_on_the_support_ankle_with_the_joint_sign
     assert out.support == "r"
     assert out.a == ANKLE_TABLE[(c, out.p)]
     # a CoP wanted to the front (c = +1) -> the ankle pitch goes positive (toe down)
-    assert out.ankle_offset_r_rad == pytest.approx(ANKLE_JOINT_SIGN * out.a * cfg.delta_f_rad)
-    assert out.ankle_offset_r_rad == pytest.approx(joint_steps * cfg.delta_f_rad)
+    assert out.ankle_offset_r_rad == pytest.approx(ANKLE_JOINT_SIGN * out.a * cfg.delta_f)
+    assert out.ankle_offset_r_rad == pytest.approx(joint_steps * cfg.delta_f)
     assert out.ankle_offset_l_rad == 0.0
 
 
@@ -73,19 +74,20 @@ def test_integrate_accumulates_while_p_differs_from_c():
     ctl = SagittalController(FakePolicy(1), LIP, cfg)
     for k in range(5):
         ctl.step(0.0, 0.0, 0.0, 30.0 + 10 * k, None, -50.0)
-    assert ctl.offset_rad["r"] == pytest.approx(10 * cfg.delta_f_rad)
+    assert ctl.offset_rad["r"] == pytest.approx(10 * cfg.delta_f)
 
 
 def test_displace_is_bounded_while_p_differs_from_c_and_follows_p():
     """Issue 20: the paper's a as this tick's rotation from the gait's ankle, not added up while p != c persists."""
     cfg = ControllerConfig()
-    assert cfg.ankle_mode == "displace" and cfg.delta_f_rad == pytest.approx(math.radians(1.5))
+    assert cfg.ankle_mode == "displace" and cfg.delta_f == pytest.approx(math.radians(1.5))
+    assert replace(cfg, ankle_mode="integrate").delta_f == pytest.approx(math.radians(0.5))  # the new mode's default
     ctl = SagittalController(FakePolicy(1), LIP, cfg)
     for k in range(10):  # CoP at the heel, wanted at the toe: twice the usual rotation, held, not wound up
         out = ctl.step(0.0, 0.0, 0.0, 30.0 + 10 * k, None, -50.0)
-        assert out.ankle_offset_r_rad == pytest.approx(2 * cfg.delta_f_rad)
+        assert out.ankle_offset_r_rad == pytest.approx(2 * cfg.delta_f)
     out = ctl.step(0.0, 0.0, 0.0, 140.0, None, 0.0)  # the CoP moved to the middle: one delta_f
-    assert out.ankle_offset_r_rad == pytest.approx(cfg.delta_f_rad)
+    assert out.ankle_offset_r_rad == pytest.approx(cfg.delta_f)
     out = ctl.step(0.0, 0.0, 0.0, 150.0, None, 50.0)  # the action is in force: the gait's own ankle
     assert out.a == 0 and out.ankle_offset_r_rad == 0.0
     out = ctl.step(0.0, 0.0, 0.0, 160.0, None, None)  # no CoP: no action, back toward flat
@@ -102,10 +104,10 @@ def test_no_action_outside_windows_and_offset_returns_to_flat():
     ctl = SagittalController(FakePolicy(1), LIP, cfg)
     for k in range(5):
         ctl.step(0.0, 0.0, 0.0, 30.0 + 10 * k, None, -50.0)
-    assert ctl.offset_rad["r"] == pytest.approx(10 * cfg.delta_f_rad)
+    assert ctl.offset_rad["r"] == pytest.approx(10 * cfg.delta_f)
     out = ctl.step(0.0, 0.0, 0.0, T_DOUBLE, -50.0, -50.0)
     assert out.a == 0 and out.support is None
-    assert out.ankle_offset_r_rad == pytest.approx(8 * cfg.delta_f_rad)  # ramps back at 2 delta_f per tick
+    assert out.ankle_offset_r_rad == pytest.approx(8 * cfg.delta_f)  # ramps back at 2 delta_f per tick
     for _ in range(10):
         out = ctl.step(0.0, 0.0, 0.0, T_DOUBLE, -50.0, -50.0)
     assert out.ankle_offset_r_rad == 0.0

@@ -87,6 +87,10 @@ def test_trial_ids_name_the_duration_and_the_seed_packing_is_guarded():
         (["--speeds", "100"], "--speeds belongs"),
         (["--step-length", "-300"], "--step-length"),
         (["--controller", "on,on"], "distinct"),
+        (["--controller", "on,identified"], "distinct"),  # 'on' is the identified set
+        (["--controller", "on+foot,on", "--foot-placement"], "distinct"),
+        (["--controller", "paper"], "--allow-mismatch"),
+        (["--scenario", "push_forward", "--heights", "0:4:2"], "--impulses"),
         (["--heights", "0,500"], "--height"),
         (["--workers", "100000"], "at most"),
         (["--seed", "-1"], "--seed"),
@@ -140,6 +144,14 @@ def test_an_unusable_policy_file_is_refused_before_the_sweep(tmp_path, capsys):
         assert needle in one_line_error(fc.main, ["--heights", "0", "--trials", "1", "--out", str(out), *extra],
                                         capsys)
         assert not out.exists()
+
+
+def test_push_forward_is_the_push_toward_the_front():
+    back, front = fc.make_scenario("push", 1.2, 5.0), fc.make_scenario("push_forward", 1.2, 5.0)
+    assert (back.direction_deg, front.direction_deg) == (180.0, 0.0)
+    assert front.impulse_ns == back.impulse_ns == 1.2 and front.name != back.name  # their own trial ids
+    ids = {s["trial_id"].split("|")[0] for s in fc.trial_specs("push_forward", "nao_like", [1.2], ["off"], 1, 0, 5.0)}
+    assert ids == {"push_forward"}
 
 
 def test_a_level_that_g_would_round_keeps_its_exact_value():
