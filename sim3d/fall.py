@@ -13,9 +13,6 @@ A fall is declared at the first control tick at which any of these holds:
    collapsed (a sit-down fall) without a tilt.
 
 The detector is latched: once fallen, it stays fallen, with the time and the criterion recorded.
-
-`SoleCorners` reads where the soles are (ground truth, as the detector reads its criteria): the scenarios that
-say what happened at an obstacle (sim3d.step_obstacle: climbed, stalled, where a fall happened) use it.
 """
 
 from __future__ import annotations
@@ -23,11 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import mujoco
-import numpy as np
-
 from sim3d.physics import Physics
-from sim3d.robots import SIDES
 
 
 @dataclass(frozen=True)
@@ -99,34 +92,3 @@ class FallDetector:
             roll, pitch, _ = truth.torso_rpy_rad()
             self.fall = Fall(self.phys.time_s, reason, tilt_deg, z, math.degrees(roll), math.degrees(pitch))
         return self.fall is not None
-
-
-class SoleCorners:
-    """The 4 bottom corners of each foot's sole - its collision box, what stands on the floor or a step - in the
-    world (m), read from MuJoCo's state: ground truth, never what the robot senses."""
-
-    def __init__(self, phys: Physics):
-        m = phys.model
-        self._data = phys.data
-        geoms, local = [], []
-        for side in SIDES:
-            body = m.body(phys.spec.foot_body(side)).id
-            boxes = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body
-                     and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX and (m.geom_contype[g] or m.geom_conaffinity[g])]
-            if len(boxes) != 1:
-                raise RuntimeError(f"{phys.spec.name}: foot {side} needs one colliding box (its sole), "
-                                   f"has {len(boxes)}")
-            sx, sy, sz = m.geom_size[boxes[0]]
-            geoms.append(boxes[0])
-            local.append([[sx, sx, -sx, -sx], [sy, -sy, sy, -sy], [-sz, -sz, -sz, -sz]])
-        self._geoms = np.array(geoms)
-        self._local = np.array(local)  # (2, 3, 4): per foot, the corners' x, y, z rows in its box's frame
-
-    def centres_m(self) -> np.ndarray:
-        """(2, 3) world position of each sole box's centre: a cheap first look before `world_m`."""
-        return self._data.geom_xpos[self._geoms]
-
-    def world_m(self) -> np.ndarray:
-        """(2, 3, 4): [foot (left, right), axis (x, y, z), corner] in the world, m."""
-        d, g = self._data, self._geoms
-        return d.geom_xpos[g][:, :, None] + d.geom_xmat[g].reshape(2, 3, 3) @ self._local

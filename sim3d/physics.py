@@ -192,19 +192,31 @@ class Truth:
 
     def foot_contact_force_n(self, side: str) -> np.ndarray:
         """Total contact force (world frame, N) the environment exerts on one foot."""
+        return self.feet_contact_sums()[check_side(side)][:3].copy()
+
+    def feet_contact_sums(self) -> dict[str, np.ndarray]:
+        """Per foot, from every contact of that foot (one pass over MjData.contact, mj_contactForce): [sum fx,
+        sum fy, sum fz, sum fz * px, sum fz * py] of the forces the environment exerts on it (world frame, N and
+        N m; p the contact point, m), so that the vertical-force CoP is the last two over the third."""
         m, d = self._p.model, self._p.data
-        fb = self._feet[side]
-        total = np.zeros(3)
+        out = {s: np.zeros(5) for s in SIDES}
         f6 = np.zeros(6)
         for i in range(d.ncon):
             c = d.contact[i]
             b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
-            if fb not in (b1, b2):
-                continue
-            mujoco.mj_contactForce(m, d, i, f6)
-            fw = c.frame.reshape(3, 3).T @ f6[:3]  # force on geom2 from geom1, world frame
-            total += fw if b2 == fb else -fw
-        return total
+            for s in SIDES:
+                fb = self._feet[s]
+                if fb not in (b1, b2):
+                    continue
+                mujoco.mj_contactForce(m, d, i, f6)
+                fw = c.frame.reshape(3, 3).T @ f6[:3]  # force on geom2 from geom1, world frame
+                if b1 == fb:
+                    fw = -fw
+                o = out[s]
+                o[:3] += fw
+                o[3] += fw[2] * c.pos[0]
+                o[4] += fw[2] * c.pos[1]
+        return out
 
 
 @njit(cache=True)
@@ -420,16 +432,22 @@ class Physics:
             x = d.qpos[m.jnt_qposadr[j2]] - m.qpos0[m.jnt_qposadr[j2]] if j2 >= 0 else 0.0
             d.qpos[a1] = m.qpos0[a1] + sum(c * x**i for i, c in enumerate(m.eq_data[e, :5]))
 
+    def sole_centres_m(self) -> np.ndarray:
+        """(2, 3) world position of each sole box's centre, left then right (MjData.geom_xpos; ground truth)."""
+        return self.data.geom_xpos[self._sole_geoms]
+
     def sole_corners_m(self) -> np.ndarray:
-        """(8, 3) world positions of the 4 bottom corners of each sole (left then right), from the current
-        kinematics (MjData.geom_xpos / geom_xmat)."""
+        """(2, 3, 4): [foot (left, right), axis (x, y, z), corner (front-left, front-right, rear-left, rear-right of
+        the box)] world positions of the 4 bottom corners of each sole, m, from the current kinematics (ground
+        truth: what stands on the floor or a step)."""
         m, d = self.model, self.data
-        out = []
-        for g in self._sole_geoms:
+        out = np.empty((2, 3, 4))
+        for i, g in enumerate(self._sole_geoms):
             hx, hy, hz = m.geom_size[g]
             rot = d.geom_xmat[g].reshape(3, 3)
-            out += [d.geom_xpos[g] + rot @ np.array([sx * hx, sy * hy, -hz]) for sx in (1, -1) for sy in (1, -1)]
-        return np.array(out)
+            for k, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
+                out[i, :, k] = d.geom_xpos[g] + rot @ np.array([sx * hx, sy * hy, -hz])
+        return out
 
     def _put_lowest_sole_corner_on_the_floor(self) -> None:
         """Move the base up or down so that the lowest of the 8 sole corners is at z = 0 after a perturbed reset
@@ -437,7 +455,7 @@ class Physics:
         intended small offset)."""
         m, d = self.model, self.data
         mujoco.mj_kinematics(m, d)
-        d.qpos[2] -= float(self.sole_corners_m()[:, 2].min())
+        d.qpos[2] -= float(self.sole_corners_m()[:, 2, :].min())
 
     # -- control --------------------------------------------------------------------------------------------
     def set_targets_rad(self, targets: np.ndarray) -> None:

@@ -11,7 +11,7 @@ length and 600 mm wide instead (up and down again, a separate case). Its near ed
 leading toe at the start; by default that distance is drawn from U(60, 110) mm with the episode's seed, which
 spreads the gait phase at which the toe meets the edge over about two steps.
 
-Outcome, from ground truth (the soles' corners, sim3d.fall.SoleCorners; never what the robot senses):
+Outcome, from ground truth (the soles' corners, sim3d.physics.Physics.sole_corners_m; never what the robot senses):
     climbed   both feet on top of the step at once (every corner of both soles over its top) and no fall to the end
               of the run (so still up 2 s later, or at the end); on flat ground (--height 0): both feet past the line
               where the edge would be
@@ -45,7 +45,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim3d import cli
-from sim3d.fall import SoleCorners
 from sim3d.physics import STEP_HALF_WIDTH_M, Box, Physics, platform_length_m, step_box
 from sim3d.scenario import OBSTACLE_DISTANCE_DEFAULT_HELP, UserError, Walker, WalkIntoBox
 
@@ -60,9 +59,9 @@ OUTCOMES = ("climbed", "stalled", "fell")
 
 @functools.cache  # a property of the model in `home`: once per robot and process
 def leading_toe_x_m(robot: str) -> float:
-    """World x of the foremost point of either sole in `home` (m; sim3d.fall.SoleCorners)."""
+    """World x of the foremost point of either sole in `home` (m; Physics.sole_corners_m)."""
     phys = Physics(robot)
-    return float(SoleCorners(phys).world_m()[:, 0, :].max())
+    return float(phys.sole_corners_m()[:, 0, :].max())
 
 
 @dataclass
@@ -110,28 +109,25 @@ class StepObstacle(WalkIntoBox):
     def contact_extras(self, walker: Walker) -> dict[str, float]:
         return {"contact_phase_ms": walker.last.t_ms}
 
-    def start(self, walker: Walker) -> None:
-        super().start(walker)
-        self._soles = SoleCorners(walker.phys)
-
     def after_tick(self, walker: Walker, k: int) -> bool:
         super().after_tick(walker, k)
-        e, centres = self.extras, self._soles.centres_m()
+        e, phys = self.extras, walker.phys
+        centres = phys.sole_centres_m()
         # both feet on top: looked for once both soles' centres are past the edge (a cheap first look)
-        if e["on_top_s"] is None and centres[:, 0].min() > self._edge_x_m and self.both_on_top(self._soles.world_m()):
+        if e["on_top_s"] is None and centres[:, 0].min() > self._edge_x_m and self.both_on_top(phys.sole_corners_m()):
             e["on_top_s"] = walker.time_s
             walker.note("both feet on top of the step" if self._box is not None
                         else "both feet past the edge line (flat ground: no step)")
         if e["stepped_off_s"] is None and (centres[:, 0].max() > self._far_x_m - OFF_EDGE_LOOK_M
                                            or np.abs(centres[:, 1]).max() > self._half_width_m - OFF_EDGE_LOOK_M):
-            c = self._soles.world_m()
+            c = phys.sole_corners_m()
             if c[:, 0, :].max() > self._far_x_m or np.abs(c[:, 1, :]).max() > self._half_width_m:
                 e["stepped_off_s"] = walker.time_s
                 walker.note("a foot past the step's far edge or side")
         return False
 
     def both_on_top(self, corners: np.ndarray) -> bool:
-        """Every corner of both soles ((2, 3, 4) world m, SoleCorners.world_m) over the step's top and not below it
+        """Every corner of both soles ((2, 3, 4) world m, Physics.sole_corners_m) over the step's top and not below it
         (by more than the contact depth); on flat ground, past the edge line."""
         x, y, z = corners[:, 0, :], corners[:, 1, :], corners[:, 2, :]
         top_m = 1e-3 * (self.height_mm - ON_TOP_TOLERANCE_MM)
@@ -162,7 +158,7 @@ class StepObstacle(WalkIntoBox):
     def outcome(self, walker: Walker) -> tuple[str, str | None]:
         self.extras["end_com_past_edge_mm"] = 1000.0 * (walker.phys.truth.com_m()[0] - self._edge_x_m)
         if walker.fall.fallen:
-            return "fell", self.fall_place(self._soles.world_m())
+            return "fell", self.fall_place(walker.phys.sole_corners_m())
         return ("climbed" if self.extras["on_top_s"] is not None else "stalled"), None
 
 

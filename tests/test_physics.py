@@ -173,7 +173,7 @@ def test_a_perturbed_reset_keeps_the_hip_coupling_and_stands_on_the_floor(robot)
         yaw = [d.qpos[m.jnt_qposadr[m.joint(j).id]] for j in ("l_hip_yaw", "r_hip_yaw")]
         if m.neq:
             assert yaw[0] == yaw[1]  # the equality constraint holds from the start (in position: the docstring)
-        corners = phys.sole_corners_m()[:, 2]
+        corners = phys.sole_corners_m()[:, 2, :]
         assert corners.min() == pytest.approx(0.0, abs=1e-12) and corners.max() > 1e-4  # one on, others above
 
 

@@ -301,16 +301,16 @@ def test_a_step_episode_makes_no_mujoco_warning():
 
 def _run_step(scen, controller="on", seed=0, robot="nao_like"):
     """Run a step episode tick by tick as run_episode does, with the soles' foremost x over the run (truth)."""
-    from sim3d.fall import SoleCorners
     from sim3d.scenario import ControllerChoice, make_walker
 
     w = make_walker(scen, robot, ControllerChoice(controller), seed=seed)
-    soles, front_x, side_y = SoleCorners(w.phys), -np.inf, 0.0
+    front_x, side_y = -np.inf, 0.0
     for k in range(int(round(scen.duration_s / w.spec.control_dt_s))):
         scen.before_tick(w, k)
         fallen = w.tick()
-        front_x = max(front_x, float(soles.world_m()[:, 0, :].max()))
-        side_y = max(side_y, float(np.abs(soles.world_m()[:, 1, :]).max()))
+        corners = w.phys.sole_corners_m()
+        front_x = max(front_x, float(corners[:, 0, :].max()))
+        side_y = max(side_y, float(np.abs(corners[:, 1, :]).max()))
         if scen.after_tick(w, k) or fallen:
             break
     outcome, where = scen.outcome(w)
@@ -332,7 +332,7 @@ def test_the_step_is_a_platform_no_walk_of_the_run_leaves():
     assert e["stepped_off_s"] is None
     assert outcome in ("climbed", "fell"), outcome
     if outcome == "climbed":
-        assert e["on_top_s"] is not None and scen.both_on_top(scen._soles.world_m())
+        assert e["on_top_s"] is not None and scen.both_on_top(w.phys.sole_corners_m())
     else:
         assert where in ("near_edge", "on_top", "elsewhere")
 
@@ -361,7 +361,7 @@ def test_a_high_step_open_loop_is_stalled_or_fell_never_climbed_without_both_fee
     w, outcome, where, _ = _run_step(scen, controller="off", seed=2)
     assert outcome in ("stalled", "fell", "climbed")
     if outcome == "climbed":
-        assert scen.extras["on_top_s"] is not None and scen.both_on_top(scen._soles.world_m())
+        assert scen.extras["on_top_s"] is not None and scen.both_on_top(w.phys.sole_corners_m())
     else:
         assert scen.extras["on_top_s"] is None or outcome == "fell"
     if outcome == "stalled":  # stopped at the riser: the CoM behind the edge, no sole fully on top
