@@ -35,13 +35,11 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
 from lipctl.identified import LIP_FILE_FORMAT
@@ -52,6 +50,7 @@ from sim3d.gait import WalkCommand, make_gait
 from sim3d.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Physics
 from sim3d.robots import G_M_S2, ROBOTS, SIDES
 from sim3d.sensors import MOV_FRAC, read_sensors
+from sim3d.sweep import provenance
 from sim3d.walk_check import SETTLE_S
 
 GOAL_SPEED_MM_S = {"balance": 0.0, "forward": DEFAULT_WALK_SPEED_MM_S, "backward": -DEFAULT_WALK_SPEED_MM_S}
@@ -85,28 +84,6 @@ class WalkRecord:
     v_lift_m_s: list[float] = field(default_factory=list)  # ... at this step's lift-off (after the exchange)
 
 
-def _feet_contacts(phys: Physics, foot_body: dict[str, int], f6: np.ndarray) -> dict[str, np.ndarray]:
-    """Per foot: [sum fx, sum fy, sum fz, sum fz * px, sum fz * py] of its contacts (world frame, on the foot)."""
-    m, d = phys.model, phys.data
-    out = {s: np.zeros(5) for s in SIDES}
-    for i in range(d.ncon):
-        c = d.contact[i]
-        b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
-        for s in SIDES:
-            fb = foot_body[s]
-            if fb not in (b1, b2):
-                continue
-            mujoco.mj_contactForce(m, d, i, f6)
-            fw = c.frame.reshape(3, 3).T @ f6[:3]  # on geom2 from geom1, world frame (Truth.foot_contact_force_n)
-            if b1 == fb:
-                fw = -fw
-            o = out[s]
-            o[:3] += fw
-            o[3] += fw[2] * c.pos[0]
-            o[4] += fw[2] * c.pos[1]
-    return out
-
-
 def swing_times(t_s: np.ndarray, loaded: np.ndarray) -> tuple[float, float, int, int]:
     """(lift-off s, touch-down s, their sample indices) of one step's swing foot from its samples (time, load above
     CONTACT_FRAC): lift-off = the first unloaded sample; touch-down = the start of the loaded stretch that ends the
@@ -133,7 +110,6 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
     foot_body = {s: m.body(spec.foot_body(s)).id for s in SIDES}
     centre = {s: np.asarray(spec.foot_centre_m(s)) for s in SIDES}
     weight_n = spec.mass_kg * G_M_S2
-    f6 = np.zeros(6)
     rec = WalkRecord(goal, seed)
     cmd = WalkCommand(forward_mm_s=GOAL_SPEED_MM_S[goal])
     step_start_s, switches = math.nan, gait.state.switches
@@ -161,7 +137,7 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
             phys.step(1)
             # after mj_step, positions, CoM and contact forces are all of the state 1 ms before qpos: consistent
             t_s = phys.time_s - spec.physics_dt_s
-            feet = _feet_contacts(phys, foot_body, f6)
+            feet = phys.truth.feet_contact_sums()
             R = d.xmat[foot_body[sup]].reshape(3, 3)
             heading = np.array([R[0, 0], R[1, 0], 0.0])
             heading /= np.linalg.norm(heading)
@@ -387,23 +363,6 @@ def plot(path: Path, robot: str, fit: Fit) -> None:
     plt.close(fig)
 
 
-def _git_commit() -> str:
-    root = Path(__file__).resolve().parent.parent
-    try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                               capture_output=True, text=True, check=True)
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return head.stdout.strip() + ("+uncommitted changes" if dirty.stdout.strip() else "")
-
-
-def _versions() -> dict:
-    import pinocchio
-
-    return {"mujoco": mujoco.__version__, "pinocchio": pinocchio.__version__, "numpy": np.__version__}
-
-
 def identify(robot: str, seeds: int, seconds: float, progress=None) -> tuple[Fit, float]:  # noqa: ANN001
     """Run the walks (3 goals x seeds) and fit. Returns (the fit, the gait's cycle in ms)."""
     records = []
@@ -451,6 +410,7 @@ def main(argv: list[str] | None = None) -> int:
             return 1
     paper = paper_values(args.robot, cycle_ms)
     print(table(fit.report, paper))
+    prov = provenance()  # the versions and the commit, as every results folder records them
     doc = {
         "format": LIP_FILE_FORMAT,
         "robot": args.robot,
@@ -463,8 +423,8 @@ def main(argv: list[str] | None = None) -> int:
         "seconds_per_walk_s": args.seconds,
         "settle_s": SETTLE_S,
         "command": " ".join([prog, *(sys.argv[1:] if argv is None else argv)]),
-        "git_commit": _git_commit(),
-        "versions": _versions(),
+        "git_commit": prov["git_commit"],
+        "versions": {k: prov[k] for k in ("mujoco", "pinocchio", "numpy", "python")},
         "wall_time_s": time.perf_counter() - t0,
     }
     try:
