@@ -93,7 +93,7 @@ def parser(prog: str, description: str, default_duration_s: float,
 
     ap = OneLineErrorParser(prog=prog, description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="robot model: nao_like (default) or cycloid_like")
-    ap.add_argument("--controller", default="on", metavar="on|off|paper|identified|PATH",
+    ap.add_argument("--controller", default="on", metavar="on|off|paper|identified|gyro|cp-ankle|cp-step|PATH",
                     help=f"sagittal controller: {CONTROLLER_CHOICES}; default on ({DEFAULT_SHIPPED_LIP} tables)")
     ap.add_argument("--allow-mismatch", action="store_true",
                     help="run a table trained for another walk period or pivot span than the robot's (refused "

@@ -274,6 +274,7 @@ class SagittalController:
         self._policy = self.policies[goal]  # read here, once per switch
         pol = self._policy  # a lipctl Policy (not a subclass with its own action()): its table goes to the kernel
         self._kernel_table = pol.kernel_table if type(pol).action is Policy.action else None
+        self._set_speed = getattr(pol, "set_speed", None)  # a policy that takes the walk's speed (sim3d.baselines)
         t_pol = getattr(getattr(self._policy, "meta", None), "period_ms", None)
         self._t_pol = None if t_pol is None or t_pol == self.lip.period_ms else float(t_pol)
 
@@ -307,14 +308,18 @@ class SagittalController:
         cop_l_centre_mm: float | None,
         cop_r_centre_mm: float | None,
         gait_support: Foot | None = None,
+        speed_mm_s: float = 0.0,
     ) -> ControlOutput:
         """One control tick on the estimated state (x, xdot, w, t) and the feet's eq-8 CoPs (mm from the foot centre,
         None = no contact). Never returns NaN: a non-finite state gives c = d = 0; an unknown p gives a = 0.
 
         gait_support: the foot the gait stands on (switched at the CoP zero-crossing). Given, the eq-9 window of t
         only gates the action: a window naming the other foot (a step that outlasts its window) means no action,
-        never an action on the swing foot."""
+        never an action on the swing foot. speed_mm_s: the walk's speed command, for a policy that takes it (the
+        capture point's foot placement, sim3d.baselines.CapturePointPolicy); a table ignores it."""
         cfg = self.config
+        if self._set_speed is not None:
+            self._set_speed(speed_mm_s)
         reasons: list[str] = []
         finite = math.isfinite(x_mm) and math.isfinite(xdot_mm_s) and math.isfinite(w_mm) and math.isfinite(t_ms)
         support = self.windows.gated_support(t_ms, gait_support)
@@ -383,6 +388,8 @@ class ControlLoop:
     -> `LipStateEstimator` predict (eq 9 pivot) + update -> `SagittalController` (None = open loop, ankle offset 0)
     -> the gait's WalkCommand (ankle offset of the support foot, the estimated x for w = x / 1.2, or the policy's d
     when the controller's foot placement is on) -> servo targets.
+    With `gyro` (sim3d.baselines.GyroFeedback), Walk2014's filtered gyro pitch rate is added to the support ankle's
+    offset on every tick, on top of the controller's (or alone, open loop).
     When the gait switches the support foot, the estimator is told (eqs 6-7; the gait restarts w itself).
     Ground truth is only read when `record_truth` is True, into the record, never into the loop.
 
@@ -408,12 +415,13 @@ class ControlLoop:
 
     def __init__(self, phys, gait, estimator, observer, controller: SagittalController | None = None,  # noqa: ANN001
                  sensor_model=None, record_truth: bool = True, w_rule_x: str = "estimate",  # noqa: ANN001
-                 swing_frame: str = SWING_FRAME_DEFAULT) -> None:
+                 swing_frame: str = SWING_FRAME_DEFAULT, gyro=None) -> None:  # noqa: ANN001 (GyroFeedback)
         if w_rule_x not in self.W_RULE_X:
             raise ValueError(f"unknown w_rule_x {w_rule_x!r}; valid: {', '.join(self.W_RULE_X)}")
         if swing_frame not in self.SWING_FRAMES:
             raise ValueError(f"unknown swing_frame {swing_frame!r}; valid: {', '.join(self.SWING_FRAMES)}")
         self.swing_frame = swing_frame
+        self.gyro = gyro  # Walk2014's gyro feedback (sim3d.baselines.GyroFeedback), added to the support ankle
         self.w_rule_x = w_rule_x  # x for the swing-foot rule w = x / 1.2: the estimate, or the gait's own plan
 
         for lip in (estimator.lip,) + ((controller.lip,) if controller is not None else ()):
@@ -465,7 +473,8 @@ class ControlLoop:
         degraded = est.degraded_reasons
         out = None
         if self.ctl is not None:
-            out = self.ctl.step(x_e, xd_e, w_e, t_e, cops["l"], cops["r"], gait_support=support)
+            out = self.ctl.step(x_e, xd_e, w_e, t_e, cops["l"], cops["r"], gait_support=support,
+                                speed_mm_s=forward_mm_s)
         placement = None
         self._last_d_mm = 0.0
         if out is not None and self.ctl.config.foot_placement:
@@ -473,6 +482,10 @@ class ControlLoop:
             self._last_d_mm = out.d * SWING_STEP_MM
         x_for_w = x_e if self.w_rule_x == "estimate" else None  # None: the gait's planned x
         per_foot = None if out is None else (out.ankle_offset_l_rad, out.ankle_offset_r_rad)
+        if self.gyro is not None:  # Walk2014: the same adjustment on whichever ankle the gait stands on
+            gyro_rad = self.gyro.update(r.imu_gyro_rad_s)
+            base_l, base_r = (0.0, 0.0) if per_foot is None else per_foot
+            per_foot = (base_l + gyro_rad, base_r + gyro_rad)
         # a WalkCommand's fields (valid ones); the gait picks the support's offset after a switch
         pitch = o.pitch_rad if self.swing_frame == "ground" else None
         targets = gait.step_with(r, forward_mm_s, x_for_w, placement, per_foot, pitch)

@@ -274,34 +274,40 @@ def plot(summary: list[dict], head: dict, controllers: list[str], scenario: str,
     import matplotlib.pyplot as plt
 
     kinds = ["fell", *(k for k in outcomes(scenario) if k != "fell")]
-    fig, axes = plt.subplots(1, len(kinds), figsize=(4.2 * len(kinds), 4.2), dpi=110, sharey=True, squeeze=False)
+    fig, axes = plt.subplots(1, len(kinds), figsize=(4.2 * len(kinds), 4.2 + 0.25 * (len(controllers) + 3) // 4),
+                             dpi=110, sharey=True, squeeze=False)
+    colours = plt.get_cmap("tab10" if len(controllers) <= 10 else "tab20").colors
+    markers = "osD^v<>pXh*"
     for ax, kind in zip(axes[0], kinds, strict=True):
-        for ctl in controllers:
+        for i, ctl in enumerate(controllers):
             sel = [s for s in summary if s["controller"] == ctl]
             h = np.array([s["level"] for s in sel])
             p = np.array([s[f"p_{kind}"] for s in sel])
             lo = np.array([s[f"{kind}_ci_low"] for s in sel])
             hi = np.array([s[f"{kind}_ci_high"] for s in sel])
             label = {"on": "with controller", "off": "without controller"}.get(ctl, Path(ctl).name)
-            line, = ax.plot(h, p, marker="o", label=label)
-            ax.fill_between(h, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
+            colour = colours[i % len(colours)]
+            ax.plot(h, p, marker=markers[i % len(markers)], markersize=4, color=colour, label=label)
+            ax.fill_between(h, lo, hi, color=colour, alpha=0.12, linewidth=0)
             if kind == "fell":
                 back = np.array([s["falls_backward"] / s["trials"] if s["trials"] else np.nan for s in sel])
-                ax.plot(h, back, linestyle="--", linewidth=1, color=line.get_color(), label=f"{label}: backward")
+                ax.plot(h, back, linestyle="--", linewidth=0.8, color=colour)
                 h50 = head["h50"][ctl]["estimate"]
                 if math.isfinite(h50):
-                    ax.axvline(h50, color=line.get_color(), linestyle=":", linewidth=1)
+                    ax.axvline(h50, color=colour, linestyle=":", linewidth=1)
         if kind == "fell":
             ax.axhline(0.5, color="grey", linewidth=0.6)
         ax.set_xlabel(f"{LEVEL_NAME[scenario]} ({UNITS[scenario]})")
-        ax.set_title(f"P({kind.replace('_', ' ')})", fontsize=9)
+        ax.set_title(f"P({kind.replace('_', ' ')})" + (": dashed, backward falls; dotted, h50" if kind == "fell"
+                                                       else ""), fontsize=9)
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize=7)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=7, frameon=False)
     axes[0][0].set_ylabel("probability")
     n = max(s["trials"] for s in summary)
     fig.suptitle(f"{robot}, {scenario}: outcomes ({n} trials per point, 95 % Wilson bands)", fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06 + 0.035 * ((len(controllers) + 3) // 4), 1, 1))
     fig.savefig(path)
     plt.close(fig)
 
@@ -396,7 +402,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trials", type=int, default=50, help="trials per level and controller (default 50)")
     ap.add_argument("--controller", default="on,off", metavar="LIST",
                     help="comma list of on, off, paper, identified or policy files (.npz / the 2011 .rl), each but "
-                         "off also as NAME+foot (its ankle + swing-foot placement tables); default on,off")
+                         "off also as NAME+foot (its ankle + swing-foot placement tables); the baselines gyro "
+                         "(Walk2014's gyro feedback), cp-ankle and cp-step (the capture point), and NAME+gyro "
+                         "(NAME with the gyro feedback, e.g. on+gyro), sim3d.baselines; default on,off")
     ap.add_argument("--foot-placement", action="store_true",
                     help="ankle + swing-foot placement tables: the shipped ones for 'on'; a policy file in the list "
                          "must have them (the 2011 .rl table has none)")
@@ -433,7 +441,8 @@ def main(argv: list[str] | None = None) -> int:
         choices = [ControllerChoice.parse(c, foot_placement=args.foot_placement, allow_mismatch=args.allow_mismatch)
                    for c in controllers]
         # distinct as parsed: 'on' is the identified set, NAME+foot is NAME with --foot-placement
-        if not controllers or len({(ch.kind, ch.lip, ch.path, ch.foot_placement) for ch in choices}) != len(choices):
+        distinct = {(ch.kind, ch.lip, ch.path, ch.foot_placement, ch.gyro) for ch in choices}
+        if not controllers or len(distinct) != len(choices):
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
         for choice in choices:  # load every table now: a file that is no usable policy fails here, not per trial
             if choice.kind != "off":

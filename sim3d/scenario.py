@@ -2,7 +2,7 @@
 
 `Walker` assembles the paper's section V pipeline on one robot - physics (with the scenario's obstacles added
 to the scene through MjSpec), the Walk2014-style gait, the kinematic observer, the steady-state Kalman filter,
-optionally the policy controller - and the fall detector that referees it (ground truth; never fed back).
+optionally the policy controller (a table or a baseline, sim3d.baselines) - and the fall detector that referees it (ground truth; never fed back).
 
 A `Scenario` owns an episode: what obstacles the scene gets, what happens at every control tick (walk command,
 policy goal, external forces), when the episode ends and what it reports: its `outcome` (one of the scenario's
@@ -27,12 +27,14 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, TABLE_I_GRID
+from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, TABLE_I_GRID
+from lipctl.params import LipParams
 from sim3d import log as slog
+from sim3d.baselines import CapturePointPolicy, GyroFeedback
 from sim3d.controller import ControllerConfig, ControlLoop, SagittalController
 from sim3d.estimator import LipStateEstimator
 from sim3d.fall import FallConfig, FallDetector
-from sim3d.gait import make_gait
+from sim3d.gait import Gait, make_gait
 from sim3d.observe import KinematicObserver, true_foot_centre_m, true_w_mm
 from sim3d.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Box, Physics, any_contact_between
 from sim3d.robots import get_robot
@@ -58,53 +60,84 @@ class UserError(ValueError):
 # controller selection
 
 CONTROLLER_CHOICES = ("on | off | paper | identified | PATH (a policy .npz from lipctl.train, or the 2011 .rl "
-                      "table), each but off also NAME+foot for its ankle + swing-foot placement tables")
+                      "table), each but off also NAME+foot for its ankle + swing-foot placement tables; the baselines "
+                      "gyro (Walk2014's gyro feedback), cp-ankle, cp-step (the capture point, sim3d.baselines); "
+                      "NAME+gyro adds Walk2014's gyro feedback to any of them (e.g. on+gyro)")
 # the shipped tables `on` means: trained on the paper's LIP ('paper') or on the LIP identified from the robot
 # ('identified', sim3d.identify; lipctl/policies/*_identified.npz)
 SHIPPED_LIPS = ("paper", "identified")
 FOOT_SUFFIX = "+foot"  # a controller name's suffix for its ankle + swing-foot placement tables
+GYRO_SUFFIX = "+gyro"  # ... for Walk2014's gyro feedback added to the support ankle (sim3d.baselines.GyroFeedback)
+GYRO_NAME = "gyro"  # Walk2014's gyro feedback alone, on the open-loop walk
+CAPTURE_POINT_NAMES = {"cp-ankle": False, "cp-step": True}  # the capture-point baselines: name -> places the foot
 DEFAULT_SHIPPED_LIP = "identified"
 
 
 @dataclass(frozen=True)
 class ControllerChoice:
-    """What closes the sagittal loop: nothing ('off'), the shipped tables ('on', trained on the `lip` LIP) or the
-    tables of a file. allow_mismatch: run tables trained for another walk period or pivot span than the robot's
-    (load_policies refuses them otherwise)."""
+    """What closes the sagittal loop: nothing ('off'), the shipped tables ('on', trained on the `lip` LIP), the
+    tables of a file ('file') or the capture point ('cp', sim3d.baselines; foot_placement: cp-step), each with or
+    without Walk2014's gyro feedback (`gyro`; 'off' with gyro is the `gyro` baseline). allow_mismatch: run tables
+    trained for another walk period or pivot span than the robot's (load_policies refuses them otherwise)."""
 
-    kind: str  # 'off', 'on' or 'file'
+    kind: str  # 'off', 'on', 'file' or 'cp'
     path: Path | None = None
     foot_placement: bool = False  # ankle + swing-foot placement tables (policy d) instead of ankle-only
     lip: str = DEFAULT_SHIPPED_LIP  # which shipped set 'on' loads (SHIPPED_LIPS)
     allow_mismatch: bool = False
+    gyro: bool = False  # Walk2014's gyro feedback on the support ankle (sim3d.baselines.GyroFeedback)
 
     @property
     def label(self) -> str:
-        if self.kind == "file":
-            base = f"file:{self.path.name}"
-        elif self.kind == "on" and self.lip != DEFAULT_SHIPPED_LIP:
-            base = self.lip
+        if self.kind == "off":
+            return GYRO_NAME if self.gyro else "off"
+        if self.kind == "cp":
+            base = next(name for name, foot in CAPTURE_POINT_NAMES.items() if foot == self.foot_placement)
         else:
-            base = self.kind
-        return base + ("+foot" if self.foot_placement and self.kind != "off" else "")
+            if self.kind == "file":
+                base = f"file:{self.path.name}"
+            elif self.lip != DEFAULT_SHIPPED_LIP:
+                base = self.lip
+            else:
+                base = self.kind
+            base += FOOT_SUFFIX if self.foot_placement else ""
+        return base + (GYRO_SUFFIX if self.gyro else "")
+
+    @property
+    def closed_loop(self) -> bool:
+        """Any feedback at all (a sagittal policy or the gyro)."""
+        return self.kind != "off" or self.gyro
 
     @staticmethod
     def parse(text: str, foot_placement: bool = False, allow_mismatch: bool = False) -> ControllerChoice:
         """A --controller value; a name ending in '+foot' (on+foot, paper+foot, identified+foot, PATH+foot) asks for
-        the ankle + swing-foot placement tables as --foot-placement does, so that one sweep can hold both modes."""
+        the ankle + swing-foot placement tables as --foot-placement does, so that one sweep can hold both modes; a
+        name ending in '+gyro' (after any '+foot') adds Walk2014's gyro feedback. The capture-point baselines
+        choose their own foot placement (cp-ankle: none, cp-step: theirs), whatever --foot-placement says."""
+        gyro = False
+        if text.endswith(GYRO_SUFFIX) and text != GYRO_SUFFIX:
+            text, gyro = text[:-len(GYRO_SUFFIX)], True
+            if text in ("off", GYRO_NAME):
+                raise UserError(f"--controller: {text}{GYRO_SUFFIX}: say {GYRO_NAME} for the gyro feedback alone")
+        if text == GYRO_NAME:
+            return ControllerChoice("off", None, False, allow_mismatch=allow_mismatch, gyro=True)
+        if text in CAPTURE_POINT_NAMES:
+            return ControllerChoice("cp", None, CAPTURE_POINT_NAMES[text], allow_mismatch=allow_mismatch, gyro=gyro)
         if text.endswith(FOOT_SUFFIX) and text != FOOT_SUFFIX:
             text, foot_placement = text[:-len(FOOT_SUFFIX)], True
-            if text == "off":
-                raise UserError(f"--controller: off{FOOT_SUFFIX}: no control has no foot placement")
+            if text in ("off", GYRO_NAME, *CAPTURE_POINT_NAMES):
+                raise UserError(f"--controller: {text}{FOOT_SUFFIX}: {text} has no foot-placement table "
+                                f"(the capture point's is cp-step)")
         if text in ("on", "off"):
-            return ControllerChoice(text, None, foot_placement, allow_mismatch=allow_mismatch)
+            return ControllerChoice(text, None, foot_placement and text != "off", allow_mismatch=allow_mismatch,
+                                    gyro=gyro)
         if text in SHIPPED_LIPS:
-            return ControllerChoice("on", None, foot_placement, lip=text, allow_mismatch=allow_mismatch)
+            return ControllerChoice("on", None, foot_placement, lip=text, allow_mismatch=allow_mismatch, gyro=gyro)
         path = Path(text)
         if not path.is_file():
-            raise UserError(f"--controller: {text!r} is neither on, off, {', '.join(SHIPPED_LIPS)} nor an existing "
-                            f"policy file")
-        return ControllerChoice("file", path, foot_placement, allow_mismatch=allow_mismatch)
+            raise UserError(f"--controller: {text!r} is neither on, off, {', '.join(SHIPPED_LIPS)}, a baseline "
+                            f"({GYRO_NAME}, {', '.join(CAPTURE_POINT_NAMES)}) nor an existing policy file")
+        return ControllerChoice("file", path, foot_placement, allow_mismatch=allow_mismatch, gyro=gyro)
 
 
 @functools.cache
@@ -137,9 +170,11 @@ def lip_mismatches(policies: dict, robot: str) -> list[str]:
 
 
 def load_policies(choice: ControllerChoice, robot: str) -> dict:
-    """goal -> Policy for every goal the choice provides (not for 'off'); UserError (one line) for a file that is not
+    """goal -> Policy for every goal the choice's tables provide ({} for 'off' and the capture point); UserError (one line) for a file that is not
     a usable policy, that lacks the swing-foot action the choice asks for, or (unless choice.allow_mismatch) whose
     LIP's period or pivot span does not fit the robot."""
+    if choice.kind in ("off", "cp"):
+        return {}
     policies = _read_policies(choice, robot)
     if not choice.allow_mismatch:
         problems = lip_mismatches(policies, robot)
@@ -150,8 +185,6 @@ def load_policies(choice: ControllerChoice, robot: str) -> dict:
 
 def _read_policies(choice: ControllerChoice, robot: str) -> dict:
     from lipctl.policy import PolicyError, load_policy, shipped_policy
-    from sim3d.controller import GOALS
-
     if choice.kind == "on":
         try:
             return {g: shipped_policy(robot, g, ankle_only=not choice.foot_placement, lip=choice.lip) for g in GOALS}
@@ -172,6 +205,13 @@ def _read_policies(choice: ControllerChoice, robot: str) -> dict:
 
 # ---------------------------------------------------------------------------------------------------------------
 # the closed-loop walker
+
+
+def capture_point_policies(gait: Gait, lip: LipParams, span_mm: float, place_foot: bool) -> dict:
+    """goal -> the capture-point policy (sim3d.baselines) on this robot: h its CoM height in the walk posture (the
+    gait's), the step time T/2 of the gait's cycle, the sensing span for the CoP thresholds."""
+    return {goal: CapturePointPolicy(1000.0 * gait.p.com_height_m, span_mm, 0.5 * lip.period_ms, lip.g_mm_s2,
+                                     place_foot=place_foot, goal=goal) for goal in GOALS}
 
 
 def episode_streams(seed: int) -> list[np.random.Generator]:
@@ -202,18 +242,22 @@ class Walker:
         self.estimator = LipStateEstimator(self.lip, w_source=w_source)
         self.controller = None
         self.lip_mismatch: str | None = None  # what differs between the tables' LIP and the robot's, if allowed
+        span_mm = 1000.0 * self.spec.foot_length_m  # the sensing span: the CoP thresholds' length
         if controller.kind != "off":
             cfg = ControllerConfig(foot_placement=controller.foot_placement)
-            policies = load_policies(controller, robot)
-            self.lip_mismatch = "; ".join(lip_mismatches(policies, robot)) or None
-            self.controller = SagittalController(policies, self.lip, cfg,
-                                                 foot_length_mm=1000.0 * self.spec.foot_length_m)
+            if controller.kind == "cp":
+                policies = capture_point_policies(self.gait, self.lip, span_mm, controller.foot_placement)
+            else:
+                policies = load_policies(controller, robot)
+                self.lip_mismatch = "; ".join(lip_mismatches(policies, robot)) or None
+            self.controller = SagittalController(policies, self.lip, cfg, foot_length_mm=span_mm)
         if realism is None:
             sensor_model = SensorModel()
         else:  # the noise stream comes from the episode's seed, not from the preset's own seed field
             sensor_model = SensorModel(replace(realism, seed=int(rng_sensors.integers(2**31))))
         self.loop = ControlLoop(self.phys, self.gait, self.estimator, KinematicObserver(robot), self.controller,
-                                sensor_model=sensor_model, w_rule_x=w_rule_x, record_truth=record_truth)
+                                sensor_model=sensor_model, w_rule_x=w_rule_x, record_truth=record_truth,
+                                gyro=GyroFeedback() if controller.gyro else None)
         self.fall = FallDetector(self.phys, fall_config)
         self.forward_mm_s = 0.0
         self.max_tilt_deg = 0.0
@@ -476,7 +520,7 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
         log.close()
     return EpisodeResult(
         scenario=scenario.name, robot=robot, controller=controller.label,
-        controller_on=controller.kind != "off", seed=seed, duration_s=walker.time_s,
+        controller_on=controller.closed_loop, seed=seed, duration_s=walker.time_s,
         fell=f is not None, outcome=outcome, fall_where=where,
         fall_time_s=None if f is None else f.time_s, fall_reason=None if f is None else f.reason,
         fall_direction=None if f is None else f.direction,

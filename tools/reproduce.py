@@ -895,19 +895,24 @@ def _fig10_summary(robot: str, gains: dict, verdicts: dict, rl_path: Path | None
 # swing-foot placement; those trained for another walk than the robot's run as an experiment (the sweep allows the
 # mismatch, and the report names it)
 FIG10_SHIPPED = ("on", "on+foot", "paper", "paper+foot")
+# the baselines a RoboCup team would run (sim3d.baselines, issue 22), on the same seeds
+FIG10_BASELINES = ("gyro", "cp-ankle", "cp-step", "on+gyro")
 FIG10_LABELS = {"on": "shipped tables (on)", "on+foot": "on, + foot placement", "paper": "paper-LIP tables",
                 "paper+foot": "paper-LIP, + foot placement", "identified": "identified-LIP tables",
-                "identified+foot": "identified-LIP, + foot placement", "off": "no control"}
+                "identified+foot": "identified-LIP, + foot placement", "off": "no control",
+                "gyro": "Walk2014 gyro feedback", "cp-ankle": "capture point, ankle", "cp-step":
+                "capture point, ankle + step", "on+gyro": "on + Walk2014 gyro"}
 
 
 def fig10_sweeps(ctx: Context) -> tuple[list[float], list[str], dict[str, tuple[Path, list[dict]]]]:
-    """Fig 10's heights, its controllers (on, off and the 2011 table if there is one) and, per robot, its
+    """Fig 10's heights, its controllers (the shipped tables, the baselines, off and the 2011 table if there is
+    one) and, per robot, its
     sim3d.fall_curve folder and trial specs."""
     from sim3d.fall_curve import parse_range, trial_specs
 
     b = ctx.budget
     levels = parse_range(b.fig10_heights, "--fig10-heights")
-    controllers = [*FIG10_SHIPPED, "off"] + ([str(ctx.rl_path)] if ctx.rl_path is not None else [])
+    controllers = [*FIG10_SHIPPED, *FIG10_BASELINES, "off"] + ([str(ctx.rl_path)] if ctx.rl_path is not None else [])
     sweeps = {robot: (ctx.out / f"fig10_{robot}_{b.fig10_duration_s:g}s",
                       trial_specs("step_obstacle", robot, levels, controllers, b.fig10_trials, ctx.seed,
                                   b.fig10_duration_s))
