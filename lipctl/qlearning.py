@@ -224,3 +224,80 @@ def train(
     curve = (r_cum[ends] - r_cum[starts]) / np.maximum(1, s_cum[ends] - s_cum[starts])
     return TrainResult(q, grid, bool(ankle_only), int(trials), int(seed), ends.astype(np.int64), curve, config,
                        int(steps.sum()))
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The same update on a recorded episode (sim3d.learn: learning continued on full-body episodes)
+
+
+@njit
+def replay_kernel(Q, states, actions, rewards, terminal, cfg):
+    """Watkins Q(lambda) with replacing traces (as train_kernel) over one recorded episode, updating Q in place.
+
+    states[k], actions[k]: the state index and the action taken at decision k (k = 0 .. n); rewards[k]: the reward of
+    the transition k -> k + 1 (n of them). terminal: the last transition (n - 1) ended the episode (a failure: no
+    bootstrap); else states[n] is the state the episode was cut at (bootstrapped, actions[n] is the behaviour's
+    choice there, which decides whether the traces are cut). Returns the number of transitions applied."""
+    gamma = np.float32(cfg[0])
+    alpha = np.float32(cfg[1])
+    gl = np.float32(cfg[0] * cfg[2])
+    n = rewards.shape[0]
+    n_a = Q.shape[1]
+    tr_s = np.empty(n, dtype=np.int64)
+    tr_a = np.empty(n, dtype=np.int64)
+    tr_e = np.empty(n, dtype=np.float32)
+    n_tr = 0
+    for k in range(n):
+        s = states[k]
+        a = actions[k]
+        failed = terminal and k == n - 1
+        if failed:
+            delta = np.float32(rewards[k]) - Q[s, a]
+            cut = True
+        else:
+            s2 = states[k + 1]
+            a2 = actions[k + 1]
+            a_star = _greedy(Q, s2, n_a)
+            delta = np.float32(rewards[k]) + gamma * Q[s2, a_star] - Q[s, a]
+            cut = Q[s2, a2] < Q[s2, a_star]
+        for j in range(n_tr):
+            if tr_s[j] == s:
+                tr_e[j] = 0.0
+        tr_s[n_tr] = s
+        tr_a[n_tr] = a
+        tr_e[n_tr] = 1.0
+        n_tr += 1
+        ad = alpha * delta
+        for j in range(n_tr):
+            if tr_e[j] != 0.0:
+                Q[tr_s[j], tr_a[j]] += ad * tr_e[j]
+        if cut:
+            n_tr = 0
+        else:
+            for j in range(n_tr):
+                tr_e[j] *= gl
+    return n
+
+
+def replay(q: np.ndarray, states: np.ndarray, actions: np.ndarray, rewards: np.ndarray, terminal: bool,
+           config: LearnerConfig | None = None) -> int:
+    """replay_kernel on one recorded episode (checked shapes): Q (float32, (n_states, n_actions)) updated in place;
+    returns the transitions applied."""
+    config = config or LearnerConfig()
+    states = np.ascontiguousarray(states, dtype=np.int64)
+    actions = np.ascontiguousarray(actions, dtype=np.int64)
+    rewards = np.ascontiguousarray(rewards, dtype=np.float64)
+    n = len(rewards)
+    if q.dtype != np.float32 or q.ndim != 2:
+        raise ValueError(f"Q must be a float32 (n_states, n_actions) array, got {q.dtype} {q.shape}")
+    if len(states) != len(actions) or len(states) not in (n, n + 1) or (not terminal and len(states) != n + 1):
+        raise ValueError(f"{len(states)} states, {len(actions)} actions and {n} rewards do not make an episode "
+                         f"({'terminal' if terminal else 'cut'})")
+    if n == 0:
+        return 0
+    if states.min() < 0 or states.max() >= q.shape[0] or actions.min() < 0 or actions.max() >= q.shape[1]:
+        raise ValueError("a state or action index is outside Q")
+    if len(states) == n:  # terminal: no state after the last transition
+        states = np.append(states, 0)
+        actions = np.append(actions, 0)
+    return int(replay_kernel(q, states, actions, rewards, bool(terminal), config.as_array()))

@@ -278,6 +278,11 @@ class SagittalController:
         t_pol = getattr(getattr(self._policy, "meta", None), "period_ms", None)
         self._t_pol = None if t_pol is None or t_pol == self.lip.period_ms else float(t_pol)
 
+    def use_policies(self, policies: Mapping[str, PolicyLike]) -> None:
+        """Replace the goal -> policy mapping (sim3d.learn's exploring policy) and re-read the current goal's."""
+        self.policies = dict(policies)
+        self.set_goal(self.goal)
+
     @property
     def policy(self) -> PolicyLike:
         """The table of the current goal (as it was at the last set_goal)."""
