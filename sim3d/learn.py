@@ -471,7 +471,7 @@ def main(argv: list[str] | None = None) -> int:
         if state.episodes_done >= args.episodes:
             print(f"{PROG}: the checkpoint already has {state.episodes_done} episodes", file=sys.stderr)
     else:
-        state = LearnState(q0, np.zeros(len(q0), dtype=np.int64), 0, [])
+        state = LearnState(q0.copy(), np.zeros(len(q0), dtype=np.int64), 0, [])  # q0 stays the start
     print(f"{PROG}: {args.robot} from {args.parent.name} ({parent.meta.goal}, "
           f"{'ankle-only' if parent.ankle_only else 'ankle + foot'}), starting from {start}; mix {settings['mix']}",
           file=sys.stderr)
