@@ -28,7 +28,8 @@ policy as a starting point". Here the full-body model stands in for the real rob
   episodes (and on Ctrl-C); `--resume` continues from it to the same table as an uninterrupted run.
 - Outputs: the refined table (an ordinary policy file with Q; its metadata names the parent, the episodes, the
   mix and the versions; every CLI's --controller PATH runs it), a learning-curve CSV and PNG (reward per step and
-  fall rate per block), and the visit counts per state in the checkpoint.
+  fall rate per block), REFINED.summary.json (visits per state, where the greedy action changed, the most visited
+  states with their start and learned Q) and the visit counts per state in the checkpoint.
 """
 
 from __future__ import annotations
@@ -285,6 +286,35 @@ def refined_policy(parent, state: LearnState, settings: dict, start: str):  # no
                   state.q)
 
 
+def table_change(parent, q0: np.ndarray, state: LearnState, top: int = 12) -> dict:  # noqa: ANN001
+    """What learning did to the table: visits per state, where the greedy action changed (overall and among the
+    states visited at least 100 times), and the most visited states with their start and learned Q."""
+    act_c, act_d = action_tables(parent.ankle_only)
+    visits = state.visits
+    before, after = np.argmax(q0, axis=1), np.argmax(state.q, axis=1)
+    changed = before != after
+    busy = visits >= 100
+    grid = parent.meta.grid
+    axes = [grid.x_mm, grid.xdot_mm_s, grid.w_mm, grid.t_ms]
+    rows = []
+    for s in np.argsort(visits, kind="stable")[::-1][:top]:
+        idx = np.unravel_index(int(s), grid.shape)
+        cell = {name: (None if ax is None else ax.start + i * ax.step)
+                for name, ax, i in zip(("x_mm", "xdot_mm_s", "w_mm", "t_ms"), axes, idx, strict=True)}
+        rows.append({**cell, "visits": int(visits[s]), "q_start": [round(float(v), 1) for v in q0[s]],
+                     "q_learned": [round(float(v), 1) for v in state.q[s]],
+                     "action_start": [int(act_c[before[s]]), int(act_d[before[s]])],
+                     "action_learned": [int(act_c[after[s]]), int(act_d[after[s]])]})
+    seen = visits[visits > 0]
+    return {"states": int(len(visits)), "visited": int(seen.size),
+            "visits_quantiles_50_90_99": [float(v) for v in np.quantile(seen, [0.5, 0.9, 0.99])] if seen.size else [],
+            "greedy_changed": int(changed.sum()), "visited_100_plus": int(busy.sum()),
+            "greedy_changed_visited_100_plus": int((changed & busy).sum()),
+            "c_counts_visited_100_plus_start": {str(c): int(np.sum(act_c[before[busy]] == c)) for c in (-1, 0, 1)},
+            "c_counts_visited_100_plus_learned": {str(c): int(np.sum(act_c[after[busy]] == c)) for c in (-1, 0, 1)},
+            "most_visited": rows}
+
+
 def plot_curve(curve: list[dict], path: Path, title: str) -> None:
     import matplotlib
 
@@ -390,7 +420,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the LIP table to start from (a lipctl policy file; with Q if it has one)")
     ap.add_argument("--episodes", type=positive_int, required=True, help="episodes in all (a resumed run's total)")
     ap.add_argument("--out", type=Path, required=True, metavar="REFINED.npz",
-                    help="the refined table; beside it REFINED.curve.csv, REFINED.curve.png, REFINED.ckpt.npz")
+                    help="the refined table; beside it REFINED.curve.csv, .curve.png, .summary.json, .ckpt.npz")
     ap.add_argument("--mix", default=None, metavar="flat=W,step=W,push=W",
                     help="scenario weights (default by the table's goal: " +
                          "; ".join(f"{g} {m}" for g, m in DEFAULT_MIX.items()) + "); step needs a forward table")
@@ -446,7 +476,8 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out
     stem = out.with_suffix("")
     csv_path, png_path, ckpt = (Path(f"{stem}.curve.csv"), Path(f"{stem}.curve.png"), Path(f"{stem}.ckpt.npz"))
-    for p in (out, csv_path, png_path, ckpt):
+    summary_path = Path(f"{stem}.summary.json")
+    for p in (out, csv_path, png_path, ckpt, summary_path):
         check_writable_file(PROG, p, "--out", image=p is png_path)
     speed_abs = DEFAULT_WALK_SPEED_MM_S
     speed = {"balance": 0.0, "forward": speed_abs, "backward": -speed_abs}[parent.meta.goal]
@@ -488,11 +519,14 @@ def main(argv: list[str] | None = None) -> int:
     refined_policy(parent, state, settings, start).save(out, include_q=True)
     write_curve_csv(state.curve, csv_path)
     plot_curve(state.curve, png_path, f"{args.robot}, {args.parent.name} continued in MuJoCo ({settings['mix']})")
-    changed = int(np.count_nonzero(np.argmax(state.q, axis=1) != np.argmax(q0, axis=1)))
-    visited = int(np.count_nonzero(state.visits))
-    print(f"{PROG}: {state.episodes_done} episodes in {wall:.0f} s this run; {visited} of {len(q0)} states visited "
-          f"(median {int(np.median(state.visits[state.visits > 0])) if visited else 0} visits), greedy action changed "
-          f"in {changed}; wrote {out}, {csv_path.name}, {png_path.name}")
+    change = table_change(parent, q0, state)
+    summary_path.write_text(json.dumps({"settings": settings, "start": start, "wall_s_this_run": round(wall, 1),
+                                        **change}, indent=1) + "\n")
+    print(f"{PROG}: {state.episodes_done} episodes in {wall:.0f} s this run; {change['visited']} of {len(q0)} states "
+          f"visited (median {change['visits_quantiles_50_90_99'][0] if change['visited'] else 0:g} visits), greedy "
+          f"action changed in {change['greedy_changed']} ({change['greedy_changed_visited_100_plus']} of the "
+          f"{change['visited_100_plus']} visited 100 times or more); wrote {out}, {csv_path.name}, {png_path.name}, "
+          f"{summary_path.name}")
     return 0
 
 
