@@ -4,7 +4,8 @@ Sensed (what the filter may use):
 - torso roll from the IMU: a complementary filter (`ImuTiltFilter`) that integrates the gyro and pulls slowly toward
   the gravity direction seen by the accelerometer (yaw is unobservable without a compass and is not needed: x is
   measured along the walking direction, the torso's heading);
-- torso pitch (pitch_source 'foot', the default): the gyro's pitch rate integrated and pulled (gain
+- torso pitch (pitch_source 'foot', the default): the gyro's pitch rate (its mean over the tick,
+  sim3d.physics.Physics.sensed) integrated and pulled (gain
   `foot_pitch_gain` 0.05 per tick, a 0.2 s time constant) toward the pitch the encoders give with the support foot
   flat on the ground -- section V: "the support foot is assumed to be close to flat on the ground" -- except while
   the foot-flat pitch and the gyro-carried one differ by more than a gate (`FOOT_TILT_GATE_RAD`: the foot stands
@@ -333,13 +334,14 @@ def upright_q(q: np.ndarray, enc: np.ndarray, q_idx: np.ndarray) -> None:
 
 
 # pitch_update's gate (rad): the support foot counts as not flat while its flat-foot pitch and the gyro-carried pitch
-# differ by more. Measured on 2 mm step trials (8 seeds, on and off, a 3 m platform; x_est - x_true while the support
-# sole touches floor and step, and after it on flat ground) and on tests/test_controller_walk.py's 10 s flat walks:
-# Nao-like, no gate +3.4..+3.6 mm on the edge, 0.65 mm RMS on the flat forward walk; 8 mrad +1.8..+2.2 mm on the
-# edge, 0.67 mm flat; 5 mrad +1.1..+1.2 mm on the edge but 2.2 mm RMS on the flat walk (the gate trips there too and
-# the accelerometer's pitch is biased while walking). Cycloid-like: no gate +1.2 mm on the edge, 1.3-1.4 mm RMS
-# after it; 5-8 mrad made flat ground worse (-0.6..-2.8 mm mean, 1.8-3.3 mm RMS), so it has none.
-FOOT_TILT_GATE_RAD: dict[str, float] = {"nao_like": 0.008, "cycloid_like": math.inf}
+# differ by more. Measured by `python tools/edge_bias.py` (2 mm step trials, on and off, 4 seeds; x_est - x_true
+# while the support sole touches floor and step) and its --height 0 (flat ground), with the gyro read as its mean
+# rate over the tick (sim3d.physics.Physics.sensed; the point sample drifted 4 mrad/s, which the foot-flat pull had
+# to hide and so dragged the pitch onto a tilted sole): Nao-like, no gate +3.3 / +3.6 mm (on / off) on the edge,
+# 8 mrad -1.2 / +0.9 mm, 0.2 mm RMS flat either way; Cycloid-like, no gate +2.1 / +2.3 mm, 8 mrad -0.2 / +0.7 mm,
+# 0.4-0.5 mm RMS flat (0.5-0.6 mm without the gate). Before, with the sampled gyro, the gate made the Cycloid's flat
+# tracking worse (its accelerometer pitch is biased while walking) and it had none.
+FOOT_TILT_GATE_RAD: dict[str, float] = {"nao_like": 0.008, "cycloid_like": 0.008}
 
 
 @njit(cache=True)

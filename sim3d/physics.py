@@ -377,6 +377,11 @@ class Physics:
         self._sole_geoms = [m.geom(f"{s}_foot_collision").id for s in SIDES]
         self._acc_adr = m.sensor(self.spec.imu_acc_sensor).adr[0]
         self._gyro_adr = m.sensor(self.spec.imu_gyro_sensor).adr[0]
+        self._imu_site = int(m.sensor_objid[m.sensor(self.spec.imu_gyro_sensor).id])  # the gyro's site
+        self._imu_quat = np.zeros(4)  # the IMU site's orientation at the state the sensor data describe
+        self._imu_quat_before = np.zeros(4)  # ... and at the start of the last step() call
+        self._tick_gyro = np.zeros(3)  # the mean angular rate (IMU frame) over the last step() call
+        self._tick_gyro_valid = False  # False after a reset, until a step
         self._enc_adr = np.array([m.sensor(n).adr[0] for n in self.spec.encoder_sensors])
         # everything the robot senses in one gather: sole contacts l, r, acc (3), gyro (3), encoders
         self._sensed_adr = np.concatenate([sole_adr, self._acc_adr + np.arange(3), self._gyro_adr + np.arange(3),
@@ -413,6 +418,7 @@ class Physics:
             self._hold_joint_couplings()
             self._put_lowest_sole_corner_on_the_floor()
         mujoco.mj_forward(m, d)
+        self._tick_gyro_valid = False
         self._target = d.ctrl.copy() if keyframe is not None else self.encoders_rad()
         d.ctrl[:] = self._target
 
@@ -472,6 +478,8 @@ class Physics:
     def step(self, n: int = 1) -> None:
         """n physics steps (1 ms each) towards the current targets."""
         m, d, ctrl, mj_step = self.model, self.data, self._ctrl, mujoco.mj_step
+        mujoco.mju_mat2Quat(self._imu_quat_before, d.site_xmat[self._imu_site])
+        t_before = d.time - (m.opt.timestep if self._tick_gyro_valid else 0.0)  # the state the sensor data describe
         left = n
         if self.servo_speed_limit:
             for row in servo_ramp(ctrl, self._target, self._max_step_rad, n):
@@ -481,6 +489,11 @@ class Physics:
         if left > 0:  # setpoints reached: the remaining steps in one call (same result, less Python overhead)
             ctrl[:] = self._target
             mj_step(m, d, nstep=left)
+        if n > 0:  # the mean rate between the states the sensor data described before and after (an integrating gyro)
+            mujoco.mju_mat2Quat(self._imu_quat, d.site_xmat[self._imu_site])
+            mujoco.mju_subQuat(self._tick_gyro, self._imu_quat, self._imu_quat_before)
+            self._tick_gyro /= (d.time - m.opt.timestep) - t_before
+            self._tick_gyro_valid = True
 
     def tick(self) -> None:
         """One control tick (spec.control_steps physics steps = 10 ms)."""
@@ -517,13 +530,20 @@ class Physics:
         return self.fsr_all_n()[i:i + 4]
 
     def sensed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(fsr_n("l"), fsr_n("r"), imu_acc_m_s2(), imu_gyro_rad_s(), encoders_rad()) from one copy of the
-        sensor data (the per-tick read). Like all of MuJoCo's sensor data after mj_step, they describe the state at
-        the start of the last physics step, 1 ms before `time_s` and qpos (a 1 ms sensing delay, not corrected)."""
+        """(fsr_n("l"), fsr_n("r"), imu_acc_m_s2(), the gyro, encoders_rad()) from one copy of the sensor data (the
+        per-tick read). Like all of MuJoCo's sensor data after mj_step, they describe the state at the start of the
+        last physics step, 1 ms before `time_s` and qpos (a 1 ms sensing delay, not corrected). The gyro is the
+        IMU's mean angular rate (IMU frame, rad/s) since the previous read's state, over the last `step` call
+        (the rotation between the IMU site's orientations then and now, over the time between them), as an IMU
+        that integrates its rate between readouts delivers it; right after a reset, MuJoCo's instantaneous gyro
+        (imu_gyro_rad_s). A point sample at 100 Hz aliases the walk's impacts: integrated alone over 8 s of
+        walking it drifted 28-44 mrad from MuJoCo's torso pitch, the mean rate 0.2-6 mrad (both robots, flat
+        ground and a 2 mm step, open loop, seed 0)."""
         v = self._sensordata[self._sensed_adr]
         k = 2 * self._sole_dim
         fsr = self._fsr_from(v[:k])
-        return fsr[0], fsr[1], v[k:k + 3], v[k + 3:k + 6], v[k + 6:]
+        gyro = self._tick_gyro.copy() if self._tick_gyro_valid else v[k + 3:k + 6]
+        return fsr[0], fsr[1], v[k:k + 3], gyro, v[k + 6:]
 
     def fsr_all_n(self) -> np.ndarray:
         """All 8: left (fl, fr, rl, rr) then right."""

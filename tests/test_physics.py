@@ -84,9 +84,42 @@ def test_sensed_block_equals_the_named_readings():
     phys.step(300)
     fl, fr, acc, gyro, enc = phys.sensed()
     for got, want in ((fl, phys.fsr_n("l")), (fr, phys.fsr_n("r")), (acc, phys.imu_acc_m_s2()),
-                      (gyro, phys.imu_gyro_rad_s()), (enc, phys.encoders_rad())):
+                      (enc, phys.encoders_rad())):
         np.testing.assert_array_equal(got, want)
     assert fl.sum() + fr.sum() > 10.0  # standing: the feet carry the robot
+    assert np.linalg.norm(gyro) < 0.2  # the mean rate over the 300 ms of settling
+    phys.step(10)
+    assert np.linalg.norm(phys.sensed()[3] - phys.imu_gyro_rad_s()) < 1e-2  # standing: near the sample
+    phys.reset("home")
+    np.testing.assert_array_equal(phys.sensed()[3], phys.imu_gyro_rad_s())  # after a reset: the sample
+
+
+@pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])
+def test_the_gyro_integrated_over_a_walk_follows_the_torso_pitch(robot):
+    """The sensed gyro is the mean rate over each tick: integrated alone through 3 s of open-loop walking it stays
+    within 3 mrad of MuJoCo's torso pitch (the instantaneous gyro, sampled at 100 Hz, drifts by several mrad)."""
+    import math
+
+    from sim3d.scenario import ControllerChoice, make_walker
+    from sim3d.step_obstacle import StepObstacle
+
+    walker = make_walker(StepObstacle(height_mm=0.0), robot, ControllerChoice("off"), seed=0)
+    truth = walker.phys.truth
+    pitch = sampled = truth.torso_rpy_rad()[1]  # at the state of the first reading (the reset's)
+    assert not walker.tick()
+    for _ in range(300):  # each reading: the rate since the previous one's state
+        roll = truth.torso_rpy_rad()[0]
+        mean, sample = walker.phys.sensed()[3], walker.phys.imu_gyro_rad_s()
+        pitch += 0.01 * (math.cos(roll) * mean[1] - math.sin(roll) * mean[2])
+        sampled += 0.01 * (math.cos(roll) * sample[1] - math.sin(roll) * sample[2])
+        assert not walker.tick()
+    true_pitch = truth.torso_rpy_rad()[1]  # the state the next reading describes: where the last interval ends
+    roll = truth.torso_rpy_rad()[0]
+    mean, sample = walker.phys.sensed()[3], walker.phys.imu_gyro_rad_s()
+    pitch += 0.01 * (math.cos(roll) * mean[1] - math.sin(roll) * mean[2])
+    sampled += 0.01 * (math.cos(roll) * sample[1] - math.sin(roll) * sample[2])
+    err, err_sampled = abs(pitch - true_pitch), abs(sampled - true_pitch)
+    assert err < 3e-3 < err_sampled, (err, err_sampled)
 
 
 def test_torso_tilt_is_nan_for_a_nan_orientation_not_a_fall_angle():
