@@ -54,7 +54,7 @@ def _cases() -> dict[str, tuple]:
     }
     if RL_PATH.exists():
         cases["step 10 mm, nao, 2011 table"] = (StepObstacle(height_mm=10.0, duration_s=5), "nao_like",
-                                                ControllerChoice.parse(str(RL_PATH)), 4, None)
+                                                ControllerChoice.parse(str(RL_PATH), allow_mismatch=True), 4, None)
     return cases
 
 
