@@ -475,7 +475,10 @@ class ControlLoop:
         per_foot = None if out is None else (out.ankle_offset_l_rad, out.ankle_offset_r_rad)
         # a WalkCommand's fields (valid ones); the gait picks the support's offset after a switch
         pitch = o.pitch_rad if self.swing_frame == "ground" else None
-        targets = gait.step_with(r, forward_mm_s, x_for_w, placement, per_foot, pitch)
+        # with foot placement and the eq-4 w (w_source 'model'), the swing foot goes where the policy's w says: the
+        # w it read plus this tick's d (the estimator's next w), not the gait's own count of the d's from its plan
+        w_cmd = w_e + self._last_d_mm if placement is not None and est.w_source == "model" else None
+        targets = gait.step_with(r, forward_mm_s, x_for_w, placement, per_foot, pitch, w_cmd)
         new_support = gait.support
         offset = support_offset_rad(per_foot, new_support)  # what the gait added, to the foot it now stands on
         if new_support != support:

@@ -347,12 +347,13 @@ class Gait:
 
     def step_with(self, readings: SensorReadings, forward_mm_s: float, x_mm: float | None = None,
                   placement_d: int | None = None, ankle_offsets_lr_rad: tuple[float, float] | None = None,
-                  torso_pitch_rad: float | None = None) -> np.ndarray:
+                  torso_pitch_rad: float | None = None, w_mm: float | None = None) -> np.ndarray:
         """`step` on a command's fields, checked as WalkCommand checks them (the control loop's call at every
         tick, without building a WalkCommand). torso_pitch_rad (the estimate; None: the torso taken as upright):
         the swing foot lands in the ground frame, at the support foot plus x + w of the CoM, and is kept parallel
         to the ground (section V), so that a torso lean is not a step error (sim3d.gait_kernel.swing_in_ground_frame;
-        issue 20)."""
+        issue 20). w_mm (with placement_d and x_mm; None: the gait's own): the policy's w after this tick's d, where
+        the swing foot is aimed (sim3d.gait_kernel.gait_tick's has_w)."""
         check_command(forward_mm_s, placement_d)
         offset_l, offset_r = (0.0, 0.0) if ankle_offsets_lr_rad is None else ankle_offsets_lr_rad
         d = placement_d
@@ -362,7 +363,8 @@ class Gait:
                               self.p.feet_speed_m_s(forward_mm_s), x_mm is not None,
                               0.0 if x_mm is None else float(x_mm), d is not None, 0.0 if d is None else float(d),
                               float(offset_l), float(offset_r), targets, torso_pitch_rad is not None,
-                              0.0 if torso_pitch_rad is None else float(torso_pitch_rad))
+                              0.0 if torso_pitch_rad is None else float(torso_pitch_rad), w_mm is not None,
+                              0.0 if w_mm is None else float(w_mm))
         if status == gk.UNREACHABLE:
             self._raise_unreachable(self.last_foot_targets)
         self.last_targets = targets

@@ -131,19 +131,24 @@ def switch(s: np.ndarray, p: np.ndarray) -> None:
 
 @njit(cache=True)
 def swing_in_ground_frame(s: np.ndarray, feet: np.ndarray, x_sep_m: float, pitch_rad: float, progress: float,
-                          landed: bool) -> None:
+                          landed: bool, support_x_m: float = math.nan) -> None:
     """Move the swing foot's target (feet, m from each hip joint, torso frame; in place) toward its place in the
     ground frame: the support foot's target plus the planned separation, its x taken as x_sep_m (the CoM's x over
     the support foot plus w), rotated into a torso pitched by pitch_rad (Ry, + = leaning forward). The move grows
     with progress (0 at lift-off: the foot where it is, 1 at touch-down); once landed, the correction of the
-    touch-down is held (S_SWING_CORR), so that a foot on the floor is not dragged by a changing pitch."""
+    touch-down is held (S_SWING_CORR), so that a foot on the floor is not dragged by a changing pitch.
+    support_x_m (NaN: the support foot's target): where the support ankle is (its x from the hip joint, m; the
+    encoders'), to measure the separation from: the support leg trails its target while it carries the weight
+    (Nao-like ~2.5 mm, Cycloid-like ~9 mm at touch-down walking at 100 mm/s), and a separation measured from the
+    target lands the swing foot short by that much."""
     sup = int(s[S_SUPPORT])
     sw = 1 - sup
     if not landed:
         c, sn = math.cos(pitch_rad), math.sin(pitch_rad)
         dy = feet[sw, 1] - feet[sup, 1]
         dz = feet[sw, 2] - feet[sup, 2]
-        ground = (feet[sup, 0] + c * x_sep_m - sn * dz, feet[sup, 1] + dy, feet[sup, 2] + sn * x_sep_m + c * dz)
+        sup_x = feet[sup, 0] if math.isnan(support_x_m) else support_x_m
+        ground = (sup_x + c * x_sep_m - sn * dz, feet[sup, 1] + dy, feet[sup, 2] + sn * x_sep_m + c * dz)
         for k in range(3):
             s[S_SWING_CORR + k] = progress * (ground[k] - feet[sw, k])
     for k in range(3):
@@ -177,10 +182,14 @@ def targets_for(s: np.ndarray, p: np.ndarray, feet: np.ndarray, ankle_offset_rad
 def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, fsr_r: np.ndarray,
               leg_idx: np.ndarray, fsr_y_m: np.ndarray, home_ctrl: np.ndarray, v_cmd: float, has_x: bool,
               x_mm: float, has_d: bool, d: float, offset_l_rad: float, offset_r_rad: float,
-              out: np.ndarray, has_pitch: bool = False, pitch_rad: float = 0.0) -> int:
+              out: np.ndarray, has_pitch: bool = False, pitch_rad: float = 0.0, has_w: bool = False,
+              w_mm: float = 0.0) -> int:
     """One 10 ms tick (sim3d.gait.Gait.step) at the commanded feet speed v_cmd (m/s, GaitParams.feet_speed_m_s):
     the targets go into out; returns 0, or UNREACHABLE. has_pitch: the swing foot is placed in the ground frame of
-    a torso pitched by pitch_rad (the estimate) and kept parallel to the ground (swing_in_ground_frame)."""
+    a torso pitched by pitch_rad (the estimate) and kept parallel to the ground (swing_in_ground_frame). has_w (with
+    has_d and has_x): the swing foot's target is w_mm, the policy's own w after this tick's d (the estimator's eq-4
+    w, which the policy reads), instead of the gait's own start (-x of its plan at the switch) moved by the d's; on
+    a switch tick -x_mm + d (eqs 6-7 on the estimate, as the estimator exchanges it)."""
     ts = p[P_STEP_S]
     s[S_TP] += DT_S
     s[S_ELAPSED] += DT_S
@@ -204,7 +213,9 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
     s_now = swing_fraction(p, s[S_TP])
     s[S_X] += s[S_SPEED] * DT_S
     in_air = s_prev < 1.0 and s_now > 0.0
-    if has_d:
+    if has_d and has_w and has_x:  # the policy's own w (the estimator's): one number for where the foot goes
+        s[S_W_TARGET] = -1e-3 * x_mm + d * SWING_STEP_M if switched else 1e-3 * w_mm
+    elif has_d:
         s[S_W_TARGET] += d * SWING_STEP_M
     else:  # on a switch tick the command's x is still measured from the old support foot: use the gait's own
         x_for_w = s[S_X] if (not has_x) or switched else 1e-3 * x_mm
@@ -242,7 +253,12 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
     swing_offset = 0.0
     if has_pitch:
         x_over_support = 1e-3 * x_mm if has_x and not switched else s[S_X]
-        swing_in_ground_frame(s, feet, x_over_support + s[S_W], pitch_rad, parabolic_step(s_now), s_prev >= 1.0)
+        sup_x = math.nan  # the support foot's target; with the policy's w, where the encoders put the support ankle
+        if has_d and has_w and has_x:
+            i = leg_idx[support]
+            sup_x = ankle_kernel(p[P_THIGH], p[P_TIBIA], p[P_ROLL_TO_PITCH], enc[i[1]], enc[i[2]], enc[i[3]])[0]
+        swing_in_ground_frame(s, feet, x_over_support + s[S_W], pitch_rad, parabolic_step(s_now), s_prev >= 1.0,
+                              sup_x)
         swing_offset = -pitch_rad
     for side in range(2):
         for j in range(3):

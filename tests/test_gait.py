@@ -279,3 +279,50 @@ def test_a_leaning_torso_lands_the_swing_foot_at_x_plus_w_in_the_ground_frame_pa
     g.step_with(readings(g, "l"), 0.0, x_mm, torso_pitch_rad=pitch_rad + 0.05)
     g_torso.step_with(readings(g_torso, "l"), 0.0, x_mm)
     np.testing.assert_allclose(g.last_foot_targets["r"] - g_torso.last_foot_targets["r"], correction, atol=1e-12)
+
+
+def test_with_the_policys_w_the_swing_target_is_that_w_and_on_a_switch_minus_the_estimated_x() -> None:
+    """Issue 21: with foot placement the swing foot goes where the policy's own w (the estimator's eq-4 w plus this
+    tick's d) says, not to the gait's start (-x of its plan at the switch) moved by the d's; on a switch tick to
+    -x + d, x the estimate from the old support foot (eqs 6-7, as the estimator exchanges it)."""
+    g = Gait(ROBOT, PARAMS, first_support="l")
+    for _ in range(5):
+        g.step_with(readings(g, "l"), 0.0, 12.0, 1, w_mm=-7.0)
+        assert g.w_target_mm == pytest.approx(-7.0)
+    while True:
+        before = g.support
+        g.step_with(readings(g, "r"), 0.0, 20.0, -1, w_mm=33.0)
+        if g.support != before:
+            break
+    assert g.w_target_mm == pytest.approx(-20.0 - 5.0)  # -x + d x 5 mm
+    assert g.w_target_mm != pytest.approx(-1e3 * g.state.x_m)  # not the gait's own x's exchange
+    g2 = Gait(ROBOT, PARAMS, first_support="l")  # without w_mm: the d's count from the gait's start, as before
+    g2.step_with(readings(g2, "l"), 0.0, 12.0, 0)
+    w0 = g2.w_target_mm
+    g2.step_with(readings(g2, "l"), 0.0, 12.0, 1)
+    assert g2.w_target_mm - w0 == pytest.approx(5.0)
+
+
+def test_with_the_policys_w_the_landing_is_measured_from_where_the_support_ankle_is() -> None:
+    """Issue 21: the support leg trails its target while it carries the weight; with the policy's w the swing foot's
+    ground-frame place is the support ankle the encoders show plus x + w, so a support ankle 9 mm behind its target
+    moves the swing target by those 9 mm."""
+    x_mm, w_mm, lag_m = 15.0, 10.0, 0.009
+
+    def lagging(g: Gait) -> SensorReadings:
+        r = readings(g, "l")
+        enc = np.array(g.last_targets, dtype=float)
+        feet = g.last_foot_targets
+        if feet:  # the left (support) ankle's encoders where its target is 9 mm further back
+            lagged = dict(feet)
+            lagged["l"] = feet["l"] + [-lag_m, 0.0, 0.0]
+            idx = [NAMES.index(f"l_{j}") for j in LEG_JOINTS]
+            enc[idx] = g.targets_for(lagged)[idx]
+        return r._replace(encoders_rad=enc)
+
+    g = Gait(ROBOT, PARAMS, first_support="l")
+    while g.swing_fraction() < 1.0:
+        g.step_with(lagging(g), 0.0, x_mm, 0, torso_pitch_rad=0.0, w_mm=w_mm)
+    f = g.last_foot_targets
+    assert 1e3 * (f["r"][0] - (f["l"][0] - lag_m)) == pytest.approx(x_mm + w_mm, abs=0.05)  # from the ankle
+    assert 1e3 * (f["r"][0] - f["l"][0]) == pytest.approx(x_mm + w_mm - 9.0, abs=0.05)  # not from its target

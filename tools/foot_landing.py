@@ -1,0 +1,110 @@
+"""Where the ankle + foot tables' swing foot lands on the robot against where the policy sent it (issue 21).
+
+    python -m tools.foot_landing --robot cycloid_like --goal backward --seed 0 --seconds 20 [--steps 12]
+
+One flat-ground episode (sim3d.scenario's base walk, `--controller`, default on+foot: the identified-LIP ankle +
+foot tables). At every support exchange it takes, from the tick the gait switches on: the w the policy read (the
+estimator's eq-4 w, its command) and the true w (MuJoCo's swing-foot centre minus CoM along the support foot's
+heading: where the foot landed), their difference e = true - commanded (mm; > 0: ahead of where it was sent), the
+true x and x-dot before the exchange and after it (the next tick, on the new support foot), and beside them what
+the identified LIP (lipctl.lip.advance with the same table, greedy) does from the robot's true state at the
+previous exchange until its own exchange: its landing w and its x, x-dot after it. Prints the mean and spread of e
+and of x after each exchange (robot and LIP), the first `--steps` exchanges one a line, and the versions and commit
+(sim3d.sweep.provenance). The first second (the gait's start ramp) is left out of the summary.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS
+from sim3d.cli import OneLineErrorParser, nonnegative_int, positive_float
+from sim3d.robots import ROBOTS
+
+GOAL_SIGN = {"balance": 0.0, "forward": 1.0, "backward": -1.0}
+SKIP_S = 1.0  # the start ramp (GaitParams.start_ramp_s) left out of the summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = OneLineErrorParser(prog="python -m tools.foot_landing", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robot", default="nao_like", choices=ROBOTS)
+    ap.add_argument("--goal", default="backward", choices=GOALS)
+    ap.add_argument("--controller", default="on+foot", help="a foot-placement controller (default on+foot)")
+    ap.add_argument("--seed", type=nonnegative_int, default=0)
+    ap.add_argument("--seconds", type=positive_float, default=20.0, help="episode length, simulated s (default 20)")
+    ap.add_argument("--speed", type=positive_float, default=DEFAULT_WALK_SPEED_MM_S,
+                    help=f"forward / backward speed, mm/s (default {DEFAULT_WALK_SPEED_MM_S:g})")
+    ap.add_argument("--steps", type=nonnegative_int, default=0, help="print the first N exchanges one a line")
+    args = ap.parse_args(argv)
+
+    from lipctl.identified import read_lip_file, shipped_lip_path
+    from lipctl.lip import advance, lip_array
+    from sim3d.observe import true_w_mm, true_x_mm, true_xdot_mm_s
+    from sim3d.scenario import ControllerChoice, UserError, Walker, episode_streams
+    from sim3d.sweep import provenance
+
+    try:
+        choice = ControllerChoice.parse(args.controller)
+        if not choice.foot_placement:
+            raise UserError(f"--controller {args.controller}: not a foot-placement controller (NAME+foot)")
+        walker = Walker(args.robot, choice, episode_streams(args.seed))
+    except UserError as e:
+        print(f"python -m tools.foot_landing: {e}", file=sys.stderr)
+        return 2
+    lip = read_lip_file(shipped_lip_path(args.robot), args.robot).params
+    lipv = lip_array(lip)
+    walker.forward_mm_s = GOAL_SIGN[args.goal] * args.speed
+    walker.set_goal(args.goal)
+    table = walker.controller.policies[args.goal].kernel_table
+    from lipctl.policy import lookup
+
+    def lip_step(x: float, xd: float, w: float, t: float) -> tuple[float, float, float]:
+        """The LIP from (x, x-dot, w, t) to its next exchange: (landing w, x and x-dot after it)."""
+        for _ in range(100):
+            c, d = lookup(*table, x, xd, w, t)
+            t_old = t
+            x_new, xd, w_new, t = advance(x, xd, w, t, c, d, lipv, False)
+            if abs((t - t_old) % lip.period_ms - lip.action_dt_ms) > 1e-6:  # t jumped: an exchange
+                return -x_new, x_new, xd
+            x, w = x_new, w_new
+        return float("nan"), float("nan"), float("nan")
+
+    rows, start, fell = [], None, None
+    for _ in range(int(round(args.seconds * 100))):
+        sup = walker.gait.support
+        truth = (true_x_mm(walker.phys, sup), true_xdot_mm_s(walker.phys, sup), true_w_mm(walker.phys, sup))
+        if walker.tick():
+            fell = walker.time_s
+            break
+        rec = walker.last
+        if walker.gait.support != sup:  # exchanged on this tick: the landing, then the state on the new foot
+            new = walker.gait.support
+            after = (true_x_mm(walker.phys, new), true_xdot_mm_s(walker.phys, new))
+            lip_out = lip_step(*start) if start is not None else (np.nan,) * 3
+            rows.append(dict(time_s=rec.time_s, w_cmd=rec.w_est_mm, w_true=truth[2], x_pre=truth[0],
+                             xd_pre=truth[1], x1=after[0], xd1=after[1], lip_w=lip_out[0], lip_x1=lip_out[1],
+                             lip_xd1=lip_out[2]))
+            start = (after[0], after[1], -truth[0], 0.0 if new == "r" else 0.5 * lip.period_ms)
+    print(f"{args.robot} {args.controller} {args.goal} seed {args.seed}, {args.seconds:g} s: "
+          f"{f'fell at {fell:.2f} s' if fell else 'no fall'}, {len(rows)} exchanges; {provenance()}")
+    if args.steps:
+        print("  time s | w sent  landed   e   | x, x-dot before  | robot x1  x-dot1 | LIP landed x1  x-dot1")
+        for r in rows[:args.steps]:
+            print(f"  {r['time_s']:6.2f} | {r['w_cmd']:6.1f} {r['w_true']:6.1f} {r['w_true'] - r['w_cmd']:6.1f} | "
+                  f"{r['x_pre']:6.1f} {r['xd_pre']:6.0f} | {r['x1']:6.1f} {r['xd1']:6.0f} | "
+                  f"{r['lip_w']:6.1f} {r['lip_x1']:6.1f} {r['lip_xd1']:6.0f}")
+    use = [r for r in rows if r["time_s"] >= SKIP_S]
+    if use:
+        e = np.array([r["w_true"] - r["w_cmd"] for r in use])
+        x1, lx1 = np.array([r["x1"] for r in use]), np.array([r["lip_x1"] for r in use])
+        xd1, lxd1 = np.array([r["xd1"] for r in use]), np.array([r["lip_xd1"] for r in use])
+        print(f"  after {SKIP_S:g} s ({len(use)} exchanges): landing e = true - sent {e.mean():+.1f} mm "
+              f"(sd {e.std():.1f}); x after: robot {x1.mean():+.1f} (sd {x1.std():.1f}), LIP {np.nanmean(lx1):+.1f} "
+              f"(sd {np.nanstd(lx1):.1f}) mm; x-dot after: robot {xd1.mean():+.0f}, LIP {np.nanmean(lxd1):+.0f} mm/s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
