@@ -9,8 +9,9 @@ import pytest
 
 gym = pytest.importorskip("gymnasium")
 
-import lipctl  # noqa: E402, F401 (registers biped_feet/Lip-v0)
 from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+import lipctl  # noqa: E402, F401 (registers biped_feet/Lip-v0)
 from lipctl.lip import lip_array, start_phase_ms  # noqa: E402
 from lipctl.mdp import RewardSpec  # noqa: E402
 from lipctl.params import robot_preset  # noqa: E402
@@ -115,3 +116,110 @@ def test_lip_env_same_seed_same_episode():
             traj.append(env.step(a)[0])
         runs.append(np.array(traj))
     assert np.array_equal(runs[0], runs[1]) and math.isfinite(runs[0].sum())
+
+
+# ---- StepObstacleEnv
+
+_INF_BOX = "ignore:.*Box observation space m.*infinity"  # the sensed readings have no physical bound to state
+
+
+@pytest.mark.filterwarnings(_INF_BOX)
+def test_step_obstacle_env_passes_check_env():
+    import sim3d  # noqa: F401 (registers biped_feet/StepObstacle-v0)
+
+    env = gym.make("biped_feet/StepObstacle-v0", height_mm=8.0, duration_s=1.0)
+    check_env(env.unwrapped)
+    assert env.action_space.n == 3 and env.observation_space.shape == (19,)
+    env.close()
+    env = gym.make("biped_feet/StepObstacle-v0", foot_placement=True, duration_s=0.5)
+    assert env.action_space.n == 9
+    obs, info = env.reset(seed=2, options={"robot": "cycloid_like", "height_mm": 0.0, "sensor_noise": True})
+    assert info["seed"] == 2 and env.observation_space.contains(obs)
+    env.close()
+
+
+class _QposLog:
+    """run_episode's log hook: the MuJoCo state after every tick."""
+
+    enabled = True
+
+    def __init__(self):
+        self.qpos = []
+
+    def log_model(self, model):  # noqa: ANN001
+        pass
+
+    def tick(self, time_s, data, **_):  # noqa: ANN001
+        self.qpos.append(data.qpos.copy())
+
+    def close(self):
+        pass
+
+
+@pytest.mark.filterwarnings(_INF_BOX)
+@pytest.mark.parametrize("robot, height_mm, seed", [("nao_like", 12.0, 3), ("cycloid_like", 8.0, 1)])
+def test_step_obstacle_env_runs_the_clis_closed_loop(robot, height_mm, seed):
+    """The shipped forward table as the agent, looked up on the observation, gives run_episode's episode (the CLI's
+    --controller on) bit for bit: the same MuJoCo state after every tick and the same result."""
+    import sim3d  # noqa: F401
+    from lipctl.policy import shipped_policy
+    from sim3d.scenario import ControllerChoice, run_episode
+    from sim3d.step_obstacle import StepObstacle
+
+    duration = 4.0
+    log = _QposLog()
+    ref = run_episode(StepObstacle(height_mm=height_mm, duration_s=duration), robot, ControllerChoice("on"),
+                      seed=seed, log=log).to_dict()
+    env = gym.make("biped_feet/StepObstacle-v0", robot=robot, height_mm=height_mm, duration_s=duration).unwrapped
+    pol = shipped_policy(robot, "forward", ankle_only=True, lip="identified")
+    obs, _ = env.reset(seed=seed)
+    period_ms = env.walker.lip.period_ms
+    qpos, c_seen = [], set()
+    while True:
+        x, xd, w, t = obs[:4]
+        if pol.meta.period_ms != period_ms:  # as SagittalController.policy_time_ms (t * T / T may not be t)
+            t = t * pol.meta.period_ms / period_ms
+        c, d = pol.action(x, xd, w, t)
+        c_seen.add(c)
+        obs, r, terminated, truncated, info = env.step(int(np.flatnonzero(env._act_c == c)[0]))
+        qpos.append(env.walker.phys.data.qpos.copy())
+        if terminated or truncated:
+            break
+    env.close()
+    assert len(c_seen) > 1  # the table acted
+    assert len(qpos) == len(log.qpos) and all(np.array_equal(a, b) for a, b in zip(qpos, log.qpos, strict=True))
+    got = info["result"]
+    for key in ("controller", "controller_lip_mismatch"):
+        ref.pop(key, None)
+        got.pop(key, None)
+    ref.pop("controller_on")
+    got.pop("controller_on")
+    assert got == ref
+    assert terminated == ref["fell"] and truncated == (not ref["fell"])
+
+
+@pytest.mark.filterwarnings(_INF_BOX)
+def test_step_obstacle_env_terminates_on_a_fall_and_never_reads_truth(monkeypatch):
+    """Always heel (c = -1) on a 14 mm step (seed 1: a fall at 3.24 s): the episode terminates with the fall's
+    reward; the
+    observation comes from the estimator and the readings only (MuJoCo's truth helpers are made to fail)."""
+    import sim3d  # noqa: F401
+    import sim3d.controller as controller
+
+    def no_truth(*_a, **_k):
+        raise AssertionError("the loop read MuJoCo truth")
+
+    monkeypatch.setattr(controller, "true_x_mm", no_truth)
+    monkeypatch.setattr(controller, "true_xdot_mm_s", no_truth)
+    env = gym.make("biped_feet/StepObstacle-v0", height_mm=14.0, duration_s=6.0).unwrapped
+    env.reset(seed=1)
+    heel = int(np.flatnonzero(env._act_c == -1)[0])
+    steps = 0
+    while True:
+        obs, r, terminated, truncated, info = env.step(heel)
+        steps += 1
+        if terminated or truncated:
+            break
+    env.close()
+    assert terminated and not truncated and info["result"]["fell"] and r == -1001.0
+    assert steps < 600 and env.observation_space.contains(obs)
