@@ -79,6 +79,24 @@ def positive_float(text: str) -> float:
     return v
 
 
+def values_may_be_negative(argv: list[str], flags: set[str]) -> list[str]:
+    """argv with `FLAG VALUE` joined to `FLAG=VALUE` for the given flags when VALUE starts with '-' and a digit or
+    a '.' (a range such as -4:4:2, which argparse would take for an unknown flag and report the flag's value as
+    missing)."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in flags and i + 1 < len(argv) and len(argv[i + 1]) > 1 and argv[i + 1][0] == "-" \
+                and (argv[i + 1][1].isdigit() or argv[i + 1][1] == "."):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 class OneLineErrorParser(argparse.ArgumentParser):
     """argparse with one-line errors and exit status 2 (the usage dump is left out)."""
 

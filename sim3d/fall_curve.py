@@ -34,6 +34,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 import time
 from pathlib import Path
@@ -41,7 +42,15 @@ from pathlib import Path
 import numpy as np
 
 from sim3d import stats
-from sim3d.cli import OneLineErrorParser, fail, folder, make_writable_dir, nonnegative_int, worker_count
+from sim3d.cli import (
+    OneLineErrorParser,
+    fail,
+    folder,
+    make_writable_dir,
+    nonnegative_int,
+    values_may_be_negative,
+    worker_count,
+)
 from sim3d.sweep import ERROR, ResumeError, SweepStopped, provenance, run_sweep
 
 # low_bar_speed: sim3d.low_bar (the bar at hip height) at each walk speed
@@ -152,17 +161,31 @@ MAX_TRIALS = 10_000  # trial_specs packs (seed, level index, trial) into one see
 MAX_LEVELS = 1_000  # ... and fewer levels than this
 
 
-def check_levels(scenario: str, levels: list[float], duration_s: float, step_length_mm: float | None = None) -> None:
+# the flag a single run of each scenario takes its level with (its CLI's, which its validate() names)
+SINGLE_RUN_FLAG = {"step_obstacle": "--height", "push": "--impulse", "push_forward": "--impulse",
+                   "low_bar": "--height", "low_bar_speed": "--speed"}
+
+
+def check_levels(scenario: str, levels: list[float], duration_s: float, step_length_mm: float | None = None,
+                 flag: str | None = None) -> None:
     """Before any trial runs: the level count trial_specs can pack, and each level's own scenario check
-    (ValueError, or sim3d.scenario.UserError, one line each)."""
+    (ValueError, or sim3d.scenario.UserError, one line each). A level's error names `flag` (default the sweep's,
+    LEVEL_FLAG: --heights, not the single run's --height)."""
+    from sim3d.scenario import UserError
+
+    flag = LEVEL_FLAG[scenario] if flag is None else flag
     if not 1 <= len(levels) < MAX_LEVELS:
-        raise ValueError(f"1 to {MAX_LEVELS - 1} levels per sweep, got {len(levels)}")
+        raise ValueError(f"{flag}: 1 to {MAX_LEVELS - 1} levels per sweep, got {len(levels)}")
     if step_length_mm is not None and scenario != "step_obstacle":
         raise ValueError("--step-length belongs to --scenario step_obstacle")
+    single = re.compile(re.escape(SINGLE_RUN_FLAG[scenario]) + r"(?![\w-])")  # --height, not --heights
     for level in levels:
         if step_length_mm is not None and level == 0:
             continue  # flat ground: no step to make a plank of (its trials run without one)
-        make_scenario(scenario, level, duration_s, step_length_mm).validate()
+        try:
+            make_scenario(scenario, level, duration_s, step_length_mm).validate()
+        except UserError as err:  # the level's own range: "each level of --heights must be in ..."
+            raise UserError(single.sub(f"each level of {flag}", str(err), count=1)) from None
 
 
 def level_text(level: float) -> str:
@@ -412,7 +435,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=worker_count, default=None, help="worker processes (default: all cores)")
     ap.add_argument("--out", type=folder, required=True, metavar="DIR", help="output folder (created)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
-    args = ap.parse_args(argv)
+    args = ap.parse_args(values_may_be_negative(sys.argv[1:] if argv is None else argv, set(LEVEL_FLAG.values())))
 
     if args.robot not in ROBOTS:
         _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")

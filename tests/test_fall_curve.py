@@ -81,7 +81,7 @@ def test_trial_ids_name_the_duration_and_the_seed_packing_is_guarded():
         (["--heights", "0:20:0"], "--heights"),
         (["--scenario", "push", "--heights", "0:4:2"], "--impulses"),
         (["--bar-heights", "80"], "--bar-heights belongs"),
-        (["--scenario", "low_bar", "--bar-heights", "5"], "--height"),
+        (["--scenario", "low_bar", "--bar-heights", "5"], "each level of --bar-heights must be in"),
         (["--scenario", "push", "--step-length", "300"], "--step-length"),
         (["--scenario", "low_bar_speed", "--speeds", "0:100:50"], "--speed"),
         (["--speeds", "100"], "--speeds belongs"),
@@ -91,7 +91,11 @@ def test_trial_ids_name_the_duration_and_the_seed_packing_is_guarded():
         (["--controller", "on+foot,on", "--foot-placement"], "distinct"),
         (["--controller", "paper"], "--allow-mismatch"),
         (["--scenario", "push_forward", "--heights", "0:4:2"], "--impulses"),
-        (["--heights", "0,500"], "--height"),
+        (["--heights", "0,500"], "each level of --heights must be in [0, 100] mm"),
+        # issue 25: a range starting below zero is the flag's value (not a missing one), named as the sweep's flag
+        (["--heights", "-4:4:2"], "each level of --heights must be in [0, 100] mm (0 = flat ground), got -4"),
+        (["--scenario", "push", "--impulses", "-1:1:0.5"], "each level of --impulses must be in [0, "),
+        (["--scenario", "low_bar_speed", "--speeds", "-50"], "into the bar: each level of --speeds > 0, got -50"),
         (["--workers", "100000"], "at most"),
         (["--seed", "-1"], "--seed"),
         (["--out", ""], "empty path"),  # the last --out wins over the test's folder

@@ -38,3 +38,16 @@ def test_bad_input_is_one_line_and_exit_2(argv, msg, capsys):
     assert fp.main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("trajectory_fingerprint: error: ") and msg in err
+
+
+@pytest.mark.parametrize("where", ["proc", "folder", "under_a_file", "missing_folder"])
+def test_an_unwritable_out_is_refused_before_any_episode(where, tmp_path, capsys, monkeypatch):
+    """issue 25: --out was written after all the episodes had run, then a traceback."""
+    (tmp_path / "file").write_text("x")
+    out = {"proc": "/proc/x.json", "folder": str(tmp_path), "under_a_file": str(tmp_path / "file" / "x.json"),
+           "missing_folder": str(tmp_path / "missing" / "x.json")}[where]
+    monkeypatch.setattr(fp, "fingerprints", lambda names=None: pytest.fail("an episode ran"))
+    assert fp.main(["--only", CASE, "--out", out]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("trajectory_fingerprint: error: --out: cannot write")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]

@@ -54,13 +54,30 @@ def test_user_errors_exit_2_with_one_line(tmp_path):
              ["--fig10-heights", "0,500"], ["--fig10-trials", "10000"],
              ["--rl-table", str(tmp_path / "missing.rl")], ["--impulse-n", "x"], ["--bogus"], [],
              ["--seed", "-1"], ["--fig6-long-trials", "-2"], ["--fig9-seconds", "1e300"], ["--impulse-n", "10000000"],
-             ["--workers", "100000"], ["--trials", "100000000000000000000"], ["--fig6-long-trials", "200000000"])
+             ["--workers", "100000"], ["--trials", "100000000000000000000"], ["--fig6-long-trials", "200000000"],
+             ["--fig10-heights", "-4:4:2"])
     for extra in cases:
         args = extra if extra == [] else ["--out", str(tmp_path / "o"), "--quick", *extra]
         p = _run(*args, timeout=60)
         assert p.returncode == 2, (extra, p.stderr)
         lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
         assert len(lines) == 1 and "error" in lines[0] and "Traceback" not in p.stderr, (extra, p.stderr)
+
+
+def test_errors_come_before_the_2011_table_note_and_name_the_flag(tmp_path, monkeypatch, capsys):
+    """issue 25: `--out /proc/x` printed the note about the missing 2011 table first; a height out of range named
+    --height."""
+    from cli_check import one_line_error
+
+    from tools import reproduce
+
+    monkeypatch.setattr(reproduce, "RL_PATH", tmp_path / "controller.rl")  # absent
+    line = one_line_error(reproduce.main, ["--out", "/proc/x", "--quick"], capsys)
+    assert line.startswith("tools.reproduce: error: --out '/proc/x' is not writable")
+    line = one_line_error(reproduce.main, ["--out", str(tmp_path / "o"), "--quick", "--fig10-heights", "-4:4:2"],
+                          capsys)
+    assert "each level of --fig10-heights must be in [0, 100] mm" in line
+    assert not (tmp_path / "o").exists()
 
 
 def test_parse_only_and_fig10_rule():

@@ -44,6 +44,7 @@ from sim3d.cli import (
     positive_float,
     positive_int,
     training_trials,
+    values_may_be_negative,
     worker_count,
 )
 from sim3d.sweep import ResumeError, SweepStopped
@@ -1219,7 +1220,8 @@ def budget_from_args(args: argparse.Namespace) -> Budget:
         raise ValueError(f"--fig10-duration must be >= 2 s to reach a step, got {b.fig10_duration_s:g}")
     if not b.fig10_trials < MAX_TRIALS:
         raise ValueError(f"--fig10-trials must be below {MAX_TRIALS}, got {b.fig10_trials}")
-    check_levels("step_obstacle", levels, b.fig10_duration_s)  # each height's own limits, before any figure runs
+    # each height's own limits, before any figure runs
+    check_levels("step_obstacle", levels, b.fig10_duration_s, flag="--fig10-heights")
     if not 1.0 <= b.fig9_seconds <= MAX_DURATION_S:
         raise ValueError(f"--fig9-seconds must be in [1, {MAX_DURATION_S:g}], got {b.fig9_seconds:g}")
     if b.fig6_long_trials > MAX_TRAINING_TRIALS:
@@ -1231,7 +1233,7 @@ def budget_from_args(args: argparse.Namespace) -> Budget:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(values_may_be_negative(argv, {"--fig10-heights"}))
     try:
         only = parse_only(args.only) if args.only is not None else list(FIGURES)
         budget = budget_from_args(args)
@@ -1245,8 +1247,6 @@ def main(argv: list[str] | None = None) -> int:
     else:
         default = RL_PATH.resolve()
         rl_path = default if default.is_file() else None
-        if rl_path is None:
-            _log(f"note: the 2011 table {default} is absent; its curves are skipped")
     if rl_path is not None:
         from lipctl.policy import PolicyError, load_policy
 
@@ -1255,6 +1255,9 @@ def main(argv: list[str] | None = None) -> int:
         except PolicyError as err:
             _fail(str(err))
     make_writable_dir(PROG, args.out)
+    if rl_path is None:  # a note, after every error has had its say
+        _log(f"note: the 2011 table (rUNSWift's 2014 release, GPL-2, image/home/nao/data/controller.rl) is not at "
+             f"{RL_PATH.resolve()}; its curves are skipped (--rl-table PATH)")
     ctx = Context(args.out, budget, args.seed, rl_path, progress=not args.no_progress)
     if "fig10" in only:
         check_fig10_folders(ctx)

@@ -100,7 +100,7 @@ def fingerprints(names: list[str] | None = None) -> dict[str, str]:
 def _parse(argv: list[str] | None) -> tuple[argparse.Namespace, dict[str, str] | None]:
     """The flags and the fingerprints to compare with (None); a bad one ends with one line on stderr and
     SystemExit(2) (sim3d.cli.fail)."""
-    from sim3d.cli import OneLineErrorParser, fail
+    from sim3d.cli import OneLineErrorParser, check_writable_file, fail
 
     prog = "trajectory_fingerprint"
     ap = OneLineErrorParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -113,6 +113,8 @@ def _parse(argv: list[str] | None) -> tuple[argparse.Namespace, dict[str, str] |
     for name in args.only or []:
         if name not in known:
             fail(prog, f"unknown episode {name!r}; valid: {' | '.join(known)}")
+    if args.out is not None:  # before the episodes: a folder, /proc, a missing folder, a path under a file
+        check_writable_file(prog, args.out, "--out")
     before = None
     if args.compare is not None:
         try:
