@@ -50,19 +50,10 @@ from lipctl.mdp import (
     state_index,
     training_grid,
 )
-from lipctl.params import DEFAULT_ROBOT, LipParams, robot_preset
+from lipctl.params import DEFAULT_ROBOT, LipParams, check_foot_mm, robot_preset
 
 LIP_ENV_ID = "biped_feet/Lip-v0"  # registered by lipctl/__init__.py
-MAX_FOOT_MM = 1000.0  # a sanity bound on foot_mm (lipctl.train's --foot-mm): the pivots at +-foot/2 off a 1 m foot
-MAX_H_MM = 5000.0  # a sanity bound on h_mm
-
-
-def check_foot_mm(foot_mm: float) -> float:
-    """foot_mm as a float, ValueError (one line) unless finite and in (0, MAX_FOOT_MM] mm."""
-    v = float(foot_mm)
-    if not (math.isfinite(v) and 0 < v <= MAX_FOOT_MM):
-        raise ValueError(f"foot length must be in (0, {MAX_FOOT_MM:g}] mm, got {foot_mm:g}")
-    return v
+MAX_H_MM = 5000.0  # a sanity bound on h_mm (a typo's, not a physical limit: the robots' LIPs are 170-300 mm)
 
 
 class LipEnv(gym.Env):

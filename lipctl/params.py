@@ -16,6 +16,17 @@ W_RATIO = 1.2  # section V-B: without foot placement the robots put the swing fo
 
 
 PAPER_PERIOD_MS = 480.0  # the paper's walk cycle T (section III, the MDP instance)
+# a sanity bound on a foot length (lipctl.train --foot-mm, lipctl.envs.LipEnv): the paper's feet are 40-160 mm
+# (Figs 3-6); a metre under a 300 mm pendulum is far past any robot, so a larger value is a typo (1e9)
+MAX_FOOT_MM = 1000.0
+
+
+def check_foot_mm(foot_mm: float) -> float:
+    """foot_mm as a float; ValueError (one line) unless finite and in (0, MAX_FOOT_MM] mm."""
+    v = float(foot_mm)
+    if not (math.isfinite(v) and 0 < v <= MAX_FOOT_MM):
+        raise ValueError(f"foot length must be in (0, {MAX_FOOT_MM:g}] mm, got {foot_mm:g}")
+    return v
 
 
 @dataclass(frozen=True)

@@ -8,14 +8,13 @@ Example: python -m lipctl.train --robot nao_like --goal forward --velocity 100 -
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
 from lipctl.files import check_writable
 from lipctl.identified import PAPER_SOURCE, read_lip_file
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, TABLE_I_GRID, RewardSpec, check_goal
-from lipctl.params import DEFAULT_ROBOT, ROBOT_PRESETS, robot_preset
+from lipctl.params import DEFAULT_ROBOT, ROBOT_PRESETS, check_foot_mm, robot_preset
 from lipctl.policy import Policy
 from lipctl.qlearning import MAX_TRAINING_TRIALS, train
 
@@ -86,9 +85,10 @@ def main(argv: list[str] | None = None) -> int:
     if not 0 < speed <= vmax:
         parser.error(f"--velocity must be in (0, {vmax:g}] mm/s (the x-dot grid), got {speed:g}")
     if args.foot_mm is not None:
-        if not (math.isfinite(args.foot_mm) and args.foot_mm > 0):
-            parser.error(f"--foot-mm must be positive and finite, got {args.foot_mm:g}")
-        params = params.with_foot(args.foot_mm)
+        try:
+            params = params.with_foot(check_foot_mm(args.foot_mm))
+        except ValueError as err:
+            parser.error(f"--foot-mm: {err}")
     out = Path(args.out)
     try:  # before the training
         check_writable(out)

@@ -114,8 +114,10 @@ def parser(prog: str, description: str, default_duration_s: float,
     ap.add_argument("--controller", default="on", metavar="on|off|paper|identified|PATH",
                     help=f"sagittal controller: {CONTROLLER_CHOICES}; default on ({DEFAULT_SHIPPED_LIP} tables)")
     ap.add_argument("--allow-mismatch", action="store_true",
-                    help="run a table trained for another walk period or pivot span than the robot's (refused "
-                         "otherwise; the result's controller_lip_mismatch says what differs)")
+                    help="run a table trained for another walk period or pivot span than the robot's, for another "
+                         "robot, or a table file of another goal than the scenario's (refused otherwise; a warning "
+                         "line each, and the result's controller_lip_mismatch, policy_robot, policy_goal say what "
+                         "differs)")
     ap.add_argument("--foot-placement", action="store_true",
                     help="use the ankle + swing-foot placement tables (default: ankle-only, as on the real robots)")
     ap.add_argument("--seed", type=nonnegative_int, default=0,
@@ -191,11 +193,26 @@ def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
         fail(prog, str(err))
 
 
+def warn_mismatches(prog: str, policies: dict, robot: str, goals) -> None:  # noqa: ANN001
+    """One line on stderr for each mismatch --allow-mismatch let through (the result records each: policy_robot,
+    policy_goal, controller_lip_mismatch)."""
+    from sim3d.scenario import lip_mismatches, policy_goal_mismatch, policy_robot_mismatch
+
+    other = policy_robot_mismatch(policies, robot)
+    if other is not None:
+        print(f"{prog}: warning: a table trained for the {other} runs the {robot} (policy_robot)", file=sys.stderr)
+    wrong = policy_goal_mismatch(policies, goals)
+    if wrong is not None:
+        print(f"{prog}: warning: tables of other goals drive this run: {wrong} (policy_goal)", file=sys.stderr)
+    for line in lip_mismatches(policies, robot):
+        print(f"{prog}: warning: {line} (controller_lip_mismatch)", file=sys.stderr)
+
+
 def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Scenario],
             summary: Callable[[EpisodeResult], list[str]]) -> int:
     """Build the scenario, run it, print the summary lines (or --json). Returns the exit status (0)."""
     from sim3d import log as slog
-    from sim3d.scenario import SENSOR_NOISE, UserError, run_episode
+    from sim3d.scenario import SENSOR_NOISE, UserError, load_policies, run_episode
 
     choice = check_common(prog, args)
     try:
@@ -204,6 +221,8 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
             scenario.speed_mm_s = float(args.speed)
         scenario.duration_s = float(args.duration)
         scenario.validate()
+        if choice.kind != "off":  # the goals the scenario sets, against a table file's (load_policies)
+            warn_mismatches(prog, load_policies(choice, args.robot, scenario.goals()), args.robot, scenario.goals())
         try:
             log = slog.RunLog.open(rrd=args.rrd, spawn=args.spawn,
                                    application_id=f"biped_feet_{prog.split('.')[-1]}")

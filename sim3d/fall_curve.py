@@ -424,8 +424,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="ankle + swing-foot placement tables: the shipped ones for 'on'; a policy file in the list "
                          "must have them (the 2011 .rl table has none)")
     ap.add_argument("--allow-mismatch", action="store_true",
-                    help="run tables trained for another walk period or pivot span than the robot's (refused "
-                         "otherwise: sim3d.scenario.load_policies)")
+                    help="run tables trained for another walk period or pivot span than the robot's, for another "
+                         "robot or (a file) another goal than the scenario's (refused otherwise: "
+                         "sim3d.scenario.load_policies)")
     ap.add_argument("--sensor-noise", action="store_true",
                     help="noisy, biased, one-tick-late sensors in every trial (sim3d.scenario.SENSOR_NOISE, seeded)")
     ap.add_argument("--duration", type=float, default=None,
@@ -458,9 +459,10 @@ def main(argv: list[str] | None = None) -> int:
         # distinct as parsed: 'on' is the identified set, NAME+foot is NAME with --foot-placement
         if not controllers or len({(ch.kind, ch.lip, ch.path, ch.foot_placement) for ch in choices}) != len(choices):
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
+        goals = scenario_class(args.scenario)().goals()  # every level's (forward; balance for the pushes)
         for choice in choices:  # load every table now: a file that is no usable policy fails here, not per trial
             if choice.kind != "off":
-                load_policies(choice, args.robot)
+                load_policies(choice, args.robot, goals)
         duration = args.duration if args.duration is not None else scenario_class(args.scenario).duration_s
         check_levels(args.scenario, levels, duration, args.step_length)
     except (ValueError, UserError) as err:

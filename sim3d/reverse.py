@@ -37,6 +37,9 @@ class Reverse(Scenario):
         if not (math.isfinite(self.switch_at_s) and 1.0 <= self.switch_at_s < self.duration_s - 1.0):
             raise UserError(f"--switch-at must be in [1, duration - 1) s, got {self.switch_at_s:g}")
 
+    def goals(self) -> tuple[str, ...]:
+        return ("forward", "backward")
+
     def start(self, walker: Walker) -> None:
         super().start(walker)
         self._window = max(2, int(round(1e-3 * walker.lip.period_ms / walker.spec.control_dt_s)))

@@ -47,6 +47,7 @@ SENSOR_NOISE = SensorRealism(fsr_noise_n=0.5, imu_acc_noise_m_s2=0.1, imu_gyro_n
 
 
 MAX_DURATION_S = 600.0  # the longest episode a scenario accepts (simulated s)
+MIN_DURATION_S = 0.01  # the shortest: one 100 Hz control tick (RobotSpec.control_dt_s, both robots)
 MAX_SPEED_MM_S = TABLE_I_GRID.xdot_mm_s.last  # the fastest walk command: the end of the policies' x-dot grid (300)
 
 
@@ -136,15 +137,49 @@ def lip_mismatches(policies: dict, robot: str) -> list[str]:
     return out
 
 
-def load_policies(choice: ControllerChoice, robot: str) -> dict:
+# a table's meta robot that is one of the models (the 2011 table was the real Nao's, which the Nao-like models)
+POLICY_ROBOT_OF = {"runswift2014_nao": "nao_like"}
+
+
+def policy_robot_mismatch(policies: dict, robot: str) -> str | None:
+    """The robot(s) the tables were trained for when it is not `robot` (comma-joined), else None: the result's
+    policy_robot."""
+    other = sorted({p.meta.robot for p in policies.values()
+                    if POLICY_ROBOT_OF.get(p.meta.robot, p.meta.robot) != robot})
+    return ", ".join(other) or None
+
+
+def policy_goal_mismatch(policies: dict, goals) -> str | None:  # noqa: ANN001 (an iterable of goals)
+    """'TABLE_GOAL for GOAL' for each of `goals` a table trained for another goal would drive (comma-joined), else
+    None: the result's policy_goal."""
+    pairs = [f"{policies[g].meta.goal} for {g}" for g in goals if policies[g].meta.goal != g]
+    return ", ".join(pairs) or None
+
+
+def load_policies(choice: ControllerChoice, robot: str, goals=()) -> dict:  # noqa: ANN001 (the goals it will drive)
     """goal -> Policy for every goal the choice provides (not for 'off'); UserError (one line) for a file that is not
-    a usable policy, that lacks the swing-foot action the choice asks for, or (unless choice.allow_mismatch) whose
-    LIP's period or pivot span does not fit the robot."""
+    a usable policy, that lacks the swing-foot action the choice asks for or has one it does not (an ankle + foot
+    table without foot placement), or (unless choice.allow_mismatch) whose LIP's period or pivot span does not fit
+    the robot, that was trained for another robot, or for another goal than one of `goals` (the scenario's,
+    Scenario.goals) that it would drive."""
     policies = _read_policies(choice, robot)
+    if not choice.foot_placement:
+        both = sorted({p.meta.goal for p in policies.values() if not p.ankle_only})
+        if both:
+            raise UserError(f"--controller {choice.label}: an ankle + swing-foot table ({', '.join(both)}): add "
+                            f"--foot-placement (or NAME{FOOT_SUFFIX}) to use its d, which would be dropped without it")
     if not choice.allow_mismatch:
         problems = lip_mismatches(policies, robot)
         if problems:
             raise UserError(f"--controller {choice.label}: {problems[0]} (--allow-mismatch runs it anyway)")
+        other = policy_robot_mismatch(policies, robot)
+        if other is not None:
+            raise UserError(f"--controller {choice.label}: a table trained for the {other}, not the {robot} "
+                            f"(--allow-mismatch runs it anyway; the result's policy_robot says so)")
+        wrong = policy_goal_mismatch(policies, goals)
+        if wrong is not None:
+            raise UserError(f"--controller {choice.label}: the {wrong.replace(' for ', ' table would drive the ')} "
+                            f"goal (--allow-mismatch runs it anyway; the result's policy_goal says so)")
     return policies
 
 
@@ -202,10 +237,13 @@ class Walker:
         self.estimator = LipStateEstimator(self.lip, w_source=w_source)
         self.controller = None
         self.lip_mismatch: str | None = None  # what differs between the tables' LIP and the robot's, if allowed
+        self.policy_robot: str | None = None  # the robot the tables were trained for, if another (allowed)
+        self.policy_goals: dict[str, str] = {}  # goal -> the goal of the table that drove it, if another (allowed)
         if controller.kind != "off":
             cfg = ControllerConfig(foot_placement=controller.foot_placement)
             policies = load_policies(controller, robot)
             self.lip_mismatch = "; ".join(lip_mismatches(policies, robot)) or None
+            self.policy_robot = policy_robot_mismatch(policies, robot)
             self.controller = SagittalController(policies, self.lip, cfg,
                                                  foot_length_mm=1000.0 * self.spec.foot_length_m)
         if realism is None:
@@ -234,6 +272,9 @@ class Walker:
         """Switch the policy (no-op with the controller off)."""
         if self.controller is not None:
             self.controller.set_goal(goal)
+            table_goal = getattr(getattr(self.controller.policy, "meta", None), "goal", goal)
+            if table_goal != goal:
+                self.policy_goals[goal] = table_goal
 
     def tick(self) -> bool:
         """One control tick; returns True once the robot has fallen."""
@@ -301,8 +342,9 @@ class Scenario:
     extras: dict[str, Any] = field(default_factory=dict)
 
     def validate(self) -> None:
-        if not (math.isfinite(self.duration_s) and 0 < self.duration_s <= MAX_DURATION_S):
-            raise UserError(f"--duration must be in (0, {MAX_DURATION_S:g}] s, got {self.duration_s}")
+        if not (math.isfinite(self.duration_s) and MIN_DURATION_S <= self.duration_s <= MAX_DURATION_S):
+            raise UserError(f"--duration must be in [{MIN_DURATION_S:g}, {MAX_DURATION_S:g}] s (at least one "
+                            f"{1000 * MIN_DURATION_S:g} ms control tick), got {self.duration_s:g}")
         if not (math.isfinite(self.speed_mm_s) and abs(self.speed_mm_s) <= MAX_SPEED_MM_S):
             raise UserError(f"--speed must be within +-{MAX_SPEED_MM_S:g} mm/s, got {self.speed_mm_s}")
 
@@ -314,9 +356,13 @@ class Scenario:
         """How the referee judges this scenario (sim3d.fall)."""
         return FallConfig()
 
+    def goals(self) -> tuple[str, ...]:
+        """The policy goals the episode sets (load_policies checks a table file's goal against them)."""
+        return ("forward" if self.speed_mm_s > 0 else "backward" if self.speed_mm_s < 0 else "balance",)
+
     def start(self, walker: Walker) -> None:
         walker.forward_mm_s = self.speed_mm_s
-        walker.set_goal("forward" if self.speed_mm_s > 0 else "backward" if self.speed_mm_s < 0 else "balance")
+        walker.set_goal(self.goals()[0])
 
     def before_tick(self, walker: Walker, k: int) -> None:
         """Called before control tick k (commands, forces)."""
@@ -405,6 +451,10 @@ class EpisodeResult:
     max_tilt_deg: float  # largest torso tilt from the vertical (ground truth)
     extras: dict[str, Any]
     rtf: float  # simulated seconds per wall-clock second
+    # allowed mismatches (--allow-mismatch), in to_dict only when set: the robot the tables were trained for, if not
+    # this one; 'TABLE_GOAL for GOAL' for each goal a table of another goal drove
+    policy_robot: str | None = None
+    policy_goal: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The result without timing (rtf), so that the same seed gives the same object."""
@@ -416,6 +466,8 @@ class EpisodeResult:
             "fall_reason": self.fall_reason, "fall_direction": self.fall_direction,
             "max_tilt_deg": round(self.max_tilt_deg, 4),
             **{k: _jsonable(v) for k, v in self.extras.items()},
+            **{k: v for k, v in (("policy_robot", self.policy_robot), ("policy_goal", self.policy_goal))
+               if v is not None},
         }
 
 
@@ -483,6 +535,8 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
         max_tilt_deg=walker.max_tilt_deg,
         extras={**scenario.extras, "controller_lip_mismatch": walker.lip_mismatch},
         rtf=walker.time_s / wall if wall > 0 else math.nan,
+        policy_robot=walker.policy_robot,
+        policy_goal=", ".join(f"{t} for {g}" for g, t in walker.policy_goals.items()) or None,
     )
 
 

@@ -37,8 +37,9 @@ def test_small_run_writes_policy(tmp_path):
         (["--goal", "balance", "--trials", "1" + "0" * 20], f"--trials must be in [1, {MAX_TRAINING_TRIALS:,}]"),
         (["--goal", "balance", "--trials", "many"], "invalid int value"),
         (["--goal", "forward", "--velocity", "-20"], "--velocity must be in"),
-        (["--goal", "balance", "--foot-mm", "0"], "--foot-mm must be positive"),
-        (["--goal", "balance", "--foot-mm", "inf"], "--foot-mm must be positive and finite"),
+        (["--goal", "balance", "--foot-mm", "0"], "--foot-mm: foot length must be in (0, 1000] mm, got 0"),
+        (["--goal", "balance", "--foot-mm", "inf"], "--foot-mm: foot length must be in (0, 1000] mm, got inf"),
+        (["--goal", "balance", "--foot-mm", "1e9"], "--foot-mm: foot length must be in (0, 1000] mm"),  # issue 25
         (["--goal", "balance", "--seed", "-1"], "--seed must be >= 0"),
         (["--goal", "balance", "--out", "/nonexistent_dir/p.npz"], "cannot write output file"),
         (["--goal", "balance", "--out", "."], "cannot write output file"),
