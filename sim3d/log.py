@@ -363,3 +363,39 @@ class NullLog:
 
     def close(self) -> None:
         pass
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# reading a recording back (rerun 0.41's RrdReader and pyarrow, both installed with rerun-sdk: no pandas)
+
+
+def read_entities(path: str | Path) -> dict[str, list]:
+    """entity path -> its chunks (rerun.chunk chunks) of a finished .rrd (RunLog.close writes the footer a read
+    needs)."""
+    from rerun.chunk import RrdReader
+
+    chunks: dict[str, list] = {}
+    for c in RrdReader(str(path)).stream().to_chunks():
+        chunks.setdefault(c.entity_path, []).append(c)
+    return chunks
+
+
+def read_series(path_or_chunks: str | Path | dict, entity: str, column: str | None = "Scalars:scalars"
+                ) -> tuple[np.ndarray, list]:
+    """(sim_time s as float64, the values of `column`, one list per row; None: the times only) of an entity's
+    per-tick rows, in the order written; path_or_chunks: the .rrd or read_entities' dict of it. The times are read
+    as integer nanoseconds (rerun's duration[ns]; turning them into Python timedeltas is what needs pandas).
+
+        times_s, x = read_series("run.rrd", X_EST)          # x: [[x0], [x1], ...] mm, the Kalman estimate
+        times_s, fsr = read_series("run.rrd", FSR_LEFT)     # 4 forces (N) a row
+        _, text = read_series("run.rrd", EVENTS, "TextLog:text")
+    """
+    import pyarrow as pa
+
+    chunks = path_or_chunks if isinstance(path_or_chunks, dict) else read_entities(path_or_chunks)
+    if entity not in chunks:
+        raise KeyError(f"no entity {entity!r} in the recording; it has {len(chunks)} entities")
+    batches = [c.to_record_batch() for c in chunks[entity] if not c.is_static]
+    ns = [b.column(TIMELINE).cast(pa.int64()).to_numpy(zero_copy_only=False) for b in batches]
+    times_s = 1e-9 * np.concatenate(ns).astype(np.float64) if ns else np.zeros(0)
+    return times_s, [] if column is None else [v for b in batches for v in b.column(column).to_pylist()]

@@ -1,27 +1,21 @@
-"""Reading a rerun .rrd back in tests (library-notes.md section 6: rerun 0.41's RrdReader, after the footer)."""
+"""Reading a rerun .rrd back in tests: sim3d.log's reader (read_entities, read_series; no pandas needed)."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from rerun.chunk import RrdReader
+from sim3d.log import read_entities, read_series
 
 
-def entities(path: str | Path) -> dict[str, list]:
+def entities(path) -> dict[str, list]:  # noqa: ANN001
     """entity path -> its chunks."""
-    chunks: dict[str, list] = {}
-    for c in RrdReader(str(path)).stream().to_chunks():
-        chunks.setdefault(c.entity_path, []).append(c)
-    return chunks
+    return read_entities(path)
 
 
 def temporal(chunks: dict[str, list], path: str, column: str) -> tuple[list[float], list]:
     """(sim_time s, values of `column`) of an entity's per-tick (non-static) rows, in the order written."""
-    batches = [c.to_record_batch() for c in chunks[path] if not c.is_static]
-    times = [t.total_seconds() for b in batches for t in b.column("sim_time").to_pylist()]
-    return times, [v for b in batches for v in b.column(column).to_pylist()]
+    t, values = read_series(chunks, path, column)
+    return t.tolist(), values
 
 
 def times(chunks: dict[str, list], path: str) -> list[float]:
     """sim_time (s) of an entity's per-tick rows."""
-    return temporal(chunks, path, "sim_time")[0]
+    return read_series(chunks, path, None)[0].tolist()

@@ -120,3 +120,32 @@ def test_events_are_text_entries_at_their_time(tmp_path):
     assert got == [(250_000_000, "first contact with the step: l_foot"),
                    (1_500_000_000, "fell forward (tilt) near_edge")]
     slog.NullLog().event(0.0, "nothing")  # the same method, doing nothing
+
+
+def test_the_reader_needs_no_pandas(tmp_path, monkeypatch):
+    """issue 25: the times came back as Python timedeltas, which for nanoseconds need pandas; sim3d.log.read_series
+    reads them as integers. pandas is made unimportable here."""
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_pandas(name, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003
+        if name == "pandas" or name.startswith("pandas."):
+            raise ImportError("no pandas here")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_pandas)
+    rrd = tmp_path / "run.rrd"
+    log = slog.RunLog.open(rrd=rrd)
+    model = mujoco.MjModel.from_xml_string(_XML)
+    data = mujoco.MjData(model)
+    log.log_model(model)
+    for k in range(3):
+        mujoco.mj_step(model, data)
+        data.time = 0.1 * k + 1.599999999  # ns the microseconds of a timedelta cannot hold
+        log.tick(data.time, data, series={slog.X_TRUE: float(k)}, loop_time_s=data.time, loop_series={})
+    log.close()
+    t, x = slog.read_series(rrd, slog.X_TRUE)
+    assert t == pytest.approx([1.599999999, 1.699999999, 1.799999999], abs=1e-12) and x == [[0.0], [1.0], [2.0]]
+    with pytest.raises(KeyError, match="no entity"):
+        slog.read_series(rrd, "/nope")
