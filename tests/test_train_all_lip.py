@@ -44,3 +44,13 @@ def test_bad_lip_flags(argv, needle, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     err = one_line_error(train_all.main, [*argv, "--out-dir", str(tmp_path / "o")], capsys)
     assert err.startswith("train_all: error: ") and needle in err
+
+
+def test_the_shipped_tables_are_replaced_only_when_asked(tmp_path, monkeypatch, capsys):
+    """issue 25: without --out-dir the tool overwrote lipctl/policies; now it stops before training."""
+    monkeypatch.setattr(train_all, "train", lambda *a, **k: pytest.fail("trained"))
+    err = one_line_error(train_all.main, ["--trials", "20"], capsys)
+    assert err.startswith("train_all: error: give --out-dir DIR for the new tables, or --replace-shipped")
+    err = one_line_error(train_all.main, ["--replace-shipped", "--out-dir", str(tmp_path / "o")], capsys)
+    assert "does not go with another --out-dir" in err
+    assert list(tmp_path.iterdir()) == []

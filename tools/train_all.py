@@ -1,8 +1,12 @@
 """Make the shipped policy tables: both robots x balance/forward/backward x ankle-only/ankle+foot (12 files per LIP).
 
-    python tools/train_all.py [--trials 100000] [--foot-trials 1000000] [--seed 0] [--out-dir lipctl/policies]
-    python tools/train_all.py --lip identified [--lip-params-dir DIR]   # DIR/<robot>.json from sim3d.identify
-    python tools/train_all.py --lip both --lip-params-dir DIR [--robots nao_like]
+    python tools/train_all.py --out-dir DIR [--trials 100000] [--foot-trials 1000000] [--seed 0]
+    python tools/train_all.py --replace-shipped          # re-make the shipped tables in lipctl/policies
+    python tools/train_all.py --lip identified --out-dir DIR [--lip-params-dir DIR2]   # DIR2/<robot>.json: identify's
+    python tools/train_all.py --lip both --lip-params-dir DIR2 --out-dir DIR [--robots nao_like]
+
+The tables go to --out-dir; the shipped ones (lipctl/policies, what --controller on / paper run) are replaced only
+with --replace-shipped (or --out-dir naming that folder): without either the tool stops before training.
 
 Each table: Table I bins, seed --seed (default 0), walking speed lipctl.mdp.DEFAULT_WALK_SPEED_MM_S (forward +,
 backward -). Greedy tables only (int8, compressed), no Q. The LIP (--lip): `paper` (default), the robot's h and foot
@@ -43,7 +47,10 @@ def main(argv=None) -> int:
     ap.add_argument("--foot-trials", type=training_trials, default=FOOT_TRIALS,
                     help=f"trials for the ankle + foot tables (default {FOOT_TRIALS:,}: see Trials above)")
     ap.add_argument("--seed", type=nonnegative_int, default=0)
-    ap.add_argument("--out-dir", type=folder, default=POLICY_DIR, help="folder for the tables (created)")
+    ap.add_argument("--out-dir", type=folder, default=None,
+                    help="folder for the tables (created); required unless --replace-shipped")
+    ap.add_argument("--replace-shipped", action="store_true",
+                    help=f"write into {POLICY_DIR} (the shipped tables --controller on / paper run), replacing them")
     ap.add_argument("--lip", choices=(*LIP_VARIANTS, "both"), default="paper",
                     help="train on the paper's LIP (default), the identified one, or both sets")
     ap.add_argument("--lip-params-dir", type=folder, default=SHIPPED_LIP_DIR, metavar="DIR",
@@ -52,6 +59,13 @@ def main(argv=None) -> int:
     ap.add_argument("--robots", default=",".join(sorted(ROBOT_PRESETS)),
                     help=f"comma-separated robots (default {','.join(sorted(ROBOT_PRESETS))})")
     args = ap.parse_args(argv)
+    if args.out_dir is None:
+        if not args.replace_shipped:
+            ap.error(f"give --out-dir DIR for the new tables, or --replace-shipped to overwrite the shipped ones in "
+                     f"{POLICY_DIR}")
+        args.out_dir = POLICY_DIR
+    elif args.replace_shipped and args.out_dir.resolve() != POLICY_DIR.resolve():
+        ap.error("--replace-shipped writes into the shipped folder; it does not go with another --out-dir")
     robots = [r for r in args.robots.split(",") if r]
     for r in robots:
         if r not in ROBOT_PRESETS:
