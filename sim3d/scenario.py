@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -500,8 +501,14 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
 
     scenario.validate()
     log = log or slog.NullLog()
-    walker = make_walker(scenario, robot, controller, seed, realism,
-                         record_truth=log.enabled)  # the true x in the tick records is only for the log
+    note = _compile_note() if progress else None  # a note if the first tick is slow: numba compiling
+    try:
+        walker = make_walker(scenario, robot, controller, seed, realism,
+                             record_truth=log.enabled)  # the true x in the tick records is only for the log
+    except BaseException:
+        if note is not None:
+            note.cancel()
+        raise
     n = int(round(scenario.duration_s / walker.spec.control_dt_s))
     try:
         log.log_model(walker.phys.model)
@@ -510,6 +517,9 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
         for k in tqdm(range(n), desc=f"{scenario.name} {robot}", unit="tick", disable=not progress, leave=False):
             scenario.before_tick(walker, k)
             fallen = walker.tick()
+            if note is not None:  # the first tick has run: the kernels are compiled (or were in the cache)
+                note.cancel()
+                note = None
             if tick_log is not None:
                 tick_log()
             if scenario.after_tick(walker, k) or fallen:
@@ -525,6 +535,8 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
             for t, text in walker.events:
                 event(t, text)
     finally:  # a recording cut short by an error still gets its footer (it can be read back)
+        if note is not None:
+            note.cancel()
         log.close()
     return EpisodeResult(
         scenario=scenario.name, robot=robot, controller=controller.label,
@@ -538,6 +550,23 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
         policy_robot=walker.policy_robot,
         policy_goal=", ".join(f"{t} for {g}" for g, t in walker.policy_goals.items()) or None,
     )
+
+
+COMPILE_NOTE_AFTER_S = 2.0  # a first tick (walker included) slower than this is numba compiling (cached: ~0.3 s)
+
+
+def _compile_note():  # noqa: ANN202 (threading.Timer)
+    """A started timer that writes, unless cancelled within COMPILE_NOTE_AFTER_S, that the kernels are compiling."""
+    import threading
+
+    from tqdm import tqdm
+
+    timer = threading.Timer(COMPILE_NOTE_AFTER_S, lambda: tqdm.write(
+        "compiling the control loop's numba kernels (first run only, after an install or an edit of lipctl/ or "
+        "sim3d/; 15-30 s) ...", file=sys.stderr))
+    timer.daemon = True
+    timer.start()
+    return timer
 
 
 class _TickLog:
