@@ -179,5 +179,9 @@ def robot_preset(name: str) -> LipParams:
         raise KeyError(f"unknown robot {name!r}; valid robots: {valid}") from None
 
 
-# UNSW's 2011 table as the rUNSWift 2014 release ships it: ../shared/reference beside the checkout (not in the repo)
+# UNSW's 2011 table as the rUNSWift 2014 release ships it: ../shared/reference beside the checkout (not in the repo:
+# GPL-2); the tools that use it take --rl-table PATH for a copy elsewhere
 RL_PATH = Path(__file__).resolve().parents[2] / "shared" / "reference" / "runswift2014-controller.rl"
+RL_SOURCE = "rUNSWift's 2014 code release (GPL-2), image/home/nao/data/controller.rl"  # where RL_PATH's file is from
+RL_TABLE_HELP = (f"the 2011 table, controller.rl from {RL_SOURCE} (not shipped here; default: "
+                 f"../shared/reference/{RL_PATH.name} beside the checkout)")

@@ -46,8 +46,14 @@ def test_an_unwritable_out_is_refused_before_any_episode(where, tmp_path, capsys
     (tmp_path / "file").write_text("x")
     out = {"proc": "/proc/x.json", "folder": str(tmp_path), "under_a_file": str(tmp_path / "file" / "x.json"),
            "missing_folder": str(tmp_path / "missing" / "x.json")}[where]
-    monkeypatch.setattr(fp, "fingerprints", lambda names=None: pytest.fail("an episode ran"))
+    monkeypatch.setattr(fp, "fingerprints", lambda *a, **k: pytest.fail("an episode ran"))
     assert fp.main(["--only", CASE, "--out", out]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("trajectory_fingerprint: error: --out: cannot write")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_a_missing_rl_table_is_one_line(tmp_path, capsys):
+    assert fp.main(["--rl-table", str(tmp_path / "controller.rl")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--rl-table" in err and "rUNSWift's 2014 code release (GPL-2)" in err

@@ -17,7 +17,8 @@ CASES = [
     ("lip_impulse_eval", ["--seed", "-1"], "--seed: must be >= 0"),
     ("lip_impulse_eval", ["--trials", "0"], "--trials: must be >= 1"),
     ("lip_impulse_eval", ["--trials", "100000000000000000000"], f"--trials: must be at most {MAX_TRIALS_TEXT}"),
-    ("train_all", ["--out-dir", "o", "--foot-trials", str(2 * MAX_TRAINING_TRIALS)], f"--foot-trials: must be at most {MAX_TRIALS_TEXT}"),
+    ("train_all", ["--out-dir", "o", "--foot-trials", str(2 * MAX_TRAINING_TRIALS)],
+     f"--foot-trials: must be at most {MAX_TRIALS_TEXT}"),
     ("lip_walk_eval", ["--n", "0"], "--n: must be >= 1"),
     ("lip_walk_eval", ["--seed", "x"], "expected a whole number"),
     ("bench_learner", ["--robot", "asimo"], "invalid choice: 'asimo'"),
@@ -54,6 +55,8 @@ def test_a_missing_2011_table_is_one_line(tool, tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(importlib.import_module(f"tools.{tool}"), "RL_PATH", tmp_path / "controller.rl")
     argv = ["--n", "1", *(["--big-trials", "0"] if tool == "lip_impulse_eval" else [])]
     assert "controller.rl: cannot read" in tool_error(tool, argv, capsys)
+    err = tool_error(tool, [*argv, "--rl-table", str(tmp_path / "elsewhere.rl")], capsys)
+    assert "elsewhere.rl: cannot read" in err and "rUNSWift's 2014 code release (GPL-2)" in err and "--rl-table" in err
 
 
 @pytest.mark.parametrize(("tool", "flag"), [("lip_learning_curves", "--plot"), ("fig9_estimate", "--out")])

@@ -21,12 +21,13 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from lipctl.evaluate import impulse_table
 from lipctl.mdp import RewardSpec
-from lipctl.params import RL_PATH, ROBOT_PRESETS, robot_preset
+from lipctl.params import RL_PATH, RL_SOURCE, RL_TABLE_HELP, ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy, PolicyError, shipped_policy
 from lipctl.qlearning import train
 from lipctl.rl2011 import load_rl
@@ -48,15 +49,16 @@ def main(argv: list[str] | None = None) -> int:
     ap = OneLineErrorParser(prog="lip_impulse_eval", description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=positive_int, default=200, help="trials per cell (default 200)")
     ap.add_argument("--seed", type=nonnegative_int, default=0)
+    ap.add_argument("--rl-table", type=Path, default=None, metavar="PATH", help=RL_TABLE_HELP)
     ap.add_argument("--trials", type=training_trials, default=PAPER_TRIALS, help="training trials for the 40 mm tables")
     ap.add_argument("--big-trials", type=nonnegative_int, default=FOOT_TRIALS,
                     help="trials of the foot-big column (0: skip)")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
     try:
-        rl = load_rl(RL_PATH, "balance")
-    except PolicyError as err:  # the 2011 table lives beside the checkout (../shared/reference)
-        ap.error(str(err))
+        rl = load_rl(RL_PATH if args.rl_table is None else args.rl_table, "balance")
+    except PolicyError as err:  # the 2011 table lives beside the checkout (../shared/reference), or --rl-table
+        ap.error(f"{err} (the 2011 table, from {RL_SOURCE}: --rl-table PATH)")
     print(f"# impulse recovery: fraction of {args.n} trials in range for 3 s (seed {args.seed}); "
           "median settle time ms in brackets")
     for robot in sorted(ROBOT_PRESETS):

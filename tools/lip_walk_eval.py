@@ -10,12 +10,13 @@ over 1-3 s (lipctl.evaluate.walk_speed). Our walk goals target lipctl.mdp.DEFAUL
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from lipctl.evaluate import walk_speed
 from lipctl.mdp import GOALS
-from lipctl.params import RL_PATH, ROBOT_PRESETS, robot_preset
+from lipctl.params import RL_PATH, RL_SOURCE, RL_TABLE_HELP, ROBOT_PRESETS, robot_preset
 from lipctl.policy import PolicyError, shipped_policy
 from lipctl.rl2011 import load_rl
 
@@ -26,11 +27,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = OneLineErrorParser(prog="lip_walk_eval", description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=positive_int, default=50, help="runs per cell (default 50)")
     ap.add_argument("--seed", type=nonnegative_int, default=0)
+    ap.add_argument("--rl-table", type=Path, default=None, metavar="PATH", help=RL_TABLE_HELP)
     args = ap.parse_args(argv)
-    try:  # the 2011 table lives beside the checkout (../shared/reference)
-        rl = {goal: load_rl(RL_PATH, goal) for goal in GOALS}
+    try:  # the 2011 table lives beside the checkout (../shared/reference), or --rl-table
+        rl = {goal: load_rl(RL_PATH if args.rl_table is None else args.rl_table, goal) for goal in GOALS}
     except PolicyError as err:
-        ap.error(str(err))
+        ap.error(f"{err} (the 2011 table, from {RL_SOURCE}: --rl-table PATH)")
     print("| robot | goal | 2011 table | ours ankle-only | ours ankle+foot |\n|---|---|---|---|---|")
     for robot in sorted(ROBOT_PRESETS):
         params = robot_preset(robot)

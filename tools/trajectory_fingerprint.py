@@ -11,8 +11,10 @@ before the change, compare after it.
     python -m tools.trajectory_fingerprint --compare before.json     # exit 1 and the names if any differs
 
 The set covers every scenario, both robots, controller on and off, sensor noise, lost readings and a dead force
-sensor, foot placement and, when it is beside the checkout, the 2011 table. The fingerprints depend on the
-machine's floating point (libm, OpenBLAS): compare runs made on the same machine and library versions.
+sensor, foot placement and, when it is beside the checkout (or given with --rl-table PATH), the 2011 table
+(controller.rl from rUNSWift's 2014 code release, GPL-2, image/home/nao/data/controller.rl; not shipped here).
+The fingerprints depend on the machine's floating point (libm, OpenBLAS): compare runs made on the same machine
+and library versions.
 """
 
 from __future__ import annotations
@@ -25,11 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-from lipctl.params import RL_PATH
+from lipctl.params import RL_PATH, RL_TABLE_HELP
 
 
-def _cases() -> dict[str, tuple]:
-    """name -> (scenario, robot, controller choice, seed, sensor realism or None)."""
+def _cases(rl_path: Path | None = None) -> dict[str, tuple]:
+    """name -> (scenario, robot, controller choice, seed, sensor realism or None); the 2011 table's episode when
+    rl_path (default RL_PATH) is a file."""
     from sim3d.low_bar import LowBar
     from sim3d.push import Push
     from sim3d.reverse import Reverse
@@ -52,9 +55,10 @@ def _cases() -> dict[str, tuple]:
         "reverse, cycloid": (Reverse(duration_s=6), "cycloid_like", on, 2, None),
         "low bar, nao": (LowBar(duration_s=5), "nao_like", on, 2, None),
     }
-    if RL_PATH.exists():
+    rl_path = RL_PATH if rl_path is None else rl_path
+    if rl_path.is_file():  # the choice's label names the file: a copy elsewhere must keep the name controller.rl has
         cases["step 10 mm, nao, 2011 table"] = (StepObstacle(height_mm=10.0, duration_s=5), "nao_like",
-                                                ControllerChoice.parse(str(RL_PATH)), 4, None)
+                                                ControllerChoice.parse(str(rl_path)), 4, None)
     return cases
 
 
@@ -81,20 +85,20 @@ class _HashLog:
         pass
 
 
-def fingerprint(name: str) -> tuple[str, int]:
+def fingerprint(name: str, rl_path: Path | None = None) -> tuple[str, int]:
     """(the fingerprint (hex) of the named episode, the ticks it hashed)."""
     from sim3d.scenario import run_episode
 
-    scenario, robot, choice, seed, realism = _cases()[name]
+    scenario, robot, choice, seed, realism = _cases(rl_path)[name]
     log = _HashLog()
     result = run_episode(scenario, robot, choice, seed=seed, log=log, realism=realism)
     log.digest.update(json.dumps(result.to_dict(), sort_keys=True).encode())
     return log.digest.hexdigest(), log.ticks
 
 
-def fingerprints(names: list[str] | None = None) -> dict[str, str]:
+def fingerprints(names: list[str] | None = None, rl_path: Path | None = None) -> dict[str, str]:
     """name -> fingerprint (hex) of the chosen episodes (all by default)."""
-    return {name: fingerprint(name)[0] for name in names or list(_cases())}
+    return {name: fingerprint(name, rl_path)[0] for name in names or list(_cases(rl_path))}
 
 
 def _parse(argv: list[str] | None) -> tuple[argparse.Namespace, dict[str, str] | None]:
@@ -108,8 +112,12 @@ def _parse(argv: list[str] | None) -> tuple[argparse.Namespace, dict[str, str] |
     ap.add_argument("--compare", type=Path, help="compare with the fingerprints in this JSON file (from --out)")
     ap.add_argument("--only", action="append", metavar="NAME",
                     help="only this episode (repeatable); the names are the keys of the JSON file")
+    ap.add_argument("--rl-table", type=Path, default=None, metavar="PATH",
+                    help=RL_TABLE_HELP + "; without it, the 2011 table's episode is left out")
     args = ap.parse_args(argv)
-    known = list(_cases())
+    if args.rl_table is not None and not args.rl_table.is_file():
+        fail(prog, f"--rl-table {str(args.rl_table)!r}: no such file ({RL_TABLE_HELP})")
+    known = list(_cases(args.rl_table))
     for name in args.only or []:
         if name not in known:
             fail(prog, f"unknown episode {name!r}; valid: {' | '.join(known)}")
@@ -131,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
         args, before = _parse(argv)
     except SystemExit as done:  # --help, or a bad flag (already reported)
         return int(done.code or 0)
-    now = fingerprints(args.only)
+    now = fingerprints(args.only, args.rl_table)
     for name, fp in now.items():
         print(f"{fp[:16]}  {name}")
     if args.out is not None:
