@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -223,14 +224,26 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
         scenario.validate()
         if choice.kind != "off":  # the goals the scenario sets, against a table file's (load_policies)
             warn_mismatches(prog, load_policies(choice, args.robot, scenario.goals()), args.robot, scenario.goals())
+        # the recording goes to a fresh file beside --rrd, which replaces --rrd when the episode has run (or was cut
+        # short by anything but a user error: that partial recording is kept, it can be read back); a user error
+        # the scenario finds only once the robot exists (push --phase beyond its walk cycle) leaves --rrd as it was
+        partial = None if args.rrd is None else args.rrd.with_name(f".{args.rrd.name}.partial")
         try:
-            log = slog.RunLog.open(rrd=args.rrd, spawn=args.spawn,
+            log = slog.RunLog.open(rrd=partial, spawn=args.spawn,
                                    application_id=f"biped_feet_{prog.split('.')[-1]}")
         except (RuntimeError, OSError) as err:  # rerun could not create the file or start the viewer
             raise UserError(f"--rrd/--spawn: {err}") from None
-        result = run_episode(scenario, args.robot, choice, seed=args.seed, log=log,
-                             realism=SENSOR_NOISE if args.sensor_noise else None,
-                             progress=not (args.no_progress or args.json))
+        try:
+            result = run_episode(scenario, args.robot, choice, seed=args.seed, log=log,
+                                 realism=SENSOR_NOISE if args.sensor_noise else None,
+                                 progress=not (args.no_progress or args.json))
+        except UserError:
+            if partial is not None:
+                partial.unlink(missing_ok=True)
+            raise
+        finally:
+            if partial is not None and partial.exists():
+                os.replace(partial, args.rrd)
     except UserError as err:
         fail(prog, str(err))
     if args.json:

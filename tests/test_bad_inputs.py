@@ -82,3 +82,15 @@ def test_fall_curve_refuses_a_table_of_another_goal(tmp_path, capsys):
                                             "--heights", "0"], capsys)
     assert "the balance table would drive the forward goal" in line
     assert not (tmp_path / "o").exists()
+
+
+def test_an_error_found_once_the_robot_exists_leaves_the_recording_as_it_was(tmp_path, capfd):
+    """push --phase beyond the robot's walk cycle is found when the walker starts, after the recording opened: it
+    went to a fresh file, removed on the error, so run.rrd is untouched and nothing else is left."""
+    from sim3d import push
+
+    rrd = tmp_path / "run.rrd"
+    rrd.write_bytes(b"a good recording")
+    line = one_line_error(push.main, ["--phase", "600", "--rrd", str(rrd), "--no-progress"], capfd)
+    assert "--phase must be below the walk cycle" in line
+    assert rrd.read_bytes() == b"a good recording" and [p.name for p in tmp_path.iterdir()] == ["run.rrd"]
