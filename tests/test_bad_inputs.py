@@ -94,3 +94,38 @@ def test_an_error_found_once_the_robot_exists_leaves_the_recording_as_it_was(tmp
     line = one_line_error(push.main, ["--phase", "600", "--rrd", str(rrd), "--no-progress"], capfd)
     assert "--phase must be below the walk cycle" in line
     assert rrd.read_bytes() == b"a good recording" and [p.name for p in tmp_path.iterdir()] == ["run.rrd"]
+
+
+def test_a_slow_first_tick_gets_the_compiling_note_and_a_fast_one_none(monkeypatch):
+    """The note while numba compiles: written when the walker and the first tick outlast COMPILE_NOTE_AFTER_S
+    (here 0 s, and the walker waits for it), not once the first tick has run (here 1000 s: cancelled)."""
+    import threading
+
+    import tqdm
+
+    import sim3d.scenario as sc
+    from sim3d.step_obstacle import StepObstacle
+
+    written, fired = [], threading.Event()
+
+    def write(text, *a, **k):  # noqa: ANN001, ANN002, ANN003
+        written.append(text)
+        fired.set()
+
+    monkeypatch.setattr(tqdm.tqdm, "write", staticmethod(write))
+    real_make = sc.make_walker
+
+    def slow_make(*a, **k):  # noqa: ANN002, ANN003
+        walker = real_make(*a, **k)
+        fired.wait(10.0)
+        return walker
+
+    monkeypatch.setattr(sc, "make_walker", slow_make)
+    monkeypatch.setattr(sc, "COMPILE_NOTE_AFTER_S", 0.0)
+    sc.run_episode(StepObstacle(height_mm=0.0, duration_s=0.05), "nao_like", sc.ControllerChoice("off"), progress=True)
+    assert len(written) == 1 and written[0].startswith("compiling the control loop's numba kernels (first run only")
+    written.clear()
+    fired.set()
+    monkeypatch.setattr(sc, "COMPILE_NOTE_AFTER_S", 1000.0)
+    sc.run_episode(StepObstacle(height_mm=0.0, duration_s=0.05), "nao_like", sc.ControllerChoice("off"), progress=True)
+    assert written == []

@@ -58,7 +58,9 @@ def _cases(rl_path: Path | None = None) -> dict[str, tuple]:
     rl_path = RL_PATH if rl_path is None else rl_path
     if rl_path.is_file():  # the choice's label names the file: a copy elsewhere must keep the name controller.rl has
         cases["step 10 mm, nao, 2011 table"] = (StepObstacle(height_mm=10.0, duration_s=5), "nao_like",
-                                                ControllerChoice.parse(str(rl_path)), 4, None)
+                                                # its LIP (the paper's Nao) does not fit the robot's: allowed, as
+                                                # in Fig 10 (refused without it since the identified tables)
+                                                ControllerChoice.parse(str(rl_path), allow_mismatch=True), 4, None)
     return cases
 
 
