@@ -27,8 +27,10 @@ episode bit for bit (tests/test_envs.py).
   On the last step info carries the episode's result as the CLI's --json reports it (`result`: outcome climbed /
   stalled / fell, fall_where, first contact, ...).
 - reset(seed=..., options=...): the episode's seed (as `--seed`; without one, drawn from the env's np_random) and,
-  for this and the following episodes, any of height_mm, robot, sensor_noise (sim3d.scenario.SENSOR_NOISE),
-  distance_mm (None: seeded), duration_s, speed_mm_s, step_length_mm (the constructor's arguments of those names).
+  for this and the following episodes, any of height_mm, robot, sensor_noise (sim3d.scenario.SENSOR_NOISE, the
+  CLIs' --sensor-noise), realism (a sim3d.sensors.SensorRealism: noise, bias, latency, dropouts, a dead FSR; it
+  overrides sensor_noise), distance_mm (None: seeded), duration_s, speed_mm_s, step_length_mm (the constructor's
+  arguments of those names).
 
 Timing: at each control tick the loop reads the sensors, updates the estimate and asks the policy for (c, d); here
 that question is the observation, and the action is the answer, used in the same tick (no extra latency over the
@@ -55,7 +57,8 @@ OBS_NAMES = ("x_est_mm", "xdot_est_mm_s", "w_est_mm", "t_ms",
              "fsr_l_fl_n", "fsr_l_fr_n", "fsr_l_rl_n", "fsr_l_rr_n", "fsr_r_fl_n", "fsr_r_fr_n", "fsr_r_rl_n",
              "fsr_r_rr_n", "acc_x_m_s2", "acc_y_m_s2", "acc_z_m_s2", "gyro_x_rad_s", "gyro_y_rad_s", "gyro_z_rad_s",
              "support")
-_OPTIONS = ("height_mm", "robot", "sensor_noise", "distance_mm", "duration_s", "speed_mm_s", "step_length_mm")
+_OPTIONS = ("height_mm", "robot", "sensor_noise", "realism", "distance_mm", "duration_s", "speed_mm_s",
+            "step_length_mm")
 
 
 class _Stop(BaseException):  # noqa: N818 (not an error: unwinds the loop's thread from inside the policy's call)
@@ -94,7 +97,8 @@ class StepObstacleEnv(gym.Env):
 
     def __init__(self, robot: str = "nao_like", height_mm: float = 8.0, foot_placement: bool = False,
                  sensor_noise: bool = False, distance_mm: float | None = None, duration_s: float = 8.0,
-                 speed_mm_s: float | None = None, step_length_mm: float | None = None, render_mode: str | None = None):
+                 speed_mm_s: float | None = None, step_length_mm: float | None = None,
+                 realism=None, render_mode: str | None = None):  # noqa: ANN001 (sim3d.sensors.SensorRealism)
         from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
 
         if render_mode is not None:
@@ -105,7 +109,7 @@ class StepObstacleEnv(gym.Env):
         self.settings = {"robot": robot, "height_mm": float(height_mm), "sensor_noise": bool(sensor_noise),
                          "distance_mm": distance_mm, "duration_s": float(duration_s),
                          "speed_mm_s": DEFAULT_WALK_SPEED_MM_S if speed_mm_s is None else float(speed_mm_s),
-                         "step_length_mm": step_length_mm}
+                         "step_length_mm": step_length_mm, "realism": realism}
         self._make_scenario(self.settings)  # bad settings: ValueError now, not at the first reset
         self._act_c, self._act_d = action_tables(not self.foot_placement)
         self.action_space = spaces.Discrete(len(self._act_c))
@@ -130,6 +134,14 @@ class StepObstacleEnv(gym.Env):
                                 duration_s=s["duration_s"], speed_mm_s=s["speed_mm_s"])
         scenario.validate()  # sim3d.scenario.UserError, a ValueError
         return scenario
+
+    @staticmethod
+    def _realism(settings: dict, sensor_noise):  # noqa: ANN001, ANN205
+        """The episode's sensor model: `realism` (a sim3d.sensors.SensorRealism: any of its switches, seeded by the
+        episode), else SENSOR_NOISE with sensor_noise, else ideal sensors (None)."""
+        if settings["realism"] is not None:
+            return settings["realism"]
+        return sensor_noise if settings["sensor_noise"] else None
 
     def action_c_d(self, action: int) -> tuple[int, int]:
         """(c, d) of an action index (lipctl.mdp's tables)."""
@@ -209,7 +221,7 @@ class StepObstacleEnv(gym.Env):
         self.seed_used = int(self.np_random.integers(2**31)) if seed is None else int(seed)
         # the shipped tables' controller (the CLIs' --controller on), whose table lookup is then the agent's
         walker = make_walker(scenario, settings["robot"], ControllerChoice("on", foot_placement=self.foot_placement),
-                             seed=self.seed_used, realism=SENSOR_NOISE if settings["sensor_noise"] else None,
+                             seed=self.seed_used, realism=self._realism(settings, SENSOR_NOISE),
                              record_truth=False)
         agent = _AgentPolicy(self)
         walker.controller.policies = {g: agent for g in CONTROLLER_GOALS}

@@ -135,6 +135,13 @@ def test_step_obstacle_env_passes_check_env():
     assert env.action_space.n == 9
     obs, info = env.reset(seed=2, options={"robot": "cycloid_like", "height_mm": 0.0, "sensor_noise": True})
     assert info["seed"] == 2 and env.observation_space.contains(obs)
+    from sim3d.sensors import SensorRealism
+
+    obs2, _ = env.reset(seed=2, options={"realism": SensorRealism(dead_fsr="l_rl")})
+    assert env.unwrapped.settings["robot"] == "cycloid_like"  # options hold for the following episodes
+    assert obs2[6] == 0.0 and not np.array_equal(obs, obs2)  # the dead FSR (left rl) reads nothing
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(options={"hieght_mm": 3.0})
     env.close()
 
 
