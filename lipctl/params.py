@@ -16,6 +16,17 @@ W_RATIO = 1.2  # section V-B: without foot placement the robots put the swing fo
 
 
 PAPER_PERIOD_MS = 480.0  # the paper's walk cycle T (section III, the MDP instance)
+# a sanity bound on a foot length (lipctl.train --foot-mm, lipctl.envs.LipEnv): the paper's feet are 40-160 mm
+# (Figs 3-6); a metre under a 300 mm pendulum is far past any robot, so a larger value is a typo (1e9)
+MAX_FOOT_MM = 1000.0
+
+
+def check_foot_mm(foot_mm: float) -> float:
+    """foot_mm as a float; ValueError (one line) unless finite and in (0, MAX_FOOT_MM] mm."""
+    v = float(foot_mm)
+    if not (math.isfinite(v) and 0 < v <= MAX_FOOT_MM):
+        raise ValueError(f"foot length must be in (0, {MAX_FOOT_MM:g}] mm, got {foot_mm:g}")
+    return v
 
 
 @dataclass(frozen=True)
@@ -168,5 +179,9 @@ def robot_preset(name: str) -> LipParams:
         raise KeyError(f"unknown robot {name!r}; valid robots: {valid}") from None
 
 
-# UNSW's 2011 table as the rUNSWift 2014 release ships it: ../shared/reference beside the checkout (not in the repo)
+# UNSW's 2011 table as the rUNSWift 2014 release ships it: ../shared/reference beside the checkout (not in the repo:
+# GPL-2); the tools that use it take --rl-table PATH for a copy elsewhere
 RL_PATH = Path(__file__).resolve().parents[2] / "shared" / "reference" / "runswift2014-controller.rl"
+RL_SOURCE = "rUNSWift's 2014 code release (GPL-2), image/home/nao/data/controller.rl"  # where RL_PATH's file is from
+RL_TABLE_HELP = (f"the 2011 table, controller.rl from {RL_SOURCE} (not shipped here; default: "
+                 f"../shared/reference/{RL_PATH.name} beside the checkout)")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -79,6 +80,24 @@ def positive_float(text: str) -> float:
     return v
 
 
+def values_may_be_negative(argv: list[str], flags: set[str]) -> list[str]:
+    """argv with `FLAG VALUE` joined to `FLAG=VALUE` for the given flags when VALUE starts with '-' and a digit or
+    a '.' (a range such as -4:4:2, which argparse would take for an unknown flag and report the flag's value as
+    missing)."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in flags and i + 1 < len(argv) and len(argv[i + 1]) > 1 and argv[i + 1][0] == "-" \
+                and (argv[i + 1][1].isdigit() or argv[i + 1][1] == "."):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 class OneLineErrorParser(argparse.ArgumentParser):
     """argparse with one-line errors and exit status 2 (the usage dump is left out)."""
 
@@ -96,8 +115,10 @@ def parser(prog: str, description: str, default_duration_s: float,
     ap.add_argument("--controller", default="on", metavar="on|off|paper|identified|gyro|cp-ankle|cp-step|PATH",
                     help=f"sagittal controller: {CONTROLLER_CHOICES}; default on ({DEFAULT_SHIPPED_LIP} tables)")
     ap.add_argument("--allow-mismatch", action="store_true",
-                    help="run a table trained for another walk period or pivot span than the robot's (refused "
-                         "otherwise; the result's controller_lip_mismatch says what differs)")
+                    help="run a table trained for another walk period or pivot span than the robot's, for another "
+                         "robot, or a table file of another goal than the scenario's (refused otherwise; a warning "
+                         "line each, and the result's controller_lip_mismatch, policy_robot, policy_goal say what "
+                         "differs)")
     ap.add_argument("--foot-placement", action="store_true",
                     help="use the ankle + swing-foot placement tables (default: ankle-only, as on the real robots)")
     ap.add_argument("--seed", type=nonnegative_int, default=0,
@@ -173,11 +194,26 @@ def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
         fail(prog, str(err))
 
 
+def warn_mismatches(prog: str, policies: dict, robot: str, goals) -> None:  # noqa: ANN001
+    """One line on stderr for each mismatch --allow-mismatch let through (the result records each: policy_robot,
+    policy_goal, controller_lip_mismatch)."""
+    from sim3d.scenario import lip_mismatches, policy_goal_mismatch, policy_robot_mismatch
+
+    other = policy_robot_mismatch(policies, robot)
+    if other is not None:
+        print(f"{prog}: warning: a table trained for the {other} runs the {robot} (policy_robot)", file=sys.stderr)
+    wrong = policy_goal_mismatch(policies, goals)
+    if wrong is not None:
+        print(f"{prog}: warning: tables of other goals drive this run: {wrong} (policy_goal)", file=sys.stderr)
+    for line in lip_mismatches(policies, robot):
+        print(f"{prog}: warning: {line} (controller_lip_mismatch)", file=sys.stderr)
+
+
 def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Scenario],
             summary: Callable[[EpisodeResult], list[str]]) -> int:
     """Build the scenario, run it, print the summary lines (or --json). Returns the exit status (0)."""
     from sim3d import log as slog
-    from sim3d.scenario import SENSOR_NOISE, UserError, run_episode
+    from sim3d.scenario import SENSOR_NOISE, UserError, load_policies, run_episode
 
     choice = check_common(prog, args)
     try:
@@ -186,14 +222,28 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
             scenario.speed_mm_s = float(args.speed)
         scenario.duration_s = float(args.duration)
         scenario.validate()
+        if choice.kind != "off":  # the goals the scenario sets, against a table file's (load_policies)
+            warn_mismatches(prog, load_policies(choice, args.robot, scenario.goals()), args.robot, scenario.goals())
+        # the recording goes to a fresh file beside --rrd, which replaces --rrd when the episode has run (or was cut
+        # short by anything but a user error: that partial recording is kept, it can be read back); a user error
+        # the scenario finds only once the robot exists (push --phase beyond its walk cycle) leaves --rrd as it was
+        partial = None if args.rrd is None else args.rrd.with_name(f".{args.rrd.name}.partial")
         try:
-            log = slog.RunLog.open(rrd=args.rrd, spawn=args.spawn,
+            log = slog.RunLog.open(rrd=partial, spawn=args.spawn,
                                    application_id=f"biped_feet_{prog.split('.')[-1]}")
         except (RuntimeError, OSError) as err:  # rerun could not create the file or start the viewer
             raise UserError(f"--rrd/--spawn: {err}") from None
-        result = run_episode(scenario, args.robot, choice, seed=args.seed, log=log,
-                             realism=SENSOR_NOISE if args.sensor_noise else None,
-                             progress=not (args.no_progress or args.json))
+        try:
+            result = run_episode(scenario, args.robot, choice, seed=args.seed, log=log,
+                                 realism=SENSOR_NOISE if args.sensor_noise else None,
+                                 progress=not (args.no_progress or args.json))
+        except UserError:
+            if partial is not None:
+                partial.unlink(missing_ok=True)
+            raise
+        finally:
+            if partial is not None and partial.exists():
+                os.replace(partial, args.rrd)
     except UserError as err:
         fail(prog, str(err))
     if args.json:
