@@ -185,8 +185,8 @@ def policy_robot_mismatch(policies: dict, robot: str) -> str | None:
 
 def policy_goal_mismatch(policies: dict, goals) -> str | None:  # noqa: ANN001 (an iterable of goals)
     """'TABLE_GOAL for GOAL' for each of `goals` a table trained for another goal would drive (comma-joined), else
-    None: the result's policy_goal."""
-    pairs = [f"{policies[g].meta.goal} for {g}" for g in goals if policies[g].meta.goal != g]
+    None: the result's policy_goal. A goal without a table (the capture point's policies are no table) is none."""
+    pairs = [f"{policies[g].meta.goal} for {g}" for g in goals if g in policies and policies[g].meta.goal != g]
     return ", ".join(pairs) or None
 
 
