@@ -112,8 +112,13 @@ def parser(prog: str, description: str, default_duration_s: float,
                          "listening on rerun's port, sim3d.log.VIEWER_PORT; else use --rrd)")
     ap.add_argument("--sensor-noise", action="store_true",
                     help="noisy, biased, one-tick-late sensors (sim3d.scenario.SENSOR_NOISE; default: ideal sensors)")
-    ap.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
+    ap.add_argument("--json", action="store_true",
+                    help="print one JSON object on stdout instead of the summary (with the faults set and the "
+                         "provenance: versions and git commit, sim3d.sweep.provenance)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    from sim3d import faults
+
+    faults.add_arguments(ap)
     return ap
 
 
@@ -173,12 +178,23 @@ def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
         fail(prog, str(err))
 
 
+def check_faults(prog: str, args: argparse.Namespace):  # noqa: ANN201 (sim3d.faults.Faults)
+    """The fault flags (sim3d.faults.add_arguments) as a Faults; one line, exit 2, for a value out of range."""
+    from sim3d import faults
+
+    try:
+        return faults.from_args(args)
+    except faults.FaultError as err:
+        fail(prog, str(err))
+
+
 def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Scenario],
             summary: Callable[[EpisodeResult], list[str]]) -> int:
     """Build the scenario, run it, print the summary lines (or --json). Returns the exit status (0)."""
     from sim3d import log as slog
     from sim3d.scenario import SENSOR_NOISE, UserError, run_episode
 
+    faults = check_faults(prog, args)
     choice = check_common(prog, args)
     try:
         scenario = make_scenario()
@@ -193,14 +209,17 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
             raise UserError(f"--rrd/--spawn: {err}") from None
         result = run_episode(scenario, args.robot, choice, seed=args.seed, log=log,
                              realism=SENSOR_NOISE if args.sensor_noise else None,
-                             progress=not (args.no_progress or args.json))
+                             progress=not (args.no_progress or args.json), faults=faults)
     except UserError as err:
         fail(prog, str(err))
     if args.json:
-        print(json.dumps(result.to_dict(), sort_keys=True))
+        from sim3d.sweep import provenance
+
+        print(json.dumps({**result.to_dict(), "faults": faults.text, "provenance": provenance()}, sort_keys=True))
     else:
         head = "FELL" if result.fell else result.outcome
-        lines = [f"{head}: {result.robot}, controller {result.controller}, seed {result.seed}"]
+        lines = [f"{head}: {result.robot}, controller {result.controller}, seed {result.seed}"
+                 + (f", faults {faults.text}" if not faults.none else "")]
         if result.fell:
             where = f", {result.fall_where.replace('_', ' ')}" if result.fall_where else ""
             lines.append(f"  fell {result.fall_direction} at t = {result.fall_time_s:.2f} s "

@@ -61,6 +61,7 @@ the CoM then accelerates backward and the CoP follows it back within ~200 ms -- 
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol
@@ -420,7 +421,8 @@ class ControlLoop:
 
     def __init__(self, phys, gait, estimator, observer, controller: SagittalController | None = None,  # noqa: ANN001
                  sensor_model=None, record_truth: bool = True, w_rule_x: str = "estimate",  # noqa: ANN001
-                 swing_frame: str = SWING_FRAME_DEFAULT, gyro=None) -> None:  # noqa: ANN001 (GyroFeedback)
+                 swing_frame: str = SWING_FRAME_DEFAULT, gyro=None,  # noqa: ANN001 (GyroFeedback)
+                 command_delay_ticks: int = 0) -> None:
         if w_rule_x not in self.W_RULE_X:
             raise ValueError(f"unknown w_rule_x {w_rule_x!r}; valid: {', '.join(self.W_RULE_X)}")
         if swing_frame not in self.SWING_FRAMES:
@@ -447,6 +449,11 @@ class ControlLoop:
         self.estimator_synced = False
         self._last_d_mm = 0.0
         self.last_readings: SensorReadings | None = None  # what the loop got last tick (after the sensor model)
+        # command latency (sim3d.faults --latency-ms): the servo targets reach the physics this many ticks after
+        # they were computed; until the first arrives the servos hold the targets they had at the start
+        if not (isinstance(command_delay_ticks, int) and command_delay_ticks >= 0):
+            raise ValueError(f"command_delay_ticks must be a whole number >= 0, got {command_delay_ticks!r}")
+        self._commands = (deque([phys.targets_rad] * command_delay_ticks) if command_delay_ticks else None)
 
     def foot_cops_centre_mm(self, readings) -> dict[str, float | None]:  # noqa: ANN001
         """Eq 8 per foot, moved from the ankle origin to the foot centre (mm); None = no contact."""
@@ -509,6 +516,9 @@ class ControlLoop:
             degraded=degraded + (out.degraded_reasons if out is not None else ()),
             x_true_mm=x_true, xdot_true_mm_s=xdot_true, xdot_kin_mm_s=o.xdot_kin_mm_s,
         )
+        if self._commands is not None:  # late commands: this tick's joins the queue, the oldest acts
+            self._commands.append(np.array(targets, dtype=float))
+            targets = self._commands.popleft()
         self.phys.set_targets_rad(targets)
         self.phys.tick()
         return rec

@@ -12,12 +12,15 @@ fell, push survived / fell. P(fall) is the paper's curve and the headline's; the
 
 Writes into --out DIR:
     trials.csv      every trial, inputs and outcome, appended as each finishes (a rerun resumes; none is lost)
+    provenance.json the versions (MuJoCo, Pinocchio, numpy, numba, filterpy, Python) and the git commit that made
+                    the trials, written at the start: a rerun with others is refused unless --resume-any
     summary.csv     per controller and level: falls, trials, P(fall), 95 % Wilson interval, how many of the falls
                     were forward / backward (torso lean at the fall; the rest sideways), and per outcome its count
                     (n_<outcome>), rate (p_<outcome>) and 95 % Wilson interval (<outcome>_ci_low / _ci_high)
     headline.json   the lowest level at which P(fall) reaches 0.5 per controller (first upward crossing, linear
                     interpolation), its 95 % bootstrap interval, the gain of each controller over 'off' in %, and
-                    the provenance: MuJoCo, Pinocchio, numpy and Python versions and the git commit
+                    the faults set (--dead-fsr ... --friction, sim3d.faults) and the provenance (as
+                    provenance.json's, this run's)
     fall_curve.png  one panel per outcome (P(fall) first), each curve with its interval
 
 Examples:
@@ -40,9 +43,10 @@ from pathlib import Path
 
 import numpy as np
 
+from sim3d import faults as fault_flags
 from sim3d import stats
 from sim3d.cli import OneLineErrorParser, fail, folder, make_writable_dir, nonnegative_int, worker_count
-from sim3d.sweep import ERROR, ResumeError, SweepStopped, provenance, run_sweep
+from sim3d.sweep import ERROR, ResumeError, SweepStopped, claim_folder, provenance, run_sweep
 
 # low_bar_speed: sim3d.low_bar (the bar at hip height) at each walk speed
 SCENARIOS = ("step_obstacle", "push", "push_forward", "low_bar", "low_bar_speed")
@@ -108,6 +112,7 @@ def trial_worker(spec: dict) -> dict:
 
     An exception inside the episode (a bug, never a fall) is recorded in `error` with `fell` left empty, so one bad
     trial does not kill a sweep; such trials are left out of every rate and counted in the printed summary."""
+    from sim3d.faults import Faults
     from sim3d.scenario import SENSOR_NOISE, ControllerChoice, run_episode
 
     t0 = time.perf_counter()
@@ -120,7 +125,7 @@ def trial_worker(spec: dict) -> dict:
                              float(length) if length != "" else None)
         noisy = bool(int(spec["sensor_noise"]))
         res = run_episode(scen, spec["robot"], choice, seed=int(spec["seed"]),
-                          realism=SENSOR_NOISE if noisy else None)
+                          realism=SENSOR_NOISE if noisy else None, faults=Faults.from_text(spec.get("faults", "")))
     except Exception as err:  # noqa: BLE001 - recorded, not hidden: see the docstring
         out = dict.fromkeys(OUTCOME_COLUMNS, "")
         out.update({ERROR: f"{type(err).__name__}: {err}"[:300], "wall_s": round(time.perf_counter() - t0, 3)})
@@ -174,17 +179,20 @@ def level_text(level: float) -> str:
 
 def trial_specs(scenario: str, robot: str, levels: list[float], controllers: list[str], trials: int,
                 seed: int, duration_s: float, foot_placement: bool = False, sensor_noise: bool = False,
-                step_length_mm: float | None = None) -> list[dict]:
+                step_length_mm: float | None = None, faults: str = "") -> list[dict]:
     """Every trial of the sweep; trial k at level i gets seed (seed * 1000 + i) * 10000 + k for every controller.
     The trial id names every setting of the trial (not the code, nor a policy file's contents), so a folder resumes
     only trials of the same settings. A plank (step_length_mm) adds '|plank<L>mm' to the id (the flat-ground level
     0 has no step, so no plank: its trials are the platform's); without one the ids are as before the platform
-    replaced the 400 mm step, whose folders lack the outcome columns and are refused (sim3d.sweep)."""
+    replaced the 400 mm step, whose folders lack the outcome columns and are refused (sim3d.sweep). Faults
+    (sim3d.faults.Faults.text, '' for none) add '|faults:<text>' to the id and a 'faults' column, only when set,
+    so that the folders of sweeps without faults resume as before."""
     if not (1 <= trials < MAX_TRIALS and len(levels) < MAX_LEVELS and seed >= 0):
         raise ValueError(f"the seed packing needs 1 <= trials < {MAX_TRIALS}, fewer than {MAX_LEVELS} levels and "
                          f"seed >= 0; got {trials} trials, {len(levels)} levels, seed {seed}")
     specs = []
     noise = "|noise" if sensor_noise else ""
+    fault_id = f"|faults:{faults}" if faults else ""
     seconds = level_text(duration_s)  # exact (8 -> '8', as before; 8.0000001 no longer resumes 8 s trials)
     for i, level in enumerate(levels):
         text = level_text(level)
@@ -194,11 +202,12 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
             s = (seed * 1000 + i) * 10000 + k
             for ctl in controllers:
                 specs.append({
-                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{text}|{s}|{seconds}s{noise}{plank}",
+                    "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{text}|{s}|{seconds}s{noise}{plank}"
+                                f"{fault_id}",
                     # foot_placement: the sweep's --foot-placement flag; a NAME+foot controller is foot placement too
                     "scenario": scenario, "robot": robot, "controller": ctl, "foot_placement": int(foot_placement),
                     "level": text, "seed": s, "duration_s": duration_s, "sensor_noise": int(sensor_noise),
-                    "step_length_mm": length,
+                    "step_length_mm": length, **({"faults": faults} if faults else {}),
                 })
     return specs
 
@@ -325,7 +334,7 @@ def write_outputs(out: Path, rows: list[dict], scenario: str, robot: str, levels
     head = headline(summary, controllers, np.random.default_rng(seed))
     head.update(scenario=scenario, robot=robot, unit=UNITS[scenario],
                 trials_per_point=int(max(s["trials"] for s in summary)), outcomes=list(outcomes(scenario)),
-                provenance=provenance())
+                faults=rows[0].get("faults", "") if rows else "", provenance=provenance())
     (out / "headline.json").write_text(json.dumps(head, indent=2, default=_json_default) + "\n")
     plot(summary, head, controllers, scenario, robot, out / "fall_curve.png")
     return head, summary
@@ -420,6 +429,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=worker_count, default=None, help="worker processes (default: all cores)")
     ap.add_argument("--out", type=folder, required=True, metavar="DIR", help="output folder (created)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--resume-any", action="store_true",
+                    help="resume into a folder whose trials were made with other versions or another commit "
+                         "(its provenance.json; refused otherwise)")
+    fault_flags.add_arguments(ap, per="every trial")
     args = ap.parse_args(argv)
 
     if args.robot not in ROBOTS:
@@ -449,15 +462,17 @@ def main(argv: list[str] | None = None) -> int:
                 load_policies(choice, args.robot)
         duration = args.duration if args.duration is not None else scenario_class(args.scenario).duration_s
         check_levels(args.scenario, levels, duration, args.step_length)
+        faults = fault_flags.from_args(args)  # a FaultError is a ValueError
     except (ValueError, UserError) as err:
         _fail(str(err))
     make_writable_dir(PROG, args.out)
 
     specs = trial_specs(args.scenario, args.robot, levels, controllers, args.trials, args.seed, duration,
-                        args.foot_placement, args.sensor_noise, args.step_length)
+                        args.foot_placement, args.sensor_noise, args.step_length, faults.text)
     workers = default_workers() if args.workers is None else args.workers
     t0 = time.perf_counter()
     try:
+        claim_folder(args.out / "trials.csv", args.resume_any)
         rows, resumed = run_trials(specs, args.out / "trials.csv", workers, not args.no_progress,
                                    f"{args.robot} {args.scenario}")
     except ResumeError as err:

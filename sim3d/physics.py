@@ -81,11 +81,31 @@ def _parsed_scene(files: tuple[str, ...], mtimes_ns: tuple[int, ...]) -> mujoco.
     return mujoco.MjSpec.from_file(files[0])
 
 
-def build_spec(robot: str | RobotSpec, obstacles: Sequence[Box] = ()) -> mujoco.MjSpec:
-    """The scene's MjSpec with the obstacles added (static bodies with one box geom each)."""
+def build_spec(robot: str | RobotSpec, obstacles: Sequence[Box] = (), mass_scale: float = 1.0,
+               friction_mu: float | None = None) -> mujoco.MjSpec:
+    """The scene's MjSpec with the obstacles added (static bodies with one box geom each).
+
+    Faults of the simulated world (sim3d.faults; the robot's gait, observer, estimator and controller keep the
+    nominal model): mass_scale multiplies every robot body's mass and inertia (its CoM stays where it was);
+    friction_mu (None: the models') is the sliding friction of the feet's collision geoms, which govern every
+    contact of a foot (priority 1), and of the floor, which the obstacles copy."""
     spec_r = get_robot(robot)
     files = (spec_r.scene_xml, *sorted(set(spec_r.scene_xml.parent.glob("*.xml")) - {spec_r.scene_xml}))
     spec = _parsed_scene(tuple(str(f) for f in files), tuple(f.stat().st_mtime_ns for f in files)).copy()
+    if mass_scale != 1.0:
+        if not (math.isfinite(mass_scale) and mass_scale > 0):
+            raise ValueError(f"mass_scale must be a positive number, got {mass_scale}")
+        for body in spec.bodies:
+            if body.mass > 0:  # the world body and the static scene have none
+                body.mass = body.mass * mass_scale
+                body.inertia = [v * mass_scale for v in body.inertia]
+                body.fullinertia = [v * mass_scale for v in body.fullinertia]  # NaN (unset) stays NaN
+    if friction_mu is not None:
+        if not (math.isfinite(friction_mu) and friction_mu > 0):
+            raise ValueError(f"friction_mu must be a positive number, got {friction_mu}")
+        for name in ("floor", *(f"{s}_foot_collision" for s in SIDES)):
+            g = spec.geom(name)
+            g.friction = [friction_mu, *list(g.friction)[1:]]
     # an obstacle's friction is the floor's (scene.xml). It never decides a contact with the robot: a foot's
     # contacts take the foot geom's own (priority 1 in the models), any other the larger of the two geoms'
     # (MuJoCo's mixing rule), the robot geom's default 1 here
@@ -101,9 +121,10 @@ def build_spec(robot: str | RobotSpec, obstacles: Sequence[Box] = ()) -> mujoco.
     return spec
 
 
-def build_model(robot: str | RobotSpec, obstacles: Sequence[Box] = ()) -> mujoco.MjModel:
-    """Compiled scene model (robot + floor + obstacles)."""
-    return build_spec(robot, obstacles).compile()
+def build_model(robot: str | RobotSpec, obstacles: Sequence[Box] = (), mass_scale: float = 1.0,
+                friction_mu: float | None = None) -> mujoco.MjModel:
+    """Compiled scene model (robot + floor + obstacles; the faults as build_spec's)."""
+    return build_spec(robot, obstacles, mass_scale, friction_mu).compile()
 
 
 class Truth:
@@ -344,10 +365,10 @@ class Physics:
     """MjModel/MjData of one robot's scene with named readings, 100 Hz servo control and ground truth."""
 
     def __init__(self, robot: str | RobotSpec = "nao_like", obstacles: Sequence[Box] = (),
-                 servo_speed_limit: bool = True):
+                 servo_speed_limit: bool = True, mass_scale: float = 1.0, friction_mu: float | None = None):
         self.spec: RobotSpec = get_robot(robot)
         self.obstacles = tuple(obstacles)
-        self.mjspec = build_spec(self.spec, self.obstacles)
+        self.mjspec = build_spec(self.spec, self.obstacles, mass_scale, friction_mu)  # faults: see build_spec
         self.model = self.mjspec.compile()
         self.data = mujoco.MjData(self.model)  # never replaced: the views below are of its arrays
         self._ctrl, self._sensordata, self._xmat = self.data.ctrl, self.data.sensordata, self.data.xmat

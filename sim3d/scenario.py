@@ -34,6 +34,7 @@ from sim3d.baselines import CapturePointPolicy, GyroFeedback
 from sim3d.controller import ControllerConfig, ControlLoop, SagittalController
 from sim3d.estimator import LipStateEstimator
 from sim3d.fall import FallConfig, FallDetector
+from sim3d.faults import Faults
 from sim3d.gait import Gait, make_gait
 from sim3d.observe import KinematicObserver, true_foot_centre_m, true_w_mm
 from sim3d.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Box, Physics, any_contact_between
@@ -224,11 +225,17 @@ class Walker:
 
     def __init__(self, robot: str, controller: ControllerChoice, streams: list[np.random.Generator],
                  obstacles: tuple[Box, ...] = (), realism=None,  # noqa: ANN001 (sim3d.sensors.SensorRealism)
-                 fall_config: FallConfig | None = None, w_rule_x: str = "estimate", record_truth: bool = True):
+                 fall_config: FallConfig | None = None, w_rule_x: str = "estimate", record_truth: bool = True,
+                 faults: Faults | None = None):
+        # faults (sim3d.faults): the sensor ones join `realism`, the command latency the control loop, the mass
+        # error and the friction the simulated world only (the gait, observer, estimator and controller below
+        # are built from the nominal robot)
+        faults = Faults() if faults is None else faults
+        realism = faults.realism(realism)
         # the episode's three independent streams (episode_streams): initial perturbation, the scenario's draws
         # (the obstacles may already have taken theirs), sensor noise
         self.rng_init, self.rng_scenario, rng_sensors = streams
-        self.phys = Physics(robot, obstacles=obstacles)
+        self.phys = Physics(robot, obstacles=obstacles, mass_scale=faults.mass_scale, friction_mu=faults.friction_mu)
         self.phys.reset("home", rng=self.rng_init, perturb_qpos_rad=PERTURB_QPOS_RAD, perturb_qvel=PERTURB_QVEL)
         self.spec = self.phys.spec
         self.gait = make_gait(self.phys)
@@ -257,7 +264,8 @@ class Walker:
             sensor_model = SensorModel(replace(realism, seed=int(rng_sensors.integers(2**31))))
         self.loop = ControlLoop(self.phys, self.gait, self.estimator, KinematicObserver(robot), self.controller,
                                 sensor_model=sensor_model, w_rule_x=w_rule_x, record_truth=record_truth,
-                                gyro=GyroFeedback() if controller.gyro else None)
+                                gyro=GyroFeedback() if controller.gyro else None,
+                                command_delay_ticks=faults.latency_ticks)
         self.fall = FallDetector(self.phys, fall_config)
         self.forward_mm_s = 0.0
         self.max_tilt_deg = 0.0
@@ -473,27 +481,29 @@ def _jsonable(v: Any) -> Any:
 
 
 def make_walker(scenario: Scenario, robot: str, controller: ControllerChoice, seed: int = 0,
-                realism=None, record_truth: bool = True) -> Walker:  # noqa: ANN001 (sim3d.sensors.SensorRealism)
+                realism=None, record_truth: bool = True,  # noqa: ANN001 (sim3d.sensors.SensorRealism)
+                faults: Faults | None = None) -> Walker:
     """The walker of one episode, started: the scenario's obstacles drawn and built into the scene, its start hook
     run. run_episode's set-up; a scenario object draws its obstacles once, so use a fresh one per walker."""
     streams = episode_streams(seed)
     obstacles = scenario.obstacles(get_robot(robot), streams[1])  # the scenario's stream; Walker continues it
     walker = Walker(robot, controller, streams, obstacles, realism, fall_config=scenario.fall_config(),
-                    record_truth=record_truth)
+                    record_truth=record_truth, faults=faults)
     scenario.start(walker)
     return walker
 
 
 def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, seed: int = 0,
                 log: slog.RunLog | slog.NullLog | None = None, realism=None,  # noqa: ANN001
-                progress: bool = False) -> EpisodeResult:
-    """Run one episode and return its result; logs every tick to `log` if given."""
+                progress: bool = False, faults: Faults | None = None) -> EpisodeResult:
+    """Run one episode and return its result; logs every tick to `log` if given. realism: the sensors'
+    imperfections (sim3d.sensors.SensorRealism, None: ideal); faults: sim3d.faults.Faults (None: none)."""
     from tqdm import tqdm
 
     scenario.validate()
     log = log or slog.NullLog()
     walker = make_walker(scenario, robot, controller, seed, realism,
-                         record_truth=log.enabled)  # the true x in the tick records is only for the log
+                         record_truth=log.enabled, faults=faults)  # the true x in the tick records is only for the log
     n = int(round(scenario.duration_s / walker.spec.control_dt_s))
     try:
         log.log_model(walker.phys.model)

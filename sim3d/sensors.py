@@ -197,6 +197,7 @@ class SensorRealism:
     latency_ticks: 0 or 1; with 1 every reading is delivered one control tick (10 ms) late.
     dropout_prob: per tick and per channel group (FSRs of one foot, accelerometer, gyro, encoders), the chance
       that the whole group reads NaN for that tick (a lost packet), to exercise the NaN paths.
+    fsr_dropout_prob: per tick and per foot, the chance that that foot's 4 FSRs alone read NaN (--fsr-dropout).
     """
 
     fsr_noise_n: float = 0.0
@@ -208,6 +209,7 @@ class SensorRealism:
     imu_gyro_bias_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     latency_ticks: int = 0
     dropout_prob: float = 0.0
+    fsr_dropout_prob: float = 0.0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -217,8 +219,9 @@ class SensorRealism:
                 raise ValueError(f"{name} must be a finite non-negative number, got {v}")
         if self.dead_fsr is not None and self.dead_fsr not in DEAD_FSR_NAMES:
             raise ValueError(f"unknown dead_fsr {self.dead_fsr!r}; valid names: {', '.join(DEAD_FSR_NAMES)}")
-        if not 0.0 <= self.dropout_prob <= 1.0:
-            raise ValueError(f"dropout_prob must be in [0, 1], got {self.dropout_prob}")
+        for name in ("dropout_prob", "fsr_dropout_prob"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
         if self.latency_ticks not in (0, 1):
             raise ValueError(f"latency_ticks must be 0 or 1, got {self.latency_ticks}")
         if len(self.imu_acc_bias_m_s2) != 3 or len(self.imu_gyro_bias_rad_s) != 3:
@@ -271,6 +274,11 @@ class SensorModel:
         if cfg.dropout_prob > 0:
             lost = self.rng.random(5) < cfg.dropout_prob
             for arr, gone in zip((fl, fr, acc, gyr, enc), lost, strict=True):
+                if gone:
+                    arr[:] = np.nan
+        if cfg.fsr_dropout_prob > 0:  # drawn after the others: a set without it keeps its draws
+            lost = self.rng.random(2) < cfg.fsr_dropout_prob
+            for arr, gone in zip((fl, fr), lost, strict=True):
                 if gone:
                     arr[:] = np.nan
         out = SensorReadings(fl, fr, acc, gyr, enc, r.time_s)

@@ -6,9 +6,11 @@ interrupted sweep loses no finished trial; running the same sweep again skips ev
 file with an empty ``error`` column (an errored trial runs again). A file whose header lacks one of the new rows'
 columns or has one they do not write (other code), or that cannot be read, is refused before any trial runs; a
 record cut off by a kill is dropped. The file is locked for the sweep (``trials.csv.lock``, left beside it; no lock
-on Windows), so a second sweep on it is refused. Ctrl-C, or a worker process that dies, stops the sweep with
-what has arrived saved (SweepStopped: one line for a CLI, exit status 130 / 1). Workers are separate processes
-("spawn" start method: each builds its own MuJoCo model; they ignore Ctrl-C, which the parent handles).
+on Windows), so a second sweep on it is refused. A CLI claims the folder first (`claim_folder`: provenance.json,
+the versions and commit that made its trials; a resume by others is refused unless asked). Ctrl-C, or a worker
+process that dies, stops the sweep with what has arrived saved (SweepStopped: one line for a CLI, exit status
+130 / 1). Workers are separate processes ("spawn" start method: each builds its own MuJoCo model; they ignore
+Ctrl-C, which the parent handles).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import csv
 import errno
 import io
+import json
 import multiprocessing as mp
 import os
 from collections.abc import Callable, Iterable, Sequence
@@ -97,15 +100,17 @@ def _check_header(out_csv: Path, header: list[str] | None, specs: list[dict], co
                           "use a new folder")
 
 
+PROVENANCE_PACKAGES = ("mujoco", "pinocchio", "numpy", "numba", "filterpy")  # what can move a trajectory
+PROVENANCE_FILE = "provenance.json"  # beside a sweep's trials.csv: what made the folder's trials (claim_folder)
+
+
 def provenance() -> dict[str, str]:
-    """What made a results folder's numbers: the versions of MuJoCo, Pinocchio, numpy and Python and the git commit
-    of this checkout ('+ uncommitted changes' when it differs from it; 'unknown' outside a git checkout)."""
+    """What made a results folder's numbers: the versions of MuJoCo, Pinocchio, numpy, numba, filterpy and Python
+    and the git commit of this checkout ('+ uncommitted changes' when the tracked files differ from it; 'unknown'
+    outside a git checkout). The one place every results folder, headline and --json output takes them from."""
     import platform
     import subprocess
-
-    import mujoco
-    import numpy
-    import pinocchio
+    from importlib.metadata import PackageNotFoundError, version
 
     repo = Path(__file__).resolve().parents[1]
     try:
@@ -115,9 +120,68 @@ def provenance() -> dict[str, str]:
                                capture_output=True, text=True, timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         head, dirty = "", ""
-    return {"mujoco": mujoco.__version__, "pinocchio": pinocchio.__version__, "numpy": numpy.__version__,
-            "python": platform.python_version(),
+    out = {}
+    for name in PROVENANCE_PACKAGES:  # the installed distributions' versions (pinocchio's is 'pin')
+        try:
+            out[name] = version("pin" if name == "pinocchio" else name)
+        except PackageNotFoundError:
+            out[name] = _module_version(name)
+    return {**out, "python": platform.python_version(),
             "git_commit": (head or "unknown") + (" + uncommitted changes" if head and dirty else "")}
+
+
+def _module_version(name: str) -> str:
+    try:
+        return str(__import__(name).__version__)
+    except (ImportError, AttributeError):
+        return "not installed"
+
+
+def claim_folder(out_csv: Path, resume_any: bool = False, flag: str = "--resume-any", write: bool = True
+                 ) -> dict[str, str]:
+    """Before a sweep appends to `out_csv`: the folder's provenance.json must be this code's `provenance()`
+    (versions and commit) when the folder already holds trials, else ResumeError (one line) unless `resume_any`.
+    A folder with trials but without the file (older code) counts as 'unknown' and is refused the same way. A
+    fresh folder gets the file; a resume with `resume_any` over a difference adds this run's provenance under
+    'resumed_by'. With write False only the check (a tool's before any long run). Returns this run's provenance."""
+    out_csv = Path(out_csv)
+    now = provenance()
+    path = out_csv.parent / PROVENANCE_FILE
+    if not finished(read_rows(out_csv)):  # nothing to mix with: the folder is this run's
+        if write:
+            _write_json(path, now)
+        return now
+    try:
+        made = json.loads(path.read_text())
+        if not isinstance(made, dict):
+            raise ValueError("not a JSON object")
+    except FileNotFoundError:
+        made = None
+    except (OSError, ValueError) as err:
+        raise ResumeError(f"{path}: cannot be read ({err}); use a new folder, or {flag} to resume anyway") from None
+    if made is None:
+        if not resume_any:
+            raise ResumeError(f"{out_csv.parent}: its trials were made by unknown versions and commit (no "
+                              f"{PROVENANCE_FILE}, older code); use a new folder, or {flag} to resume anyway")
+        if write:
+            _write_json(path, {**dict.fromkeys(now, "unknown"), "resumed_by": [now]})
+        return now
+    differ = [k for k in now if made.get(k) != now[k]]
+    if differ:
+        if not resume_any:
+            what = ", ".join(f"{k} {made.get(k, 'unknown')} (now {now[k]})" for k in differ)
+            raise ResumeError(f"{out_csv.parent}: its trials were made with {what}; use a new folder, or {flag} to "
+                              "resume anyway")
+        resumed = [r for r in made.get("resumed_by", []) if r != now] + [now]
+        if write:
+            _write_json(path, {**made, "resumed_by": resumed})
+    return now
+
+
+def _write_json(path: Path, obj: dict) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n")
+    tmp.replace(path)
 
 
 def default_workers() -> int:

@@ -26,7 +26,7 @@ def test_tiny_sweep_writes_every_output_and_resumes(tmp_path, capsys):
     assert fc.main(argv) == 0
     first = capsys.readouterr().out
     assert "8 trials (8 run now, 0 resumed)" in first
-    for name in ("trials.csv", "summary.csv", "headline.json", "fall_curve.png"):
+    for name in ("trials.csv", "provenance.json", "summary.csv", "headline.json", "fall_curve.png"):
         assert (tmp_path / name).is_file(), name
     header = next(csv.reader((tmp_path / "trials.csv").open()))
     assert header[-len(fc.OUTCOME_COLUMNS):] == list(fc.OUTCOME_COLUMNS)  # a finished trial's keys, in order
@@ -42,7 +42,8 @@ def test_tiny_sweep_writes_every_output_and_resumes(tmp_path, capsys):
         assert (t["fall_where"] != "") == (t["fell"] == "1") and t["stepped_off_s"] == ""  # a platform
     head = json.loads((tmp_path / "headline.json").read_text())
     assert set(head["h50"]) == {"on", "off"} and head["outcomes"] == ["climbed", "stalled", "fell"]
-    assert set(head["provenance"]) == {"mujoco", "pinocchio", "numpy", "python", "git_commit"}
+    assert set(head["provenance"]) == {"mujoco", "pinocchio", "numpy", "numba", "filterpy", "python", "git_commit"}
+    assert json.loads((tmp_path / "provenance.json").read_text()) == head["provenance"]
     import mujoco
     import numpy
     import pinocchio

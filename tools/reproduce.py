@@ -7,8 +7,9 @@
 Writes into --out DIR: report.md (the paper's claim, what this run measured and a verdict per figure), one PNG per
 figure (fig10 one per robot), figN.json (each figure's numbers, budget and mode; the report is assembled from all
 of them, so `--only` refreshes parts) and fig10_<robot>_<duration>/ (the sim3d.fall_curve sweep: trials.csv,
-summary.csv, headline.json with the MuJoCo, Pinocchio, numpy and Python versions and the git commit that made it;
-resumable - an interrupted full run continues where it stopped).
+provenance.json, summary.csv, headline.json with the MuJoCo, Pinocchio, numpy, numba, filterpy and Python versions
+and the git commit that made it; resumable - an interrupted full run continues where it stopped, but only with the
+versions and commit in its provenance.json unless --resume-any).
 
 What is reused: lipctl.qlearning.train (Figs 3, 5, 6), lipctl.policy.shipped_policy (Figs 4, 7), lipctl.evaluate
 (impulse trials, Figs 4, 5), tools.fig9_estimate.run (Fig 9), sim3d.fall_curve / sim3d.sweep (Fig 10). The LIP
@@ -141,6 +142,7 @@ class Context:
     seed: int
     rl_path: Path | None
     progress: bool
+    resume_any: bool = False  # resume Fig 10 folders made with other versions or another commit (provenance.json)
     _trained: dict = field(default_factory=dict)
 
     def rng(self, *keys: int) -> np.random.Generator:
@@ -922,19 +924,22 @@ def fig10_sweeps(ctx: Context) -> tuple[list[float], list[str], dict[str, tuple[
 
 def check_fig10_folders(ctx: Context) -> None:
     """Before any figure runs: each Fig 10 folder's trials.csv, if there is one, can be resumed (one line, exit 2, if
-    it lacks a column this code writes)."""
+    it lacks a column this code writes, or its trials were made with other versions or another commit and not
+    --resume-any: sim3d.sweep.claim_folder)."""
     from sim3d.fall_curve import OUTCOME_COLUMNS
-    from sim3d.sweep import ResumeError, check_resumable
+    from sim3d.sweep import ResumeError, check_resumable, claim_folder
 
     for sub, specs in fig10_sweeps(ctx)[2].values():
         try:
             check_resumable(sub / "trials.csv", specs, OUTCOME_COLUMNS)
+            claim_folder(sub / "trials.csv", ctx.resume_any, write=False)
         except ResumeError as err:
             _fail(str(err))
 
 
 def fig10(ctx: Context) -> FigureResult:
     from sim3d.fall_curve import run_trials, write_outputs
+    from sim3d.sweep import claim_folder
 
     b = ctx.budget
     levels, controllers, sweeps = fig10_sweeps(ctx)
@@ -948,6 +953,7 @@ def fig10(ctx: Context) -> FigureResult:
     for robot in b.fig10_robots:
         sub, specs = sweeps[robot]
         sub.mkdir(parents=True, exist_ok=True)
+        claim_folder(sub / "trials.csv", ctx.resume_any)  # provenance.json (checked before any figure ran)
         t0 = time.perf_counter()
         got, resumed = run_trials(specs, sub / "trials.csv", b.workers, ctx.progress, f"fig10 {robot}")
         wall = time.perf_counter() - t0
@@ -1190,6 +1196,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--fig10-duration", type=positive_float, default=None,
                     help=f"simulated seconds per Fig 10 trial (full {full.fig10_duration_s:g})")
     ap.add_argument("--no-progress", action="store_true", help="no progress bars")
+    ap.add_argument("--resume-any", action="store_true",
+                    help="resume Fig 10 folders whose trials were made with other versions or another commit (their "
+                         "provenance.json; refused otherwise)")
     return ap
 
 
@@ -1260,7 +1269,7 @@ def main(argv: list[str] | None = None) -> int:
         except PolicyError as err:
             _fail(str(err))
     make_writable_dir(PROG, args.out)
-    ctx = Context(args.out, budget, args.seed, rl_path, progress=not args.no_progress)
+    ctx = Context(args.out, budget, args.seed, rl_path, progress=not args.no_progress, resume_any=args.resume_any)
     if "fig10" in only:
         check_fig10_folders(ctx)
     t_all = time.perf_counter()
