@@ -33,7 +33,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 TIMELINE = "sim_time"  # seconds of simulated time (rerun duration timeline)
-VIEWER_PORT = 9876  # rerun 0.41's default gRPC port: spawn() uses a viewer listening there, else starts one
+VIEWER_PORT = 9876  # rerun's default gRPC port (0.41-0.47): spawn() uses a viewer listening there, else starts one
 
 WORLD = "/world"
 ROBOT = "/world/robot"

@@ -1,4 +1,4 @@
-"""Reading a rerun .rrd back in tests (library-notes.md section 6: rerun 0.41's RrdReader, after the footer)."""
+"""Reading a rerun .rrd back in tests (library-notes.md section 6: rerun's RrdReader, 0.41-0.47, after the footer)."""
 
 from __future__ import annotations
 

@@ -152,3 +152,11 @@ def test_a_folder_without_provenance_is_unknown(tmp_path):
     fresh = tmp_path / "new" / "trials.csv"
     fresh.parent.mkdir()
     assert claim_folder(fresh) == provenance() and (fresh.parent / PROVENANCE_FILE).is_file()
+
+
+def test_fall_curve_refuses_a_folder_of_unknown_provenance(tmp_path, capsys):
+    (tmp_path / "trials.csv").write_text("trial_id,error\nold,\n")  # made by code before provenance.json
+    argv = ["--heights", "0", "--trials", "1", "--duration", "1", "--workers", "1", "--no-progress",
+            "--out", str(tmp_path)]
+    assert "unknown versions and commit" in one_line_error(fc.main, argv, capsys)
+    assert not (tmp_path / PROVENANCE_FILE).exists()

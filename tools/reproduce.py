@@ -1013,8 +1013,9 @@ def fig10(ctx: Context) -> FigureResult:
              f"walk (nothing steps down again); heights {b.fig10_heights} mm (0 = flat ground); the same seeds for "
              "every controller (common random numbers). The rule is on P(fall) as the paper's; a trial that did not "
              "fall either climbed (both feet on top) or stalled at the riser, which the outcome table separates.",
-             f"Made with MuJoCo {prov['mujoco']}, Pinocchio {prov['pinocchio']}, numpy {prov['numpy']}, Python "
-             f"{prov['python']}, commit {prov['git_commit']} (also in each folder's headline.json).",
+             f"Made with MuJoCo {prov['mujoco']}, Pinocchio {prov['pinocchio']}, numpy {prov['numpy']}, numba "
+             f"{prov.get('numba', '?')}, filterpy {prov.get('filterpy', '?')}, Python {prov['python']}, commit "
+             f"{prov['git_commit']} (also in each folder's headline.json; the trials' own in its provenance.json).",
              "h50 = the lowest height where the observed P(fall) reaches 0.5, interpolated at its first upward "
              "crossing (sim3d.stats); +-inf = outside the swept range: the gain is then censored (+-inf) when only the "
              "controller's crossing is outside, undefined when the one without control is (stats.gain_percent). "
