@@ -79,6 +79,30 @@ def positive_float(text: str) -> float:
     return v
 
 
+def add_executor_arguments(ap: argparse.ArgumentParser) -> None:
+    """--executor pool|ray and --address ADDR of a sweep (sim3d.sweep.run_sweep); check_executor validates them."""
+    from sim3d.sweep import EXECUTORS
+
+    ap.add_argument("--executor", default="pool", choices=EXECUTORS,
+                    help="pool: this machine's worker processes (default); ray: Ray tasks (pip install -e "
+                         "'.[ray]'), --workers of them in flight; the same trials.csv rows either way")
+    ap.add_argument("--address", default=None, metavar="ADDR",
+                    help="with --executor ray: a running Ray cluster's address (e.g. auto, or HOST:6379); default a "
+                         "local Ray of --workers CPUs")
+
+
+def check_executor(prog: str, args: argparse.Namespace) -> None:
+    """One line, exit 2: --address without --executor ray, or --executor ray without ray installed."""
+    from sim3d.sweep import ray_problem
+
+    if args.address is not None and args.executor != "ray":
+        fail(prog, "--address belongs to --executor ray")
+    if args.executor == "ray":
+        problem = ray_problem()
+        if problem is not None:
+            fail(prog, f"--executor ray: {problem}")
+
+
 class OneLineErrorParser(argparse.ArgumentParser):
     """argparse with one-line errors and exit status 2 (the usage dump is left out)."""
 

@@ -45,7 +45,16 @@ import numpy as np
 
 from sim3d import faults as fault_flags
 from sim3d import stats
-from sim3d.cli import OneLineErrorParser, fail, folder, make_writable_dir, nonnegative_int, worker_count
+from sim3d.cli import (
+    OneLineErrorParser,
+    add_executor_arguments,
+    check_executor,
+    fail,
+    folder,
+    make_writable_dir,
+    nonnegative_int,
+    worker_count,
+)
 from sim3d.sweep import ERROR, ResumeError, SweepStopped, claim_folder, provenance, run_sweep
 
 # low_bar_speed: sim3d.low_bar (the bar at hip height) at each walk speed
@@ -212,12 +221,13 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
     return specs
 
 
-def run_trials(specs: list[dict], out_csv: Path, workers: int | None, progress: bool, desc: str
-               ) -> tuple[list[dict], int]:
-    """The sweep's trials through sim3d.sweep.run_sweep, resuming `out_csv`: (this sweep's rows, how many of them
-    were already there). sim3d.sweep.ResumeError, before any trial runs, if `out_csv` lacks some of its columns."""
+def run_trials(specs: list[dict], out_csv: Path, workers: int | None, progress: bool, desc: str,
+               executor: str = "pool", address: str | None = None) -> tuple[list[dict], int]:
+    """The sweep's trials through sim3d.sweep.run_sweep (on its process pool, or on Ray), resuming `out_csv`: (this
+    sweep's rows, how many of them were already there). sim3d.sweep.ResumeError, before any trial runs, if
+    `out_csv` lacks some of its columns."""
     return run_sweep(specs, trial_worker, out_csv, workers=workers, progress=progress, desc=desc,
-                     columns=OUTCOME_COLUMNS)
+                     columns=OUTCOME_COLUMNS, executor=executor, address=address)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -432,8 +442,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resume-any", action="store_true",
                     help="resume into a folder whose trials were made with other versions or another commit "
                          "(its provenance.json; refused otherwise)")
+    add_executor_arguments(ap)
     fault_flags.add_arguments(ap, per="every trial")
     args = ap.parse_args(argv)
+    check_executor(PROG, args)
 
     if args.robot not in ROBOTS:
         _fail(f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
@@ -474,7 +486,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         claim_folder(args.out / "trials.csv", args.resume_any)
         rows, resumed = run_trials(specs, args.out / "trials.csv", workers, not args.no_progress,
-                                   f"{args.robot} {args.scenario}")
+                                   f"{args.robot} {args.scenario}", args.executor, args.address)
     except ResumeError as err:
         _fail(str(err))
     except SweepStopped as err:  # Ctrl-C or a dead worker: the finished trials are saved

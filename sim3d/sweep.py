@@ -189,6 +189,7 @@ def default_workers() -> int:
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
 
 
+EXECUTORS = ("pool", "ray")
 MAX_WORKERS = 4 * default_workers()  # each worker holds its own MuJoCo model and Python: more only costs memory
 
 
@@ -200,12 +201,19 @@ def run_sweep(
     progress: bool = True,
     desc: str = "trials",
     columns: Sequence[str] = (),
+    executor: str = "pool",
+    address: str | None = None,
 ) -> tuple[list[dict[str, str]], int]:
     """Run every spec not yet finished in `out_csv` through `worker`; return the file's rows of these specs
     afterwards (rows of other specs stay in the file) and how many of these specs were finished before.
 
     columns: the keys of the worker's result dicts, if known: a resumed file's header must hold them and the specs'
-    keys (else ResumeError before any trial runs)."""
+    keys (else ResumeError before any trial runs). executor: 'pool' (this machine's processes) or 'ray' (Ray tasks,
+    `workers` of them in flight; address: a running cluster's, None for a local Ray of `workers` CPUs). The rows are
+    the same whichever executor and worker count (each trial is its spec's alone; the order of the rows is the
+    order they finished in)."""
+    if executor not in EXECUTORS:
+        raise ValueError(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
     out_csv = Path(out_csv)
     out_csv.parent.mkdir(parents=True, exist_ok=True)
     specs = list(specs)
@@ -218,7 +226,9 @@ def run_sweep(
     workers = default_workers() if workers is None else int(workers)
     bar = tqdm(total=len(specs), initial=len(specs) - len(todo), desc=desc, unit="trial", disable=not progress)
     try:
-        if workers <= 1:
+        if executor == "ray":
+            _run_ray(todo, worker, workers, writer, bar, address)
+        elif workers <= 1:
             for spec in todo:
                 writer.write({**spec, **worker(spec)})
                 bar.update()
@@ -281,6 +291,64 @@ def _run_parallel(todo: list[dict], worker: Callable[[dict], dict], workers: int
         for proc in list((getattr(pool, "_processes", None) or {}).values()):  # no public way to stop them
             if proc.is_alive():
                 proc.terminate()
+
+
+RAY_TASK_RETRIES = 3  # a task whose Ray worker process died (node lost, killed) is run again up to this often
+
+
+def ray_problem(address: str | None = None) -> str | None:
+    """Why --executor ray cannot run here (ray not installed), or None."""
+    import importlib.util
+
+    if importlib.util.find_spec("ray") is None:
+        return 'ray is not installed: pip install -e ".[ray]"'
+    return None
+
+
+def _run_ray(todo: list[dict], worker: Callable[[dict], dict], workers: int, writer: _RowWriter, bar: tqdm,
+             address: str | None) -> None:
+    """The specs as Ray tasks, `workers` in flight (one CPU each), results written as they arrive. A task whose worker
+    process dies is re-run by Ray (RAY_TASK_RETRIES; a trial's result depends on its spec alone, so a re-run gives
+    the same row); one lost beyond that stops the sweep (SweepStopped) with what has arrived saved. Ctrl-C cancels
+    the tasks in flight. A Ray started here (no address, none running) is shut down at the end."""
+    import ray
+    from ray.exceptions import RayError, RayTaskError
+
+    started = not ray.is_initialized()
+    if started:
+        try:
+            ray.init(address=address, num_cpus=None if address else workers, include_dashboard=False,
+                     log_to_driver=False, configure_logging=False)
+        except (ConnectionError, RuntimeError, ValueError) as err:
+            raise ResumeError(f"--executor ray: cannot start or join Ray ({err})") from None
+    task = ray.remote(num_cpus=1, max_retries=RAY_TASK_RETRIES, retry_exceptions=False)(worker)
+    pending: dict = {}
+    try:
+        for s in todo[:workers]:  # a trial takes seconds, a task's round trip milliseconds: no queue needed
+            pending[task.remote(s)] = s
+        queue = iter(todo[workers:])
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            for ref in ready:
+                spec = pending.pop(ref)
+                try:
+                    writer.write({**spec, **ray.get(ref)})
+                except RayTaskError:  # the worker function raised: a bug, not a lost worker
+                    raise
+                except RayError as err:  # its worker died more often than Ray retries
+                    raise SweepStopped(f"a Ray worker was lost {RAY_TASK_RETRIES + 1} times running trial "
+                                       f"{spec[ID]} ({type(err).__name__}); {writer.count} trial(s) of this run are "
+                                       f"saved in {writer.path}; run the same command again to resume",
+                                       status=1) from None
+                bar.update()
+                nxt = next(queue, None)
+                if nxt is not None:
+                    pending[task.remote(nxt)] = nxt
+    finally:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        if started:
+            ray.shutdown()
 
 
 def _ignore_sigint() -> None:

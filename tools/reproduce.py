@@ -38,6 +38,8 @@ import numpy as np
 from lipctl.params import RL_PATH
 from sim3d.cli import (
     OneLineErrorParser,
+    add_executor_arguments,
+    check_executor,
     fail,
     folder,
     make_writable_dir,
@@ -143,6 +145,8 @@ class Context:
     rl_path: Path | None
     progress: bool
     resume_any: bool = False  # resume Fig 10 folders made with other versions or another commit (provenance.json)
+    executor: str = "pool"  # Fig 10's trials: sim3d.sweep's process pool or Ray (address: a cluster's)
+    address: str | None = None
     _trained: dict = field(default_factory=dict)
 
     def rng(self, *keys: int) -> np.random.Generator:
@@ -955,7 +959,8 @@ def fig10(ctx: Context) -> FigureResult:
         sub.mkdir(parents=True, exist_ok=True)
         claim_folder(sub / "trials.csv", ctx.resume_any)  # provenance.json (checked before any figure ran)
         t0 = time.perf_counter()
-        got, resumed = run_trials(specs, sub / "trials.csv", b.workers, ctx.progress, f"fig10 {robot}")
+        got, resumed = run_trials(specs, sub / "trials.csv", b.workers, ctx.progress, f"fig10 {robot}",
+                                  ctx.executor, ctx.address)
         wall = time.perf_counter() - t0
         head, summary = write_outputs(sub, got, "step_obstacle", robot, levels, controllers, ctx.seed)
         png = f"fig10_{robot}.png"
@@ -1200,6 +1205,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--resume-any", action="store_true",
                     help="resume Fig 10 folders whose trials were made with other versions or another commit (their "
                          "provenance.json; refused otherwise)")
+    add_executor_arguments(ap)  # Fig 10's sweeps
     return ap
 
 
@@ -1247,6 +1253,7 @@ def budget_from_args(args: argparse.Namespace) -> Budget:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
+    check_executor(PROG, args)
     try:
         only = parse_only(args.only) if args.only is not None else list(FIGURES)
         budget = budget_from_args(args)
@@ -1270,7 +1277,8 @@ def main(argv: list[str] | None = None) -> int:
         except PolicyError as err:
             _fail(str(err))
     make_writable_dir(PROG, args.out)
-    ctx = Context(args.out, budget, args.seed, rl_path, progress=not args.no_progress, resume_any=args.resume_any)
+    ctx = Context(args.out, budget, args.seed, rl_path, progress=not args.no_progress, resume_any=args.resume_any,
+                  executor=args.executor, address=args.address)
     if "fig10" in only:
         check_fig10_folders(ctx)
     t_all = time.perf_counter()
