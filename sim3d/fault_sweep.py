@@ -15,7 +15,8 @@ Trial k of a scenario gets the same seed under every fault and controller (commo
 perturbation, step distance, push phase and sensor-noise stream), seed (SEED * 100 + scenario index) * 10000 + k.
 Every fault reaches only what the robot senses or how it acts; the referee (sim3d.fall) reads the ground truth.
 
-Writes into --out DIR (sim3d.sweep's resumable pool: rerun the same command to resume):
+Writes into --out DIR (sim3d.sweep's resumable pool, or --executor ray [--address ADDR]: rerun the same command to
+resume):
     trials.csv        every trial, appended as it finishes
     provenance.json   the versions and the git commit that made the trials (a resume by others: --resume-any)
     fault_table.csv   per scenario, fault, level and controller: falls, trials, P(fall), 95 % Wilson interval
@@ -34,7 +35,16 @@ import time
 from pathlib import Path
 
 from sim3d import stats
-from sim3d.cli import OneLineErrorParser, fail, folder, make_writable_dir, nonnegative_int, worker_count
+from sim3d.cli import (
+    OneLineErrorParser,
+    add_executor_arguments,
+    check_executor,
+    fail,
+    folder,
+    make_writable_dir,
+    nonnegative_int,
+    worker_count,
+)
 from sim3d.faults import FaultError, Faults
 from sim3d.sweep import ERROR, ResumeError, SweepStopped, claim_folder, provenance, run_sweep
 
@@ -244,7 +254,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resume-any", action="store_true",
                     help="resume a folder whose trials were made with other versions or another commit")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_executor_arguments(ap)
     args = ap.parse_args(argv)
+    check_executor(PROG, args)
 
     if args.robot not in ROBOTS:
         fail(PROG, f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
@@ -274,7 +286,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         claim_folder(args.out / "trials.csv", args.resume_any)
         rows, resumed = run_sweep(specs, trial_worker, args.out / "trials.csv", workers=workers,
-                                  progress=not args.no_progress, desc=f"{args.robot} faults", columns=COLUMNS)
+                                  progress=not args.no_progress, desc=f"{args.robot} faults", columns=COLUMNS,
+                                  executor=args.executor, address=args.address)
     except ResumeError as err:
         fail(PROG, str(err))
     except SweepStopped as err:
