@@ -98,6 +98,30 @@ def values_may_be_negative(argv: list[str], flags: set[str]) -> list[str]:
     return out
 
 
+def add_executor_arguments(ap: argparse.ArgumentParser) -> None:
+    """--executor pool|ray and --address ADDR of a sweep (sim3d.sweep.run_sweep); check_executor validates them."""
+    from sim3d.sweep import EXECUTORS
+
+    ap.add_argument("--executor", default="pool", choices=EXECUTORS,
+                    help="pool: this machine's worker processes (default); ray: Ray tasks (pip install -e "
+                         "'.[ray]'), --workers of them in flight; the same trials.csv rows either way")
+    ap.add_argument("--address", default=None, metavar="ADDR",
+                    help="with --executor ray: a running Ray cluster's address (e.g. auto, or HOST:6379); default a "
+                         "local Ray of --workers CPUs")
+
+
+def check_executor(prog: str, args: argparse.Namespace) -> None:
+    """One line, exit 2: --address without --executor ray, or --executor ray without ray installed."""
+    from sim3d.sweep import ray_problem
+
+    if args.address is not None and args.executor != "ray":
+        fail(prog, "--address belongs to --executor ray")
+    if args.executor == "ray":
+        problem = ray_problem()
+        if problem is not None:
+            fail(prog, f"--executor ray: {problem}")
+
+
 class OneLineErrorParser(argparse.ArgumentParser):
     """argparse with one-line errors and exit status 2 (the usage dump is left out)."""
 
@@ -133,8 +157,13 @@ def parser(prog: str, description: str, default_duration_s: float,
                          "listening on rerun's port, sim3d.log.VIEWER_PORT; else use --rrd)")
     ap.add_argument("--sensor-noise", action="store_true",
                     help="noisy, biased, one-tick-late sensors (sim3d.scenario.SENSOR_NOISE; default: ideal sensors)")
-    ap.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
+    ap.add_argument("--json", action="store_true",
+                    help="print one JSON object on stdout instead of the summary (with the faults set and the "
+                         "provenance: versions and git commit, sim3d.sweep.provenance)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    from sim3d import faults
+
+    faults.add_arguments(ap)
     return ap
 
 
@@ -209,12 +238,23 @@ def warn_mismatches(prog: str, policies: dict, robot: str, goals) -> None:  # no
         print(f"{prog}: warning: {line} (controller_lip_mismatch)", file=sys.stderr)
 
 
+def check_faults(prog: str, args: argparse.Namespace):  # noqa: ANN201 (sim3d.faults.Faults)
+    """The fault flags (sim3d.faults.add_arguments) as a Faults; one line, exit 2, for a value out of range."""
+    from sim3d import faults
+
+    try:
+        return faults.from_args(args)
+    except faults.FaultError as err:
+        fail(prog, str(err))
+
+
 def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Scenario],
             summary: Callable[[EpisodeResult], list[str]]) -> int:
     """Build the scenario, run it, print the summary lines (or --json). Returns the exit status (0)."""
     from sim3d import log as slog
     from sim3d.scenario import SENSOR_NOISE, UserError, load_policies, run_episode
 
+    faults = check_faults(prog, args)
     choice = check_common(prog, args)
     try:
         scenario = make_scenario()
@@ -236,7 +276,7 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
         try:
             result = run_episode(scenario, args.robot, choice, seed=args.seed, log=log,
                                  realism=SENSOR_NOISE if args.sensor_noise else None,
-                                 progress=not (args.no_progress or args.json))
+                                 progress=not (args.no_progress or args.json), faults=faults)
         except UserError:
             if partial is not None:
                 partial.unlink(missing_ok=True)
@@ -247,10 +287,13 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
     except UserError as err:
         fail(prog, str(err))
     if args.json:
-        print(json.dumps(result.to_dict(), sort_keys=True))
+        from sim3d.sweep import provenance
+
+        print(json.dumps({**result.to_dict(), "faults": faults.text, "provenance": provenance()}, sort_keys=True))
     else:
         head = "FELL" if result.fell else result.outcome
-        lines = [f"{head}: {result.robot}, controller {result.controller}, seed {result.seed}"]
+        lines = [f"{head}: {result.robot}, controller {result.controller}, seed {result.seed}"
+                 + (f", faults {faults.text}" if not faults.none else "")]
         if result.fell:
             where = f", {result.fall_where.replace('_', ' ')}" if result.fall_where else ""
             lines.append(f"  fell {result.fall_direction} at t = {result.fall_time_s:.2f} s "

@@ -6,9 +6,11 @@ interrupted sweep loses no finished trial; running the same sweep again skips ev
 file with an empty ``error`` column (an errored trial runs again). A file whose header lacks one of the new rows'
 columns or has one they do not write (other code), or that cannot be read, is refused before any trial runs; a
 record cut off by a kill is dropped. The file is locked for the sweep (``trials.csv.lock``, left beside it; no lock
-on Windows), so a second sweep on it is refused. Ctrl-C, or a worker process that dies, stops the sweep with
-what has arrived saved (SweepStopped: one line for a CLI, exit status 130 / 1). Workers are separate processes
-("spawn" start method: each builds its own MuJoCo model; they ignore Ctrl-C, which the parent handles).
+on Windows), so a second sweep on it is refused. A CLI claims the folder first (`claim_folder`: provenance.json,
+the versions and commit that made its trials; a resume by others is refused unless asked). Ctrl-C, or a worker
+process that dies, stops the sweep with what has arrived saved (SweepStopped: one line for a CLI, exit status
+130 / 1). Workers are separate processes ("spawn" start method: each builds its own MuJoCo model; they ignore
+Ctrl-C, which the parent handles).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import csv
 import errno
 import io
+import json
 import multiprocessing as mp
 import os
 from collections.abc import Callable, Iterable, Sequence
@@ -97,15 +100,17 @@ def _check_header(out_csv: Path, header: list[str] | None, specs: list[dict], co
                           "use a new folder")
 
 
+PROVENANCE_PACKAGES = ("mujoco", "pinocchio", "numpy", "numba", "filterpy")  # what can move a trajectory
+PROVENANCE_FILE = "provenance.json"  # beside a sweep's trials.csv: what made the folder's trials (claim_folder)
+
+
 def provenance() -> dict[str, str]:
-    """What made a results folder's numbers: the versions of MuJoCo, Pinocchio, numpy and Python and the git commit
-    of this checkout ('+ uncommitted changes' when it differs from it; 'unknown' outside a git checkout)."""
+    """What made a results folder's numbers: the versions of MuJoCo, Pinocchio, numpy, numba, filterpy and Python
+    and the git commit of this checkout ('+ uncommitted changes' when the tracked files differ from it; 'unknown'
+    outside a git checkout). The one place every results folder, headline and --json output takes them from."""
     import platform
     import subprocess
-
-    import mujoco
-    import numpy
-    import pinocchio
+    from importlib.metadata import PackageNotFoundError, version
 
     repo = Path(__file__).resolve().parents[1]
     try:
@@ -115,9 +120,68 @@ def provenance() -> dict[str, str]:
                                capture_output=True, text=True, timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         head, dirty = "", ""
-    return {"mujoco": mujoco.__version__, "pinocchio": pinocchio.__version__, "numpy": numpy.__version__,
-            "python": platform.python_version(),
+    out = {}
+    for name in PROVENANCE_PACKAGES:  # the installed distributions' versions (pinocchio's is 'pin')
+        try:
+            out[name] = version("pin" if name == "pinocchio" else name)
+        except PackageNotFoundError:
+            out[name] = _module_version(name)
+    return {**out, "python": platform.python_version(),
             "git_commit": (head or "unknown") + (" + uncommitted changes" if head and dirty else "")}
+
+
+def _module_version(name: str) -> str:
+    try:
+        return str(__import__(name).__version__)
+    except (ImportError, AttributeError):
+        return "not installed"
+
+
+def claim_folder(out_csv: Path, resume_any: bool = False, flag: str = "--resume-any", write: bool = True
+                 ) -> dict[str, str]:
+    """Before a sweep appends to `out_csv`: the folder's provenance.json must be this code's `provenance()`
+    (versions and commit) when the folder already holds trials, else ResumeError (one line) unless `resume_any`.
+    A folder with trials but without the file (older code) counts as 'unknown' and is refused the same way. A
+    fresh folder gets the file; a resume with `resume_any` over a difference adds this run's provenance under
+    'resumed_by'. With write False only the check (a tool's before any long run). Returns this run's provenance."""
+    out_csv = Path(out_csv)
+    now = provenance()
+    path = out_csv.parent / PROVENANCE_FILE
+    if not finished(read_rows(out_csv)):  # nothing to mix with: the folder is this run's
+        if write:
+            _write_json(path, now)
+        return now
+    try:
+        made = json.loads(path.read_text())
+        if not isinstance(made, dict):
+            raise ValueError("not a JSON object")
+    except FileNotFoundError:
+        made = None
+    except (OSError, ValueError) as err:
+        raise ResumeError(f"{path}: cannot be read ({err}); use a new folder, or {flag} to resume anyway") from None
+    if made is None:
+        if not resume_any:
+            raise ResumeError(f"{out_csv.parent}: its trials were made by unknown versions and commit (no "
+                              f"{PROVENANCE_FILE}, older code); use a new folder, or {flag} to resume anyway")
+        if write:
+            _write_json(path, {**dict.fromkeys(now, "unknown"), "resumed_by": [now]})
+        return now
+    differ = [k for k in now if made.get(k) != now[k]]
+    if differ:
+        if not resume_any:
+            what = ", ".join(f"{k} {made.get(k, 'unknown')} (now {now[k]})" for k in differ)
+            raise ResumeError(f"{out_csv.parent}: its trials were made with {what}; use a new folder, or {flag} to "
+                              "resume anyway")
+        resumed = [r for r in made.get("resumed_by", []) if r != now] + [now]
+        if write:
+            _write_json(path, {**made, "resumed_by": resumed})
+    return now
+
+
+def _write_json(path: Path, obj: dict) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n")
+    tmp.replace(path)
 
 
 def default_workers() -> int:
@@ -125,6 +189,7 @@ def default_workers() -> int:
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
 
 
+EXECUTORS = ("pool", "ray")
 MAX_WORKERS = 4 * default_workers()  # each worker holds its own MuJoCo model and Python: more only costs memory
 
 
@@ -136,12 +201,19 @@ def run_sweep(
     progress: bool = True,
     desc: str = "trials",
     columns: Sequence[str] = (),
+    executor: str = "pool",
+    address: str | None = None,
 ) -> tuple[list[dict[str, str]], int]:
     """Run every spec not yet finished in `out_csv` through `worker`; return the file's rows of these specs
     afterwards (rows of other specs stay in the file) and how many of these specs were finished before.
 
     columns: the keys of the worker's result dicts, if known: a resumed file's header must hold them and the specs'
-    keys (else ResumeError before any trial runs)."""
+    keys (else ResumeError before any trial runs). executor: 'pool' (this machine's processes) or 'ray' (Ray tasks,
+    `workers` of them in flight; address: a running cluster's, None for a local Ray of `workers` CPUs). The rows are
+    the same whichever executor and worker count (each trial is its spec's alone; the order of the rows is the
+    order they finished in)."""
+    if executor not in EXECUTORS:
+        raise ValueError(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
     out_csv = Path(out_csv)
     out_csv.parent.mkdir(parents=True, exist_ok=True)
     specs = list(specs)
@@ -154,7 +226,9 @@ def run_sweep(
     workers = default_workers() if workers is None else int(workers)
     bar = tqdm(total=len(specs), initial=len(specs) - len(todo), desc=desc, unit="trial", disable=not progress)
     try:
-        if workers <= 1:
+        if executor == "ray":
+            _run_ray(todo, worker, workers, writer, bar, address)
+        elif workers <= 1:
             for spec in todo:
                 writer.write({**spec, **worker(spec)})
                 bar.update()
@@ -217,6 +291,64 @@ def _run_parallel(todo: list[dict], worker: Callable[[dict], dict], workers: int
         for proc in list((getattr(pool, "_processes", None) or {}).values()):  # no public way to stop them
             if proc.is_alive():
                 proc.terminate()
+
+
+RAY_TASK_RETRIES = 3  # a task whose Ray worker process died (node lost, killed) is run again up to this often
+
+
+def ray_problem(address: str | None = None) -> str | None:
+    """Why --executor ray cannot run here (ray not installed), or None."""
+    import importlib.util
+
+    if importlib.util.find_spec("ray") is None:
+        return 'ray is not installed: pip install -e ".[ray]"'
+    return None
+
+
+def _run_ray(todo: list[dict], worker: Callable[[dict], dict], workers: int, writer: _RowWriter, bar: tqdm,
+             address: str | None) -> None:
+    """The specs as Ray tasks, `workers` in flight (one CPU each), results written as they arrive. A task whose worker
+    process dies is re-run by Ray (RAY_TASK_RETRIES; a trial's result depends on its spec alone, so a re-run gives
+    the same row); one lost beyond that stops the sweep (SweepStopped) with what has arrived saved. Ctrl-C cancels
+    the tasks in flight. A Ray started here (no address, none running) is shut down at the end."""
+    import ray
+    from ray.exceptions import RayError, RayTaskError
+
+    started = not ray.is_initialized()
+    if started:
+        try:
+            ray.init(address=address, num_cpus=None if address else workers, include_dashboard=False,
+                     log_to_driver=False, configure_logging=False)
+        except (ConnectionError, RuntimeError, ValueError) as err:
+            raise ResumeError(f"--executor ray: cannot start or join Ray ({err})") from None
+    task = ray.remote(num_cpus=1, max_retries=RAY_TASK_RETRIES, retry_exceptions=False)(worker)
+    pending: dict = {}
+    try:
+        for s in todo[:workers]:  # a trial takes seconds, a task's round trip milliseconds: no queue needed
+            pending[task.remote(s)] = s
+        queue = iter(todo[workers:])
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            for ref in ready:
+                spec = pending.pop(ref)
+                try:
+                    writer.write({**spec, **ray.get(ref)})
+                except RayTaskError:  # the worker function raised: a bug, not a lost worker
+                    raise
+                except RayError as err:  # its worker died more often than Ray retries
+                    raise SweepStopped(f"a Ray worker was lost {RAY_TASK_RETRIES + 1} times running trial "
+                                       f"{spec[ID]} ({type(err).__name__}); {writer.count} trial(s) of this run are "
+                                       f"saved in {writer.path}; run the same command again to resume",
+                                       status=1) from None
+                bar.update()
+                nxt = next(queue, None)
+                if nxt is not None:
+                    pending[task.remote(nxt)] = nxt
+    finally:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        if started:
+            ray.shutdown()
 
 
 def _ignore_sigint() -> None:

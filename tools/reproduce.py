@@ -7,8 +7,9 @@
 Writes into --out DIR: report.md (the paper's claim, what this run measured and a verdict per figure), one PNG per
 figure (fig10 one per robot), figN.json (each figure's numbers, budget and mode; the report is assembled from all
 of them, so `--only` refreshes parts) and fig10_<robot>_<duration>/ (the sim3d.fall_curve sweep: trials.csv,
-summary.csv, headline.json with the MuJoCo, Pinocchio, numpy and Python versions and the git commit that made it;
-resumable - an interrupted full run continues where it stopped).
+provenance.json, summary.csv, headline.json with the MuJoCo, Pinocchio, numpy, numba, filterpy and Python versions
+and the git commit that made it; resumable - an interrupted full run continues where it stopped, but only with the
+versions and commit in its provenance.json unless --resume-any).
 
 What is reused: lipctl.qlearning.train (Figs 3, 5, 6), lipctl.policy.shipped_policy (Figs 4, 7), lipctl.evaluate
 (impulse trials, Figs 4, 5), tools.fig9_estimate.run (Fig 9), sim3d.fall_curve / sim3d.sweep (Fig 10). The LIP
@@ -37,6 +38,8 @@ import numpy as np
 from lipctl.params import RL_PATH
 from sim3d.cli import (
     OneLineErrorParser,
+    add_executor_arguments,
+    check_executor,
     fail,
     folder,
     make_writable_dir,
@@ -142,6 +145,9 @@ class Context:
     seed: int
     rl_path: Path | None
     progress: bool
+    resume_any: bool = False  # resume Fig 10 folders made with other versions or another commit (provenance.json)
+    executor: str = "pool"  # Fig 10's trials: sim3d.sweep's process pool or Ray (address: a cluster's)
+    address: str | None = None
     _trained: dict = field(default_factory=dict)
 
     def rng(self, *keys: int) -> np.random.Generator:
@@ -923,19 +929,22 @@ def fig10_sweeps(ctx: Context) -> tuple[list[float], list[str], dict[str, tuple[
 
 def check_fig10_folders(ctx: Context) -> None:
     """Before any figure runs: each Fig 10 folder's trials.csv, if there is one, can be resumed (one line, exit 2, if
-    it lacks a column this code writes)."""
+    it lacks a column this code writes, or its trials were made with other versions or another commit and not
+    --resume-any: sim3d.sweep.claim_folder)."""
     from sim3d.fall_curve import OUTCOME_COLUMNS
-    from sim3d.sweep import ResumeError, check_resumable
+    from sim3d.sweep import ResumeError, check_resumable, claim_folder
 
     for sub, specs in fig10_sweeps(ctx)[2].values():
         try:
             check_resumable(sub / "trials.csv", specs, OUTCOME_COLUMNS)
+            claim_folder(sub / "trials.csv", ctx.resume_any, write=False)
         except ResumeError as err:
             _fail(str(err))
 
 
 def fig10(ctx: Context) -> FigureResult:
     from sim3d.fall_curve import run_trials, write_outputs
+    from sim3d.sweep import claim_folder
 
     b = ctx.budget
     levels, controllers, sweeps = fig10_sweeps(ctx)
@@ -949,8 +958,10 @@ def fig10(ctx: Context) -> FigureResult:
     for robot in b.fig10_robots:
         sub, specs = sweeps[robot]
         sub.mkdir(parents=True, exist_ok=True)
+        claim_folder(sub / "trials.csv", ctx.resume_any)  # provenance.json (checked before any figure ran)
         t0 = time.perf_counter()
-        got, resumed = run_trials(specs, sub / "trials.csv", b.workers, ctx.progress, f"fig10 {robot}")
+        got, resumed = run_trials(specs, sub / "trials.csv", b.workers, ctx.progress, f"fig10 {robot}",
+                                  ctx.executor, ctx.address)
         wall = time.perf_counter() - t0
         head, summary = write_outputs(sub, got, "step_obstacle", robot, levels, controllers, ctx.seed)
         png = f"fig10_{robot}.png"
@@ -1008,8 +1019,9 @@ def fig10(ctx: Context) -> FigureResult:
              f"walk (nothing steps down again); heights {b.fig10_heights} mm (0 = flat ground); the same seeds for "
              "every controller (common random numbers). The rule is on P(fall) as the paper's; a trial that did not "
              "fall either climbed (both feet on top) or stalled at the riser, which the outcome table separates.",
-             f"Made with MuJoCo {prov['mujoco']}, Pinocchio {prov['pinocchio']}, numpy {prov['numpy']}, Python "
-             f"{prov['python']}, commit {prov['git_commit']} (also in each folder's headline.json).",
+             f"Made with MuJoCo {prov['mujoco']}, Pinocchio {prov['pinocchio']}, numpy {prov['numpy']}, numba "
+             f"{prov.get('numba', '?')}, filterpy {prov.get('filterpy', '?')}, Python {prov['python']}, commit "
+             f"{prov['git_commit']} (also in each folder's headline.json; the trials' own in its provenance.json).",
              "h50 = the lowest height where the observed P(fall) reaches 0.5, interpolated at its first upward "
              "crossing (sim3d.stats); +-inf = outside the swept range: the gain is then censored (+-inf) when only the "
              "controller's crossing is outside, undefined when the one without control is (stats.gain_percent). "
@@ -1191,6 +1203,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--fig10-duration", type=positive_float, default=None,
                     help=f"simulated seconds per Fig 10 trial (full {full.fig10_duration_s:g})")
     ap.add_argument("--no-progress", action="store_true", help="no progress bars")
+    ap.add_argument("--resume-any", action="store_true",
+                    help="resume Fig 10 folders whose trials were made with other versions or another commit (their "
+                         "provenance.json; refused otherwise)")
+    add_executor_arguments(ap)  # Fig 10's sweeps
     return ap
 
 
@@ -1239,6 +1255,7 @@ def budget_from_args(args: argparse.Namespace) -> Budget:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(values_may_be_negative(argv, {"--fig10-heights"}))
+    check_executor(PROG, args)
     try:
         only = parse_only(args.only) if args.only is not None else list(FIGURES)
         budget = budget_from_args(args)
@@ -1263,7 +1280,8 @@ def main(argv: list[str] | None = None) -> int:
     if rl_path is None:  # a note, after every error has had its say
         _log(f"note: the 2011 table (rUNSWift's 2014 release, GPL-2, image/home/nao/data/controller.rl) is not at "
              f"{RL_PATH.resolve()}; its curves are skipped (--rl-table PATH)")
-    ctx = Context(args.out, budget, args.seed, rl_path, progress=not args.no_progress)
+    ctx = Context(args.out, budget, args.seed, rl_path, progress=not args.no_progress, resume_any=args.resume_any,
+                  executor=args.executor, address=args.address)
     if "fig10" in only:
         check_fig10_folders(ctx)
     t_all = time.perf_counter()
