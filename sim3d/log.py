@@ -295,12 +295,13 @@ class RunLog:
         self._loop_times.append(float(time_s if loop_time_s is None else loop_time_s))
         self._xpos.append(data.xpos.copy())
         self._xquat.append(data.xquat.copy())
+        # the values as given (the caller hands over fresh ones each tick), made float64 columns once, at the flush
         for path, value in (series or {}).items():
-            self._columns[path].append(np.atleast_1d(np.asarray(value, dtype=np.float64)))
+            self._columns[path].append(value)
         for path, value in (loop_series or {}).items():
-            self._loop_columns[path].append(np.atleast_1d(np.asarray(value, dtype=np.float64)))
+            self._loop_columns[path].append(value)
         for path, value in (markers or {}).items():
-            self._columns[path].append(np.asarray(value, dtype=np.float64).reshape(3))
+            self._columns[path].append(value)
         if len(self._times) >= self._flush_every:
             self.flush()
 
@@ -328,7 +329,7 @@ class RunLog:
             for path, values in columns.items():
                 if len(values) != n:
                     raise ValueError(f"{path}: {len(values)} values for {n} ticks (log it every tick)")
-                arr = np.stack(values)
+                arr = np.asarray(values, dtype=np.float64).reshape(n, -1)  # a scalar series: (n, 1)
                 if path in _MARKER_COLOURS:
                     rec.send_columns(path, indexes=idx, columns=rr.Points3D.columns(positions=arr))
                 else:

@@ -377,11 +377,13 @@ class Physics:
         self._sole_geoms = [m.geom(f"{s}_foot_collision").id for s in SIDES]
         self._acc_adr = m.sensor(self.spec.imu_acc_sensor).adr[0]
         self._gyro_adr = m.sensor(self.spec.imu_gyro_sensor).adr[0]
-        self._imu_site = int(m.sensor_objid[m.sensor(self.spec.imu_gyro_sensor).id])  # the gyro's site
+        self._imu_xmat = self.data.site_xmat[int(m.sensor_objid[m.sensor(self.spec.imu_gyro_sensor).id])]  # a view
+        self._physics_dt_s = float(m.opt.timestep)
         self._imu_quat = np.zeros(4)  # the IMU site's orientation at the state the sensor data describe
         self._imu_quat_before = np.zeros(4)  # ... and at the start of the last step() call
         self._tick_gyro = np.zeros(3)  # the mean angular rate (IMU frame) over the last step() call
-        self._tick_gyro_valid = False  # False after a reset, until a step
+        self._tick_gyro_valid = False  # False after a reset, until a step that spans some time (then the sample)
+        self._stepped = False  # whether a physics step ran since the reset (the sensor data then lag qpos by one)
         self._enc_adr = np.array([m.sensor(n).adr[0] for n in self.spec.encoder_sensors])
         # everything the robot senses in one gather: sole contacts l, r, acc (3), gyro (3), encoders
         self._sensed_adr = np.concatenate([sole_adr, self._acc_adr + np.arange(3), self._gyro_adr + np.arange(3),
@@ -418,7 +420,7 @@ class Physics:
             self._hold_joint_couplings()
             self._put_lowest_sole_corner_on_the_floor()
         mujoco.mj_forward(m, d)
-        self._tick_gyro_valid = False
+        self._tick_gyro_valid = self._stepped = False
         self._target = d.ctrl.copy() if keyframe is not None else self.encoders_rad()
         d.ctrl[:] = self._target
 
@@ -478,8 +480,8 @@ class Physics:
     def step(self, n: int = 1) -> None:
         """n physics steps (1 ms each) towards the current targets."""
         m, d, ctrl, mj_step = self.model, self.data, self._ctrl, mujoco.mj_step
-        mujoco.mju_mat2Quat(self._imu_quat_before, d.site_xmat[self._imu_site])
-        t_before = d.time - (m.opt.timestep if self._tick_gyro_valid else 0.0)  # the state the sensor data describe
+        mujoco.mju_mat2Quat(self._imu_quat_before, self._imu_xmat)
+        t_before = d.time - (self._physics_dt_s if self._stepped else 0.0)  # the state the sensor data describe
         left = n
         if self.servo_speed_limit:
             for row in servo_ramp(ctrl, self._target, self._max_step_rad, n):
@@ -490,10 +492,13 @@ class Physics:
             ctrl[:] = self._target
             mj_step(m, d, nstep=left)
         if n > 0:  # the mean rate between the states the sensor data described before and after (an integrating gyro)
-            mujoco.mju_mat2Quat(self._imu_quat, d.site_xmat[self._imu_site])
-            mujoco.mju_subQuat(self._tick_gyro, self._imu_quat, self._imu_quat_before)
-            self._tick_gyro /= (d.time - m.opt.timestep) - t_before
-            self._tick_gyro_valid = True
+            self._stepped = True
+            interval_s = (d.time - self._physics_dt_s) - t_before  # 0 for one step right after a reset
+            self._tick_gyro_valid = interval_s > 0.0
+            if self._tick_gyro_valid:
+                mujoco.mju_mat2Quat(self._imu_quat, self._imu_xmat)
+                mujoco.mju_subQuat(self._tick_gyro, self._imu_quat, self._imu_quat_before)
+                self._tick_gyro /= interval_s
 
     def tick(self) -> None:
         """One control tick (spec.control_steps physics steps = 10 ms)."""

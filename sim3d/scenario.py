@@ -221,6 +221,7 @@ class Walker:
         self.events: list[tuple[float, str]] = []  # (simulated time s, what happened), for the rerun timeline
         self._geom_ids: dict[str, tuple] = {}  # name -> (id, its mask, all geoms), for bodies_touching
         self._foot_bodies = {self.phys.model.body(self.spec.foot_body(s)).id for s in ("l", "r")}
+        self._foot_geom_mask: np.ndarray | None = None  # for true_cop_world_m
 
     @property
     def time_s(self) -> float:
@@ -265,13 +266,15 @@ class Walker:
         of every contact between a foot and the floor or an obstacle, weighted by their normal forces; NaN when no
         foot is loaded. For the log (a Python loop over the contacts)."""
         m, d = self.phys.model, self.phys.data
+        if self._foot_geom_mask is None:  # geoms of the feet, once
+            self._foot_geom_mask = np.isin(m.geom_bodyid, sorted(self._foot_bodies))
         f6, total, moment = np.zeros(6), 0.0, np.zeros(3)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if {int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])} & self._foot_bodies:
-                mujoco.mj_contactForce(m, d, i, f6)
-                total += f6[0]
-                moment += f6[0] * c.pos
+        geoms, mask = d.contact.geom[:d.ncon], self._foot_geom_mask
+        pos = d.contact.pos
+        for i in np.flatnonzero(mask[geoms[:, 0]] | mask[geoms[:, 1]]).tolist():  # the feet's contacts, in order
+            mujoco.mj_contactForce(m, d, i, f6)
+            total += f6[0]
+            moment += f6[0] * pos[i]
         return moment / total if total >= MIN_CONTACT_FORCE_N else np.full(3, np.nan)
 
 

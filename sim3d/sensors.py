@@ -160,8 +160,8 @@ class SensorReadings(NamedTuple):
     """One control tick of what the robot senses (the sensors' own units).
 
     fsr_l_n, fsr_r_n: (4,) normal forces (N) in FSR_ORDER; imu_acc_m_s2: (3,) accelerometer, IMU frame (+g upright);
-    imu_gyro_rad_s: (3,) gyro, IMU frame; encoders_rad: (n,) joint positions in the robot spec's actuator order;
-    time_s: simulation time of the reading.
+    imu_gyro_rad_s: (3,) gyro, IMU frame (the mean rate over the last tick: sim3d.physics.Physics.sensed);
+    encoders_rad: (n,) joint positions in the robot spec's actuator order; time_s: simulation time of the reading.
     """
 
     fsr_l_n: np.ndarray

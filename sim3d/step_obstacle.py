@@ -112,14 +112,14 @@ class StepObstacle(WalkIntoBox):
     def after_tick(self, walker: Walker, k: int) -> bool:
         super().after_tick(walker, k)
         e, phys = self.extras, walker.phys
-        centres = phys.sole_centres_m()
+        (lx, ly, _), (rx, ry, _) = phys.sole_centres_m().tolist()  # floats: cheaper than numpy reductions per tick
         # both feet on top: looked for once both soles' centres are past the edge (a cheap first look)
-        if e["on_top_s"] is None and centres[:, 0].min() > self._edge_x_m and self.both_on_top(phys.sole_corners_m()):
+        if e["on_top_s"] is None and min(lx, rx) > self._edge_x_m and self.both_on_top(phys.sole_corners_m()):
             e["on_top_s"] = walker.time_s
             walker.note("both feet on top of the step" if self._box is not None
                         else "both feet past the edge line (flat ground: no step)")
-        if e["stepped_off_s"] is None and (centres[:, 0].max() > self._far_x_m - OFF_EDGE_LOOK_M
-                                           or np.abs(centres[:, 1]).max() > self._half_width_m - OFF_EDGE_LOOK_M):
+        if e["stepped_off_s"] is None and (max(lx, rx) > self._far_x_m - OFF_EDGE_LOOK_M
+                                           or max(abs(ly), abs(ry)) > self._half_width_m - OFF_EDGE_LOOK_M):
             c = phys.sole_corners_m()
             if c[:, 0, :].max() > self._far_x_m or np.abs(c[:, 1, :]).max() > self._half_width_m:
                 e["stepped_off_s"] = walker.time_s
