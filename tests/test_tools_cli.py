@@ -34,7 +34,23 @@ CASES = [
     ("fig9_estimate", ["--skip-s", "nan"], "--seconds must exceed --skip-s"),
     ("fig9_estimate", ["--push-n", "inf"], "all finite"),
     ("fig9_estimate", ["--push-every-s", "inf"], "all finite"),
+    ("edge_bias", ["--robot", "asimo"], "unknown robot 'asimo'"),
+    ("edge_bias", ["--height", "-1"], "--height must be in [0, 100] mm"),
+    ("edge_bias", ["--controllers", "bogus"], "'bogus' is neither"),
+    ("edge_bias", ["--seeds", "0"], "--seeds: must be >= 1"),
 ]
+
+
+def test_edge_bias_sorts_the_ticks_by_what_the_support_sole_touches():
+    """tools/edge_bias.py on one 2 mm step trial: ticks on the floor, across the edge and on the step, and the x
+    estimate tracks MuJoCo's on the floor within the README's 1.1 mm RMS."""
+    from tools.edge_bias import episode_rows, summary
+
+    rows, fell = episode_rows("nao_like", 2.0, 0, "off")
+    s = summary(rows)
+    assert not fell
+    assert {"floor", "straddle", "step"} <= set(s)
+    assert s["straddle"]["ticks"] > 20 and s["floor"]["x_rms_mm"] < 1.1
 
 
 def tool_error(tool: str, argv: list[str], capsys) -> str:  # noqa: ANN001
