@@ -39,11 +39,11 @@ import contextlib
 import hashlib
 import json
 import math
+import multiprocessing as mp
 import os
 import signal
 import sys
 import time
-import multiprocessing as mp
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -200,7 +200,8 @@ def run_learning_episode(job: tuple) -> dict:
     terminal = fell or explorer.left_range
     if fell and not explorer.left_range and actions:  # the last decision's transition is the fall
         a = actions[-1]
-        rewards.append(REWARD_FAIL + (COST_PIVOT if explorer.act_c[a] else 0.0) + (COST_SWING if explorer.act_d[a] else 0.0))
+        costs = (COST_PIVOT if explorer.act_c[a] else 0.0) + (COST_SWING if explorer.act_d[a] else 0.0)
+        rewards.append(REWARD_FAIL + costs)
     if not terminal:  # cut at the duration: the last decision is the bootstrap state
         rewards = rewards[:len(states) - 1]
     return {"index": task.index, "states": np.array(states, dtype=np.int64),
@@ -267,9 +268,10 @@ def file_sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def refined_policy(parent, state: LearnState, settings: dict, start: str):  # noqa: ANN001, ANN201
+def refined_policy(parent, state: LearnState, settings: dict, start: str, versions: dict):  # noqa: ANN001, ANN201
+    """The refined table: greedy on Q, the parent's metadata plus what this run did (versions: sim3d.sweep.provenance
+    taken when the run started, the code its episodes ran)."""
     from lipctl.policy import Policy
-    from sim3d.sweep import provenance
 
     act_c, act_d = action_tables(parent.ankle_only)
     best = np.argmax(state.q, axis=1)
@@ -280,7 +282,7 @@ def refined_policy(parent, state: LearnState, settings: dict, start: str):  # no
         "episodes": state.episodes_done, "transitions": int(sum(r["transitions"] for r in state.curve)),
         "scenario_mix": settings["mix"], "max_step_mm": settings["max_step_mm"],
         "max_push_ns": settings["max_push_ns"], "episode_s": settings["duration_s"], "epsilon": settings["epsilon"],
-        "block": settings["block"], "seed": settings["seed"], "versions": provenance()}
+        "block": settings["block"], "seed": settings["seed"], "versions": versions}
     meta = replace(parent.meta, source=PROG, learner=learner)
     return Policy(act_c[best].astype(np.int8).reshape(shape), act_d[best].astype(np.int8).reshape(shape), meta,
                   state.q)
@@ -451,7 +453,7 @@ def main(argv: list[str] | None = None) -> int:
     from lipctl.policy import PolicyError, load_policy
     from sim3d.robots import ROBOTS
     from sim3d.scenario import ControllerChoice, UserError, load_policies
-    from sim3d.sweep import default_workers
+    from sim3d.sweep import default_workers, provenance
 
     if args.robot not in ROBOTS:
         fail(PROG, f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
@@ -507,6 +509,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{'ankle-only' if parent.ankle_only else 'ankle + foot'}), starting from {start}; mix {settings['mix']}",
           file=sys.stderr)
     workers = default_workers() if args.workers is None else args.workers
+    versions = provenance()  # at the start: the code the episodes run (the checkout may change meanwhile)
     t0 = time.perf_counter()
     try:
         state = learn(settings, args.episodes, state, workers, ckpt, args.checkpoint_every,
@@ -516,7 +519,7 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 130
     wall = time.perf_counter() - t0
-    refined_policy(parent, state, settings, start).save(out, include_q=True)
+    refined_policy(parent, state, settings, start, versions).save(out, include_q=True)
     write_curve_csv(state.curve, csv_path)
     plot_curve(state.curve, png_path, f"{args.robot}, {args.parent.name} continued in MuJoCo ({settings['mix']})")
     change = table_change(parent, q0, state)

@@ -2,7 +2,8 @@
 
 `Walker` assembles the paper's section V pipeline on one robot - physics (with the scenario's obstacles added
 to the scene through MjSpec), the Walk2014-style gait, the kinematic observer, the steady-state Kalman filter,
-optionally the policy controller (a table or a baseline, sim3d.baselines) - and the fall detector that referees it (ground truth; never fed back).
+optionally the policy controller (a table or a baseline, sim3d.baselines) - and the fall detector that referees
+it (ground truth; never fed back).
 
 A `Scenario` owns an episode: what obstacles the scene gets, what happens at every control tick (walk command,
 policy goal, external forces), when the episode ends and what it reports: its `outcome` (one of the scenario's
@@ -192,11 +193,12 @@ def policy_goal_mismatch(policies: dict, goals) -> str | None:  # noqa: ANN001 (
 
 
 def load_policies(choice: ControllerChoice, robot: str, goals=()) -> dict:  # noqa: ANN001 (the goals it will drive)
-    """goal -> Policy for every goal the choice's tables provide ({} for 'off' and the capture point); UserError (one line) for a file that is not
-    a usable policy, that lacks the swing-foot action the choice asks for or has one it does not (an ankle + foot
-    table without foot placement), or (unless choice.allow_mismatch) whose LIP's period or pivot span does not fit
-    the robot, that was trained for another robot, or for another goal than one of `goals` (the scenario's,
-    Scenario.goals) that it would drive."""
+    """goal -> Policy for every goal the choice's tables provide ({} for 'off' and the capture point).
+
+    UserError (one line) for a file that is not a usable policy, that lacks the swing-foot action the choice asks
+    for or has one it does not (an ankle + foot table without foot placement), or (unless choice.allow_mismatch)
+    whose LIP's period or pivot span does not fit the robot, that was trained for another robot, or for another
+    goal than one of `goals` (the scenario's, Scenario.goals) that it would drive."""
     if choice.kind in ("off", "cp"):
         return {}
     policies = _read_policies(choice, robot)

@@ -19,7 +19,6 @@ of it reaches the robot.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
@@ -123,7 +122,8 @@ def main(argv: list[str] | None = None) -> int:
     print("command: python tools/edge_bias.py " + " ".join(sys.argv[1:] if argv is None else argv))
     print(f"commit {p['git_commit']}; mujoco {p['mujoco']}, pinocchio {p['pinocchio']}, numpy {p['numpy']}, "
           f"python {p['python']}")
-    print(f"{args.height:g} mm step, {args.seeds} seeds{', sensor noise' if args.noise else ''}; x_est - x_true while the support sole touches ...")
+    noise = ", sensor noise" if args.noise else ""
+    print(f"{args.height:g} mm step, {args.seeds} seeds{noise}; x_est - x_true while the support sole touches ...")
     print(f"{'robot':13s} {'ctl':4s} {'falls':>5s} {'class':9s} {'ticks':>6s} {'x mean':>7s} {'x RMS':>6s} "
           f"{'x_kin mean':>10s} {'xdot mean':>9s}   (mm, mm/s)")
     for (robot, controller), a in agg.items():
