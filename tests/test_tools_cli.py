@@ -39,6 +39,9 @@ CASES = [
     ("edge_bias", ["--height", "-1"], "--height must be in [0, 100] mm"),
     ("edge_bias", ["--controllers", "bogus"], "'bogus' is neither"),
     ("edge_bias", ["--seeds", "0"], "--seeds: must be >= 1"),
+    ("stall_pitch", ["--robot", "asimo"], "unknown robot 'asimo'"),
+    ("stall_pitch", ["--controllers", "bogus"], "'bogus' is neither"),
+    ("stall_pitch", ["--height", "0"], "--height: must be a positive number"),
 ]
 
 
