@@ -80,6 +80,28 @@ def _epsilon_greedy(greedy, n_a, u, eps):
 
 
 @njit
+def _trace_update(Q, tr_s, tr_a, tr_e, n_tr, s, a, ad, gl, cut):
+    """One Watkins step on the traced pairs: the replacing trace for (s, a) (s's other entries cleared, (s, a) added
+    with e = 1), Q += ad * e on every traced pair (ad = alpha * delta), then the traces cut (cut: the next action is
+    not greedy, or the episode failed) or decayed by gamma * lambda. Returns the new trace count."""
+    for j in range(n_tr):
+        if tr_s[j] == s:
+            tr_e[j] = 0.0
+    tr_s[n_tr] = s
+    tr_a[n_tr] = a
+    tr_e[n_tr] = 1.0
+    n_tr += 1
+    for j in range(n_tr):
+        if tr_e[j] != 0.0:
+            Q[tr_s[j], tr_a[j]] += ad * tr_e[j]
+    if cut:
+        return 0
+    for j in range(n_tr):
+        tr_e[j] *= gl
+    return n_tr
+
+
+@njit
 def train_kernel(Q, rnd, lip, ankle_only, grid, spec, act_c, act_d, cfg, out_reward, out_steps):
     """Run len(rnd) trials, updating Q in place. rnd: (n_trials, 4 + steps + 1) float32 uniforms.
 
@@ -128,25 +150,9 @@ def train_kernel(Q, rnd, lip, ankle_only, grid, spec, act_c, act_d, cfg, out_rew
                 a2 = _epsilon_greedy(a_star, n_a, rnd[i, 4 + k], eps)
                 delta = np.float32(r) + gamma * Q[s2, a_star] - Q[s, a]
                 cut = Q[s2, a2] < Q[s2, a_star]
-            # replacing trace for (s, a): clear s's other entries, then add (s, a) with e = 1
-            for j in range(n_tr):
-                if tr_s[j] == s:
-                    tr_e[j] = 0.0
-            tr_s[n_tr] = s
-            tr_a[n_tr] = a
-            tr_e[n_tr] = 1.0
-            n_tr += 1
-            ad = alpha * delta
-            for j in range(n_tr):
-                if tr_e[j] != 0.0:
-                    Q[tr_s[j], tr_a[j]] += ad * tr_e[j]
+            n_tr = _trace_update(Q, tr_s, tr_a, tr_e, n_tr, s, a, alpha * delta, gl, cut)
             if failed:
                 break
-            if cut:
-                n_tr = 0
-            else:
-                for j in range(n_tr):
-                    tr_e[j] *= gl
             s = s2
             a = a2
         out_reward[i] = total
@@ -260,22 +266,7 @@ def replay_kernel(Q, states, actions, rewards, terminal, cfg):
             a_star = _greedy(Q, s2, n_a)
             delta = np.float32(rewards[k]) + gamma * Q[s2, a_star] - Q[s, a]
             cut = Q[s2, a2] < Q[s2, a_star]
-        for j in range(n_tr):
-            if tr_s[j] == s:
-                tr_e[j] = 0.0
-        tr_s[n_tr] = s
-        tr_a[n_tr] = a
-        tr_e[n_tr] = 1.0
-        n_tr += 1
-        ad = alpha * delta
-        for j in range(n_tr):
-            if tr_e[j] != 0.0:
-                Q[tr_s[j], tr_a[j]] += ad * tr_e[j]
-        if cut:
-            n_tr = 0
-        else:
-            for j in range(n_tr):
-                tr_e[j] *= gl
+        n_tr = _trace_update(Q, tr_s, tr_a, tr_e, n_tr, s, a, alpha * delta, gl, cut)
     return n
 
 
