@@ -1,7 +1,7 @@
 """numba's on-disk cache of this project's kernels, made stale by any change to the project's source.
 
 numba (0.68) keys a cached kernel (`@njit(cache=True)`) on the source of its own file only. A kernel that calls a
-kernel of another module (sim3d.gait_kernel calls sim3d.leg_ik's and sim3d.pyfloat's) or reads a constant from
+kernel of another module (sim3d.gait_kernel calls sim3d.leg_ik's and sim3d.sensors') or reads a constant from
 one (sim3d.sensors.MIN_CONTACT_FORCE_N) is compiled with that code and value inside it, and would go on running
 them after the other module changed, until its own file changed too. Here the stamp of every cached kernel of
 `lipctl` and `sim3d` is instead a hash of all the source files of both packages: any edit recompiles them all

@@ -74,7 +74,6 @@ from lipctl.params import SWING_STEP_MM, LipParams
 from lipctl.policy import Policy, lookup
 from sim3d.gait import support_offset_rad
 from sim3d.observe import true_x_mm, true_xdot_mm_s
-from sim3d.pyfloat import pymax, pymin
 from sim3d.robots import SIDES
 from sim3d.sensors import (
     MIN_CONTACT_FORCE_N,
@@ -215,8 +214,8 @@ def ankle_tick(c: int, offsets: np.ndarray, table: np.ndarray, support: int, cop
         elif foot == support and p != NO_COP:
             off = delta_f
         else:  # back toward flat (parallel to the ground) once the foot leaves its window
-            off -= math.copysign(pymin(abs(off), step), off)
-        offsets[foot] = pymax(-max_offset_rad, pymin(max_offset_rad, off))
+            off -= math.copysign(min(abs(off), step), off)
+        offsets[foot] = max(-max_offset_rad, min(max_offset_rad, off))
     return p, a, delta_f
 
 

@@ -3,7 +3,7 @@ docstring describes what it does and why; this one only holds it in a form numba
 
 The gait's state lives in one float64 vector (the `S_*` slots) and its parameters in another (`P_*`), which
 `sim3d.gait` builds and reads back through `GaitState`. Support foot: 0 = left, 1 = right (sim3d.robots.SIDES).
-Every operation rounds as the Python it replaced did (sim3d.pyfloat), so trajectories are bit-identical.
+Native float arithmetic: the same seed gives the same trajectory with the same versions on the same machine.
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ from numba import njit
 
 from lipctl.params import SWING_STEP_MM
 from sim3d.leg_ik import REACH_MARGIN, SOLVED, ankle_kernel, clamp_kernel, solve_kernel
-from sim3d.pyfloat import pow2, pymax, pymin
 from sim3d.sensors import MIN_CONTACT_FORCE_N, cop_kernel
 
 DT_S = 0.01  # control tick (s): both robots' RobotSpec.control_dt_s, checked in sim3d.gait.make_gait
@@ -41,14 +40,14 @@ UNREACHABLE = -1  # gait_tick's status when a leg target is out of reach after c
 @njit(cache=True)
 def parabolic_step(u: float) -> float:
     """0 -> 1 over u in [0, 1] at constant acceleration then constant deceleration (Walk2014 parabolicStep)."""
-    u = pymin(1.0, pymax(0.0, u))
-    return 2.0 * u * u if u < 0.5 else 1.0 - 2.0 * pow2(1.0 - u)
+    u = min(1.0, max(0.0, u))
+    return 2.0 * u * u if u < 0.5 else 1.0 - 2.0 * (1.0 - u) * (1.0 - u)
 
 
 @njit(cache=True)
 def parabolic_return(u: float) -> float:
     """0 -> 1 -> 0 over u in [0, 1]: two parabolic steps, up then down (the swing foot's lift)."""
-    u = pymin(1.0, pymax(0.0, u))
+    u = min(1.0, max(0.0, u))
     return parabolic_step(2.0 * u) if u < 0.5 else parabolic_step(2.0 * (1.0 - u))
 
 
@@ -59,14 +58,14 @@ def lip_sway_m(tp_s: float, step_s: float, tau_s: float, half_width_m: float) ->
     The LIP with its pivot at the support-foot centre, half_width_m from the midline, that crosses the midline at
     tp = 0 and tp = step_s: y = b (1 - cosh((tp - Ts/2)/tau) / cosh(Ts/(2 tau))).
     """
-    tp = pymin(pymax(tp_s, 0.0), step_s)
+    tp = min(max(tp_s, 0.0), step_s)
     return half_width_m * (1.0 - math.cosh((tp - 0.5 * step_s) / tau_s) / math.cosh(0.5 * step_s / tau_s))
 
 
 @njit(cache=True)
 def swing_fraction(p: np.ndarray, tp_s: float) -> float:
     """Progress of the swing in [0, 1] at tp_s into the step (0 before, 1 after its swing window)."""
-    return pymin(1.0, pymax(0.0, (tp_s - p[P_SWING_Q]) / p[P_SWING_SPAN]))
+    return min(1.0, max(0.0, (tp_s - p[P_SWING_Q]) / p[P_SWING_SPAN]))
 
 
 @njit(cache=True)
@@ -206,7 +205,7 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
 
     # 2. the commanded speed (calibrated for the distance lost per step by the caller), slew-limited
     dv = p[P_MAX_ACCEL] * DT_S
-    s[S_SPEED] += pymin(dv, pymax(-dv, v_cmd - s[S_SPEED]))
+    s[S_SPEED] += min(dv, max(-dv, v_cmd - s[S_SPEED]))
 
     # 3. sagittal: hips at constant speed over the support foot; swing foot to its target
     s_prev = swing_fraction(p, s[S_TP] - DT_S)
@@ -221,23 +220,23 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
         x_for_w = s[S_X] if (not has_x) or switched else 1e-3 * x_mm
         s[S_W_TARGET] = x_for_w / p[P_W_RATIO]
     max_x = p[P_MAX_X]
-    s[S_W_TARGET] = pymin(max_x, pymax(-max_x, s[S_W_TARGET]))
+    s[S_W_TARGET] = min(max_x, max(-max_x, s[S_W_TARGET]))
     if in_air:
         a0, a1 = parabolic_step(s_prev), parabolic_step(s_now)
-        s[S_W] += (s[S_W_TARGET] - s[S_W]) * (a1 - a0) / pymax(1e-9, 1.0 - a0)
+        s[S_W] += (s[S_W_TARGET] - s[S_W]) * (a1 - a0) / max(1e-9, 1.0 - a0)
     else:  # foot on the ground: it stays where it is on the floor while the hips move on
         s[S_W] -= s[S_SPEED] * DT_S
-    s[S_X] = pymin(max_x, pymax(-max_x, s[S_X]))
-    s[S_W] = pymin(max_x, pymax(-max_x, s[S_W]))
+    s[S_X] = min(max_x, max(-max_x, s[S_X]))
+    s[S_W] = min(max_x, max(-max_x, s[S_W]))
 
     # 4. lateral sway and foot lift, ramped in at the start
-    ramp = pymin(1.0, s[S_ELAPSED] / p[P_START_RAMP]) if p[P_START_RAMP] > 0 else 1.0
+    ramp = min(1.0, s[S_ELAPSED] / p[P_START_RAMP]) if p[P_START_RAMP] > 0 else 1.0
     support = int(s[S_SUPPORT])
     tp = s[S_TP]
     if tp <= ts:
         sway = sign(support) * lip_sway_m(tp, ts, p[P_TAU], p[P_SWAY_B])
     else:  # late crossing: carry on towards the other foot as if the step had ended on time
-        sway = -sign(support) * lip_sway_m(pymin(tp - ts, 0.5 * ts), ts, p[P_TAU], p[P_SWAY_B])
+        sway = -sign(support) * lip_sway_m(min(tp - ts, 0.5 * ts), ts, p[P_TAU], p[P_SWAY_B])
     sway *= p[P_SWAY_GAIN] * ramp
     lift = p[P_LIFT] * ramp * parabolic_return(s_now) if 0.0 < s_now < 1.0 else 0.0
 
@@ -249,7 +248,7 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
         for side in range(2):
             for j in range(3):
                 feet[side, j] = feet[side, j] + k * s[S_BLEND + 3 * side + j]
-        s[S_BLEND_LEFT] = pymax(0.0, s[S_BLEND_LEFT] - DT_S)
+        s[S_BLEND_LEFT] = max(0.0, s[S_BLEND_LEFT] - DT_S)
     swing_offset = 0.0
     if has_pitch:
         x_over_support = 1e-3 * x_mm if has_x and not switched else s[S_X]

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from sim3d.pyfloat import hypot, pymax, pymin
 
 
 @dataclass(frozen=True)
@@ -97,8 +96,8 @@ def clamp_kernel(thigh_m: float, tibia_m: float, roll_to_pitch_m: float, x_m: fl
     if not z_m < 0:
         return x_m, y_m, z_m, False
     roll = math.atan2(y_m, -z_m)
-    below_pitch = hypot(y_m, z_m) - roll_to_pitch_m
-    leg = hypot(x_m, below_pitch)
+    below_pitch = math.hypot(y_m, z_m) - roll_to_pitch_m
+    leg = math.hypot(x_m, below_pitch)
     reach = margin * (thigh_m + tibia_m)
     if leg <= reach or below_pitch <= 0:
         return x_m, y_m, z_m, False
@@ -136,15 +135,15 @@ def solve_kernel(thigh_m: float, tibia_m: float, roll_to_pitch_m: float, x_m: fl
         return BELOW_HIP_NEEDED, math.nan
     # Hip roll tilts the leg plane; in that plane the ankle is |(y, z)| below the roll axis.
     hip_roll = math.atan2(y_m, -z_m)
-    below_pitch = hypot(y_m, z_m) - roll_to_pitch_m
+    below_pitch = math.hypot(y_m, z_m) - roll_to_pitch_m
     # Walk2014 eq 1: the leg extension from hip pitch to ankle in the leg plane.
-    leg = hypot(x_m, below_pitch)
+    leg = math.hypot(x_m, below_pitch)
     a, b = thigh_m, tibia_m
     if leg > a + b or leg < abs(a - b) or below_pitch <= 0:
         return OUT_OF_REACH, leg
     # Walk2014 eqs 2-3: the cosine rule for the thigh (beta1) and tibia (beta2) angles to the hip-ankle line.
-    beta1 = math.acos(pymin(1.0, pymax(-1.0, (a * a + leg * leg - b * b) / (2.0 * a * leg))))
-    beta2 = math.acos(pymin(1.0, pymax(-1.0, (b * b + leg * leg - a * a) / (2.0 * b * leg))))
+    beta1 = math.acos(min(1.0, max(-1.0, (a * a + leg * leg - b * b) / (2.0 * a * leg))))
+    beta2 = math.acos(min(1.0, max(-1.0, (b * b + leg * leg - a * a) / (2.0 * b * leg))))
     # Direction of the hip-ankle line: positive pitch swings the leg backwards (-x).
     psi = math.atan2(-x_m, below_pitch)
     hip_pitch = psi - beta1

@@ -44,7 +44,6 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from sim3d.pyfloat import hypot, pymax, pymin
 from sim3d.robots import SIDES, RobotSpec, get_robot
 from sim3d.sensors import SensorReadings
 from sim3d.slots import Slot
@@ -65,7 +64,7 @@ def tilt_from_acc(acc_m_s2: np.ndarray) -> tuple[float, float]:
 
 @njit(cache=True)
 def _tilt_from_acc(ax: float, ay: float, az: float) -> tuple[float, float]:
-    return math.atan2(ay, az), math.atan2(-ax, hypot(ay, az))
+    return math.atan2(ay, az), math.atan2(-ax, math.hypot(ay, az))
 
 
 # ImuTiltFilter's state slots
@@ -321,7 +320,7 @@ _ID3 = np.asfortranarray(np.eye(3))  # a rotation of Pinocchio's layout, for obs
 def foot_flat_pitch(foot_rot: np.ndarray) -> float:
     """The torso pitch (rad) that puts a foot flat, from its rotation in an upright base's frame (the base in the
     foot's frame is the transpose: its [2, 0] is foot_rot[0, 2])."""
-    return -math.asin(pymax(-1.0, pymin(1.0, foot_rot[0, 2])))
+    return -math.asin(max(-1.0, min(1.0, foot_rot[0, 2])))
 
 
 @njit(cache=True)

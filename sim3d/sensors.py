@@ -24,7 +24,6 @@ import numpy as np
 from numba import njit
 
 from lipctl.params import PAPER_PERIOD_MS
-from sim3d.pyfloat import np_sum4, np_sum8
 from sim3d.robots import FSR_ORDER, SIDES
 
 MOV_FRAC = 0.4  # section V-A: fraction of the walk cycle each foot swings
@@ -57,8 +56,7 @@ def foot_cop_mm(
 
 @njit(cache=True)
 def cop_kernel(f: np.ndarray, d: np.ndarray, min_total_n: float) -> float:
-    """`foot_cop_mm` compiled, NaN for None (the control loop's kernels call it), rounding as numpy did: a sum of 4
-    or 8 forces as numpy adds them, the moment with numpy's dot."""
+    """`foot_cop_mm` compiled, NaN for None (the control loop's kernels call it)."""
     n = f.size
     fo, do = np.empty(n), np.empty(n)
     for i in range(n):
@@ -67,14 +65,7 @@ def cop_kernel(f: np.ndarray, d: np.ndarray, min_total_n: float) -> float:
             do[i] = d[i]
         else:
             fo[i] = do[i] = 0.0
-    if n == 8:
-        total = np_sum8(fo)
-    elif n == 4:
-        total = np_sum4(fo)
-    else:  # not the robots' 4 or 8 sensors: any rounding will do
-        total = 0.0
-        for i in range(n):
-            total += fo[i]
+    total = np.sum(fo)
     if not total >= min_total_n:
         return math.nan
     return np.dot(do, fo) / total
