@@ -1,9 +1,9 @@
 """numba's on-disk cache of this project's kernels, made stale by any change to the project's source.
 
 numba (0.68) keys a cached kernel (`@njit(cache=True)`) on the source of its own file only. A kernel that calls a
-kernel of another module (sim3d.gait_kernel calls sim3d.leg_ik's and sim3d.sensors') or reads a constant from
-one (sim3d.sensors.MIN_CONTACT_FORCE_N) is compiled with that code and value inside it, and would go on running
-them after the other module changed, until its own file changed too. Here the stamp of every cached kernel of
+kernel of another module (sim3d.control.gait_kernel calls sim3d.robot.leg_ik's and sim3d.robot.sensors') or reads a
+constant from one (sim3d.robot.sensors.MIN_CONTACT_FORCE_N) is compiled with that code and value inside it, and would go
+on running them after the other module changed, until its own file changed too. Here the stamp of every cached kernel of
 `lipctl` and `sim3d` is instead a hash of all the source files of both packages: any edit recompiles them all
 at their next use (some seconds, once), and nothing runs stale.
 
@@ -26,8 +26,8 @@ PACKAGE_DIRS = tuple(p for p in (Path(__file__).resolve().parent, Path(__file__)
 
 
 def project_files() -> tuple[Path, ...]:
-    """Every Python source file of the packages whose kernels are stamped (sorted)."""
-    return tuple(sorted(f for d in PACKAGE_DIRS for f in d.glob("*.py")))
+    """Every Python source file of the packages whose kernels are stamped, sub-packages included (sorted)."""
+    return tuple(sorted(f for d in PACKAGE_DIRS for f in d.rglob("*.py")))
 
 
 @functools.lru_cache(maxsize=16)
@@ -51,7 +51,7 @@ def project_stamp() -> str:
 
 def _in_project(py_file: str) -> bool:
     path = Path(py_file).resolve()
-    return any(path.parent == d for d in PACKAGE_DIRS)
+    return any(d in path.parents for d in PACKAGE_DIRS)  # sub-packages (sim3d.control, ...) too
 
 
 class _ProjectStamped:

@@ -58,7 +58,7 @@ class LipParams:
     exchange_ms: float | None = None
     # [lift-off, touch-down) of the swing foot, ms since the start of the step; None: the whole step. Outside it the
     # swing foot stands on the floor: d has no effect and w + x stays constant (w = swing-foot centre - CoM, so the
-    # foot keeps its place while the CoM moves on, as sim3d.gait's foot on the ground does)
+    # foot keeps its place while the CoM moves on, as sim3d.control.gait's foot on the ground does)
     swing_window_ms: tuple[float, float] | None = None
     # ankle-only mode: while in the air the swing foot is put at w = x / ankle_w_ratio (1: the paper's mirror; the
     # robots' gait aims at x / 1.2, section V-B, and lands short: the per-step loss)

@@ -1,4 +1,5 @@
-"""Learned policy tables: one object (`Policy`), one file format (.npz), and the 2011 `.rl` import.
+"""Learned policy tables: one object (`Policy`) and its file format (.npz); the 2011 `.rl` import is lipctl.rl2011,
+and lipctl.policy_file.load_policy reads either.
 
 File format (version 1): a NumPy .npz (zip, compressed) holding
   - `c`, `d`: int8 arrays of shape grid.shape = (n_x, n_xdot, n_w, n_t) (n_w = 1 without a w axis), the greedy
@@ -11,7 +12,7 @@ File format (version 1): a NumPy .npz (zip, compressed) holding
     "identified <file> sha256:<hex>" (an identification file, lipctl.identified); files without them are read as
     before (lip None, lip_source None: not recorded);
   - optionally `q`: float16 Q table (n_states, n_actions).
-`load_policy` checks all of it and raises `PolicyError` (a ValueError) naming the file.
+`load_npz` checks all of it and raises `PolicyError` (a ValueError) naming the file.
 
 `check_lip_match` says whether a table's LIP (period, pivot span) fits the robot it is to run on.
 
@@ -258,15 +259,10 @@ def _load_npz(path: Path) -> Policy:
     return Policy(c, d, meta, q, name)
 
 
-def load_policy(path: str | os.PathLike, goal: str | None = None) -> Policy:
-    """Load a .npz policy, or the 2011 `.rl` table (then `goal` picks one of its three goals; default balance).
-
-    For a .npz, a given `goal` must match the file's. Raises PolicyError naming the file."""
+def load_npz(path: str | os.PathLike, goal: str | None = None) -> Policy:
+    """Load a .npz policy; a given `goal` must match the file's. Raises PolicyError naming the file. (Either
+    format, .npz or the 2011 .rl: lipctl.policy_file.load_policy.)"""
     path = Path(path)
-    if path.suffix == ".rl":
-        from lipctl.rl2011 import load_rl
-
-        return load_rl(path, goal or "balance")
     pol = _load_npz(path)
     if goal is not None and goal != pol.meta.goal:
         raise PolicyError(f"{path}: policy is for goal {pol.meta.goal!r}, asked for {goal!r}")
@@ -298,13 +294,13 @@ def shipped_policy(robot: str, goal: str, ankle_only: bool = True, lip: str = "p
     try:
         st = path.stat()
     except OSError:
-        return load_policy(path, goal)  # its error names the file
+        return load_npz(path, goal)  # its error names the file
     return _shipped(str(path), goal, st.st_mtime_ns, st.st_size)
 
 
 @functools.lru_cache(maxsize=32)
 def _shipped(path: str, goal: str, mtime_ns: int, size: int) -> Policy:
-    return load_policy(path, goal)  # shared by every caller in the process: a Policy's tables are read-only
+    return load_npz(path, goal)  # shared by every caller in the process: a Policy's tables are read-only
 
 
 # check_lip_match's default tolerances (our choice): half a time bin of Table I (20 ms), two x bins (5 mm each)

@@ -50,8 +50,8 @@ def folder(text: str) -> Path:
 
 
 def worker_count(text: str) -> int:
-    """argparse type: a number of sweep worker processes, 1 .. sim3d.sweep.MAX_WORKERS (4 per core)."""
-    from sim3d.sweep import MAX_WORKERS
+    """argparse type: a number of sweep worker processes, 1 .. sim3d.experiments.sweep.MAX_WORKERS (4 per core)."""
+    from sim3d.experiments.sweep import MAX_WORKERS
 
     v = _int_at_least(text, 1)
     if v > MAX_WORKERS:
@@ -99,8 +99,9 @@ def values_may_be_negative(argv: list[str], flags: set[str]) -> list[str]:
 
 
 def add_executor_arguments(ap: argparse.ArgumentParser) -> None:
-    """--executor pool|ray and --address ADDR of a sweep (sim3d.sweep.run_sweep); check_executor validates them."""
-    from sim3d.sweep import EXECUTORS
+    """--executor pool|ray and --address ADDR of a sweep (sim3d.experiments.sweep.run_sweep); check_executor validates
+    them."""
+    from sim3d.experiments.sweep import EXECUTORS
 
     ap.add_argument("--executor", default="pool", choices=EXECUTORS,
                     help="pool: this machine's worker processes (default); ray: Ray tasks (pip install -e "
@@ -112,7 +113,7 @@ def add_executor_arguments(ap: argparse.ArgumentParser) -> None:
 
 def check_executor(prog: str, args: argparse.Namespace) -> None:
     """One line, exit 2: --address without --executor ray, or --executor ray without ray installed."""
-    from sim3d.sweep import ray_problem
+    from sim3d.experiments.sweep import ray_problem
 
     if args.address is not None and args.executor != "ray":
         fail(prog, "--address belongs to --executor ray")
@@ -159,9 +160,9 @@ def parser(prog: str, description: str, default_duration_s: float,
                     help="noisy, biased, one-tick-late sensors (sim3d.scenario.SENSOR_NOISE; default: ideal sensors)")
     ap.add_argument("--json", action="store_true",
                     help="print one JSON object on stdout instead of the summary (with the faults set and the "
-                         "provenance: versions and git commit, sim3d.sweep.provenance)")
+                         "provenance: versions and git commit, sim3d.experiments.sweep.provenance)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    from sim3d import faults
+    from sim3d.robot import faults
 
     faults.add_arguments(ap)
     return ap
@@ -200,7 +201,7 @@ def check_writable_file(prog: str, path: Path, flag: str = "--out", image: bool 
 
 def check_common(prog: str, args: argparse.Namespace) -> ControllerChoice:
     """Validate the shared flags; returns the controller choice. Exits 2 with one line on bad input."""
-    from sim3d.robots import ROBOTS
+    from sim3d.robot.specs import ROBOTS
     from sim3d.scenario import ControllerChoice, UserError, load_policies
 
     if args.robot not in ROBOTS:
@@ -238,9 +239,9 @@ def warn_mismatches(prog: str, policies: dict, robot: str, goals) -> None:  # no
         print(f"{prog}: warning: {line} (controller_lip_mismatch)", file=sys.stderr)
 
 
-def check_faults(prog: str, args: argparse.Namespace):  # noqa: ANN201 (sim3d.faults.Faults)
-    """The fault flags (sim3d.faults.add_arguments) as a Faults; one line, exit 2, for a value out of range."""
-    from sim3d import faults
+def check_faults(prog: str, args: argparse.Namespace):  # noqa: ANN201 (sim3d.robot.faults.Faults)
+    """The fault flags (sim3d.robot.faults.add_arguments) as a Faults; one line, exit 2, for a value out of range."""
+    from sim3d.robot import faults
 
     try:
         return faults.from_args(args)
@@ -287,7 +288,7 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
     except UserError as err:
         fail(prog, str(err))
     if args.json:
-        from sim3d.sweep import provenance
+        from sim3d.experiments.sweep import provenance
 
         print(json.dumps({**result.to_dict(), "faults": faults.text, "provenance": provenance()}, sort_keys=True))
     else:

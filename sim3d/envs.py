@@ -13,7 +13,7 @@ or, with foot_placement, the policy's d). The same seed and the actions a table 
 episode bit for bit (tests/test_envs.py).
 
 - observation (float64, 19): what the robot knows at the tick, never MuJoCo's truth: the estimated state the policy
-  table would be looked up on (x mm, x-dot mm/s, w mm, t ms: sim3d.estimator's, the paper's units), then what it
+  table would be looked up on (x mm, x-dot mm/s, w mm, t ms: sim3d.control.estimator's, the paper's units), then what it
   senses as the loop got it (after the sensor model): the 8 FSR forces (N; left fl, fr, rl, rr, then right), the
   accelerometer (3, m/s^2) and the gyro (3, rad/s) in the IMU frame, and the gait's support foot (+1 left, -1 right).
   `OBS_NAMES` names the slots.
@@ -23,12 +23,12 @@ episode bit for bit (tests/test_envs.py).
   the step reached, with the walk goal of the command (forward at speed_mm_s, the robot's walk period); its -1000 for
   an estimate outside Table I's range does not end the episode, a fall does: then the reward is -1000 plus the
   action's costs.
-- terminated: a fall (sim3d.fall's referee, ground truth); truncated: the episode's duration (duration_s) is over.
+- terminated: a fall (sim3d.robot.fall's referee, ground truth); truncated: the episode's duration (duration_s) is over.
   On the last step info carries the episode's result as the CLI's --json reports it (`result`: outcome climbed /
   stalled / fell, fall_where, first contact, ...).
 - reset(seed=..., options=...): the episode's seed (as `--seed`; without one, drawn from the env's np_random) and,
   for this and the following episodes, any of height_mm, robot, sensor_noise (sim3d.scenario.SENSOR_NOISE, the
-  CLIs' --sensor-noise), realism (a sim3d.sensors.SensorRealism: noise, bias, latency, dropouts, a dead FSR; it
+  CLIs' --sensor-noise), realism (a sim3d.robot.sensors.SensorRealism: noise, bias, latency, dropouts, a dead FSR; it
   overrides sensor_noise), distance_mm (None: seeded), duration_s, speed_mm_s, step_length_mm (the constructor's
   arguments of those names).
 
@@ -69,8 +69,8 @@ _STOP = object()
 
 
 class _AgentPolicy:
-    """A policy (sim3d.controller.PolicyLike) whose answer is the agent's: action() hands the question over to the
-    environment and waits for the action."""
+    """A policy (sim3d.control.controller.PolicyLike) whose answer is the agent's: action() hands the question over to
+    the environment and waits for the action."""
 
     def __init__(self, env: StepObstacleEnv):
         self.env = env
@@ -98,7 +98,7 @@ class StepObstacleEnv(gym.Env):
     def __init__(self, robot: str = "nao_like", height_mm: float = 8.0, foot_placement: bool = False,
                  sensor_noise: bool = False, distance_mm: float | None = None, duration_s: float = 8.0,
                  speed_mm_s: float | None = None, step_length_mm: float | None = None,
-                 realism=None, render_mode: str | None = None):  # noqa: ANN001 (sim3d.sensors.SensorRealism)
+                 realism=None, render_mode: str | None = None):  # noqa: ANN001 (sim3d.robot.sensors.SensorRealism)
         from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
 
         if render_mode is not None:
@@ -125,7 +125,7 @@ class StepObstacleEnv(gym.Env):
 
     # -- set-up
     def _make_scenario(self, s: dict):
-        from sim3d.robots import ROBOTS
+        from sim3d.robot.specs import ROBOTS
         from sim3d.step_obstacle import StepObstacle
 
         if s["robot"] not in ROBOTS:
@@ -137,8 +137,8 @@ class StepObstacleEnv(gym.Env):
 
     @staticmethod
     def _realism(settings: dict, sensor_noise):  # noqa: ANN001, ANN205
-        """The episode's sensor model: `realism` (a sim3d.sensors.SensorRealism: any of its switches, seeded by the
-        episode), else SENSOR_NOISE with sensor_noise, else ideal sensors (None)."""
+        """The episode's sensor model: `realism` (a sim3d.robot.sensors.SensorRealism: any of its switches, seeded by
+        the episode), else SENSOR_NOISE with sensor_noise, else ideal sensors (None)."""
         if settings["realism"] is not None:
             return settings["realism"]
         return sensor_noise if settings["sensor_noise"] else None
@@ -206,7 +206,7 @@ class StepObstacleEnv(gym.Env):
 
     # -- gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        from sim3d.controller import GOALS as CONTROLLER_GOALS
+        from sim3d.control.controller import GOALS as CONTROLLER_GOALS
         from sim3d.scenario import SENSOR_NOISE, ControllerChoice, make_walker
 
         super().reset(seed=seed)

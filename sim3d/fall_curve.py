@@ -19,7 +19,7 @@ Writes into --out DIR:
                     (n_<outcome>), rate (p_<outcome>) and 95 % Wilson interval (<outcome>_ci_low / _ci_high)
     headline.json   the lowest level at which P(fall) reaches 0.5 per controller (first upward crossing, linear
                     interpolation), its 95 % bootstrap interval, the gain of each controller over 'off' in %, and
-                    the faults set (--dead-fsr ... --friction, sim3d.faults) and the provenance (as
+                    the faults set (--dead-fsr ... --friction, sim3d.robot.faults) and the provenance (as
                     provenance.json's, this run's)
     fall_curve.png  one panel per outcome (P(fall) first), each curve with its interval
 
@@ -44,8 +44,6 @@ from pathlib import Path
 
 import numpy as np
 
-from sim3d import faults as fault_flags
-from sim3d import stats
 from sim3d.cli import (
     OneLineErrorParser,
     add_executor_arguments,
@@ -57,7 +55,9 @@ from sim3d.cli import (
     values_may_be_negative,
     worker_count,
 )
-from sim3d.sweep import ERROR, ResumeError, SweepStopped, claim_folder, provenance, run_sweep
+from sim3d.experiments import stats
+from sim3d.experiments.sweep import ERROR, ResumeError, SweepStopped, claim_folder, provenance, run_sweep
+from sim3d.robot import faults as fault_flags
 
 # low_bar_speed: sim3d.low_bar (the bar at hip height) at each walk speed
 SCENARIOS = ("step_obstacle", "push", "push_forward", "low_bar", "low_bar_speed")
@@ -123,7 +123,7 @@ def trial_worker(spec: dict) -> dict:
 
     An exception inside the episode (a bug, never a fall) is recorded in `error` with `fell` left empty, so one bad
     trial does not kill a sweep; such trials are left out of every rate and counted in the printed summary."""
-    from sim3d.faults import Faults
+    from sim3d.robot.faults import Faults
     from sim3d.scenario import SENSOR_NOISE, ControllerChoice, run_episode
 
     t0 = time.perf_counter()
@@ -209,8 +209,8 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
     The trial id names every setting of the trial (not the code, nor a policy file's contents), so a folder resumes
     only trials of the same settings. A plank (step_length_mm) adds '|plank<L>mm' to the id (the flat-ground level
     0 has no step, so no plank: its trials are the platform's); without one the ids are as before the platform
-    replaced the 400 mm step, whose folders lack the outcome columns and are refused (sim3d.sweep). Faults
-    (sim3d.faults.Faults.text, '' for none) add '|faults:<text>' to the id and a 'faults' column, only when set,
+    replaced the 400 mm step, whose folders lack the outcome columns and are refused (sim3d.experiments.sweep). Faults
+    (sim3d.robot.faults.Faults.text, '' for none) add '|faults:<text>' to the id and a 'faults' column, only when set,
     so that the folders of sweeps without faults resume as before."""
     if not (1 <= trials < MAX_TRIALS and len(levels) < MAX_LEVELS and seed >= 0):
         raise ValueError(f"the seed packing needs 1 <= trials < {MAX_TRIALS}, fewer than {MAX_LEVELS} levels and "
@@ -239,9 +239,9 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
 
 def run_trials(specs: list[dict], out_csv: Path, workers: int | None, progress: bool, desc: str,
                executor: str = "pool", address: str | None = None) -> tuple[list[dict], int]:
-    """The sweep's trials through sim3d.sweep.run_sweep (on its process pool, or on Ray), resuming `out_csv`: (this
-    sweep's rows, how many of them were already there). sim3d.sweep.ResumeError, before any trial runs, if
-    `out_csv` lacks some of its columns."""
+    """The sweep's trials through sim3d.experiments.sweep.run_sweep (on its process pool, or on Ray), resuming
+    `out_csv`: (this sweep's rows, how many of them were already there). sim3d.experiments.sweep.ResumeError, before any
+    trial runs, if `out_csv` lacks some of its columns."""
     return run_sweep(specs, trial_worker, out_csv, workers=workers, progress=progress, desc=desc,
                      columns=OUTCOME_COLUMNS, executor=executor, address=address)
 
@@ -409,9 +409,9 @@ def _fail(msg: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sim3d.robots import ROBOTS
+    from sim3d.experiments.sweep import default_workers
+    from sim3d.robot.specs import ROBOTS
     from sim3d.scenario import ControllerChoice, UserError, load_policies
-    from sim3d.sweep import default_workers
 
     ap = OneLineErrorParser(prog=PROG, description=__doc__,
                             formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -439,7 +439,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="comma list of on, off, paper, identified or policy files (.npz / the 2011 .rl), each but "
                          "off also as NAME+foot (its ankle + swing-foot placement tables); the baselines gyro "
                          "(Walk2014's gyro feedback), cp-ankle and cp-step (the capture point), and NAME+gyro "
-                         "(NAME with the gyro feedback, e.g. on+gyro), sim3d.baselines; default on,off")
+                         "(NAME with the gyro feedback, e.g. on+gyro), sim3d.control.baselines; default on,off")
     ap.add_argument("--foot-placement", action="store_true",
                     help="ankle + swing-foot placement tables: the shipped ones for 'on'; a policy file in the list "
                          "must have them (the 2011 .rl table has none)")

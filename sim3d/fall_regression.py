@@ -34,8 +34,8 @@ from pathlib import Path
 
 from scipy.stats import fisher_exact
 
-from sim3d import stats
 from sim3d.cli import OneLineErrorParser, fail
+from sim3d.experiments import stats
 from sim3d.fall_curve import outcomes, summarise, trial_specs, trial_worker
 
 PROG = "sim3d.fall_regression"  # the name in its one-line errors and re-baseline hints

@@ -6,17 +6,17 @@
 
 Scenarios (SCENARIOS): flat ground for 60 s (sim3d.scenario.Scenario), the 8 mm step (sim3d.step_obstacle, its
 default 8 s, seeded distance), a 1 N s backward push (sim3d.push, its default 6 s, seeded phase). Faults
-(FAULT_LEVELS, sim3d.faults; each alone, beside the fault-free 'none'): a dead FSR (front-left and rear-left of
+(FAULT_LEVELS, sim3d.robot.faults; each alone, beside the fault-free 'none'): a dead FSR (front-left and rear-left of
 the left foot), FSR packet dropout, a gyro pitch-rate bias, command latency in whole 10 ms ticks, a mass error of
 the simulated robot (the controller keeps the nominal one) and the feet's friction. Controllers: the shipped tables
-on and off and the baselines gyro, cp-ankle, cp-step, on+gyro (sim3d.baselines).
+on and off and the baselines gyro, cp-ankle, cp-step, on+gyro (sim3d.control.baselines).
 
 Trial k of a scenario gets the same seed under every fault and controller (common random numbers: the same initial
 perturbation, step distance, push phase and sensor-noise stream), seed (SEED * 100 + scenario index) * 10000 + k.
-Every fault reaches only what the robot senses or how it acts; the referee (sim3d.fall) reads the ground truth.
+Every fault reaches only what the robot senses or how it acts; the referee (sim3d.robot.fall) reads the ground truth.
 
-Writes into --out DIR (sim3d.sweep's resumable pool, or --executor ray [--address ADDR]: rerun the same command to
-resume):
+Writes into --out DIR (sim3d.experiments.sweep's resumable pool, or --executor ray [--address ADDR]: rerun the same
+command to resume):
     trials.csv        every trial, appended as it finishes
     provenance.json   the versions and the git commit that made the trials (a resume by others: --resume-any)
     fault_table.csv   per scenario, fault, level and controller: falls, trials, P(fall), 95 % Wilson interval
@@ -34,7 +34,6 @@ import sys
 import time
 from pathlib import Path
 
-from sim3d import stats
 from sim3d.cli import (
     OneLineErrorParser,
     add_executor_arguments,
@@ -45,8 +44,9 @@ from sim3d.cli import (
     nonnegative_int,
     worker_count,
 )
-from sim3d.faults import FaultError, Faults
-from sim3d.sweep import ERROR, ResumeError, SweepStopped, claim_folder, provenance, run_sweep
+from sim3d.experiments import stats
+from sim3d.experiments.sweep import ERROR, ResumeError, SweepStopped, claim_folder, provenance, run_sweep
+from sim3d.robot.faults import FaultError, Faults
 
 PROG = "sim3d.fault_sweep"
 SCENARIOS = ("flat", "step", "push")  # in the seed packing's order: append, never reorder
@@ -54,7 +54,7 @@ SCENARIO_TEXT = {"flat": "flat ground", "step": "8 mm step", "push": "1 N s back
 FLAT_DURATION_S = 60.0
 STEP_HEIGHT_MM = 8.0
 PUSH_IMPULSE_NS = 1.0
-# each fault (a sim3d.faults.Faults field) and the levels it is swept at; 'none' is the fault-free reference
+# each fault (a sim3d.robot.faults.Faults field) and the levels it is swept at; 'none' is the fault-free reference
 FAULT_LEVELS: dict[str, tuple] = {
     "dead_fsr": ("l_fl", "l_rl"),
     "fsr_dropout": (0.05, 0.2, 0.5),
@@ -229,9 +229,9 @@ def _list(text: str) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sim3d.robots import ROBOTS
+    from sim3d.experiments.sweep import default_workers
+    from sim3d.robot.specs import ROBOTS
     from sim3d.scenario import ControllerChoice, UserError, load_policies
-    from sim3d.sweep import default_workers
 
     ap = OneLineErrorParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robot", default="nao_like", help="nao_like (default) or cycloid_like")

@@ -2,7 +2,7 @@
 
     python -m sim3d.identify --robot nao_like --out nao_like.json [--seeds 3] [--seconds 10] [--plot fit.png]
 
-Walks the robot open loop on flat ground (sim3d.gait, no ankle control; the three goals: balance = marking time,
+Walks the robot open loop on flat ground (sim3d.control.gait, no ankle control; the three goals: balance = marking time,
 forward and backward at lipctl.mdp.DEFAULT_WALK_SPEED_MM_S; seeds 0 .. N-1 of the perturbed start that
 sim3d.walk_check uses), records every 1 ms physics step after the start ramp (sim3d.walk_check.SETTLE_S) and fits:
 
@@ -19,7 +19,7 @@ sim3d.walk_check uses), records every 1 ms physics step after the start ramp (si
   CONTACT_FRAC of the weight) and the gait's swing start, to the earliest of its touch-down (the start of the loaded
   stretch that ends the step), the gait's swing end and the exchange; ms after the step's start, medians.
   The LIP's times are rounded to its 1 ms physics step.
-- the period: the gait's cycle T (the t axis the controller's table lookups use, sim3d.gait.Gait.lip), and, for
+- the period: the gait's cycle T (the t axis the controller's table lookups use, sim3d.control.gait.Gait.lip), and, for
   comparison, twice the median step.
 - the per-step loss: the ratio r of x to w at touch-down (w = swing-foot centre minus CoM), least squares of
   w = x / r: what the paper folds into w = x / 1.2 (the ankle-only LIP puts the swing foot at w = x / r); and the
@@ -45,12 +45,12 @@ import numpy as np
 from lipctl.identified import LIP_FILE_FORMAT
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS
 from lipctl.params import W_RATIO, LipParams, robot_preset
-from sim3d.fall import FallDetector
-from sim3d.gait import WalkCommand, make_gait
-from sim3d.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Physics
-from sim3d.robots import G_M_S2, ROBOTS, SIDES
-from sim3d.sensors import MOV_FRAC, read_sensors
-from sim3d.sweep import provenance
+from sim3d.control.gait import WalkCommand, make_gait
+from sim3d.experiments.sweep import provenance
+from sim3d.robot.fall import FallDetector
+from sim3d.robot.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Physics
+from sim3d.robot.sensors import MOV_FRAC, read_sensors
+from sim3d.robot.specs import G_M_S2, ROBOTS, SIDES
 from sim3d.walk_check import SETTLE_S
 
 GOAL_SPEED_MM_S = {"balance": 0.0, "forward": DEFAULT_WALK_SPEED_MM_S, "backward": -DEFAULT_WALK_SPEED_MM_S}
@@ -181,7 +181,7 @@ class Fit:
 
 def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_ms: tuple[float, float]) -> Fit:
     """Fit the LIP from the walks' records (see the module docstring). cycle_ms: the gait's cycle T; gait_swing_ms:
-    the gait's own swing window (when it moves the swing foot at all, sim3d.gait_kernel.swing_fraction)."""
+    the gait's own swing window (when it moves the swing foot at all, sim3d.control.gait_kernel.swing_fraction)."""
     single = np.concatenate([np.asarray(r.single, dtype=bool) for r in records])
     x = 1e3 * np.concatenate([r.x_m for r in records])[single]
     p = 1e3 * np.concatenate([r.p_m for r in records])[single]
@@ -372,7 +372,7 @@ def identify(robot: str, seeds: int, seconds: float, progress=None) -> tuple[Fit
             if progress is not None:
                 progress(1)
     gp = make_gait(Physics(robot)).p
-    q = 0.25 * gp.double_support_s  # the gait moves the swing foot over [q, Ts - q] (sim3d.gait_kernel)
+    q = 0.25 * gp.double_support_s  # the gait moves the swing foot over [q, Ts - q] (sim3d.control.gait_kernel)
     cycle_ms = 1e3 * gp.cycle_s
     return fit_lip(robot, records, cycle_ms, (1e3 * q, 1e3 * (gp.step_s - q))), cycle_ms
 

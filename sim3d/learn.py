@@ -7,9 +7,9 @@ policy as a starting point". Here the full-body model stands in for the real rob
 
 - The learner and the MDP are lipctl's: Watkins Q(lambda) with replacing traces (lipctl.qlearning.replay_kernel,
   the update of lipctl's own learner), gamma, alpha, lambda of the parent table's learner (the paper's 0.9, 0.05;
-  lambda 0.9), the Table I state of the PARENT table's grid on the robot's ESTIMATED state (sim3d.estimator, at
+  lambda 0.9), the Table I state of the PARENT table's grid on the robot's ESTIMATED state (sim3d.control.estimator, at
   the policy's time t, as the controller looks tables up), the same actions, and the Table I reward per 10 ms
-  control tick (lipctl.mdp.reward on the estimated state reached). A fall (sim3d.fall's referee) or the estimated
+  control tick (lipctl.mdp.reward on the estimated state reached). A fall (sim3d.robot.fall's referee) or the estimated
   state leaving the grid's range (the MDP's own failure) is the terminal state: reward -1000, the episode ends.
 - It starts from the parent table's Q when the file holds one (`lipctl.train --save-q`, or a table this module
   wrote). A table without Q starts from its greedy actions with an optimistic prior: Q = 0 for every action
@@ -101,7 +101,7 @@ def starting_q(policy) -> tuple[np.ndarray, str]:  # noqa: ANN001 (lipctl.policy
 class ExploringPolicy:
     """The behaviour policy in the control loop: epsilon-greedy on a fixed Q over the parent's grid, recording what
     the learner needs (the state index and action of every decision, the reward of every transition). Looks like a
-    lipctl Policy to sim3d.controller (action(x, x-dot, w, t) -> (c, d), and the parent's meta for the time
+    lipctl Policy to sim3d.control.controller (action(x, x-dot, w, t) -> (c, d), and the parent's meta for the time
     rescaling)."""
 
     def __init__(self, q: np.ndarray, parent, spec: RewardSpec, epsilon: float,  # noqa: ANN001
@@ -177,7 +177,7 @@ def make_scenario(task: EpisodeTask, speed_mm_s: float, duration_s: float):  # n
 
 def run_learning_episode(job: tuple) -> dict:
     """Worker: one episode with the behaviour policy on a block's Q. job = (task, settings dict, Q)."""
-    from lipctl.policy import load_policy
+    from lipctl.policy_file import load_policy
     from sim3d.scenario import ControllerChoice, make_walker
 
     task, st, q = job
@@ -269,8 +269,8 @@ def file_sha256(path: Path) -> str:
 
 
 def refined_policy(parent, state: LearnState, settings: dict, start: str, versions: dict):  # noqa: ANN001, ANN201
-    """The refined table: greedy on Q, the parent's metadata plus what this run did (versions: sim3d.sweep.provenance
-    taken when the run started, the code its episodes ran)."""
+    """The refined table: greedy on Q, the parent's metadata plus what this run did (versions:
+    sim3d.experiments.sweep.provenance taken when the run started, the code its episodes ran)."""
     from lipctl.policy import Policy
 
     act_c, act_d = action_tables(parent.ankle_only)
@@ -450,10 +450,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    from lipctl.policy import PolicyError, load_policy
-    from sim3d.robots import ROBOTS
+    from lipctl.policy import PolicyError
+    from lipctl.policy_file import load_policy
+    from sim3d.experiments.sweep import default_workers, provenance
+    from sim3d.robot.specs import ROBOTS
     from sim3d.scenario import ControllerChoice, UserError, load_policies
-    from sim3d.sweep import default_workers, provenance
 
     if args.robot not in ROBOTS:
         fail(PROG, f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")

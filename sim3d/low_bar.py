@@ -4,7 +4,7 @@ object such as a chair or low bar, but fall over otherwise").
 The robot walks forward with the forward policy into a rigid horizontal bar (20 x 20 mm section, 600 mm wide) across
 its path at --height mm above the floor (default: the robot's hip height in `home`; there the first part to meet
 it is a hand on the Nao-like, a forearm on the Cycloid-like: the arms hang ahead of the hips). The bar stops the
-body while the gait keeps stepping. Touching the bar is not a fall; falling over is (sim3d.fall: a body on the
+body while the gait keeps stepping. Touching the bar is not a fall; falling over is (sim3d.robot.fall: a body on the
 floor, torso tilt > 45 deg, or a collapsed torso height).
 
 The bar's near face lies --distance mm ahead of the robot's foremost colliding point at the bar's height in `home`
@@ -29,8 +29,8 @@ import mujoco
 import numpy as np
 
 from sim3d import cli
-from sim3d.fall import FallConfig
-from sim3d.physics import Box, Physics
+from sim3d.robot.fall import FallConfig
+from sim3d.robot.physics import Box, Physics
 from sim3d.scenario import OBSTACLE_DISTANCE_DEFAULT_HELP, UserError, WalkIntoBox
 
 BAR_HALF_M = (0.01, 0.3, 0.01)  # half extents: x (thickness), y (width), z

@@ -2,7 +2,7 @@
 
 `Walker` assembles the paper's section V pipeline on one robot - physics (with the scenario's obstacles added
 to the scene through MjSpec), the Walk2014-style gait, the kinematic observer, the steady-state Kalman filter,
-optionally the policy controller (a table or a baseline, sim3d.baselines) - and the fall detector that referees
+optionally the policy controller (a table or a baseline, sim3d.control.baselines) - and the fall detector that referees
 it (ground truth; never fed back).
 
 A `Scenario` owns an episode: what obstacles the scene gets, what happens at every control tick (walk command,
@@ -32,18 +32,18 @@ import numpy as np
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS, TABLE_I_GRID
 from lipctl.params import LipParams
 from sim3d import log as slog
-from sim3d.baselines import CapturePointPolicy, GyroFeedback
-from sim3d.controller import ControllerConfig, ControlLoop, SagittalController
-from sim3d.estimator import LipStateEstimator
-from sim3d.fall import FallConfig, FallDetector
-from sim3d.faults import Faults
-from sim3d.gait import Gait, make_gait
-from sim3d.observe import KinematicObserver, true_foot_centre_m, true_w_mm
-from sim3d.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Box, Physics, any_contact_between
-from sim3d.robots import get_robot
-from sim3d.sensors import MIN_CONTACT_FORCE_N, SensorModel, SensorRealism
+from sim3d.control.baselines import CapturePointPolicy, GyroFeedback
+from sim3d.control.controller import ControllerConfig, ControlLoop, SagittalController
+from sim3d.control.estimator import LipStateEstimator
+from sim3d.control.gait import Gait, make_gait
+from sim3d.control.observe import KinematicObserver, true_foot_centre_m, true_w_mm
+from sim3d.robot.fall import FallConfig, FallDetector
+from sim3d.robot.faults import Faults
+from sim3d.robot.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Box, Physics, any_contact_between
+from sim3d.robot.sensors import MIN_CONTACT_FORCE_N, SensorModel, SensorRealism
+from sim3d.robot.specs import get_robot
 
-# `--sensor-noise`: one documented set of sensor imperfections (sim3d.sensors.SensorRealism): encoders 1 mrad,
+# `--sensor-noise`: one documented set of sensor imperfections (sim3d.robot.sensors.SensorRealism): encoders 1 mrad,
 # gyro 0.01 rad/s noise and 0.01 rad/s pitch-rate bias, accelerometer 0.1 m/s^2, FSRs 0.5 N (2 % of the Nao FSR's
 # 25 N range), plus one control tick of latency. They are plausible magnitudes for the Nao's sensors, not
 # measurements of a particular robot.
@@ -65,13 +65,13 @@ class UserError(ValueError):
 
 CONTROLLER_CHOICES = ("on | off | paper | identified | PATH (a policy .npz from lipctl.train, or the 2011 .rl "
                       "table), each but off also NAME+foot for its ankle + swing-foot placement tables; the baselines "
-                      "gyro (Walk2014's gyro feedback), cp-ankle, cp-step (the capture point, sim3d.baselines); "
-                      "NAME+gyro adds Walk2014's gyro feedback to any of them (e.g. on+gyro)")
+                      "gyro (Walk2014's gyro feedback), cp-ankle, cp-step (the capture point, "
+                      "sim3d.control.baselines); NAME+gyro adds Walk2014's gyro feedback to any of them (e.g. on+gyro)")
 # the shipped tables `on` means: trained on the paper's LIP ('paper') or on the LIP identified from the robot
 # ('identified', sim3d.identify; lipctl/policies/*_identified.npz)
 SHIPPED_LIPS = ("paper", "identified")
 FOOT_SUFFIX = "+foot"  # a controller name's suffix for its ankle + swing-foot placement tables
-GYRO_SUFFIX = "+gyro"  # ... for Walk2014's gyro feedback added to the support ankle (sim3d.baselines.GyroFeedback)
+GYRO_SUFFIX = "+gyro"  # ... for Walk2014's gyro feedback on the support ankle (sim3d.control.baselines.GyroFeedback)
 GYRO_NAME = "gyro"  # Walk2014's gyro feedback alone, on the open-loop walk
 CAPTURE_POINT_NAMES = {"cp-ankle": False, "cp-step": True}  # the capture-point baselines: name -> places the foot
 DEFAULT_SHIPPED_LIP = "identified"
@@ -80,8 +80,8 @@ DEFAULT_SHIPPED_LIP = "identified"
 @dataclass(frozen=True)
 class ControllerChoice:
     """What closes the sagittal loop: nothing ('off'), the shipped tables ('on', trained on the `lip` LIP), the
-    tables of a file ('file') or the capture point ('cp', sim3d.baselines; foot_placement: cp-step), each with or
-    without Walk2014's gyro feedback (`gyro`; 'off' with gyro is the `gyro` baseline). allow_mismatch: run tables
+    tables of a file ('file') or the capture point ('cp', sim3d.control.baselines; foot_placement: cp-step), each with
+    or without Walk2014's gyro feedback (`gyro`; 'off' with gyro is the `gyro` baseline). allow_mismatch: run tables
     trained for another walk period or pivot span than the robot's (load_policies refuses them otherwise)."""
 
     kind: str  # 'off', 'on', 'file' or 'cp'
@@ -89,7 +89,7 @@ class ControllerChoice:
     foot_placement: bool = False  # ankle + swing-foot placement tables (policy d) instead of ankle-only
     lip: str = DEFAULT_SHIPPED_LIP  # which shipped set 'on' loads (SHIPPED_LIPS)
     allow_mismatch: bool = False
-    gyro: bool = False  # Walk2014's gyro feedback on the support ankle (sim3d.baselines.GyroFeedback)
+    gyro: bool = False  # Walk2014's gyro feedback on the support ankle (sim3d.control.baselines.GyroFeedback)
 
     @property
     def label(self) -> str:
@@ -223,7 +223,8 @@ def load_policies(choice: ControllerChoice, robot: str, goals=()) -> dict:  # no
 
 
 def _read_policies(choice: ControllerChoice, robot: str) -> dict:
-    from lipctl.policy import PolicyError, load_policy, shipped_policy
+    from lipctl.policy import PolicyError, shipped_policy
+    from lipctl.policy_file import load_policy
     if choice.kind == "on":
         try:
             return {g: shipped_policy(robot, g, ankle_only=not choice.foot_placement, lip=choice.lip) for g in GOALS}
@@ -247,8 +248,8 @@ def _read_policies(choice: ControllerChoice, robot: str) -> dict:
 
 
 def capture_point_policies(gait: Gait, lip: LipParams, span_mm: float, place_foot: bool) -> dict:
-    """goal -> the capture-point policy (sim3d.baselines) on this robot: h its CoM height in the walk posture (the
-    gait's), the step time T/2 of the gait's cycle, the sensing span for the CoP thresholds."""
+    """goal -> the capture-point policy (sim3d.control.baselines) on this robot: h its CoM height in the walk posture
+    (the gait's), the step time T/2 of the gait's cycle, the sensing span for the CoP thresholds."""
     return {goal: CapturePointPolicy(1000.0 * gait.p.com_height_m, span_mm, 0.5 * lip.period_ms, lip.g_mm_s2,
                                      place_foot=place_foot, goal=goal) for goal in GOALS}
 
@@ -262,10 +263,10 @@ class Walker:
     """One robot in one scene with the whole sensing -> estimation -> control -> gait loop, at 100 Hz."""
 
     def __init__(self, robot: str, controller: ControllerChoice, streams: list[np.random.Generator],
-                 obstacles: tuple[Box, ...] = (), realism=None,  # noqa: ANN001 (sim3d.sensors.SensorRealism)
+                 obstacles: tuple[Box, ...] = (), realism=None,  # noqa: ANN001 (sim3d.robot.sensors.SensorRealism)
                  fall_config: FallConfig | None = None, w_rule_x: str = "estimate", record_truth: bool = True,
                  faults: Faults | None = None):
-        # faults (sim3d.faults): the sensor ones join `realism`, the command latency the control loop, the mass
+        # faults (sim3d.robot.faults): the sensor ones join `realism`, the command latency the control loop, the mass
         # error and the friction the simulated world only (the gait, observer, estimator and controller below
         # are built from the nominal robot)
         faults = Faults() if faults is None else faults
@@ -411,7 +412,7 @@ class Scenario:
         return ()
 
     def fall_config(self) -> FallConfig:
-        """How the referee judges this scenario (sim3d.fall)."""
+        """How the referee judges this scenario (sim3d.robot.fall)."""
         return FallConfig()
 
     def goals(self) -> tuple[str, ...]:
@@ -539,7 +540,7 @@ def _jsonable(v: Any) -> Any:
 
 
 def make_walker(scenario: Scenario, robot: str, controller: ControllerChoice, seed: int = 0,
-                realism=None, record_truth: bool = True,  # noqa: ANN001 (sim3d.sensors.SensorRealism)
+                realism=None, record_truth: bool = True,  # noqa: ANN001 (sim3d.robot.sensors.SensorRealism)
                 faults: Faults | None = None) -> Walker:
     """The walker of one episode, started: the scenario's obstacles drawn and built into the scene, its start hook
     run. run_episode's set-up; a scenario object draws its obstacles once, so use a fresh one per walker."""
@@ -555,7 +556,7 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
                 log: slog.RunLog | slog.NullLog | None = None, realism=None,  # noqa: ANN001
                 progress: bool = False, faults: Faults | None = None) -> EpisodeResult:
     """Run one episode and return its result; logs every tick to `log` if given. realism: the sensors'
-    imperfections (sim3d.sensors.SensorRealism, None: ideal); faults: sim3d.faults.Faults (None: none)."""
+    imperfections (sim3d.robot.sensors.SensorRealism, None: ideal); faults: sim3d.robot.faults.Faults (None: none)."""
     from tqdm import tqdm
 
     scenario.validate()

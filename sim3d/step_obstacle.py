@@ -5,18 +5,19 @@ The robot walks forward with the forward policy (or open loop with --controller 
 happened (`outcome`), when it fell if it did, the largest torso tilt, and whether the controller was on.
 
 The step is a platform added to the scene through MjSpec, longer than any walk of the run's --duration at its
---speed (sim3d.physics.platform_length_m: twice the commanded distance + 0.5 m) and as wide on either side of the
+--speed (sim3d.robot.physics.platform_length_m: twice the commanded distance + 0.5 m) and as wide on either side of the
 path, so that nothing steps down again, off its far end or its sides; --step-length MM makes it a plank of that
 length and 600 mm wide instead (up and down again, a separate case). Its near edge lies --distance mm ahead of the
 leading toe at the start; by default that distance is drawn from U(60, 110) mm with the episode's seed, which
 spreads the gait phase at which the toe meets the edge over about two steps.
 
-Outcome, from ground truth (the soles' corners, sim3d.physics.Physics.sole_corners_m; never what the robot senses):
+Outcome, from ground truth (the soles' corners, sim3d.robot.physics.Physics.sole_corners_m; never what the robot
+senses):
     climbed   both feet on top of the step at once (every corner of both soles over its top) and no fall to the end
               of the run (so still up 2 s later, or at the end); on flat ground (--height 0): both feet past the line
               where the edge would be
     stalled   no fall, never both feet on top: stopped at the riser, or walking in place
-    fell      a fall (sim3d.fall), whenever it happened; `fall_where` says where the soles were then: near_edge
+    fell      a fall (sim3d.robot.fall), whenever it happened; `fall_where` says where the soles were then: near_edge
               (a sole within 20 mm of the near edge, either side: EDGE_BAND_MM; or the step touched and never both
               feet on top: stopped at the riser, feet further back), far_edge (a plank's far edge, within the same
               band), on_top (both soles over the top), elsewhere (before the step, beside it, beyond a plank, flat
@@ -26,7 +27,7 @@ Also reported: the first contact with the step (time, body; contacts are looked 
 and the walk-cycle time t at that tick (the estimator's t, the policy's input), when both feet were first on top
 (`on_top_s`), when a sole first went past the far edge or a side (`stepped_off_s`: None on a platform), and where
 the true CoM ended, ahead of the near edge (`end_com_past_edge_mm`, negative: behind it).
-Any robot part but a foot touching the step counts as a fall (sim3d.fall), as on the floor: on a step higher than
+Any robot part but a foot touching the step counts as a fall (sim3d.robot.fall), as on the floor: on a step higher than
 a shin's lowest point in `home` (35 mm Nao-like, 32 mm Cycloid-like) that includes a shin stopped by the riser.
 
 Examples:
@@ -45,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim3d import cli
-from sim3d.physics import STEP_HALF_WIDTH_M, Box, Physics, platform_length_m, step_box
+from sim3d.robot.physics import STEP_HALF_WIDTH_M, Box, Physics, platform_length_m, step_box
 from sim3d.scenario import OBSTACLE_DISTANCE_DEFAULT_HELP, UserError, Walker, WalkIntoBox
 
 MAX_HEIGHT_MM = 100.0  # above this the "step" is a wall for robots of this size

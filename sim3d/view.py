@@ -13,7 +13,7 @@ import os
 import sys
 import time
 
-from sim3d.robots import ROBOTS
+from sim3d.robot.specs import ROBOTS
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -27,7 +27,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--robot", default="nao_like", choices=sorted(ROBOTS), help="which model (default nao_like)")
     ap.add_argument("--keyframe", default="home", help="keyframe to start from (default home)")
     ap.add_argument("--step-height-mm", type=float, default=0.0,
-                    help="add a step (sim3d.physics.step_box, STEP_LENGTH_M long) of this height, its near edge "
+                    help="add a step (sim3d.robot.physics.step_box, STEP_LENGTH_M long) of this height, its near edge "
                          "at world x = 0.15 m (default 0: none)")
     ap.add_argument("--paused", action="store_true", help="show the posture without simulating")
     args = ap.parse_args(argv)
@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     import mujoco.viewer
 
-    from sim3d.physics import Physics, step_box
+    from sim3d.robot.physics import Physics, step_box
 
     obstacles = [step_box(args.step_height_mm / 1000.0, 0.15)] if args.step_height_mm > 0 else []
     phys = Physics(args.robot, obstacles=obstacles)

@@ -1,9 +1,9 @@
 """Open-loop walk episodes for the gait's acceptance (issue 4): mark time, forward, backward, mid-stride reversal.
 
 `run_walk(robot, mode, seconds, seed)` resets the robot to `home` with a small seeded random perturbation, runs the
-gait (no ankle control) through the physics wrapper at 100 Hz, referees it with sim3d.fall, and returns a
+gait (no ankle control) through the physics wrapper at 100 Hz, referees it with sim3d.robot.fall, and returns a
 `WalkResult`: the fall (if any), torso-height variation, step period, forward speed reached, torso tilt, real-time
-factor. The gait reads only the sensors (sim3d.sensors.read_sensors); the metrics read the ground truth.
+factor. The gait reads only the sensors (sim3d.robot.sensors.read_sensors); the metrics read the ground truth.
 
 Modes (speed = `speed_mm_s`, default lipctl.mdp.DEFAULT_WALK_SPEED_MM_S = 100 mm/s):
   mark      0 mm/s for the whole run
@@ -25,11 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
-from sim3d.fall import Fall, FallDetector
-from sim3d.gait import WalkCommand, make_gait
-from sim3d.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Box, Physics, platform_length_m, step_box
-from sim3d.robots import G_M_S2
-from sim3d.sensors import read_sensors
+from sim3d.control.gait import WalkCommand, make_gait
+from sim3d.robot.fall import Fall, FallDetector
+from sim3d.robot.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Box, Physics, platform_length_m, step_box
+from sim3d.robot.sensors import read_sensors
+from sim3d.robot.specs import G_M_S2
 
 MODES: tuple[str, ...] = ("mark", "forward", "backward", "reverse")
 SETTLE_S = 1.0  # metrics start after the gait's start ramp
@@ -121,8 +121,8 @@ def com_height_profile(robot: str, speed_mm_s: float, cycles: float = 3.0, **gai
     step, then on the other foot), the torso upright and the support sole flat: what the closed-form kinematics
     with a constant hip height do to the CoM height, measured with Pinocchio's whole-body CoM.
     """
-    from sim3d.kinematics import Kinematics
-    from sim3d.sensors import SensorReadings
+    from sim3d.robot.kinematics import Kinematics
+    from sim3d.robot.sensors import SensorReadings
 
     phys = Physics(robot)
     gait = make_gait(phys, **gait_overrides)

@@ -1,5 +1,5 @@
-"""The baselines of sim3d.baselines (issue 22): the sign of each, on MuJoCo's physics and on recorded closed-loop
-states, and that they read only what the robot senses."""
+"""The baselines of sim3d.control.baselines (issue 22): the sign of each, on MuJoCo's physics and on recorded
+closed-loop states, and that they read only what the robot senses."""
 
 import math
 from pathlib import Path
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim3d.baselines import (
+from sim3d.control.baselines import (
     WALK2014_GYRO_GAIN_S,
     CapturePointPolicy,
     GyroFeedback,
@@ -15,10 +15,10 @@ from sim3d.baselines import (
     dcm_offset_mm,
     nearest_pivot,
 )
-from sim3d.physics import Physics
 from sim3d.push import PushForward
+from sim3d.robot.physics import Physics
+from sim3d.robot.sensors import read_sensors
 from sim3d.scenario import ControllerChoice, UserError, make_walker
-from sim3d.sensors import read_sensors
 
 
 @pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])
@@ -116,9 +116,9 @@ def test_cp_step_on_recorded_states_after_a_forward_push(robot):
 
 
 def test_the_baselines_read_only_what_the_robot_senses():
-    """sim3d.baselines imports nothing of MuJoCo or of the truth helpers; in the loop every baseline runs on a walker
-    that records no truth at all."""
-    import sim3d.baselines as b
+    """sim3d.control.baselines imports nothing of MuJoCo or of the truth helpers; in the loop every baseline runs on a
+    walker that records no truth at all."""
+    import sim3d.control.baselines as b
 
     src = Path(b.__file__).read_text()
     assert "import mujoco" not in src and "true_" not in src and "physics" not in src.split('"""')[-1]

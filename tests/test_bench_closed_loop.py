@@ -11,7 +11,7 @@ from tools import bench_closed_loop as bench
 def test_replay_repeats_the_trials_physics_exactly():
     with bench.StepRecorder() as rec:
         res = bench._episode("nao_like", 0.3, 8.0)
-    from sim3d.robots import get_robot
+    from sim3d.robot.specs import get_robot
 
     assert rec.calls and sum(n for _, n in rec.calls) == round(res.duration_s / get_robot("nao_like").physics_dt_s)
     _, same = rec.replay()  # (a speed: not asserted)
@@ -29,7 +29,7 @@ def test_library_floor_replays_the_trial_through_its_physics_exactly():
     assert len(rec.targets) == round(res.duration_s / rec.phys.spec.control_dt_s)
     _, same, _ = rec.floor()
     assert same
-    from sim3d.physics import Physics
+    from sim3d.robot.physics import Physics
 
     assert Physics.set_targets_rad is rec._orig
 
@@ -63,6 +63,6 @@ def test_robot_side_alone_commands_the_trials_targets_exactly():
     rec.readings[5] = ((fl, fr, acc, gyro, enc + 0.01), t)
     _, same = rec.robot_side("nao_like", 0.3, 8.0, targets.targets)
     assert not same
-    from sim3d.physics import Physics
+    from sim3d.robot.physics import Physics
 
     assert Physics.sensed is rec._orig

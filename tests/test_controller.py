@@ -6,7 +6,7 @@ from dataclasses import replace
 import pytest
 
 from lipctl.params import robot_preset
-from sim3d.controller import (
+from sim3d.control.controller import (
     ANKLE_JOINT_SIGN,
     ANKLE_TABLE,
     SWING_FRAME_DEFAULT,
@@ -144,7 +144,7 @@ def test_bad_inputs_never_nan():
 
 def test_the_2011_table_runs_through_the_same_path():
     from lipctl.params import RL_PATH as rl
-    from lipctl.policy import load_policy
+    from lipctl.policy_file import load_policy
 
     if not rl.exists():
         pytest.skip("reference controller.rl not present")

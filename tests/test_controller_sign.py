@@ -1,11 +1,12 @@
-"""The ankle sign convention of sim3d.controller, checked on both MuJoCo models (about 1 s of simulation each)."""
+"""The ankle sign convention of sim3d.control.controller, checked on both MuJoCo models (about 1 s of simulation
+each)."""
 
 import numpy as np
 import pytest
 
-from sim3d.controller import ANKLE_JOINT_SIGN
-from sim3d.physics import Physics
-from sim3d.sensors import foot_cop_mm, read_sensors
+from sim3d.control.controller import ANKLE_JOINT_SIGN
+from sim3d.robot.physics import Physics
+from sim3d.robot.sensors import foot_cop_mm, read_sensors
 
 
 @pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from lipctl.policy import shipped_policy
-from sim3d.controller import ControlLoop, SagittalController
-from sim3d.estimator import LipStateEstimator
-from sim3d.fall import FallDetector
-from sim3d.gait import make_gait
-from sim3d.observe import KinematicObserver
-from sim3d.physics import Physics
-from sim3d.sensors import SensorModel, SensorRealism
+from sim3d.control.controller import ControlLoop, SagittalController
+from sim3d.control.estimator import LipStateEstimator
+from sim3d.control.gait import make_gait
+from sim3d.control.observe import KinematicObserver
+from sim3d.robot.fall import FallDetector
+from sim3d.robot.physics import Physics
+from sim3d.robot.sensors import SensorModel, SensorRealism
 
 SPEED_MM_S = {"nao_like": 100.0, "cycloid_like": 70.0}  # moderate: the Cycloid's reported maximum is 70 mm/s
 ROBOTS = ("nao_like", "cycloid_like")
@@ -99,7 +99,7 @@ def test_the_2011_table_closes_the_loop_with_goal_switches():
     Asserted: at least 2 of the 3 starts stay up, and each start that stays up ran every goal for its whole span
     (400 / 600 / 600 control ticks, in that order)."""
     from lipctl.params import RL_PATH
-    from lipctl.policy import load_policy
+    from lipctl.policy_file import load_policy
 
     if not RL_PATH.exists():
         pytest.skip("reference controller.rl not present")

@@ -135,7 +135,7 @@ def test_step_obstacle_env_passes_check_env():
     assert env.action_space.n == 9
     obs, info = env.reset(seed=2, options={"robot": "cycloid_like", "height_mm": 0.0, "sensor_noise": True})
     assert info["seed"] == 2 and env.observation_space.contains(obs)
-    from sim3d.sensors import SensorRealism
+    from sim3d.robot.sensors import SensorRealism
 
     obs2, _ = env.reset(seed=2, options={"realism": SensorRealism(dead_fsr="l_rl")})
     assert env.unwrapped.settings["robot"] == "cycloid_like"  # options hold for the following episodes
@@ -211,7 +211,7 @@ def test_step_obstacle_env_terminates_on_a_fall_and_never_reads_truth(monkeypatc
     reward; the
     observation comes from the estimator and the readings only (MuJoCo's truth helpers are made to fail)."""
     import sim3d  # noqa: F401
-    import sim3d.controller as controller
+    import sim3d.control.controller as controller
 
     def no_truth(*_a, **_k):
         raise AssertionError("the loop read MuJoCo truth")

@@ -7,8 +7,8 @@ import pytest
 
 from lipctl.lip import pendulum_accel_mm_s2
 from lipctl.params import robot_preset
-from sim3d.estimator import PAPER_GAIN, LipStateEstimator, dare_gain, lip_matrices
-from sim3d.sensors import foot_cop_mm
+from sim3d.control.estimator import PAPER_GAIN, LipStateEstimator, dare_gain, lip_matrices
+from sim3d.robot.sensors import foot_cop_mm
 
 LIP = robot_preset("nao_like")
 
@@ -155,7 +155,7 @@ def test_dead_fsr_gives_finite_pivot_and_estimate():
 
 
 def test_measured_noise_dare_gain_for_both_robots():
-    from sim3d.estimator import MEASURED_NOISE
+    from sim3d.control.estimator import MEASURED_NOISE
 
     for robot, noise in MEASURED_NOISE.items():
         lip = robot_preset(robot)

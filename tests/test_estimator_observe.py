@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from sim3d.observe import ImuTiltFilter, KinematicObserver, rot_rp, tilt_from_acc, true_w_mm, true_x_mm
-from sim3d.physics import Physics
-from sim3d.sensors import read_sensors
+from sim3d.control.observe import ImuTiltFilter, KinematicObserver, rot_rp, tilt_from_acc, true_w_mm, true_x_mm
+from sim3d.robot.physics import Physics
+from sim3d.robot.sensors import read_sensors
 
 
 def test_tilt_from_acc_and_rotation_agree():
@@ -52,7 +52,7 @@ def test_kinematic_x_matches_truth_while_standing_and_pushed_by_the_ankles(robot
 def test_kinematic_velocity_and_foot_pitch_while_swaying(robot):
     """Standing, swayed by both ankles: xdot_kin (gyro + differenced encoders through the Jacobian) follows the
     true CoM velocity, and the foot-flat pitch is closer to the truth than the accelerometer's."""
-    from sim3d.observe import true_xdot_mm_s
+    from sim3d.control.observe import true_xdot_mm_s
 
     ph = Physics(robot)
     ph.reset("home", rng=np.random.default_rng(1), perturb_qpos_rad=0.02)

@@ -6,8 +6,8 @@ import pytest
 
 from sim3d.scenario import ControllerChoice, Walker, episode_streams
 
-# 100 ms on the torso; the forces of the runs that measured sim3d.estimator.MEASURED_NOISE (tools/fig9_estimate.py
-# prods 4 N on both robots by default)
+# 100 ms on the torso; the forces of the runs that measured sim3d.control.estimator.MEASURED_NOISE
+# (tools/fig9_estimate.py prods 4 N on both robots by default)
 PROD_N = {"nao_like": 4.0, "cycloid_like": 2.0}
 
 

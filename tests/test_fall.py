@@ -1,4 +1,4 @@
-"""Fall detector (sim3d.fall) on robots that are, and are not, knocked over."""
+"""Fall detector (sim3d.robot.fall) on robots that are, and are not, knocked over."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from sim3d.fall import FallConfig, FallDetector
-from sim3d.physics import Physics
+from sim3d.robot.fall import FallConfig, FallDetector
+from sim3d.robot.physics import Physics
 
 
 def stand_and_push(robot: str, force_n: float, push_s: float = 0.1, seconds: float = 2.0,

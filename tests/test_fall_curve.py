@@ -124,7 +124,7 @@ def test_a_folder_written_before_a_column_was_added_exits_2_before_any_trial(tmp
 
 
 def test_mujoco_trials_are_identical_with_one_or_two_workers(tmp_path):
-    from sim3d.sweep import read_rows, run_sweep
+    from sim3d.experiments.sweep import read_rows, run_sweep
 
     specs = fc.trial_specs("step_obstacle", "nao_like", [4.0], ["on", "off"], 2, 3, 1.5)
     keys = ("trial_id", "fell", "fall_time_s", "max_tilt_deg", "first_contact_s", "obstacle_distance_mm")

@@ -10,11 +10,11 @@ from cli_check import one_line_error
 
 from sim3d import fall_curve as fc
 from sim3d import fault_sweep, push, step_obstacle
-from sim3d.faults import FaultError, Faults
-from sim3d.physics import build_model
+from sim3d.experiments.sweep import PROVENANCE_FILE, ResumeError, claim_folder, provenance
+from sim3d.robot.faults import FaultError, Faults
+from sim3d.robot.physics import build_model
+from sim3d.robot.sensors import read_sensors
 from sim3d.scenario import ControllerChoice, Scenario, make_walker
-from sim3d.sensors import read_sensors
-from sim3d.sweep import PROVENANCE_FILE, ResumeError, claim_folder, provenance
 
 
 def test_faults_text_round_trip_and_ranges():

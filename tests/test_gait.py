@@ -1,4 +1,4 @@
-"""Walk generator logic (sim3d.gait) on synthetic sensor readings: no MuJoCo needed."""
+"""Walk generator logic (sim3d.control.gait) on synthetic sensor readings: no MuJoCo needed."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from lipctl.params import W_RATIO
-from sim3d import gait_kernel
-from sim3d.gait import (
+from sim3d.control import gait_kernel
+from sim3d.control.gait import (
     DT_S,
     Gait,
     GaitParams,
@@ -19,9 +19,9 @@ from sim3d.gait import (
     parabolic_return,
     parabolic_step,
 )
-from sim3d.leg_ik import LegGeometry
-from sim3d.robots import LEG_JOINTS
-from sim3d.sensors import SensorReadings
+from sim3d.robot.leg_ik import LegGeometry
+from sim3d.robot.sensors import SensorReadings
+from sim3d.robot.specs import LEG_JOINTS
 
 NAMES = tuple(f"{s}_{j}" for s in ("l", "r") for j in LEG_JOINTS) + ("head_pitch",)
 FSR = np.array([[0.07025, 0.0299], [0.07025, -0.0231], [-0.03025, 0.0299], [-0.02965, -0.0191]])
@@ -217,8 +217,8 @@ def test_policy_d_moves_the_swing_target_by_5_mm_per_tick() -> None:
 
 def test_targets_beyond_the_leg_are_clamped_and_above_the_hip_refused() -> None:
     """The compiled IK's two outcomes: a target beyond the straight leg is clamped onto its reach (and counted), a
-    target above the hip joint is an UnreachableError naming it, as sim3d.leg_ik.solve raises."""
-    from sim3d.leg_ik import UnreachableError
+    target above the hip joint is an UnreachableError naming it, as sim3d.robot.leg_ik.solve raises."""
+    from sim3d.robot.leg_ik import UnreachableError
 
     g = Gait(ROBOT, PARAMS)
     far = {"l": np.array([0.3, 0.05, -0.1]), "r": np.array([0.0, -0.05, -0.18])}
@@ -236,7 +236,7 @@ def test_state_slots_read_and_write_the_kernel_state() -> None:
     assert set(g.last_foot_targets) == {"l", "r"} and g.state.cop_y_mm is not None
     g.state.x_m = 0.01
     assert g.x_mm == pytest.approx(10.0) and g.state.v[gait_kernel.S_X] == 0.01
-    assert g.state.v[gait_kernel.S_SUPPORT] == 1.0  # the right foot (sim3d.robots.SIDES order)
+    assert g.state.v[gait_kernel.S_SUPPORT] == 1.0  # the right foot (sim3d.robot.specs.SIDES order)
 
 
 def _ground_frame(v: np.ndarray, pitch_rad: float) -> np.ndarray:

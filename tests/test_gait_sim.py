@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
-from sim3d.physics import Physics
+from sim3d.robot.physics import Physics
 from sim3d.walk_check import run_walk
 
 SEEDS = (0, 1, 2)
@@ -39,7 +39,7 @@ def test_open_loop_walk_stays_up(robot: str, mode: str) -> None:
 
 @pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])
 def test_step_period_follows_the_cop_crossings_near_the_nominal_step(robot: str) -> None:
-    from sim3d.gait import make_gait
+    from sim3d.control.gait import make_gait
 
     r = run_walk(robot, "mark", 6.0, 0)
     ts = make_gait(Physics(robot)).p.step_s
@@ -64,7 +64,7 @@ def test_the_gait_never_reads_ground_truth() -> None:
     """Structural check: the gait module touches no simulator state (ground truth, MuJoCo data)."""
     import re
 
-    import sim3d.gait as gait_mod
+    import sim3d.control.gait as gait_mod
 
     with open(gait_mod.__file__) as f:
         src = f.read()

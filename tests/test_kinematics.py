@@ -7,8 +7,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from sim3d.kinematics import Kinematics, q_from_mujoco, qpos_from_pin, v_from_mujoco
-from sim3d.robots import ROBOTS, SIDES
+from sim3d.robot.kinematics import Kinematics, q_from_mujoco, qpos_from_pin, v_from_mujoco
+from sim3d.robot.specs import ROBOTS, SIDES
 
 ROBOT_NAMES = sorted(ROBOTS)
 

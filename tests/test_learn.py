@@ -7,7 +7,7 @@ import pytest
 from lipctl.lip import advance, lip_array, start_phase_ms
 from lipctl.mdp import RewardSpec, action_tables, reward, state_index, training_grid
 from lipctl.params import robot_preset
-from lipctl.policy import load_policy
+from lipctl.policy_file import load_policy
 from lipctl.qlearning import LearnerConfig, replay, train_kernel
 from sim3d import learn
 

@@ -1,4 +1,4 @@
-"""Closed-form leg IK (sim3d.leg_ik): self-consistency with its own forward kinematics (no MuJoCo needed)."""
+"""Closed-form leg IK (sim3d.robot.leg_ik): self-consistency with its own forward kinematics (no MuJoCo needed)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from sim3d.leg_ik import LegAngles, LegGeometry, UnreachableError, ankle_position_m, forward, solve
+from sim3d.robot.leg_ik import LegAngles, LegGeometry, UnreachableError, ankle_position_m, forward, solve
 
 NAO = LegGeometry(thigh_m=0.100, tibia_m=0.1029)
 OFFSET = LegGeometry(thigh_m=0.075, tibia_m=0.075, hip_roll_to_pitch_m=0.01)
@@ -66,7 +66,7 @@ def test_unreachable_points_raise() -> None:
 
 
 def test_clamp_to_reach_keeps_reachable_targets_and_shortens_the_others():
-    from sim3d.leg_ik import clamp_to_reach
+    from sim3d.robot.leg_ik import clamp_to_reach
 
     geom = LegGeometry(thigh_m=0.075, tibia_m=0.075)
     inside = (0.02, 0.01, -0.12)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim3d.gait import GAIT_PRESETS
-from sim3d.kinematics import Kinematics
-from sim3d.leg_ik import LegGeometry, solve
-from sim3d.robots import LEG_JOINTS, get_robot
+from sim3d.control.gait import GAIT_PRESETS
+from sim3d.robot.kinematics import Kinematics
+from sim3d.robot.leg_ik import LegGeometry, solve
+from sim3d.robot.specs import LEG_JOINTS, get_robot
 from sim3d.walk_check import com_height_profile
 
 

@@ -6,8 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim3d.physics import SOLE_FIELDS, Physics, build_model
-from sim3d.robots import FSR_ORDER, G_M_S2, ROBOTS, SIDES, get_robot
+from sim3d.robot.physics import SOLE_FIELDS, Physics, build_model
+from sim3d.robot.specs import FSR_ORDER, G_M_S2, ROBOTS, SIDES, get_robot
 
 ROBOT_NAMES = sorted(ROBOTS)
 
@@ -185,7 +185,7 @@ def _load_generator():
     import importlib.util
     import sys
 
-    from sim3d.robots import MODELS_DIR
+    from sim3d.robot.specs import MODELS_DIR
 
     spec = importlib.util.spec_from_file_location("models_generate", MODELS_DIR / "generate.py")
     mod = importlib.util.module_from_spec(spec)
@@ -205,7 +205,7 @@ def test_committed_mjcf_is_what_the_generator_writes(name):
 
 @pytest.mark.parametrize("name", ROBOT_NAMES)
 def test_servo_speeds_are_the_generators_motor_speeds(name):
-    """The ramp of sim3d.physics uses spec.actuator_speed_rad_s; the generator's motor classes hold the facts."""
+    """The ramp of sim3d.robot.physics uses spec.actuator_speed_rad_s; the generator's motor classes hold the facts."""
     gen = _load_generator()
     motors = gen.ROBOT_TABLES[name]()["motors"]
     spec = get_robot(name)
@@ -234,12 +234,12 @@ def test_view_cli_help_and_no_display_exit_2(tmp_path):
 
 
 def test_the_models_are_package_data_of_an_installed_wheel():
-    """pyproject.toml installs models/ as the package sim3d.robots.MODELS_PACKAGE: every file the robots load must
+    """pyproject.toml installs models/ as the package sim3d.robot.specs.MODELS_PACKAGE: every file the robots load must
     match its package-data globs, or a non-editable install (a wheel) has no models."""
     import tomllib
     from pathlib import Path
 
-    from sim3d.robots import MODELS_PACKAGE
+    from sim3d.robot.specs import MODELS_PACKAGE
 
     root = Path(__file__).resolve().parent.parent
     cfg = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]

@@ -16,8 +16,8 @@ from lipctl import numba_cache
 
 def _cached_kernels():
     for pkg in (lipctl, sim3d):
-        for info in pkgutil.iter_modules(pkg.__path__):
-            mod = importlib.import_module(f"{pkg.__name__}.{info.name}")
+        for info in pkgutil.walk_packages(pkg.__path__, prefix=f"{pkg.__name__}."):  # sub-packages too
+            mod = importlib.import_module(info.name)
             for obj in vars(mod).values():
                 if isinstance(obj, CPUDispatcher) and obj.__module__ == mod.__name__ and obj._cache is not None:
                     impl = getattr(obj._cache, "_impl", None)
@@ -28,7 +28,7 @@ def _cached_kernels():
 def test_every_cached_kernel_uses_the_project_stamp():
     assert numba_cache.install()  # the pinned numba still has the locator list it extends
     kernels = dict(_cached_kernels())
-    assert "sim3d.gait_kernel.gait_tick" in kernels and "lipctl.policy.lookup" in kernels
+    assert "sim3d.control.gait_kernel.gait_tick" in kernels and "lipctl.policy.lookup" in kernels
     for name, locator in kernels.items():
         assert isinstance(locator, numba_cache._ProjectStamped), name
         assert locator.get_source_stamp() == numba_cache.project_stamp(), name

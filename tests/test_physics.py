@@ -1,12 +1,12 @@
-"""sim3d.physics: named readings, control ticks, servo speed limit, obstacles, ground truth, errors."""
+"""sim3d.robot.physics: named readings, control ticks, servo speed limit, obstacles, ground truth, errors."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from sim3d.physics import Box, Physics, build_model, servo_ramp
-from sim3d.robots import G_M_S2, get_robot
+from sim3d.robot.physics import Box, Physics, build_model, servo_ramp
+from sim3d.robot.specs import G_M_S2, get_robot
 
 
 def test_get_robot_lists_valid_names():
@@ -178,7 +178,7 @@ def test_fsrs_read_the_load_on_the_sole_not_a_riser_pushing_on_the_toe():
     the floor's contacts on the soles (the sole's load), not the riser's push."""
     import mujoco
 
-    from sim3d.physics import step_box
+    from sim3d.robot.physics import step_box
     from sim3d.step_obstacle import leading_toe_x_m
 
     phys = Physics("nao_like", obstacles=[step_box(0.004, leading_toe_x_m("nao_like") - 0.0005)])

@@ -11,7 +11,8 @@ import pytest
 from lipctl.evaluate import impulse_table, lookup
 from lipctl.mdp import GOALS, RewardSpec
 from lipctl.params import RL_PATH, ROBOT_PRESETS, robot_preset
-from lipctl.policy import Policy, PolicyError, load_policy, shipped_policy
+from lipctl.policy import Policy, PolicyError, shipped_policy
+from lipctl.policy_file import load_policy
 from lipctl.qlearning import train
 from lipctl.rl2011 import load_rl
 from lipctl.train import PAPER_TRIALS

@@ -12,7 +12,7 @@ from rrd_read import entities, temporal
 
 from sim3d import log as slog
 from sim3d import low_bar, push, reverse, step_obstacle
-from sim3d.robots import get_robot
+from sim3d.robot.specs import get_robot
 from sim3d.scenario import OBSTACLE_DISTANCE_MIN_MM, OBSTACLE_DISTANCE_SPAN_MM
 
 COMMON_KEYS = {"scenario", "robot", "controller", "controller_on", "seed", "duration_s", "fell", "outcome",
@@ -247,7 +247,7 @@ def test_the_bar_distance_is_measured_from_the_foremost_colliding_point():
     bounding spheres too, 24 mm more."""
     import mujoco
 
-    from sim3d.physics import Physics
+    from sim3d.robot.physics import Physics
     bar = low_bar.LowBar(distance_mm=0.0).obstacles(get_robot("nao_like"), np.random.default_rng(0))
     phys = Physics("nao_like", obstacles=bar)
     phys.reset("home")

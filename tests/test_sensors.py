@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from sim3d.sensors import (
+from sim3d.robot.sensors import (
     FsrMonitor,
     SensorModel,
     SensorReadings,

@@ -1,4 +1,4 @@
-"""The FSRs as a rigid sole on four load cells (sim3d.physics: sole_load, rigid_plate_shares, fsr_readings).
+"""The FSRs as a rigid sole on four load cells (sim3d.robot.physics: sole_load, rigid_plate_shares, fsr_readings).
 
 The sole's load and CoP are checked against MuJoCo's contacts read another way (MjData.contact and
 mj_contactForce, not the sole sensor), on a foot standing across a 2 mm step's edge under its mid-sole."""
@@ -9,9 +9,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim3d.physics import SOLE_FIELDS, Physics, fsr_rectangle_m, rigid_plate_shares, sole_load, step_box
-from sim3d.robots import ROBOTS, SIDES
-from sim3d.sensors import foot_cop_mm
+from sim3d.robot.physics import SOLE_FIELDS, Physics, fsr_rectangle_m, rigid_plate_shares, sole_load, step_box
+from sim3d.robot.sensors import foot_cop_mm
+from sim3d.robot.specs import ROBOTS, SIDES
 
 
 def contact_load_and_cop_m(phys: Physics, side: str) -> tuple[float, np.ndarray]:

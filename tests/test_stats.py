@@ -1,9 +1,9 @@
-"""sim3d.stats: Wilson intervals, the P(fall) = 0.5 height, its bootstrap."""
+"""sim3d.experiments.stats: Wilson intervals, the P(fall) = 0.5 height, its bootstrap."""
 
 import numpy as np
 import pytest
 
-from sim3d import stats
+from sim3d.experiments import stats
 
 
 def test_wilson_matches_closed_form():

@@ -1,9 +1,10 @@
-"""sim3d.sweep: results land trial by trial, a rerun resumes, parallel and serial runs agree, an old file is refused."""
+"""sim3d.experiments.sweep: results land trial by trial, a rerun resumes, parallel and serial runs agree, an old file is
+refused."""
 
 import numpy as np
 import pytest
 
-from sim3d import sweep
+from sim3d.experiments import sweep
 
 
 def square_worker(spec):
@@ -167,7 +168,7 @@ def test_a_dead_worker_stops_the_sweep_with_the_arrived_results_saved(tmp_path):
 _SLOW_SWEEP = """
 import sys, time
 from pathlib import Path
-from sim3d import sweep
+from sim3d.experiments import sweep
 
 def slow(spec):
     time.sleep(0.3)
@@ -198,10 +199,12 @@ def test_ctrl_c_on_a_parallel_sweep_is_one_line_and_exit_130(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(tmp_path)}
     proc = subprocess.Popen([sys.executable, str(tmp_path / "slow_sweep.py"), str(out)], cwd=tmp_path, env=env,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 60
-    while len(sweep.read_rows(out)) < 3 and time.monotonic() < deadline:  # running, some trials saved
-        time.sleep(0.1)
+    start = time.monotonic()
+    while len(sweep.read_rows(out)) < 3 and proc.poll() is None and time.monotonic() < start + 60:
+        time.sleep(0.1)  # until it runs and has saved some trials
     before = len(sweep.read_rows(out))
+    # the Ctrl-C must reach a running sweep (200 trials of 0.3 s on 2 workers take 30 s)
+    assert proc.poll() is None and before < 200, (proc.poll(), before, time.monotonic() - start, proc.stderr.read())
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err

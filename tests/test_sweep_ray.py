@@ -1,5 +1,5 @@
-"""sim3d.sweep on Ray (issue 24): the same trials.csv rows as the process pool, a lost worker's trial re-run.
-Skipped when ray is not installed (pip install -e ".[ray]")."""
+"""sim3d.experiments.sweep on Ray (issue 24): the same trials.csv rows as the process pool, a lost worker's trial
+re-run. Skipped when ray is not installed (pip install -e ".[ray]")."""
 
 import csv
 import os
@@ -9,7 +9,7 @@ import pytest
 ray = pytest.importorskip("ray")
 
 from sim3d import fall_curve as fc  # noqa: E402
-from sim3d import sweep  # noqa: E402
+from sim3d.experiments import sweep  # noqa: E402
 
 TIMING = {"wall_s"}
 

@@ -7,7 +7,7 @@ import sys
 import pytest
 from cli_check import one_line_error
 
-from lipctl.policy import load_policy
+from lipctl.policy_file import load_policy
 from lipctl.qlearning import MAX_TRAINING_TRIALS
 
 

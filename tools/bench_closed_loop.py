@@ -52,7 +52,7 @@ LOGGING_TARGET = 1.5  # issue 6: rerun logging costs <= 1.5x
 
 
 def bare_standing_steps_per_s(robot: str, seconds: float) -> float:
-    from sim3d.physics import Physics
+    from sim3d.robot.physics import Physics
 
     phys = Physics(robot)
     phys.reset("home")
@@ -86,7 +86,7 @@ def _episode(robot: str, seconds: float, height_mm: float, rrd: Path | None = No
 def closed_steps_per_s(robot: str, seconds: float, height_mm: float,
                        rrd: Path | None = None) -> tuple[float, float, bool]:
     """(steps/s over the whole run_episode call, steps/s over its tick loop, fell)."""
-    from sim3d.robots import get_robot
+    from sim3d.robot.specs import get_robot
 
     dt = get_robot(robot).physics_dt_s
     t0 = time.perf_counter()
@@ -133,12 +133,12 @@ class StepRecorder:
 
 
 class TargetRecorder:
-    """Wraps sim3d.physics.Physics.set_targets_rad while one episode runs: the Physics, a copy of its data at the
+    """Wraps sim3d.robot.physics.Physics.set_targets_rad while one episode runs: the Physics, a copy of its data at the
     first call (the trial's initial state: targets are set before the first physics step) and every tick's
     targets; `floor` replays them with only the library calls in between."""
 
     def __init__(self) -> None:
-        from sim3d.physics import Physics
+        from sim3d.robot.physics import Physics
 
         self._cls, self._orig = Physics, Physics.set_targets_rad
         self.phys = self.start = None
@@ -185,8 +185,8 @@ class TargetRecorder:
         import pinocchio as pin
         from filterpy.kalman import predict_steadystate, update_steadystate
 
-        from sim3d.estimator import LipStateEstimator
-        from sim3d.observe import KinematicObserver, upright_q
+        from sim3d.control.estimator import LipStateEstimator
+        from sim3d.control.observe import KinematicObserver, upright_q
 
         if self.phys is None:
             raise RuntimeError("no targets were recorded: run an episode inside the recorder first")
@@ -244,13 +244,13 @@ class _RecordedPhysics:
 
 
 class ReadingsRecorder:
-    """Wraps sim3d.physics.Physics.sensed (the control loop's one read per tick; run the episode unlogged, as the
+    """Wraps sim3d.robot.physics.Physics.sensed (the control loop's one read per tick; run the episode unlogged, as the
     rerun log reads it again) while one episode runs; `robot_side` runs a fresh control loop of the same trial on
     those readings with no physics in between: the robot side's own cost, without MuJoCo evicting its code and
     data from the CPU caches."""
 
     def __init__(self) -> None:
-        from sim3d.physics import Physics
+        from sim3d.robot.physics import Physics
 
         self._cls, self._orig = Physics, Physics.sensed
         self.readings: list[tuple[tuple[np.ndarray, ...], float]] = []
@@ -291,14 +291,14 @@ class ReadingsRecorder:
 
 def stage_costs_us(robot: str, seconds: float, height_mm: float) -> tuple[Counter, int]:
     """Wall time per control tick (us) of each stage of the loop, from one instrumented episode."""
-    import sim3d.controller as ctl
-    import sim3d.estimator as est
-    import sim3d.fall as fall
-    import sim3d.gait as gait
-    import sim3d.observe as obs
-    import sim3d.physics as phys
+    import sim3d.control.controller as ctl
+    import sim3d.control.estimator as est
+    import sim3d.control.gait as gait
+    import sim3d.control.observe as obs
+    import sim3d.robot.fall as fall
+    import sim3d.robot.physics as phys
+    import sim3d.robot.sensors as sens
     import sim3d.scenario as scen
-    import sim3d.sensors as sens
 
     stages = [(phys.Physics, "tick", "physics (servo ramp + mj_step)"), (ctl, "read_sensors", "read sensors"),
               (sens.FsrMonitor, "update", "FSR monitor"), (obs.KinematicObserver, "observe", "observer (Pinocchio)"),
@@ -328,7 +328,7 @@ def stage_costs_us(robot: str, seconds: float, height_mm: float) -> tuple[Counte
     never = [label for _, _, label in stages if label not in spent]
     if never:  # the loop no longer calls what the list names: the breakdown would silently leave it out
         raise RuntimeError(f"stage(s) never called in the loop: {', '.join(never)}; update stage_costs_us")
-    from sim3d.robots import get_robot
+    from sim3d.robot.specs import get_robot
 
     ticks = int(round(res.duration_s / get_robot(robot).control_dt_s))
     return Counter({k: 1e6 * v / ticks for k, v in spent.items()}), ticks
@@ -339,7 +339,7 @@ def _parse(argv: list[str] | None):  # noqa: ANN202 (argparse.Namespace)
     import argparse
 
     from sim3d.cli import OneLineErrorParser, fail, positive_int
-    from sim3d.robots import ROBOTS
+    from sim3d.robot.specs import ROBOTS
     from sim3d.scenario import MAX_DURATION_S, UserError
     from sim3d.step_obstacle import MAX_HEIGHT_MM, StepObstacle
 
@@ -370,7 +370,7 @@ def main(argv: list[str] | None = None) -> int:
         args = _parse(argv)
     except SystemExit as done:  # --help, or bad flags (already reported): the status for callers of main()
         return int(done.code or 0)
-    from sim3d.robots import get_robot
+    from sim3d.robot.specs import get_robot
 
     spec, h = get_robot(args.robot), args.height
     dt = spec.physics_dt_s

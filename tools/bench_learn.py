@@ -16,7 +16,7 @@ import argparse
 import time
 from pathlib import Path
 
-from lipctl.policy import load_policy
+from lipctl.policy_file import load_policy
 from sim3d import learn
 from sim3d.scenario import ControllerChoice, run_episode
 

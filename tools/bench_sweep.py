@@ -1,5 +1,5 @@
-"""Sweep throughput: trials/s of one small sim3d.fall_curve sweep with 1 and 2 workers on sim3d.sweep's process
-pool and on a local Ray (issue 24), and Ray's own cost per task.
+"""Sweep throughput: trials/s of one small sim3d.fall_curve sweep with 1 and 2 workers on sim3d.experiments.sweep's
+process pool and on a local Ray (issue 24), and Ray's own cost per task.
 
     python tools/bench_sweep.py                      # 8 trials of a 1 N s push, 2.5 s each, Nao-like, open loop
     python tools/bench_sweep.py --trials 16 --duration 4 --no-ray
@@ -27,9 +27,9 @@ if __package__ in (None, ""):  # run as a script: the checkout's packages
 
 def main(argv: list[str] | None = None) -> int:
     from sim3d.cli import OneLineErrorParser, fail, positive_float, positive_int
+    from sim3d.experiments.sweep import ray_problem, run_sweep
     from sim3d.fall_curve import OUTCOME_COLUMNS, trial_specs, trial_worker
-    from sim3d.robots import ROBOTS
-    from sim3d.sweep import ray_problem, run_sweep
+    from sim3d.robot.specs import ROBOTS
 
     ap = OneLineErrorParser(prog="tools/bench_sweep.py", description=__doc__,
                             formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -81,7 +81,7 @@ def summary(rows: list[tuple]) -> dict[str, dict[str, float]]:
 
 def main(argv: list[str] | None = None) -> int:
     from sim3d.cli import OneLineErrorParser, fail, positive_int, worker_count
-    from sim3d.robots import ROBOTS
+    from sim3d.robot.specs import ROBOTS
 
     prog = "edge_bias"
     ap = OneLineErrorParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
         fail(prog, str(err))
     if not controllers:
         fail(prog, "--controllers needs at least one controller")
-    from sim3d.sweep import provenance
+    from sim3d.experiments.sweep import provenance
 
     jobs = [(r, args.height, s, c, args.noise) for r in robots for c in controllers for s in range(args.seeds)]
     agg: dict[tuple[str, str], dict] = {}

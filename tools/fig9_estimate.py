@@ -1,8 +1,8 @@
 """Fig. 9 equivalent: the estimated x against the true x while the robot marks time and is prodded now and then.
 
 The paper (section V-A) compares the on-board estimate of x with markers tracked visually; here the "markers" are
-MuJoCo's ground truth: whole-body CoM minus the support-foot centre along that foot's heading (sim3d.observe).
-The estimate comes only from what the robot senses (encoders, IMU, FSRs) through sim3d.controller.ControlLoop.
+MuJoCo's ground truth: whole-body CoM minus the support-foot centre along that foot's heading (sim3d.control.observe).
+The estimate comes only from what the robot senses (encoders, IMU, FSRs) through sim3d.control.controller.ControlLoop.
 
     python tools/fig9_estimate.py --robot cycloid_like --seconds 12 --out fig9_cycloid.png
 
@@ -36,12 +36,12 @@ def run(robot: str, seconds: float, push_n: float, push_ms: float, push_every_s:
     """Simulate; returns (records, push start times, fell_at or None)."""
     from tqdm import tqdm
 
-    from sim3d.controller import ControlLoop, SagittalController
-    from sim3d.estimator import MEASURED_NOISE, LipStateEstimator
-    from sim3d.fall import FallDetector
-    from sim3d.gait import make_gait
-    from sim3d.observe import KinematicObserver
-    from sim3d.physics import Physics
+    from sim3d.control.controller import ControlLoop, SagittalController
+    from sim3d.control.estimator import MEASURED_NOISE, LipStateEstimator
+    from sim3d.control.gait import make_gait
+    from sim3d.control.observe import KinematicObserver
+    from sim3d.robot.fall import FallDetector
+    from sim3d.robot.physics import Physics
 
     rng = np.random.default_rng(seed)
     phys = Physics(robot)
@@ -95,14 +95,14 @@ def main(argv: list[str] | None = None) -> int:
                     help=f"time between prods (s), default {PROD_EVERY_S:g}")
     ap.add_argument("--gain", default="paper", help="estimator gain: paper (default) or dare")
     ap.add_argument("--w-source", default="kinematic",
-                    help="estimator's w: kinematic (default, as sim3d.estimator), rule (x/1.2), model")
+                    help="estimator's w: kinematic (default, as sim3d.control.estimator), rule (x/1.2), model")
     ap.add_argument("--controller", action="store_true", help="close the loop with the shipped balance policy")
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the initial perturbation, default 0")
     ap.add_argument("--skip-s", type=float, default=1.0, help="start-up time left out of the RMS (s), default 1")
     ap.add_argument("--out", default="fig9_estimate.png", help="PNG to write")
     args = ap.parse_args(argv)
-    from sim3d.estimator import W_SOURCES
-    from sim3d.robots import ROBOTS
+    from sim3d.control.estimator import W_SOURCES
+    from sim3d.robot.specs import ROBOTS
     from sim3d.scenario import MAX_DURATION_S
 
     if args.robot not in ROBOTS:

@@ -6,7 +6,7 @@
 Each walk is sim3d.scenario's base scenario (no obstacle): balance marks time (0 mm/s), forward / backward walk at
 +-`--speed` with that goal's table, `--seconds` long, one episode per seed (sim3d.scenario.run_episode: the
 perturbed start and streams of that seed). Prints falls / walks per robot and goal, the fall times, and the versions
-and commit (sim3d.sweep.provenance); `--json FILE` writes every episode's result too. One process
+and commit (sim3d.experiments.sweep.provenance); `--json FILE` writes every episode's result too. One process
 (`--workers` > 1: a process pool of that many).
 """
 
@@ -20,7 +20,7 @@ from pathlib import Path
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS
 from sim3d.cli import OneLineErrorParser, positive_float, worker_count
-from sim3d.robots import ROBOTS
+from sim3d.robot.specs import ROBOTS
 
 GOAL_SIGN = {"balance": 0.0, "forward": 1.0, "backward": -1.0}
 
@@ -74,8 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=worker_count, default=1)
     ap.add_argument("--json", default=None, help="write every episode's result to this file")
     args = ap.parse_args(argv)
+    from sim3d.experiments.sweep import provenance
     from sim3d.scenario import ControllerChoice, UserError, load_policies
-    from sim3d.sweep import provenance
 
     try:
         choice = ControllerChoice.parse(args.controller, allow_mismatch=args.allow_mismatch)

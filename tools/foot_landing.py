@@ -10,7 +10,7 @@ true x and x-dot before the exchange and after it (the next tick, on the new sup
 the identified LIP (lipctl.lip.advance with the same table, greedy) does from the robot's true state at the
 previous exchange until its own exchange: its landing w and its x, x-dot after it. Prints the mean and spread of e
 and of x after each exchange (robot and LIP), the first `--steps` exchanges one a line, and the versions and commit
-(sim3d.sweep.provenance). The first second (the gait's start ramp) is left out of the summary.
+(sim3d.experiments.sweep.provenance). The first second (the gait's start ramp) is left out of the summary.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS
 from sim3d.cli import OneLineErrorParser, nonnegative_int, positive_float
-from sim3d.robots import ROBOTS
+from sim3d.robot.specs import ROBOTS
 
 GOAL_SIGN = {"balance": 0.0, "forward": 1.0, "backward": -1.0}
 SKIP_S = 1.0  # the start ramp (GaitParams.start_ramp_s) left out of the summary
@@ -41,9 +41,9 @@ def main(argv: list[str] | None = None) -> int:
 
     from lipctl.identified import read_lip_file, shipped_lip_path
     from lipctl.lip import advance, lip_array
-    from sim3d.observe import true_w_mm, true_x_mm, true_xdot_mm_s
+    from sim3d.control.observe import true_w_mm, true_x_mm, true_xdot_mm_s
+    from sim3d.experiments.sweep import provenance
     from sim3d.scenario import ControllerChoice, UserError, Walker, episode_streams
-    from sim3d.sweep import provenance
 
     try:
         choice = ControllerChoice.parse(args.controller)

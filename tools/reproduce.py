@@ -34,6 +34,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
+from sim3d.sweep import ResumeError, SweepStopped
 
 from lipctl.params import RL_PATH
 from sim3d.cli import (
@@ -50,7 +51,6 @@ from sim3d.cli import (
     values_may_be_negative,
     worker_count,
 )
-from sim3d.sweep import ResumeError, SweepStopped
 
 REPO = Path(__file__).resolve().parents[1]
 MAX_IMPULSE_TRIALS = 1_000_000  # --impulse-n's bound (LIP episodes per push size; the full run takes 200)
@@ -931,8 +931,9 @@ def check_fig10_folders(ctx: Context) -> None:
     """Before any figure runs: each Fig 10 folder's trials.csv, if there is one, can be resumed (one line, exit 2, if
     it lacks a column this code writes, or its trials were made with other versions or another commit and not
     --resume-any: sim3d.sweep.claim_folder)."""
-    from sim3d.fall_curve import OUTCOME_COLUMNS
     from sim3d.sweep import ResumeError, check_resumable, claim_folder
+
+    from sim3d.fall_curve import OUTCOME_COLUMNS
 
     for sub, specs in fig10_sweeps(ctx)[2].values():
         try:
@@ -943,8 +944,9 @@ def check_fig10_folders(ctx: Context) -> None:
 
 
 def fig10(ctx: Context) -> FigureResult:
-    from sim3d.fall_curve import run_trials, write_outputs
     from sim3d.sweep import claim_folder
+
+    from sim3d.fall_curve import run_trials, write_outputs
 
     b = ctx.budget
     levels, controllers, sweeps = fig10_sweeps(ctx)
@@ -1211,9 +1213,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def budget_from_args(args: argparse.Namespace) -> Budget:
+    from sim3d.robots import ROBOTS
+
     from lipctl.qlearning import MAX_TRAINING_TRIALS
     from sim3d.fall_curve import MAX_TRIALS, check_levels, parse_range
-    from sim3d.robots import ROBOTS
     from sim3d.scenario import MAX_DURATION_S
 
     b = QUICK if args.quick else FULL

@@ -36,8 +36,8 @@ def _cases(rl_path: Path | None = None) -> dict[str, tuple]:
     from sim3d.low_bar import LowBar
     from sim3d.push import Push
     from sim3d.reverse import Reverse
+    from sim3d.robot.sensors import SensorRealism
     from sim3d.scenario import SENSOR_NOISE, ControllerChoice
-    from sim3d.sensors import SensorRealism
     from sim3d.step_obstacle import StepObstacle
 
     on, off = ControllerChoice("on"), ControllerChoice("off")

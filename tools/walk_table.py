@@ -5,7 +5,7 @@
     python -m tools.walk_table --steps-only --step-heights 1,2,3,4,5,6 --step-seeds 10
     python -m tools.walk_table --seeds 3 --mark-seconds 10 --walk-seconds 10 --no-steps --gait sway_gain=1
     python -m tools.walk_table --cycle-factors 0.7,0.85,1,1.15,1.3      # sensitivity to the walk cycle T
-    python -m tools.walk_table --calibrate             # measure the speed scales of sim3d.gait.GAIT_PRESETS
+    python -m tools.walk_table --calibrate             # measure the speed scales of sim3d.control.gait.GAIT_PRESETS
     python -m tools.walk_table --speed-table 50,100    # speed reached vs commanded, +-50 and +-100 mm/s
 
 For every robot and mode it prints: falls / runs, torso-height variation (peak to peak, mean over seeds, and the
@@ -13,8 +13,8 @@ worst seed), step period (mean and sd between CoP-crossing support switches), fo
 range over seeds), the largest torso tilt, switches forced by the timeout, and the real-time factor (simulated /
 wall-clock seconds, one core). Then, for each step height, how many walks into the step toppled, and the lowest
 height that toppled at least one (and at least half) of them. With --cycle-factors, instead: 3 seeds x 10 s of
-mark time / forward / backward at T = factor x the LIP-scaled cycle (sim3d.gait.lip_cycle_s). --gait NAME=VALUE
-overrides any sim3d.gait.GaitParams field in every run. Runs one simulation at a time.
+mark time / forward / backward at T = factor x the LIP-scaled cycle (sim3d.control.gait.lip_cycle_s). --gait NAME=VALUE
+overrides any sim3d.control.gait.GaitParams field in every run. Runs one simulation at a time.
 
 Speed calibration (Walk2014 5.4 item 1.6; sim3d.walk_check.calibrate_speed): --calibrate walks 3 seeds x 10 s
 forward and backward at --speed with both scales 1, sets each scale to command / achieved, measures again and takes
@@ -34,9 +34,9 @@ from tqdm import tqdm
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
 from sim3d.cli import OneLineErrorParser, positive_float, positive_int
-from sim3d.gait import GaitParams, lip_cycle_s, make_gait
-from sim3d.physics import Physics
-from sim3d.robots import ROBOTS
+from sim3d.control.gait import GaitParams, lip_cycle_s, make_gait
+from sim3d.robot.physics import Physics
+from sim3d.robot.specs import ROBOTS
 from sim3d.scenario import MAX_DURATION_S, MAX_SPEED_MM_S
 from sim3d.walk_check import (
     CALIBRATION_SECONDS,

@@ -1,9 +1,10 @@
-"""One control tick of the walk generator, compiled: the arithmetic of `sim3d.gait.Gait.step` (that module's
+"""One control tick of the walk generator, compiled: the arithmetic of `sim3d.control.gait.Gait.step` (that module's
 docstring describes what it does and why; this one only holds it in a form numba compiles).
 
 The gait's state lives in one float64 vector (the `S_*` slots) and its parameters in another (`P_*`), which
-`sim3d.gait` builds and reads back through `GaitState`. Support foot: 0 = left, 1 = right (sim3d.robots.SIDES).
-Native float arithmetic: the same seed gives the same trajectory with the same versions on the same machine.
+`sim3d.control.gait` builds and reads back through `GaitState`. Support foot: 0 = left, 1 = right
+(sim3d.robot.specs.SIDES). Native float arithmetic: the same seed gives the same trajectory with the same versions on
+the same machine.
 """
 
 from __future__ import annotations
@@ -14,10 +15,10 @@ import numpy as np
 from numba import njit
 
 from lipctl.params import SWING_STEP_MM
-from sim3d.leg_ik import REACH_MARGIN, SOLVED, ankle_kernel, clamp_kernel, solve_kernel
-from sim3d.sensors import MIN_CONTACT_FORCE_N, cop_kernel
+from sim3d.robot.leg_ik import REACH_MARGIN, SOLVED, ankle_kernel, clamp_kernel, solve_kernel
+from sim3d.robot.sensors import MIN_CONTACT_FORCE_N, cop_kernel
 
-DT_S = 0.01  # control tick (s): both robots' RobotSpec.control_dt_s, checked in sim3d.gait.make_gait
+DT_S = 0.01  # control tick (s): both robots' RobotSpec.control_dt_s, checked in sim3d.control.gait.make_gait
 SWING_STEP_M = SWING_STEP_MM / 1000.0  # |d| of eq 4 per tick (lipctl.params.SWING_STEP_MM, in m)
 
 # state slots (m, s; counters as floats; cop_y NaN = no contact)
@@ -28,13 +29,13 @@ S_FEET = S_BLEND + 6  # 6 slots: the last ankle targets (m from each hip joint),
 S_SWING_CORR = S_FEET + 6  # 3 slots: the swing target's ground-frame correction at landing (m, torso frame)
 N_STATE = S_SWING_CORR + 3
 
-# parameter slots (sim3d.gait.Gait fills them from GaitParams and GaitRobot)
+# parameter slots (sim3d.control.gait.Gait fills them from GaitParams and GaitRobot)
 (P_STEP_S, P_SWING_Q, P_SWING_SPAN, P_SWITCH_FRAC, P_TIMEOUT_STEPS, P_MAX_ACCEL, P_W_RATIO, P_MAX_X, P_START_RAMP,
  P_SWAY_B, P_TAU, P_SWAY_GAIN, P_LIFT, P_BLEND_S, P_FOOT_Z, P_COM_X_REL_HIP, P_CENTRE_X, P_STANCE_Y, P_HIP_Y, P_THIGH,
  P_TIBIA, P_ROLL_TO_PITCH) = range(22)
 N_PARAMS = P_ROLL_TO_PITCH + 1
 
-UNREACHABLE = -1  # gait_tick's status when a leg target is out of reach after clamping: sim3d.gait raises
+UNREACHABLE = -1  # gait_tick's status when a leg target is out of reach after clamping: sim3d.control.gait raises
 
 
 @njit(cache=True)
@@ -183,7 +184,7 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
               x_mm: float, has_d: bool, d: float, offset_l_rad: float, offset_r_rad: float,
               out: np.ndarray, has_pitch: bool = False, pitch_rad: float = 0.0, has_w: bool = False,
               w_mm: float = 0.0) -> int:
-    """One 10 ms tick (sim3d.gait.Gait.step) at the commanded feet speed v_cmd (m/s, GaitParams.feet_speed_m_s):
+    """One 10 ms tick (sim3d.control.gait.Gait.step) at the commanded feet speed v_cmd (m/s, GaitParams.feet_speed_m_s):
     the targets go into out; returns 0, or UNREACHABLE. has_pitch: the swing foot is placed in the ground frame of
     a torso pitched by pitch_rad (the estimate) and kept parallel to the ground (swing_in_ground_frame). has_w (with
     has_d and has_x): the swing foot's target is w_mm, the policy's own w after this tick's d (the estimator's eq-4

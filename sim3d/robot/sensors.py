@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from lipctl.params import PAPER_PERIOD_MS
-from sim3d.robots import FSR_ORDER, SIDES
+from sim3d.robot.specs import FSR_ORDER, SIDES
 
 MOV_FRAC = 0.4  # section V-A: fraction of the walk cycle each foot swings
 MIN_CONTACT_FORCE_N = 1.0  # below this total normal force a foot (or both feet) is "not in contact"
@@ -151,7 +151,7 @@ class SensorReadings(NamedTuple):
     """One control tick of what the robot senses (the sensors' own units).
 
     fsr_l_n, fsr_r_n: (4,) normal forces (N) in FSR_ORDER; imu_acc_m_s2: (3,) accelerometer, IMU frame (+g upright);
-    imu_gyro_rad_s: (3,) gyro, IMU frame (the mean rate over the last tick: sim3d.physics.Physics.sensed);
+    imu_gyro_rad_s: (3,) gyro, IMU frame (the mean rate over the last tick: sim3d.robot.physics.Physics.sensed);
     encoders_rad: (n,) joint positions in the robot spec's actuator order; time_s: simulation time of the reading.
     """
 
@@ -169,8 +169,8 @@ class SensorReadings(NamedTuple):
 
 
 def read_sensors(phys) -> SensorReadings:
-    """The readings of a `sim3d.physics.Physics` (duck-typed, anything with its `sensed()` and `time_s`: this module
-    does not import MuJoCo)."""
+    """The readings of a `sim3d.robot.physics.Physics` (duck-typed, anything with its `sensed()` and `time_s`: this
+    module does not import MuJoCo)."""
     fl, fr, acc, gyro, enc = phys.sensed()
     return SensorReadings(fsr_l_n=fl, fsr_r_n=fr, imu_acc_m_s2=acc, imu_gyro_rad_s=gyro, encoders_rad=enc,
                           time_s=phys.time_s)

@@ -27,7 +27,7 @@ def _models_dir() -> Path:
     """The folder of the MJCF models: models/ beside this package when that is a checkout (a source tree, or an
     editable install), so that this code never reads another install's copy; else the installed package
     MODELS_PACKAGE (a wheel)."""
-    checkout = Path(__file__).resolve().parent.parent / "models"
+    checkout = Path(__file__).resolve().parents[2] / "models"
     if (checkout / "nao_like" / "scene.xml").is_file():
         return checkout
     found = importlib.util.find_spec(MODELS_PACKAGE)
@@ -84,7 +84,7 @@ class RobotSpec:
     tibia_m: float  # knee axis to ankle point
     ankle_to_sole_m: float  # ankle point to the sole plane (the `s_sole` site lies straight below the ankle)
     # feet: the sole (collision box `s_foot_collision`, what touches anything) and, inside it, the rectangle of
-    # the 4 force-sensing points among which sim3d.physics shares the sole's load
+    # the 4 force-sensing points among which sim3d.robot.physics shares the sole's load
     fsr_pos_left_m: tuple[tuple[float, float, float], ...]  # ankle frame, FSR_ORDER, left foot (a rectangle)
     foot_centre_left_m: tuple[float, float, float]  # centre of the sensing rectangle on the sole, ankle frame
     foot_length_m: float  # sensing (FSR) rectangle length, x: the span the sensed CoP can show
@@ -99,7 +99,7 @@ class RobotSpec:
     control_steps: int  # physics steps per control tick (10 -> 100 Hz)
     lip: LipParams
     # published sensor ranges, kept as facts: nothing applies them (the MJCF's readings are ideal, and
-    # sim3d.sensors.SensorRealism adds noise, bias, latency and faults, not saturation)
+    # sim3d.robot.sensors.SensorRealism adds noise, bias, latency and faults, not saturation)
     fsr_max_n: float = math.inf  # per force sensor
     imu_acc_max_m_s2: float = math.inf  # per axis
     imu_gyro_max_rad_s: float = math.inf  # per axis
@@ -123,7 +123,7 @@ class RobotSpec:
 
     def fsr_sensors(self, side: str) -> tuple[str, ...]:
         """The names of one foot's 4 FSR readings in FSR_ORDER, which are also the names of the sites that mark
-        their points in the model (the readings are derived from `sole_load_sensor` by sim3d.physics)."""
+        their points in the model (the readings are derived from `sole_load_sensor` by sim3d.robot.physics)."""
         return tuple(f"{check_side(side)}_fsr_{k}" for k in FSR_ORDER)
 
     def sole_load_sensor(self, side: str) -> str:

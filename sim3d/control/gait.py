@@ -27,11 +27,11 @@ What it does each control tick (`Gait.step(readings, command) -> joint targets`)
    if the command carries one and otherwise the kinematic value from the encoders; with foot placement on
    (command.placement_d in {-1, 0, 1}) w moves instead by d * 5 mm per tick (eq 4), starting each step from the
    foot's actual place (eq 7).
-5. Closed-form IK (sim3d.leg_ik) for both legs, torso upright, feet parallel to the ground, hip yaw 0; the ankle-pitch
-   offset of the command (the controller's delta-f, rad) is added to the support foot's ankle pitch. Given the
-   estimated torso pitch (the control loop's, issue 20), the swing foot's landing is placed in the ground frame, at
+5. Closed-form IK (sim3d.robot.leg_ik) for both legs, torso upright, feet parallel to the ground, hip yaw 0; the
+   ankle-pitch offset of the command (the controller's delta-f, rad) is added to the support foot's ankle pitch. Given
+   the estimated torso pitch (the control loop's, issue 20), the swing foot's landing is placed in the ground frame, at
    the support foot plus x + w, and the swing foot is kept parallel to the ground, not to a leaning torso
-   (sim3d.gait_kernel.swing_in_ground_frame).
+   (sim3d.control.gait_kernel.swing_in_ground_frame).
 
 Only sensed quantities enter: encoders (feet positions), the FSRs (CoP) and, if given, the estimator's x. Never
 ground truth. Units: the gait works in m, s, rad internally; the command and the exposed phase are in the paper's
@@ -47,17 +47,18 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from lipctl.params import W_RATIO, LipParams
-from sim3d import gait_kernel as gk
-from sim3d.gait_kernel import DT_S, lip_sway_m, parabolic_return, parabolic_step
-from sim3d.leg_ik import LegGeometry, clamp_to_reach, solve
-from sim3d.robots import G_M_S2, LEG_JOINTS, SIDES, RobotSpec
-from sim3d.sensors import MOV_FRAC, SensorReadings
-from sim3d.slots import Slot
+from sim3d.control import gait_kernel as gk
+from sim3d.control.gait_kernel import DT_S, lip_sway_m, parabolic_return, parabolic_step
+from sim3d.control.slots import Slot
+from sim3d.robot.leg_ik import LegGeometry, clamp_to_reach, solve
+from sim3d.robot.sensors import MOV_FRAC, SensorReadings
+from sim3d.robot.specs import G_M_S2, LEG_JOINTS, SIDES, RobotSpec
 
 # "mid-stride" (section IV's direction switch) as a swing-fraction window: chosen, not measured; 0.15 of the swing
 # (~190 ms on the Nao-like, ~160 ms on the Cycloid-like) is 2-3 control ticks, so every step has a tick in it
 MID_SWING_FRAC = (0.45, 0.6)
-# parabolic_step, parabolic_return and lip_sway_m (the profiles) are compiled in sim3d.gait_kernel, with the tick
+# parabolic_step, parabolic_return and lip_sway_m (the profiles) are compiled in sim3d.control.gait_kernel, with
+# the tick
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -74,7 +75,7 @@ class GaitParams:
     com_height_m: float  # h of the coronal LIP that shapes the sway (the model's CoM height in the walk posture)
     sway_gain: float = 1.0  # 1 = the LIP sway whose CoP is at the foot centre, 0 = no sway (foot lift only)
     stance_y_m: float = 0.0  # extra lateral foot offset outwards from below the hip joint
-    mov_frac: float = MOV_FRAC  # section V-A (sim3d.sensors.MOV_FRAC)
+    mov_frac: float = MOV_FRAC  # section V-A (sim3d.robot.sensors.MOV_FRAC)
     switch_frac: float = 0.75  # Walk2014 5.4 item 6: a CoP sign change counts after 3/4 of the step
     timeout_steps: float = 3.0  # ... or the switch is forced after 3 nominal steps
     w_ratio: float = W_RATIO  # section V-B: w = x / 1.2
@@ -134,7 +135,7 @@ class GaitRobot:
 
     @classmethod
     def from_spec(cls, spec: RobotSpec, home_ctrl: np.ndarray) -> GaitRobot:
-        """From a sim3d.robots.RobotSpec; home_ctrl = the actuator targets of its home keyframe."""
+        """From a sim3d.robot.specs.RobotSpec; home_ctrl = the actuator targets of its home keyframe."""
         if spec.hip_offset_x_m != 0.0:
             raise ValueError(f"{spec.name}: the gait assumes the hip points level with the torso origin in x")
         return cls(
@@ -198,7 +199,7 @@ class WalkCommand:
 
 class GaitState:
     """The gait's internal state, exposed for logging and for the estimator (m, s): named views of the state vector
-    `v` that sim3d.gait_kernel updates in place (its S_* slots)."""
+    `v` that sim3d.control.gait_kernel updates in place (its S_* slots)."""
 
     tp_s = Slot(gk.S_TP)  # time since the last support switch
     elapsed_s = Slot(gk.S_ELAPSED)
@@ -245,7 +246,7 @@ class Gait:
     Public read-outs: `support` ('l'/'r'), `t_ms` (gait time in the paper's cycle, 0 at right-support start, T/2 at
     left-support start), `x_mm`, `w_mm` (swing-foot centre minus CoM), `w_target_mm`, `state` (all internals),
     `last_foot_targets` (ankle positions relative to each hip joint, m).
-    The tick's arithmetic is compiled (sim3d.gait_kernel.gait_tick); this class holds its parameters and state.
+    The tick's arithmetic is compiled (sim3d.control.gait_kernel.gait_tick); this class holds its parameters and state.
     """
 
     def __init__(self, robot: GaitRobot, params: GaitParams, first_support: str = "l") -> None:
@@ -351,9 +352,10 @@ class Gait:
         """`step` on a command's fields, checked as WalkCommand checks them (the control loop's call at every
         tick, without building a WalkCommand). torso_pitch_rad (the estimate; None: the torso taken as upright):
         the swing foot lands in the ground frame, at the support foot plus x + w of the CoM, and is kept parallel
-        to the ground (section V), so that a torso lean is not a step error (sim3d.gait_kernel.swing_in_ground_frame;
-        issue 20). w_mm (with placement_d and x_mm; None: the gait's own): the policy's w after this tick's d, where
-        the swing foot is aimed (sim3d.gait_kernel.gait_tick's has_w)."""
+        to the ground (section V), so that a torso lean is not a step error
+        (sim3d.control.gait_kernel.swing_in_ground_frame; issue 20). w_mm (with placement_d and x_mm; None: the gait's
+        own): the policy's w after this tick's d, where the swing foot is aimed (sim3d.control.gait_kernel.gait_tick's
+        has_w)."""
         check_command(forward_mm_s, placement_d)
         offset_l, offset_r = (0.0, 0.0) if ankle_offsets_lr_rad is None else ankle_offsets_lr_rad
         d = placement_d
@@ -380,7 +382,8 @@ class Gait:
         return targets
 
     def _raise_unreachable(self, feet: dict[str, np.ndarray]) -> None:
-        """The UnreachableError of the first foot target the IK cannot reach after clamping (sim3d.leg_ik.solve's)."""
+        """The UnreachableError of the first foot target the IK cannot reach after clamping
+        (sim3d.robot.leg_ik.solve's)."""
         for side in SIDES:
             solve(self.robot.leg, *clamp_to_reach(self.robot.leg, *map(float, feet[side]))[0])
         raise AssertionError("the gait kernel reported an unreachable target that solves")
@@ -463,7 +466,7 @@ def calibrate_com(spec: RobotSpec, params: GaitParams, home_ctrl: np.ndarray, it
     The feet are placed so that the CoM is above the foot centre; as that moves the legs, a few fixed-point
     iterations settle it (to < 1e-6 m). Returns a copy of params with both fields set.
     """
-    from sim3d.kinematics import Kinematics  # Pinocchio; imported here so the pure gait logic does not need it
+    from sim3d.robot.kinematics import Kinematics  # Pinocchio; imported here so the pure gait logic does not need it
 
     kin = Kinematics(spec)
     robot = GaitRobot.from_spec(spec, home_ctrl)
@@ -495,7 +498,7 @@ def gait_params(spec: RobotSpec, home_ctrl: np.ndarray, **overrides: float) -> G
     return p
 
 
-def make_gait(phys, **overrides: float) -> Gait:  # noqa: ANN001 (sim3d.physics.Physics; not imported: no MuJoCo here)
+def make_gait(phys, **overrides: float) -> Gait:  # noqa: ANN001 (sim3d.robot.physics.Physics; not imported: no MuJoCo here)
     """The gait for a Physics wrapper's robot with the chosen parameters (see gait_params)."""
     if phys.spec.control_dt_s != DT_S:
         raise ValueError(f"{phys.spec.name}: control tick {phys.spec.control_dt_s} s, the gait runs at {DT_S} s")

@@ -3,29 +3,29 @@ capture point, as the ankle policy and as swing-foot placement.
 
 Every baseline reads only what the robot senses: the gyro (after the sensor model), the Kalman estimate of the
 paper's state (x, x-dot, w, t) and the FSRs' CoP through the same section V-B c x p -> delta_f table the learned
-policy goes through (sim3d.controller). Never MuJoCo's truth.
+policy goes through (sim3d.control.controller). Never MuJoCo's truth.
 
 `GyroFeedback` (controller names `gyro`, `NAME+gyro`). rUNSWift's Walk2014 (the 2014 code release,
 robot/motion/generator/Walk2014Generator.cpp, "7. Sagittal Balance"; facts in ../shared/reference/walk2014-feedback.md):
 every 10 ms motion tick filteredGyroY = 0.8 filteredGyroY + 0.2 gyroY, and filteredGyroY / 25 (rad) is added to the
 stance ankle's pitch while walking. Sign, mapped to the models (tested on a lean in tests/test_baselines.py): the
 IMU's y is the robot's left, so pitching forward (nose down) is a positive y rate; the models' positive ankle pitch
-turns the toe down (sim3d.controller's sign convention), which moves the CoP toward the toe and pushes the body back.
-So a forward pitch rate gives a positive (toe-down) offset, as on the Nao, whose joint and gyro conventions are the
-same (pitch about +y).
+turns the toe down (sim3d.control.controller's sign convention), which moves the CoP toward the toe and pushes the body
+back. So a forward pitch rate gives a positive (toe-down) offset, as on the Nao, whose joint and gyro conventions are
+the same (pitch about +y).
 
 `CapturePointPolicy` (controller names `cp-ankle`, `cp-step`). The LIP's capture point, relative to the support
 foot's centre, is xi = x + x-dot / omega, omega = sqrt(g / h), h the robot's CoM height in its walk posture
-(sim3d.gait.GaitParams.com_height_m: 264 mm Nao-like, 188 mm Cycloid-like). Its analytic ankle answer "where should
-the CoP go": c = the pivot nearest to xi among the three the tables use (-L/2, 0, +L/2 of the sensing span L), i.e.
-c = sign(xi) with a dead band of +-L/4 -- the same thresholds sim3d.controller.discretise_cop puts on the measured
-CoP p. With `cp-step` the policy also places the swing foot: its target w (the swing foot's x from the CoM, mm, as
-the paper's w) is the capture point's, w_cp = x-dot / omega - b, where b = s / (exp(omega Ts) - 1) is the offset
+(sim3d.control.gait.GaitParams.com_height_m: 264 mm Nao-like, 188 mm Cycloid-like). Its analytic ankle answer "where
+should the CoP go": c = the pivot nearest to xi among the three the tables use (-L/2, 0, +L/2 of the sensing span L),
+i.e. c = sign(xi) with a dead band of +-L/4 -- the same thresholds sim3d.control.controller.discretise_cop puts on the
+measured CoP p. With `cp-step` the policy also places the swing foot: its target w (the swing foot's x from the CoM, mm,
+as the paper's w) is the capture point's, w_cp = x-dot / omega - b, where b = s / (exp(omega Ts) - 1) is the offset
 at which a steady LIP walk of step s = v Ts (v the walk's speed command, Ts = T / 2 the step time) lands its foot
 behind the capture point (Englsberger et al. 2011's DCM offset; b = 0 marking time, where stepping onto the capture
 point brings the CoM to rest over the new foot). The policy's d moves the commanded w toward w_cp by one eq-4 step of
 5 mm per tick, with a dead band of half a step, so it goes through the gait's same swing interface (its reach
-limit sim3d.gait.GaitParams.max_x_m, its swing window) as the learned table's d.
+limit sim3d.control.gait.GaitParams.max_x_m, its swing window) as the learned table's d.
 """
 
 from __future__ import annotations

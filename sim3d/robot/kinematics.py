@@ -18,7 +18,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pinocchio as pin
 
-from sim3d.robots import RobotSpec, get_robot
+from sim3d.robot.specs import RobotSpec, get_robot
 
 
 def q_from_mujoco(qpos: np.ndarray) -> np.ndarray:

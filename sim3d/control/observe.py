@@ -5,7 +5,7 @@ Sensed (what the filter may use):
   the gravity direction seen by the accelerometer (yaw is unobservable without a compass and is not needed: x is
   measured along the walking direction, the torso's heading);
 - torso pitch (pitch_source 'foot', the default): the gyro's pitch rate (its mean over the tick,
-  sim3d.physics.Physics.sensed) integrated and pulled (gain
+  sim3d.robot.physics.Physics.sensed) integrated and pulled (gain
   `foot_pitch_gain` 0.05 per tick, a 0.2 s time constant) toward the pitch the encoders give with the support foot
   flat on the ground -- section V: "the support foot is assumed to be close to flat on the ground" -- except while
   the foot-flat pitch and the gyro-carried one differ by more than a gate (`FOOT_TILT_GATE_RAD`: the foot stands
@@ -16,8 +16,8 @@ Sensed (what the filter may use):
   prods; at commit 7f918d9, before the gait's speed calibration). Roll stays from the accelerometer: the feet roll
   by 28-35 mrad while rocking, so foot-flat would be worse there, and roll hardly changes x;
 - x_kin (mm): CoM minus support-foot centre along the walking direction, from the encoders plus that tilt through
-  Pinocchio (sim3d.kinematics): the base is put at the origin with the roll/pitch above and zero yaw, the joints at
-  the encoder angles; the CoM and the support foot's centre (RobotSpec.foot_centre_m) are then compared (with the
+  Pinocchio (sim3d.robot.kinematics): the base is put at the origin with the roll/pitch above and zero yaw, the joints
+  at the encoder angles; the CoM and the support foot's centre (RobotSpec.foot_centre_m) are then compared (with the
   TRUE tilt this x equals the ground truth to 1e-13 mm: all of x_kin's error is the tilt's);
 - xdot_kin (mm/s): the CoM's velocity relative to the support-foot centre, J(q) v through Pinocchio with v = the
   gyro (torso rate, body frame) and the differenced encoders (joint rates over the last tick), base linear velocity
@@ -44,9 +44,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from sim3d.robots import SIDES, RobotSpec, get_robot
-from sim3d.sensors import SensorReadings
-from sim3d.slots import Slot
+from sim3d.control.slots import Slot
+from sim3d.robot.sensors import SensorReadings
+from sim3d.robot.specs import SIDES, RobotSpec, get_robot
 
 
 @njit(cache=True)
@@ -141,7 +141,7 @@ def tilt_update(v: np.ndarray, dt_s: float, acc_gain: float, startup_gain: float
 
 
 class KinematicObservation(NamedTuple):
-    """One tick's observations for sim3d.estimator (mm, mm/s^2); None where a reading was unusable."""
+    """One tick's observations for sim3d.control.estimator (mm, mm/s^2); None where a reading was unusable."""
 
     x_kin_mm: float | None
     w_kin_mm: float | None
@@ -167,7 +167,7 @@ class KinematicObserver:
                  velocity: bool = True, foot_tilt_gate_rad: float | None = None):
         import pinocchio  # only needed here (true_x_mm and friends work without it)
 
-        from sim3d.kinematics import Kinematics
+        from sim3d.robot.kinematics import Kinematics
 
         self._pin = pinocchio
         if pitch_source not in PITCH_SOURCES:
@@ -335,8 +335,8 @@ def upright_q(q: np.ndarray, enc: np.ndarray, q_idx: np.ndarray) -> None:
 # pitch_update's gate (rad): the support foot counts as not flat while its flat-foot pitch and the gyro-carried pitch
 # differ by more. Measured by `python tools/edge_bias.py` (2 mm step trials, on and off, 4 seeds; x_est - x_true
 # while the support sole touches floor and step) and its --height 0 (flat ground), with the gyro read as its mean
-# rate over the tick (sim3d.physics.Physics.sensed; the point sample drifted 4 mrad/s, which the foot-flat pull had
-# to hide and so dragged the pitch onto a tilted sole): Nao-like, no gate +3.3 / +3.6 mm (on / off) on the edge,
+# rate over the tick (sim3d.robot.physics.Physics.sensed; the point sample drifted 4 mrad/s, which the foot-flat pull
+# had to hide and so dragged the pitch onto a tilted sole): Nao-like, no gate +3.3 / +3.6 mm (on / off) on the edge,
 # 8 mrad -1.2 / +0.9 mm, 0.2 mm RMS flat either way; Cycloid-like, no gate +2.1 / +2.3 mm, 8 mrad -0.2 / +0.7 mm,
 # 0.4-0.5 mm RMS flat (0.5-0.6 mm without the gate). Before, with the sampled gyro, the gate made the Cycloid's flat
 # tracking worse (its accelerometer pitch is biased while walking) and it had none.
@@ -424,7 +424,7 @@ def _heading(rot: np.ndarray) -> np.ndarray:
 # ---- ground truth (MuJoCo) -------------------------------------------------------------------------------------
 
 
-def true_foot_centre_m(phys, side: str) -> np.ndarray:  # noqa: ANN001 (sim3d.physics.Physics)
+def true_foot_centre_m(phys, side: str) -> np.ndarray:  # noqa: ANN001 (sim3d.robot.physics.Physics)
     """World position of the support-foot centre (RobotSpec.foot_centre_m in the true foot pose)."""
     return phys.truth.foot_pos_m(side) + phys.truth.foot_rot(side) @ np.asarray(phys.spec.foot_centre_m(side))
 

@@ -1,17 +1,17 @@
 """Faults and randomisation of one episode: what the robot senses or how it acts, never the ground truth.
 
     --dead-fsr NAME      one force sensor reads 0 N throughout (NAME as the models' FSRs: {l,r}_{fl,fr,rl,rr});
-                         sim3d.sensors.SensorRealism.dead_fsr
+                         sim3d.robot.sensors.SensorRealism.dead_fsr
     --fsr-dropout P      per control tick and per foot, the chance that the foot's 4 FSRs read NaN (a lost packet);
                          SensorRealism.fsr_dropout_prob
     --imu-bias DEG_S     a constant gyro pitch-rate (y, IMU frame) bias in deg/s, added to any --sensor-noise bias;
                          SensorRealism.imu_gyro_bias_rad_s
     --latency-ms MS      every servo command acts MS / 10 control ticks late (whole ticks of 10 ms, as the Nao's DCM
-                         cycle delivers them): sim3d.controller.ControlLoop's command delay
+                         cycle delivers them): sim3d.control.controller.ControlLoop's command delay
     --mass-error PCT     every body of the simulated robot PCT % heavier (inertias too, the CoM where it was); the
-                         gait, observer, estimator and controller keep the nominal robot: sim3d.physics.build_spec
+                         gait, observer, estimator and controller keep the nominal robot: sim3d.robot.physics.build_spec
     --friction MU        the sliding friction of the feet on the floor and the obstacles (default the models' 0.7):
-                         sim3d.physics.build_spec
+                         sim3d.robot.physics.build_spec
 
 `Faults` carries them (all off by default); `Faults.text` is their canonical one-line form (only the ones set), which
 sim3d.fall_curve and sim3d.fault_sweep put into their trial ids and trials.csv, and `Faults.from_text` reads back.
@@ -25,10 +25,10 @@ import argparse
 import math
 from dataclasses import dataclass, fields, replace
 
-from sim3d.robots import FSR_ORDER, SIDES
+from sim3d.robot.specs import FSR_ORDER, SIDES
 
 DEAD_FSR_CHOICES: tuple[str, ...] = tuple(f"{s}_{p}" for s in SIDES for p in FSR_ORDER)  # sensors.DEAD_FSR_NAMES
-CONTROL_TICK_MS = 10.0  # both robots' control tick (RobotSpec.control_dt_s; sim3d.gait_kernel.DT_S)
+CONTROL_TICK_MS = 10.0  # both robots' control tick (RobotSpec.control_dt_s; sim3d.control.gait_kernel.DT_S)
 MAX_LATENCY_MS = 500.0  # a sanity bound: 50 ticks, a whole walk cycle
 MAX_IMU_BIAS_DEG_S = 90.0
 MASS_ERROR_RANGE_PCT = (-50.0, 100.0)  # exclusive below (a massless robot), inclusive above
@@ -106,11 +106,11 @@ class Faults:
                 raise FaultError(f"fault {name}: expected a number, got {value!r}") from None
         return cls(**values)
 
-    def realism(self, base):  # noqa: ANN001, ANN201 (sim3d.sensors.SensorRealism | None, the same back)
+    def realism(self, base):  # noqa: ANN001, ANN201 (sim3d.robot.sensors.SensorRealism | None, the same back)
         """`base` (None: ideal sensors) with this fault set's sensor faults added; None when there are none."""
         if self.dead_fsr is None and self.fsr_dropout == 0 and self.imu_bias_deg_s == 0:
             return base
-        from sim3d.sensors import SensorRealism
+        from sim3d.robot.sensors import SensorRealism
 
         r = SensorRealism() if base is None else base
         bx, by, bz = r.imu_gyro_bias_rad_s

@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 from numba import njit
 
-from sim3d.robots import SIDES, RobotSpec, check_side, get_robot
+from sim3d.robot.specs import SIDES, RobotSpec, check_side, get_robot
 
 
 @dataclass(frozen=True)
@@ -85,7 +85,7 @@ def build_spec(robot: str | RobotSpec, obstacles: Sequence[Box] = (), mass_scale
                friction_mu: float | None = None) -> mujoco.MjSpec:
     """The scene's MjSpec with the obstacles added (static bodies with one box geom each).
 
-    Faults of the simulated world (sim3d.faults; the robot's gait, observer, estimator and controller keep the
+    Faults of the simulated world (sim3d.robot.faults; the robot's gait, observer, estimator and controller keep the
     nominal model): mass_scale multiplies every robot body's mass and inertia (its CoM stays where it was);
     friction_mu (None: the models') is the sliding friction of the feet's collision geoms, which govern every
     contact of a foot (priority 1), and of the floor, which the obstacles copy."""

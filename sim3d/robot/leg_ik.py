@@ -24,7 +24,6 @@ import numpy as np
 from numba import njit
 
 
-
 @dataclass(frozen=True)
 class LegGeometry:
     """The link lengths the closed form needs (m)."""
@@ -57,7 +56,7 @@ class LegAngles:
     ankle_roll: float
 
     def as_array(self) -> np.ndarray:
-        """The angles in sim3d.robots.LEG_JOINTS order."""
+        """The angles in sim3d.robot.specs.LEG_JOINTS order."""
         return np.array([self.hip_yaw, self.hip_roll, self.hip_pitch, self.knee, self.ankle_pitch, self.ankle_roll])
 
 

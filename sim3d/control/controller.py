@@ -1,7 +1,7 @@
 """The learned policy in the loop: section V-B of the paper.
 
 Per control tick (100 Hz):
-1. the policy table pi(x, xdot, w, t) = (c, d) is looked up on the ESTIMATED state (sim3d.estimator);
+1. the policy table pi(x, xdot, w, t) = (c, d) is looked up on the ESTIMATED state (sim3d.control.estimator);
 2. the measured CoP of the support foot (eq 9) is discretised to p in {-1, 0, 1} (close to the back / between /
    close to the front), relative to the foot centre, with thresholds at +-`cop_threshold_frac` of the foot length;
 3. inside the single-support windows of eq 9 only, the ankle action is the section V-B table (`ANKLE_TABLE`):
@@ -10,7 +10,7 @@ Per control tick (100 Hz):
 4. the action sets the support ankle's pitch offset, which the gait adds to that ankle's pitch target
    (`ControllerConfig.ankle_mode`, see "The mapping" below);
 5. with foot placement on, the policy's d goes to the gait, which moves the swing-foot target by d x 5 mm (eq 4);
-   otherwise the gait keeps its own rule w = x / 1.2 (section V-B, sim3d.gait).
+   otherwise the gait keeps its own rule w = x / 1.2 (section V-B, sim3d.control.gait).
 
 Sign convention. The paper's table gives a in units of delta_f with a > 0 moving the CoP toward the heel (c = -1,
 p = 0 -> a = +delta_f). The models' ankle pitch rotates about +y (y left), so a positive angle turns the foot's +x
@@ -35,7 +35,7 @@ Measured (nao_like, backward pushes while marking time, 16 trials a level, the s
 0/0/0/0/0/3/2, 'displace' 0/0/0/0/0/0/3, off 0/0/0/0/0/1/4; at 1.8 and 2.0 N s 6 and 16, 10 and 14, off 13 and 15;
 Cycloid-like at 1.0/1.1/1.2 N s 0/3/16, 0/1/15, off 0/0/15. The two readings do not differ beyond the intervals;
 'displace' is the default as the bounded action the paper's text describes. What the loop lost by was the lean's
-step error (sim3d.gait_kernel.swing_in_ground_frame), not the ankle's reading.
+step error (sim3d.control.gait_kernel.swing_in_ground_frame), not the ankle's reading.
 The delta_f of each reading is its own (`DELTA_F_RAD`): 0.5 deg per tick to integrate (below); 1.5 deg to displace,
 so that 2 delta_f = 3 deg, the offset whose torque kp * theta puts the whole weight's CoP at the foot edge (below).
 
@@ -55,7 +55,7 @@ the CoM then accelerates backward and the CoP follows it back within ~200 ms -- 
 - A foot outside its own single-support window has its offset returned toward 0 at 2 delta_f per tick, so that it
   starts its next support phase near flat. The gait adds the offset to the support foot only: the swing foot's
   ankle target is flat from the tick it stops supporting (section V: "the swing foot is kept parallel to the
-  ground"), a change of up to max_offset in one tick that the servos' speed limit (sim3d.physics) ramps.
+  ground"), a change of up to max_offset in one tick that the servos' speed limit (sim3d.robot.physics) ramps.
 """
 
 from __future__ import annotations
@@ -72,10 +72,9 @@ from numba import njit
 from lipctl.mdp import GOALS
 from lipctl.params import SWING_STEP_MM, LipParams
 from lipctl.policy import Policy, lookup
-from sim3d.gait import support_offset_rad
-from sim3d.observe import true_x_mm, true_xdot_mm_s
-from sim3d.robots import SIDES
-from sim3d.sensors import (
+from sim3d.control.gait import support_offset_rad
+from sim3d.control.observe import true_x_mm, true_xdot_mm_s
+from sim3d.robot.sensors import (
     MIN_CONTACT_FORCE_N,
     MOV_FRAC,
     Foot,
@@ -86,6 +85,7 @@ from sim3d.sensors import (
     cop_kernel,
     read_sensors,
 )
+from sim3d.robot.specs import SIDES
 
 ANKLE_JOINT_SIGN = -1.0  # joint offset change = ANKLE_JOINT_SIGN * a * delta_f (see the module docstring)
 
@@ -117,7 +117,7 @@ class ControllerConfig:
     delta_f_rad: float | None = None  # the paper's small ankle-pitch movement; None: DELTA_F_RAD[ankle_mode] (delta_f)
     max_offset_rad: float = math.radians(6.0)  # bound of the ankle offset
     cop_threshold_frac: float = 0.25  # |p| > frac * foot length (from the foot centre) -> back / front
-    mov_frac: float = MOV_FRAC  # eq 9 windows (sim3d.sensors.MOV_FRAC)
+    mov_frac: float = MOV_FRAC  # eq 9 windows (sim3d.robot.sensors.MOV_FRAC)
     foot_placement: bool = False  # True: the gait moves w by the policy's d (SWING_STEP_MM per tick, eq 4), else x/1.2
 
     def __post_init__(self) -> None:
@@ -164,7 +164,7 @@ def _discretise(p_centre_mm: float, foot_mm: float, threshold_frac: float) -> in
 @njit(cache=True)
 def foot_cops_centre(fsr_l: np.ndarray, fsr_r: np.ndarray, x_l_mm: np.ndarray, x_r_mm: np.ndarray,
                      centre_l_mm: float, centre_r_mm: float) -> tuple[float, float]:
-    """Both feet's eq-8 CoPs (sim3d.sensors.foot_cop_mm) from each foot's centre (mm; NaN: no contact)."""
+    """Both feet's eq-8 CoPs (sim3d.robot.sensors.foot_cop_mm) from each foot's centre (mm; NaN: no contact)."""
     return (cop_kernel(fsr_l, x_l_mm, MIN_CONTACT_FORCE_N) - centre_l_mm,
             cop_kernel(fsr_r, x_r_mm, MIN_CONTACT_FORCE_N) - centre_r_mm)
 
@@ -238,7 +238,7 @@ class SagittalController:
     """Policy lookup + the c x p ankle table, with policies switchable at run time (balance / forward / backward).
 
     policies: one policy (used for every goal) or a mapping goal -> policy, e.g. from
-    `lipctl.policy.shipped_policy(robot, goal)` or the 2011 table `lipctl.policy.load_policy(path, goal=goal)`.
+    `lipctl.policy.shipped_policy(robot, goal)` or the 2011 table `lipctl.policy_file.load_policy(path, goal=goal)`.
     """
 
     def __init__(
@@ -274,7 +274,8 @@ class SagittalController:
         self._policy = self.policies[goal]  # read here, once per switch
         pol = self._policy  # a lipctl Policy (not a subclass with its own action()): its table goes to the kernel
         self._kernel_table = pol.kernel_table if type(pol).action is Policy.action else None
-        self._set_speed = getattr(pol, "set_speed", None)  # a policy that takes the walk's speed (sim3d.baselines)
+        # a policy that takes the walk's speed (sim3d.control.baselines)
+        self._set_speed = getattr(pol, "set_speed", None)
         t_pol = getattr(getattr(self._policy, "meta", None), "period_ms", None)
         self._t_pol = None if t_pol is None or t_pol == self.lip.period_ms else float(t_pol)
 
@@ -321,7 +322,7 @@ class SagittalController:
         gait_support: the foot the gait stands on (switched at the CoP zero-crossing). Given, the eq-9 window of t
         only gates the action: a window naming the other foot (a step that outlasts its window) means no action,
         never an action on the swing foot. speed_mm_s: the walk's speed command, for a policy that takes it (the
-        capture point's foot placement, sim3d.baselines.CapturePointPolicy); a table ignores it."""
+        capture point's foot placement, sim3d.control.baselines.CapturePointPolicy); a table ignores it."""
         cfg = self.config
         if self._set_speed is not None:
             self._set_speed(speed_mm_s)
@@ -387,14 +388,15 @@ class TickRecord(NamedTuple):
 
 
 class ControlLoop:
-    """Runs the paper's section V pipeline at 100 Hz on a `sim3d.physics.Physics` with a `sim3d.gait.Gait`.
+    """Runs the paper's section V pipeline at 100 Hz on a `sim3d.robot.physics.Physics` with a
+    `sim3d.control.gait.Gait`.
 
     Per tick: readings (through the optional SensorModel) -> `KinematicObserver` (x, w, xddot from encoders + IMU)
     -> `LipStateEstimator` predict (eq 9 pivot) + update -> `SagittalController` (None = open loop, ankle offset 0)
     -> the gait's WalkCommand (ankle offset of the support foot, the estimated x for w = x / 1.2, or the policy's d
     when the controller's foot placement is on) -> servo targets.
-    With `gyro` (sim3d.baselines.GyroFeedback), Walk2014's filtered gyro pitch rate is added to the support ankle's
-    offset on every tick, on top of the controller's (or alone, open loop).
+    With `gyro` (sim3d.control.baselines.GyroFeedback), Walk2014's filtered gyro pitch rate is added to the support
+    ankle's offset on every tick, on top of the controller's (or alone, open loop).
     When the gait switches the support foot, the estimator is told (eqs 6-7; the gait restarts w itself).
     Ground truth is only read when `record_truth` is True, into the record, never into the loop.
 
@@ -427,7 +429,7 @@ class ControlLoop:
         if swing_frame not in self.SWING_FRAMES:
             raise ValueError(f"unknown swing_frame {swing_frame!r}; valid: {', '.join(self.SWING_FRAMES)}")
         self.swing_frame = swing_frame
-        self.gyro = gyro  # Walk2014's gyro feedback (sim3d.baselines.GyroFeedback), added to the support ankle
+        self.gyro = gyro  # Walk2014's gyro feedback (sim3d.control.baselines.GyroFeedback), added to the support ankle
         self.w_rule_x = w_rule_x  # x for the swing-foot rule w = x / 1.2: the estimate, or the gait's own plan
 
         for lip in (estimator.lip,) + ((controller.lip,) if controller is not None else ()):
@@ -448,7 +450,7 @@ class ControlLoop:
         self.estimator_synced = False
         self._last_d_mm = 0.0
         self.last_readings: SensorReadings | None = None  # what the loop got last tick (after the sensor model)
-        # command latency (sim3d.faults --latency-ms): the servo targets reach the physics this many ticks after
+        # command latency (sim3d.robot.faults --latency-ms): the servo targets reach the physics this many ticks after
         # they were computed; until the first arrives the servos hold the targets they had at the start
         if not (isinstance(command_delay_ticks, int) and command_delay_ticks >= 0):
             raise ValueError(f"command_delay_ticks must be a whole number >= 0, got {command_delay_ticks!r}")

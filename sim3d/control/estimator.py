@@ -16,7 +16,7 @@ as section V-A describes.
 
 Correction (filterpy's `update_steadystate`, x <- x + K (z - H x)) with H = I (5x5) and
   z = (x from kinematics, xdot from kinematics, xddot from the accelerometer, w from kinematics, t).
-xdot is sim3d.observe's CoM velocity relative to the support foot (gyro + differenced encoders through the
+xdot is sim3d.control.observe's CoM velocity relative to the support foot (gyro + differenced encoders through the
 Pinocchio Jacobian) when the observer gives one, else the difference of successive x (the earlier observation; it
 carries the tilt filter's correction steps into xdot: 43-66 mm/s RMS error while walking, against the Jacobian
 velocity's figures in tests/test_estimator_walk.py, where they are measured).
@@ -46,7 +46,7 @@ from filterpy.kalman import KalmanFilter, predict_steadystate, update_steadystat
 from numba import njit
 
 from lipctl.params import W_RATIO, LipParams
-from sim3d.sensors import Foot
+from sim3d.robot.sensors import Foot
 
 STATE_NAMES: tuple[str, ...] = ("x_mm", "xdot_mm_s", "xddot_mm_s2", "w_mm", "t_ms")
 PAPER_GAIN: tuple[float, ...] = (0.5, 0.5, 0.5, 0.0, 0.0)  # section V, diagonal on H = I
@@ -104,7 +104,7 @@ class DareNoise:
 # measured at commit 7f918d9, before the gait's speed calibration (4be536a), by a script that was not kept.
 # process_*: std of truth(k) - F truth(k-1) - B u over single-support ticks, truth = (MuJoCo x, CoM velocity, the
 #   gradient of that velocity), u the eq-9 pivot from the FSRs -- how far the robot departs from the LIP per tick;
-# meas_*: std of observation - truth for sim3d.observe.KinematicObserver's defaults (foot-flat pitch, Jacobian
+# meas_*: std of observation - truth for sim3d.control.observe.KinematicObserver's defaults (foot-flat pitch, Jacobian
 #   velocity) -- x_kin, xdot_kin, xddot_imu.
 MEASURED_NOISE: dict[str, DareNoise] = {
     "nao_like": DareNoise(process_x_mm=0.13, process_xdot_mm_s=2.2, process_xddot_mm_s2=660.0,
@@ -264,7 +264,7 @@ class LipStateEstimator:
     ) -> None:
         """Correction from the observations that are available this tick; missing or non-finite ones are skipped.
 
-        xdot_kin_mm_s: sim3d.observe's kinematic CoM velocity; when None, the difference of successive finite
+        xdot_kin_mm_s: sim3d.control.observe's kinematic CoM velocity; when None, the difference of successive finite
         x_kin (reset at every support exchange).
         """
         kf, z = self.kf, self._z  # z: a skipped component has zero innovation (filterpy only reads it)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sim3d.physics import Physics
+from sim3d.robot.physics import Physics
 
 
 @dataclass(frozen=True)
