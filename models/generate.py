@@ -100,7 +100,7 @@ def total_mass(b: Body) -> float:
 
 
 SOLE_CONTACTS = 16  # contacts each foot's sole-load sensor reports, strongest first: a flat sole on the floor makes 4,
-# a sole across a step's edge 4 on the floor and up to 8 on the step; sim3d.physics warns if more ever match
+# a sole across a step's edge 4 on the floor and up to 8 on the step; sim3d.robot.physics warns if more ever match
 
 
 def deg(a: float, b: float) -> tuple[float, float]:
@@ -135,7 +135,7 @@ def default_block(motors: dict[str, Motor], foot_friction: float) -> str:
         lines.append('      </default>')
     lines += [
         '      <!-- Foot collision box: the whole sole. Its load (one contact sensor per foot) is shared among the -->',
-        '      <!-- 4 FSR points by sim3d.physics (a rigid plate on 4 load cells); the fsr sites only mark them.  -->',
+        '      <!-- 4 FSR points by sim3d.robot.physics (a rigid plate on 4 load cells); the fsr sites only mark them.  -->',
         '      <!-- Feet collide with the floor, obstacles and each other; other robot geoms only with the floor. -->',
         '      <!-- priority 1: the foot\'s condim, friction, solref and solimp govern its contacts (else MuJoCo -->',
         '      <!-- averages solref/solimp with the other geom\'s). -->',
@@ -238,7 +238,7 @@ def nao_like() -> dict:
         # Sole (collision and visual): 162 x 86 mm, BH robotDimensions: front +114, back -48, outer 48, inner 38 mm
         # from the ankle. The FSRs sit inside it at the published positions (ankle frame, m): left FL (0.07025,
         # 0.0299) FR (0.07025, -0.0231) RL (-0.03025, 0.0299) RR (-0.02965, -0.0191), taken as the rectangle front
-        # 0.07025, rear mean -0.02995, outer 0.0299, inner mean -0.0211 (<= 2 mm from each point): sim3d.physics
+        # 0.07025, rear mean -0.02995, outer 0.0299, inner mean -0.0211 (<= 2 mm from each point): sim3d.robot.physics
         # shares the sole's load among these four points as a rigid plate on four load cells does.
         front, rear, outer, inner = 0.07025, -0.02995, 0.0299, -0.0211
         sole_front, sole_rear, sole_outer, sole_inner = 0.114, -0.048, 0.048, -0.038
@@ -469,7 +469,7 @@ def robot_xml(r: dict, keyframe: str = "") -> str:
     lines.append('  <sensor>')
     for s in ("l", "r"):
         # the sole's contacts with anything (floor, step, obstacle, the other foot), strongest first: whether found,
-        # force (contact frame, N), normal (world, from the foot outward) and position (world). sim3d.physics turns
+        # force (contact frame, N), normal (world, from the foot outward) and position (world). sim3d.robot.physics turns
         # them into the sole's load along its normal and its CoP, then into the 4 FSR readings
         lines.append(f'    <contact name="{s}_sole_load" geom1="{s}_foot_collision" data="found force pos normal" '
                      f'reduce="maxforce" num="{SOLE_CONTACTS}"/>')
