@@ -135,7 +135,7 @@ def default_block(motors: dict[str, Motor], foot_friction: float) -> str:
         lines.append('      </default>')
     lines += [
         '      <!-- Foot collision box: the whole sole. Its load (one contact sensor per foot) is shared among the -->',
-        '      <!-- 4 FSR points by sim3d.robot.physics (a rigid plate on 4 load cells); the fsr sites only mark them.  -->',
+        '      <!-- 4 FSR points by sim3d.robot.physics (a rigid plate on 4 load cells); the fsr sites mark them. -->',
         '      <!-- Feet collide with the floor, obstacles and each other; other robot geoms only with the floor. -->',
         '      <!-- priority 1: the foot\'s condim, friction, solref and solimp govern its contacts (else MuJoCo -->',
         '      <!-- averages solref/solimp with the other geom\'s). -->',
@@ -469,8 +469,8 @@ def robot_xml(r: dict, keyframe: str = "") -> str:
     lines.append('  <sensor>')
     for s in ("l", "r"):
         # the sole's contacts with anything (floor, step, obstacle, the other foot), strongest first: whether found,
-        # force (contact frame, N), normal (world, from the foot outward) and position (world). sim3d.robot.physics turns
-        # them into the sole's load along its normal and its CoP, then into the 4 FSR readings
+        # force (contact frame, N), normal (world, from the foot outward) and position (world). sim3d.robot.physics
+        # turns them into the sole's load along its normal and its CoP, then into the 4 FSR readings
         lines.append(f'    <contact name="{s}_sole_load" geom1="{s}_foot_collision" data="found force pos normal" '
                      f'reduce="maxforce" num="{SOLE_CONTACTS}"/>')
     lines += ['    <accelerometer name="imu_acc" site="imu"/>', '    <gyro name="imu_gyro" site="imu"/>']

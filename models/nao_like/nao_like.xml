@@ -39,7 +39,7 @@
         <position kp="2.54688" kv="0.0165496" forcerange="-0.4075 0.4075" inheritrange="1"/>
       </default>
       <!-- Foot collision box: the whole sole. Its load (one contact sensor per foot) is shared among the -->
-      <!-- 4 FSR points by sim3d.robot.physics (a rigid plate on 4 load cells); the fsr sites only mark them.  -->
+      <!-- 4 FSR points by sim3d.robot.physics (a rigid plate on 4 load cells); the fsr sites mark them. -->
       <!-- Feet collide with the floor, obstacles and each other; other robot geoms only with the floor. -->
       <!-- priority 1: the foot's condim, friction, solref and solimp govern its contacts (else MuJoCo -->
       <!-- averages solref/solimp with the other geom's). -->
