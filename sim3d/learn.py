@@ -22,9 +22,10 @@ policy as a starting point". Here the full-body model stands in for the real rob
   tools.reproduce seed, so that an evaluation sweep is on held-out episodes.
 - Exploration as in the paper: the behaviour takes the greedy action with probability 1 - epsilon (0.8), else a
   uniformly drawn one (`--epsilon`).
-- Parallel and reproducible: episodes run in blocks of `--block` (default 8) on worker processes, every episode of
-  a block with the Q of the block's start; the learner then applies their transitions in episode order. A run is
-  therefore the same for a seed whatever the number of workers. A checkpoint is written every `--checkpoint-every`
+- Parallel and reproducible: episodes run in blocks of `--block` (default 8) on worker processes (or Ray tasks,
+  `--executor ray [--address ADDR]`), every episode of a block with the Q of the block's start; the learner then
+  applies their transitions in episode order. A run is therefore the same for a seed whatever the number of
+  workers and the executor. A checkpoint is written every `--checkpoint-every`
   episodes (and on Ctrl-C); `--resume` continues from it to the same table as an uninterrupted run.
 - Outputs: the refined table (an ordinary policy file with Q; its metadata names the parent, the episodes, the
   mix and the versions; every CLI's --controller PATH runs it), a learning-curve CSV and PNG (reward per step and
@@ -62,7 +63,16 @@ from lipctl.mdp import (
     state_index,
 )
 from lipctl.qlearning import LearnerConfig, replay
-from sim3d.cli import OneLineErrorParser, check_writable_file, fail, nonnegative_int, positive_float, positive_int
+from sim3d.cli import (
+    OneLineErrorParser,
+    add_executor_arguments,
+    check_executor,
+    check_writable_file,
+    fail,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+)
 
 PROG = "sim3d.learn"
 SEED_FLOOR = 2 ** 40  # every learning episode's seed is at or above this: held out from the sweeps' seeds
@@ -173,6 +183,11 @@ def make_scenario(task: EpisodeTask, speed_mm_s: float, duration_s: float):  # n
     if task.kind == "step":
         return StepObstacle(duration_s=duration_s, speed_mm_s=speed_mm_s, height_mm=task.level)
     return Scenario(duration_s=duration_s, speed_mm_s=speed_mm_s)  # flat ground, the goal's walk
+
+
+def _ray_episode(task: EpisodeTask, settings: dict, q: np.ndarray) -> dict:
+    """run_learning_episode as a Ray task (sim3d.experiments.sweep.ray_map hands the block's Q over once)."""
+    return run_learning_episode((task, settings, q))
 
 
 def run_learning_episode(job: tuple) -> dict:
@@ -350,37 +365,50 @@ def write_curve_csv(curve: list[dict], path: Path) -> None:
 
 
 def learn(settings: dict, episodes: int, state: LearnState, workers: int, checkpoint: Path,
-          checkpoint_every: int, progress: bool) -> LearnState:
-    """Run blocks until `episodes` are done (checkpointing); Ctrl-C saves the last complete block and re-raises."""
+          checkpoint_every: int, progress: bool, executor: str = "pool", address: str | None = None) -> LearnState:
+    """Run blocks until `episodes` are done (checkpointing); Ctrl-C saves the last complete block and re-raises.
+    executor 'pool': this machine's processes (one worker: this process); 'ray': Ray tasks (a local Ray of
+    `workers` CPUs, or the cluster at `address`). The run is the same either way (a block's episodes are
+    independent, applied in episode order)."""
     from tqdm import tqdm
+
+    from sim3d.experiments.sweep import SweepStopped, ray_map, ray_session
 
     config = LearnerConfig(**settings["learner"])
     mix = parse_mix(settings["mix"])
     bar = tqdm(total=episodes, initial=state.episodes_done, desc=f"{PROG} {settings['robot']}", unit="episode",
                disable=not progress)
     last_saved = state.episodes_done
-    # one worker: the episodes run in this process (no pool to start); else worker processes ("spawn": each builds
-    # its own MuJoCo model, and ignores Ctrl-C, which this process handles)
-    pool = (ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
-            if workers > 1 else None)
-    run = map if pool is None else pool.map
-    with pool or contextlib.nullcontext():
+    with contextlib.ExitStack() as stack:
+        if executor == "ray":
+            stack.enter_context(ray_session(address, workers))
+
+            def run(tasks: list[EpisodeTask], q: np.ndarray) -> list[dict]:
+                return ray_map(_ray_episode, [(t, settings) for t in tasks], shared=q)
+        else:
+            # one worker: the episodes run in this process (no pool to start); else worker processes ("spawn":
+            # each builds its own MuJoCo model, and ignores Ctrl-C, which this process handles)
+            pool = (stack.enter_context(ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
+                                                            initializer=_ignore_sigint)) if workers > 1 else None)
+            mapper = map if pool is None else pool.map
+
+            def run(tasks: list[EpisodeTask], q: np.ndarray) -> list[dict]:
+                return list(mapper(run_learning_episode, [(t, settings, q) for t in tasks]))
         try:
             while state.episodes_done < episodes:
                 first = state.episodes_done
                 n = min(settings["block"], episodes - first)
                 tasks = [draw_task(settings["seed"], i, mix, settings["max_step_mm"], settings["max_push_ns"])
                          for i in range(first, first + n)]
-                q_block = state.q.copy()  # every episode of the block behaves on the block's Q
                 t0 = time.perf_counter()
-                results = list(run(run_learning_episode, [(t, settings, q_block) for t in tasks]))
+                results = run(tasks, state.q.copy())  # every episode of the block behaves on the block's Q
                 row = apply_block(state, results, config, time.perf_counter() - t0)
                 bar.update(n)
                 bar.set_postfix(reward=f"{row['reward_per_step']:.2f}", falls=f"{row['fall_rate']:.2f}")
                 if state.episodes_done - last_saved >= checkpoint_every or state.episodes_done >= episodes:
                     state.save(checkpoint, settings)
                     last_saved = state.episodes_done
-        except KeyboardInterrupt:
+        except (KeyboardInterrupt, SweepStopped):  # Ctrl-C, or a Ray worker lost too often: the blocks done are kept
             state.save(checkpoint, settings)
             bar.close()
             raise
@@ -441,7 +469,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="write the checkpoint every K episodes (default 64)")
     ap.add_argument("--resume", action="store_true", help="continue from REFINED.ckpt.npz (same settings)")
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the run (default 0)")
-    ap.add_argument("--workers", type=positive_int, default=None, help="worker processes (default: all cores)")
+    ap.add_argument("--workers", type=positive_int, default=None,
+                    help="worker processes, or Ray tasks in flight with --executor ray (default: all cores)")
+    add_executor_arguments(ap)
     ap.add_argument("--allow-mismatch", action="store_true",
                     help="learn from a table trained for another walk period or pivot span than the robot's")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -452,10 +482,11 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from lipctl.policy import PolicyError
     from lipctl.policy_file import load_policy
-    from sim3d.experiments.sweep import default_workers, provenance
+    from sim3d.experiments.sweep import ResumeError, SweepStopped, default_workers, provenance
     from sim3d.robot.specs import ROBOTS
     from sim3d.scenario import ControllerChoice, UserError, load_policies
 
+    check_executor(PROG, args)
     if args.robot not in ROBOTS:
         fail(PROG, f"unknown robot {args.robot!r}; valid robots: {', '.join(sorted(ROBOTS))}")
     if not 0.0 <= args.epsilon <= 1.0:
@@ -514,7 +545,12 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
         state = learn(settings, args.episodes, state, workers, ckpt, args.checkpoint_every,
-                      progress=not args.no_progress)
+                      progress=not args.no_progress, executor=args.executor, address=args.address)
+    except ResumeError as err:  # Ray could not be started or joined: before any episode
+        fail(PROG, str(err))
+    except SweepStopped as err:  # a Ray worker lost more often than Ray retries
+        print(f"{PROG}: {err}; {state.episodes_done} episodes saved in {ckpt} (--resume continues)", file=sys.stderr)
+        return err.status
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted; {state.episodes_done} episodes saved in {ckpt} (--resume continues)",
               file=sys.stderr)

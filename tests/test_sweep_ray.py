@@ -58,3 +58,35 @@ def test_address_needs_the_ray_executor(capsys):
 
     assert "--address belongs to --executor ray" in one_line_error(
         fc.main, ["--address", "auto", "--out", "unused"], capsys)
+
+
+def test_learning_on_ray_is_the_pools_run(tmp_path, local_ray):
+    """sim3d.learn --executor ray: the same Q after the same episodes as on this machine's processes."""
+    import numpy as np
+    from test_learn import SHIPPED
+
+    from sim3d import learn
+
+    def run(name, *extra):
+        argv = ["--from", SHIPPED, "--episodes", "4", "--episode-s", "3", "--block", "2", "--checkpoint-every", "2",
+                "--out", str(tmp_path / f"{name}.npz"), "--no-progress", "--seed", "7", "--max-push-ns", "1.0",
+                *extra]
+        assert learn.main(argv) == 0
+        with np.load(tmp_path / f"{name}.ckpt.npz") as z:
+            return np.array(z["q"]), int(z["episodes_done"])
+
+    q_pool, done_pool = run("pool", "--workers", "1")
+    q_ray, done_ray = run("ray", "--workers", "2", "--executor", "ray")
+    assert done_pool == done_ray == 4 and np.array_equal(q_pool, q_ray)
+
+
+def test_ray_map_reruns_a_lost_worker_and_keeps_the_order(tmp_path, local_ray):
+    marker = tmp_path / "died-once"
+
+    def work(i, shared):
+        if i == 1 and not marker.exists():
+            marker.write_text("x")
+            os._exit(1)
+        return i * shared
+
+    assert sweep.ray_map(work, [(i,) for i in range(4)], shared=10) == [0, 10, 20, 30] and marker.exists()

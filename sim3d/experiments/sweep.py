@@ -15,6 +15,7 @@ Ctrl-C, which the parent handles).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import errno
 import io
@@ -305,14 +306,12 @@ def ray_problem(address: str | None = None) -> str | None:
     return None
 
 
-def _run_ray(todo: list[dict], worker: Callable[[dict], dict], workers: int, writer: _RowWriter, bar: tqdm,
-             address: str | None) -> None:
-    """The specs as Ray tasks, `workers` in flight (one CPU each), results written as they arrive. A task whose worker
-    process dies is re-run by Ray (RAY_TASK_RETRIES; a trial's result depends on its spec alone, so a re-run gives
-    the same row); one lost beyond that stops the sweep (SweepStopped) with what has arrived saved. Ctrl-C cancels
-    the tasks in flight. A Ray started here (no address, none running) is shut down at the end."""
+@contextlib.contextmanager
+def ray_session(address: str | None, workers: int):  # noqa: ANN201 (yields the ray module)
+    """Ray for the duration of the block: the running one if this process already joined one, else a cluster joined
+    at `address`, else a local Ray of `workers` CPUs; one started here is shut down at the end. ResumeError (one
+    line) if it cannot be started or joined."""
     import ray
-    from ray.exceptions import RayError, RayTaskError
 
     started = not ray.is_initialized()
     if started:
@@ -321,6 +320,50 @@ def _run_ray(todo: list[dict], worker: Callable[[dict], dict], workers: int, wri
                      log_to_driver=False, configure_logging=False)
         except (ConnectionError, RuntimeError, ValueError) as err:
             raise ResumeError(f"--executor ray: cannot start or join Ray ({err})") from None
+    try:
+        yield ray
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def ray_map(fn: Callable, jobs: list[tuple], shared: object = None) -> list:
+    """[fn(*job, shared) for job in jobs] as Ray tasks (one CPU each; inside a ray_session), in the jobs' order.
+    `shared` (e.g. a large array every job reads) is put in Ray's object store once. A task whose worker process
+    dies is re-run (RAY_TASK_RETRIES); one lost beyond that raises SweepStopped (status 1); Ctrl-C cancels the
+    tasks in flight and raises KeyboardInterrupt."""
+    import ray
+    from ray.exceptions import RayError, RayTaskError
+
+    task = ray.remote(num_cpus=1, max_retries=RAY_TASK_RETRIES, retry_exceptions=False)(fn)
+    ref_shared = ray.put(shared)
+    refs = [task.remote(*job, ref_shared) for job in jobs]
+    try:
+        return ray.get(refs)
+    except RayTaskError:  # fn raised: a bug, not a lost worker
+        raise
+    except RayError as err:
+        raise SweepStopped(f"a Ray worker was lost {RAY_TASK_RETRIES + 1} times ({type(err).__name__})",
+                           status=1) from None
+    finally:
+        for ref in refs:
+            ray.cancel(ref, force=True)  # a no-op for finished tasks
+
+
+def _run_ray(todo: list[dict], worker: Callable[[dict], dict], workers: int, writer: _RowWriter, bar: tqdm,
+             address: str | None) -> None:
+    """The specs as Ray tasks, `workers` in flight (one CPU each), results written as they arrive. A task whose worker
+    process dies is re-run by Ray (RAY_TASK_RETRIES; a trial's result depends on its spec alone, so a re-run gives
+    the same row); one lost beyond that stops the sweep (SweepStopped) with what has arrived saved. Ctrl-C cancels
+    the tasks in flight. A Ray started here (no address, none running) is shut down at the end (ray_session)."""
+    with ray_session(address, workers) as ray:
+        _ray_tasks(todo, worker, workers, writer, bar, ray)
+
+
+def _ray_tasks(todo: list[dict], worker: Callable[[dict], dict], workers: int, writer: _RowWriter, bar: tqdm,
+               ray) -> None:  # noqa: ANN001 (the ray module)
+    from ray.exceptions import RayError, RayTaskError
+
     task = ray.remote(num_cpus=1, max_retries=RAY_TASK_RETRIES, retry_exceptions=False)(worker)
     pending: dict = {}
     try:
@@ -347,8 +390,6 @@ def _run_ray(todo: list[dict], worker: Callable[[dict], dict], workers: int, wri
     finally:
         for ref in pending:
             ray.cancel(ref, force=True)
-        if started:
-            ray.shutdown()
 
 
 def _ignore_sigint() -> None:
