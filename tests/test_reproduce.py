@@ -1,9 +1,12 @@
-"""tools.reproduce: the --quick pipeline writes a report naming every figure with its PNGs; user errors exit 2."""
+"""tools.reproduce: the --quick pipeline writes a report naming every figure with its PNGs; --report-only rebuilds
+report.md and the results page from stored figN.json; user errors exit 2."""
 
 import json
 import re
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -55,7 +58,8 @@ def test_user_errors_exit_2_with_one_line(tmp_path):
              ["--rl-table", str(tmp_path / "missing.rl")], ["--impulse-n", "x"], ["--bogus"], [],
              ["--seed", "-1"], ["--fig6-long-trials", "-2"], ["--fig9-seconds", "1e300"], ["--impulse-n", "10000000"],
              ["--workers", "100000"], ["--trials", "100000000000000000000"], ["--fig6-long-trials", "200000000"],
-             ["--fig10-heights", "-4:4:2"])
+             ["--fig10-heights", "-4:4:2"], ["--report-only"], ["--report-only", "--only", "3"],
+             ["--results-page", str(tmp_path)])
     for extra in cases:
         args = extra if extra == [] else ["--out", str(tmp_path / "o"), "--quick", *extra]
         p = _run(*args, timeout=60)
@@ -90,3 +94,66 @@ def test_parse_only_and_fig10_rule():
     assert fig10_verdict({**g, "estimate": 20.0, "ci95": [5.0, 40.0]}) == PARTLY
     assert fig10_verdict({**g, "estimate": -3.0, "ci95": [-20.0, 10.0]}) == NOT
     assert fig10_verdict({**g, "estimate": float("nan"), "ci95": [float("nan")] * 2}) == NOT
+
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_each_figure_keeps_what_made_it_and_report_only_runs_nothing(quick_out):
+    before = {n: (quick_out / f"{n}.json").read_text() for n in FIGURES}
+    for name, text in before.items():
+        res = json.loads(text)
+        assert res["command"].startswith("python -m tools.reproduce --out ") and "--quick" in res["command"], name
+        assert res["versions"]["mujoco"] and res["versions"]["git_commit"], name
+    page = quick_out / "page" / "results.md"
+    page.parent.mkdir()
+    p = _run("--out", str(quick_out), "--report-only", "--results-page", str(page), timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert {n: (quick_out / f"{n}.json").read_text() for n in FIGURES} == before  # nothing ran, nothing rewritten
+    text = (quick_out / "report.md").read_text()
+    assert "figures run now: none" in text and all(f"## Fig. {n[3:]}:" in text for n in FIGURES)
+    assert text.count("<sub>made by `python -m tools.reproduce --out ") == len(FIGURES)
+    page_text = page.read_text()
+    assert "QUICK RUN" in page_text and all(f"### Fig. {n[3:]}:" in page_text for n in FIGURES)
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", page_text)
+    assert len(images) >= len(FIGURES) and all((page.parent / img).is_file() for img in images)
+
+
+def test_results_page_is_rebuilt_from_the_stored_fig10_json(tmp_path):
+    """results/repro/fig10.json predates the `command` and `versions` fields: the page takes the command from the
+    folder's report.md (which names that run) and the versions from the sweep's provenance, and indexes every
+    results/*/README.md."""
+    from tools import reproduce
+
+    stored = REPO / "results" / "repro"
+    out = tmp_path / "repro"
+    out.mkdir()
+    for f in ("fig10.json", "report.md", "fig10_nao_like.png", "fig10_cycloid_like.png"):
+        shutil.copy(stored / f, out / f)
+    old = json.loads((out / "fig10.json").read_text())
+    assert "command" not in old  # the old format
+    report_cmd = re.search(r"by `(python -m tools\.reproduce [^`]*)`", (out / "report.md").read_text()).group(1)
+    page = tmp_path / "docs" / "results.md"
+    page.parent.mkdir()
+    assert reproduce.main(["--out", str(out), "--report-only", "--results-page", str(page)]) == 0
+    new = json.loads((out / "fig10.json").read_text())
+    assert new["command"] == report_cmd and "--only fig10" in report_cmd
+    assert {k: v for k, v in new.items() if k not in ("command", "versions")} == old  # the numbers as they were
+    text = page.read_text()
+    assert "### Fig. 10: P(fall) against step height" in text and old["summary"] in text
+    assert all(line in text for line in old["measured_md"] if line)
+    assert f"<sub>made by `{report_cmd}`; MuJoCo 4.2.0" in text
+    assert all((page.parent / img).is_file() for img in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text))
+    readmes = sorted((REPO / "results").glob("*/README.md"))
+    assert {r.parent.name for r in readmes} >= {"learn", "push"}
+    for readme in readmes:
+        title = next(ln[2:].strip() for ln in readme.read_text().splitlines() if ln.startswith("# "))
+        link = Path(re.search(rf"\]\(([^)]*results/{readme.parent.name}/README\.md)\)", text).group(1))
+        assert (page.parent / link).resolve() == readme.resolve() and f"**{title}**" in text
+    notebook = REPO / "docs" / "notebook.md"
+    assert notebook.read_text().rstrip("\n") in text  # verbatim
+    rebuilt = (out / "report.md").read_text()
+    assert "figures run now: none" in rebuilt and f"<sub>made by `{report_cmd}`" in rebuilt
+    # a second rebuild keeps the command (now in fig10.json) although report.md no longer names that run
+    assert reproduce.main(["--out", str(out), "--report-only", "--results-page", str(page)]) == 0
+    assert f"<sub>made by `{report_cmd}`" in page.read_text()

@@ -3,6 +3,7 @@
     python -m tools.reproduce --out out/repro            # full mode (budgets below; well under an hour on 2 cores)
     python -m tools.reproduce --out out/quick --quick    # the whole pipeline on tiny budgets (CI; verdicts void)
     python -m tools.reproduce --out out/repro --only fig3,fig10   # re-run some figures; the report keeps the rest
+    python -m tools.reproduce --out results/repro --report-only   # run nothing: rebuild report.md, docs/results.md
 
 Writes into --out DIR: report.md (the paper's claim, what this run measured and a verdict per figure), one PNG per
 figure (fig10 one per robot), figN.json (each figure's numbers, budget and mode; the report is assembled from all
@@ -16,13 +17,24 @@ What is reused: lipctl.qlearning.train (Figs 3, 5, 6), lipctl.policy.shipped_pol
 figures use the Nao-like pendulum (h = 300 mm, T = 480 ms); Figs 3 and 5 the paper's 40 mm foot.
 
 Verdicts follow fixed rules, written into the report beside each figure; numbers are computed in this run, never
-typed in. Every random draw is seeded from --seed.
+typed in. Every random draw is seeded from --seed. Each figN.json also keeps the command, versions and commit that
+made it (one written before it kept them gets the command its folder's report.md names, when that run made it).
+
+The results page (--results-page PATH; docs/results.md by default whenever --out is results/repro): the figures in
+--out as report.md has them, each with what made it, an index of the results/*/README.md folders (title and first
+paragraph) and the measurement notebook, docs/notebook.md, verbatim. Only this command writes it: edit the notebook,
+a folder's README or the code, then rebuild it with --report-only.
+
+The code: tools/reproduce/__init__.py is the driver (flags, budgets, the run loop, FIGURE_MODULES: the figures in
+order); figN.py one figure each (its claim, verdict rule, measurement and plot); common.py what they share;
+report.py figN.json, report.md and the results page.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 import time
 from dataclasses import asdict, replace
@@ -34,6 +46,7 @@ from sim3d.cli import (
     OneLineErrorParser,
     add_executor_arguments,
     check_executor,
+    check_writable_file,
     folder,
     make_writable_dir,
     nonnegative_int,
@@ -43,11 +56,19 @@ from sim3d.cli import (
     values_may_be_negative,
     worker_count,
 )
-from sim3d.sweep import ResumeError, SweepStopped
+from sim3d.sweep import ResumeError, SweepStopped, provenance
 from tools.reproduce import fig3, fig4, fig5, fig6, fig7, fig9, fig10
 from tools.reproduce.common import NOT, PARTLY, PROG, REPO, REPRODUCED, Budget, Context, log, user_error
 from tools.reproduce.fig10 import fig10_verdict
-from tools.reproduce.report import git_state, load_results, save_result, write_report
+from tools.reproduce.report import (
+    NOTEBOOK,
+    git_state,
+    load_results,
+    recover_command,
+    save_result,
+    write_report,
+    write_results_page,
+)
 
 __all__ = ["FIGURES", "FIGURE_MODULES", "NOT", "PARTLY", "REPRODUCED", "RL_PATH", "fig10_verdict", "main",
            "parse_only"]
@@ -58,6 +79,8 @@ __all__ = ["FIGURES", "FIGURE_MODULES", "NOT", "PARTLY", "REPRODUCED", "RL_PATH"
 FIGURE_MODULES = (fig3, fig4, fig5, fig6, fig7, fig9, fig10)
 FIGURES = tuple(m.NAME for m in FIGURE_MODULES)
 MODULES = {m.NAME: m for m in FIGURE_MODULES}
+REPRO_OUT = REPO / "results" / "repro"  # the project's figures; a run into it refreshes RESULTS_PAGE
+RESULTS_PAGE = REPO / "docs" / "results.md"
 MAX_IMPULSE_TRIALS = 1_000_000  # --impulse-n's bound (LIP episodes per push size; the full run takes 200)
 
 
@@ -133,6 +156,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="resume Fig 10 folders whose trials were made with other versions or another commit (their "
                          "provenance.json; refused otherwise)")
     add_executor_arguments(ap)  # Fig 10's sweeps
+    ap.add_argument("--report-only", action="store_true",
+                    help="run no figure: rebuild report.md (and the results page) from the figN.json in --out")
+    ap.add_argument("--results-page", type=Path, default=None, metavar="PATH",
+                    help=f"also write the results page there: the figures in --out, an index of results/*/README.md "
+                         f"and {os.path.relpath(NOTEBOOK, REPO)} (default: {os.path.relpath(RESULTS_PAGE, REPO)} when "
+                         f"--out is {os.path.relpath(REPRO_OUT, REPO)}, else none)")
     return ap
 
 
@@ -187,8 +216,21 @@ def main(argv: list[str] | None = None) -> int:
         budget = budget_from_args(args)
     except ValueError as err:
         user_error(str(err))
+    if args.report_only and args.only is not None:
+        user_error("--report-only runs no figure: drop --only")
+    page = args.results_page
+    if page is None and args.out.resolve() == REPRO_OUT.resolve():
+        page = RESULTS_PAGE
+    if page is not None and page.is_dir():
+        user_error(f"--results-page {str(page)!r} is a folder; give the page's file name")
+    if args.report_only:
+        if not any((args.out / f"{n}.json").is_file() for n in FIGURES):
+            user_error(f"--report-only: no figure results (figN.json) in {str(args.out)!r}")
+        only = []
     rl_path: Path | None
-    if args.rl_table is not None:
+    if args.report_only:
+        rl_path = None
+    elif args.rl_table is not None:
         if not args.rl_table.is_file():
             user_error(f"--rl-table {str(args.rl_table)!r}: no such file")
         rl_path = args.rl_table.resolve()
@@ -203,7 +245,9 @@ def main(argv: list[str] | None = None) -> int:
         except PolicyError as err:
             user_error(str(err))
     make_writable_dir(PROG, args.out)
-    if rl_path is None:  # a note, after every error has had its say
+    if page is not None:
+        check_writable_file(PROG, page, flag="--results-page")
+    if rl_path is None and not args.report_only:  # a note, after every error has had its say
         log(f"note: the 2011 table (rUNSWift's 2014 release, GPL-2, image/home/nao/data/controller.rl) is not at "
             f"{RL_PATH.resolve()}; its curves are skipped (--rl-table PATH)")
     ctx = Context(args.out, budget, args.seed, rl_path, progress=not args.no_progress, resume_any=args.resume_any,
@@ -228,9 +272,19 @@ def main(argv: list[str] | None = None) -> int:
         res.budget = {k: v for k, v in asdict(budget).items() if k in MODULES[name].BUDGET_KEYS} | {"seed": args.seed}
         res.wall_s = time.perf_counter() - t0
         res.finished_utc = f"{datetime.now(UTC):%Y-%m-%d %H:%M UTC}, code {code}"
+        res.command = shlex.join(["python", "-m", PROG, *argv])
+        res.versions = provenance()
         save_result(args.out, res)
         log(f"{name}: {res.verdict} - {res.summary} ({res.wall_s:.0f} s)")
     total = time.perf_counter() - t_all
-    path = write_report(args.out, FIGURE_MODULES, load_results(args.out, FIGURES), only, argv, total)
+    results = load_results(args.out, FIGURES)
+    for res in results.values():  # a figN.json older than its `command` field: the command its report.md names
+        if not res.command:
+            res.command = recover_command(args.out, res)
+            if res.command:
+                save_result(args.out, res)  # kept with the numbers before report.md is rewritten
+    path = write_report(args.out, FIGURE_MODULES, results, only, argv, total)
     print(f"wrote {path} ({total:.0f} s)")
+    if page is not None:
+        print(f"wrote {write_results_page(page, args.out, FIGURE_MODULES, results, argv)}")
     return 0

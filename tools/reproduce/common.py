@@ -72,6 +72,9 @@ class FigureResult:
     budget: dict = field(default_factory=dict)
     wall_s: float = 0.0
     finished_utc: str = ""
+    # what made it (figN.json files written before these fields have neither: see report.recover_command)
+    command: str = ""  # the tools.reproduce command line
+    versions: dict = field(default_factory=dict)  # sim3d.sweep.provenance(): MuJoCo, ..., Python, git commit
 
 
 @dataclass
