@@ -229,8 +229,9 @@ def write_results_page(page: Path, out: Path, modules: tuple[ModuleType, ...], r
     lines += summary_table(names, results)
     lines += ["", "Verdict rules are stated under each figure and fixed in its module, tools/reproduce/figN.py. "
               + rule_changes(modules), ""]
-    for name in names:
-        lines += figure_section(name, results.get(name), level="###", images=f"{out_rel}/")
+    for name in names:  # the figures not run in `out` are in the table only
+        if name in results:
+            lines += figure_section(name, results[name], level="###", images=f"{out_rel}/")
     lines += ["## 2. The other results folders", ""] + results_index(results_dir, page_dir)
     if notebook.is_file():
         lines += [notebook.read_text().rstrip("\n"), ""]
