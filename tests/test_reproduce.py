@@ -157,3 +157,22 @@ def test_results_page_is_rebuilt_from_the_stored_fig10_json(tmp_path):
     # a second rebuild keeps the command (now in fig10.json) although report.md no longer names that run
     assert reproduce.main(["--out", str(out), "--report-only", "--results-page", str(page)]) == 0
     assert f"<sub>made by `{report_cmd}`" in page.read_text()
+
+
+def test_the_committed_results_page_is_what_the_code_writes():
+    """docs/results.md cannot drift: it equals the page tools.reproduce builds now from results/repro, the results
+    READMEs and docs/notebook.md (but the sentence stamping when it was written)."""
+    from tools.reproduce import FIGURE_MODULES
+    from tools.reproduce.report import PAGE_STAMP, load_results, recover_command, results_page
+
+    out, page = REPO / "results" / "repro", REPO / "docs" / "results.md"
+    results = load_results(out, FIGURES)
+    for res in results.values():
+        res.command = res.command or recover_command(out, res)
+    want = results_page(page, out, FIGURE_MODULES, results, ["--out", "results/repro", "--report-only"])
+
+    def unstamped(text: str) -> list[str]:
+        return [ln for ln in text.splitlines() if not ln.startswith(PAGE_STAMP)]
+
+    assert unstamped(page.read_text()) == unstamped(want), (
+        "docs/results.md is stale: rebuild it with python -m tools.reproduce --out results/repro --report-only")

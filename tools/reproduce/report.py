@@ -206,10 +206,14 @@ def results_index(results_dir: Path, page_dir: Path) -> list[str]:
     return lines or ["(no results/*/README.md)", ""]
 
 
-def write_results_page(page: Path, out: Path, modules: tuple[ModuleType, ...], results: dict[str, FigureResult],
-                       argv: list[str], results_dir: Path = RESULTS_DIR, notebook: Path = NOTEBOOK) -> Path:
-    """The results page: (1) the figures in `out` (report.md's content, with the command, commit and versions that
-    made each), (2) an index of the results folders' READMEs, (3) the measurement notebook, verbatim."""
+PAGE_STAMP = "Page written "  # the start of the one sentence of the page that changes with every rebuild
+
+
+def results_page(page: Path, out: Path, modules: tuple[ModuleType, ...], results: dict[str, FigureResult],
+                 argv: list[str], results_dir: Path = RESULTS_DIR, notebook: Path = NOTEBOOK) -> str:
+    """The results page's text, to be written at `page`: (1) the figures in `out` (report.md's content, with the
+    command, commit and versions that made each), (2) an index of the results folders' READMEs, (3) the measurement
+    notebook, verbatim."""
     names = tuple(m.NAME for m in modules)
     page_dir = page.parent.resolve()
     out_rel = _link(out.resolve(), page_dir)
@@ -221,8 +225,8 @@ def write_results_page(page: Path, out: Path, modules: tuple[ModuleType, ...], r
              f"What this testbed measured, each number with the command that made it: (1) the paper's figures as "
              f"`tools.reproduce` last made them in [`{_shown(out)}/`]({out_rel}/report.md), (2) the "
              f"other results folders, each with its README, (3) the measurement notebook (`{_shown(notebook)}`, "
-             "dated entries with their commands). Page written "
-             f"{datetime.now(UTC):%Y-%m-%d %H:%M UTC} by `{cmd}`.", "",
+             "dated entries with their commands).", "",
+             f"{PAGE_STAMP}{datetime.now(UTC):%Y-%m-%d %H:%M UTC} by `{cmd}`.", "",
              "## 1. The paper's figures", ""]
     if "quick" in {r.mode for r in results.values()}:
         lines += [QUICK_BANNER, ""]
@@ -237,5 +241,10 @@ def write_results_page(page: Path, out: Path, modules: tuple[ModuleType, ...], r
         lines += [notebook.read_text().rstrip("\n"), ""]
     else:
         lines += [f"(no measurement notebook at `{_shown(notebook)}`)", ""]
-    page.write_text("\n".join(lines))
+    return "\n".join(lines)
+
+
+def write_results_page(page: Path, out: Path, modules: tuple[ModuleType, ...], results: dict[str, FigureResult],
+                       argv: list[str]) -> Path:
+    page.write_text(results_page(page, out, modules, results, argv))
     return page
