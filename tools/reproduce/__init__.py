@@ -261,6 +261,7 @@ def main(argv: list[str] | None = None) -> int:
         log(f"{name} ({budget.mode} mode) ...")
         t0 = time.perf_counter()
         code = git_state()  # the code the figure runs (workers import it at the start)
+        made_with = provenance()  # the versions and commit it runs with
         try:
             res = MODULES[name].run(ctx)
         except SweepStopped as err:  # Fig 10's sweep: Ctrl-C or a dead worker; its finished trials are saved
@@ -273,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         res.wall_s = time.perf_counter() - t0
         res.finished_utc = f"{datetime.now(UTC):%Y-%m-%d %H:%M UTC}, code {code}"
         res.command = shlex.join(["python", "-m", PROG, *argv])
-        res.versions = provenance()
+        res.versions = made_with
         save_result(args.out, res)
         log(f"{name}: {res.verdict} - {res.summary} ({res.wall_s:.0f} s)")
     total = time.perf_counter() - t_all
