@@ -160,3 +160,34 @@ def test_fall_curve_refuses_a_folder_of_unknown_provenance(tmp_path, capsys):
             "--out", str(tmp_path)]
     assert "unknown versions and commit" in one_line_error(fc.main, argv, capsys)
     assert not (tmp_path / PROVENANCE_FILE).exists()
+
+
+def test_provenance_marks_changed_code_not_rewritten_results(tmp_path):
+    """'+ uncommitted changes' for a changed or new file of the code, not for a results folder a sweep rewrites."""
+    import shutil
+    import subprocess
+
+    from sim3d.experiments.sweep import provenance
+
+    if shutil.which("git") is None:
+        pytest.skip("no git")
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-C", str(tmp_path)]
+    (tmp_path / "sim3d").mkdir()
+    (tmp_path / "results").mkdir()
+    (tmp_path / "sim3d" / "a.py").write_text("x = 1\n")
+    (tmp_path / "results" / "old.csv").write_text("1\n")
+    for cmd in (["init", "-q"], ["add", "-A"], ["commit", "-qm", "c"]):
+        subprocess.run(git + cmd, check=True)
+
+    def dirty():
+        return provenance(tmp_path)["git_commit"].endswith("+ uncommitted changes")
+
+    assert not dirty()
+    (tmp_path / "results" / "old.csv").write_text("2\n")  # a committed result rewritten
+    (tmp_path / "results" / "new.csv").write_text("3\n")
+    assert not dirty()
+    (tmp_path / "sim3d" / "b.py").write_text("y = 2\n")  # new code
+    assert dirty()
+    (tmp_path / "sim3d" / "b.py").unlink()
+    (tmp_path / "sim3d" / "a.py").write_text("x = 2\n")  # changed code
+    assert dirty()

@@ -105,19 +105,25 @@ PROVENANCE_PACKAGES = ("mujoco", "pinocchio", "numpy", "numba", "filterpy")  # w
 PROVENANCE_FILE = "provenance.json"  # beside a sweep's trials.csv: what made the folder's trials (claim_folder)
 
 
-def provenance() -> dict[str, str]:
+# what makes a number: the packages, the models and the install's pins (relative to the checkout)
+CODE_PATHS = ("lipctl", "sim3d", "tools", "models", "pyproject.toml", "requirements-lock.txt")
+
+
+def provenance(repo: Path | None = None) -> dict[str, str]:
     """What made a results folder's numbers: the versions of MuJoCo, Pinocchio, numpy, numba, filterpy and Python
-    and the git commit of this checkout ('+ uncommitted changes' when the tracked files differ from it; 'unknown'
-    outside a git checkout). The one place every results folder, headline and --json output takes them from."""
+    and the git commit of this checkout ('+ uncommitted changes' when its code differs from that commit: a changed
+    or new file under CODE_PATHS; results, docs and tests are not the code that makes a number, so a sweep that
+    rewrites a committed results folder is not marked; 'unknown' outside a git checkout). The one place every
+    results folder, headline and --json output takes them from."""
     import platform
     import subprocess
     from importlib.metadata import PackageNotFoundError, version
 
-    repo = Path(__file__).resolve().parents[2]  # sim3d/experiments/sweep.py -> the checkout
+    repo = repo or Path(__file__).resolve().parents[2]  # sim3d/experiments/sweep.py -> this checkout
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True,
                               timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=repo,
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", *CODE_PATHS], cwd=repo,
                                capture_output=True, text=True, timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         head, dirty = "", ""
