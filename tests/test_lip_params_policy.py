@@ -15,10 +15,10 @@ from lipctl.policy import (
     Policy,
     PolicyError,
     check_lip_match,
-    load_policy,
     shipped_name,
     shipped_policy,
 )
+from lipctl.policy_file import load_policy
 from lipctl.qlearning import train
 
 IDENTIFIED = LipParams(h_mm=178.0, foot_mm=62.0, period_ms=483.4, pivots_given_mm=(-33.0, 0.0, 29.0),

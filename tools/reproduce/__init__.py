@@ -13,8 +13,8 @@ and the git commit that made it; resumable - an interrupted full run continues w
 versions and commit in its provenance.json unless --resume-any).
 
 What is reused: lipctl.qlearning.train (Figs 3, 5, 6), lipctl.policy.shipped_policy (Figs 4, 7), lipctl.evaluate
-(impulse trials, Figs 4, 5), tools.fig9_estimate.run (Fig 9), sim3d.fall_curve / sim3d.experiments.sweep (Fig 10). The LIP
-figures use the Nao-like pendulum (h = 300 mm, T = 480 ms); Figs 3 and 5 the paper's 40 mm foot.
+(impulse trials, Figs 4, 5), tools.fig9_estimate.run (Fig 9), sim3d.fall_curve / sim3d.experiments.sweep (Fig 10). The
+LIP figures use the Nao-like pendulum (h = 300 mm, T = 480 ms); Figs 3 and 5 the paper's 40 mm foot.
 
 Verdicts follow fixed rules, written into the report beside each figure; numbers are computed in this run, never
 typed in. Every random draw is seeded from --seed. Each figN.json also keeps the command, versions and commit that

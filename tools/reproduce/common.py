@@ -74,7 +74,7 @@ class FigureResult:
     finished_utc: str = ""
     # what made it (figN.json files written before these fields have neither: see report.recover_command)
     command: str = ""  # the tools.reproduce command line
-    versions: dict = field(default_factory=dict)  # sim3d.experiments.sweep.provenance(): MuJoCo, ..., Python, git commit
+    versions: dict = field(default_factory=dict)  # sim3d.experiments.sweep.provenance(): MuJoCo, ..., git commit
 
 
 @dataclass

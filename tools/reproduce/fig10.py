@@ -34,9 +34,9 @@ RULE_CHANGE = (
 def gain_bootstrap(summary: list[dict], ctl: str, rng: np.random.Generator, n_boot: int = 2000) -> dict:
     """Parametric bootstrap of the h50 gain of `ctl` over 'off' (%): both curves' falls redrawn per height.
 
-    sim3d.experiments.stats.gain_percent's rule: a replicate whose 'off' crossing is outside the range is undefined (NaN, left
-    out of the percentiles and counted); one whose `ctl` curve never reaches 0.5 while 'off' does counts as +inf
-    (a gain beyond the range), one whose `ctl` curve is at 0.5 already at the lowest height as -inf."""
+    sim3d.experiments.stats.gain_percent's rule: a replicate whose 'off' crossing is outside the range is undefined
+    (NaN, left out of the percentiles and counted); one whose `ctl` curve never reaches 0.5 while 'off' does counts as
+    +inf (a gain beyond the range), one whose `ctl` curve is at 0.5 already at the lowest height as -inf."""
     from sim3d.experiments import stats
 
     def arrays(c):  # noqa: ANN001, ANN202
@@ -113,8 +113,8 @@ def check(ctx: Context) -> None:
     """Before any figure runs: each Fig 10 folder's trials.csv, if there is one, can be resumed (one line, exit 2, if
     it lacks a column this code writes, or its trials were made with other versions or another commit and not
     --resume-any: sim3d.experiments.sweep.claim_folder)."""
-    from sim3d.fall_curve import OUTCOME_COLUMNS
     from sim3d.experiments.sweep import ResumeError, check_resumable, claim_folder
+    from sim3d.fall_curve import OUTCOME_COLUMNS
 
     for sub, specs in fig10_sweeps(ctx)[2].values():
         try:
@@ -125,8 +125,8 @@ def check(ctx: Context) -> None:
 
 
 def run(ctx: Context) -> FigureResult:
-    from sim3d.fall_curve import run_trials, write_outputs
     from sim3d.experiments.sweep import claim_folder
+    from sim3d.fall_curve import run_trials, write_outputs
 
     b = ctx.budget
     levels, controllers, sweeps = fig10_sweeps(ctx)
@@ -205,7 +205,8 @@ def run(ctx: Context) -> FigureResult:
              f"{prov.get('numba', '?')}, filterpy {prov.get('filterpy', '?')}, Python {prov['python']}, commit "
              f"{prov['git_commit']} (also in each folder's headline.json; the trials' own in its provenance.json).",
              "h50 = the lowest height where the observed P(fall) reaches 0.5, interpolated at its first upward "
-             "crossing (sim3d.experiments.stats); +-inf = outside the swept range: the gain is then censored (+-inf) when only the "
+             "crossing (sim3d.experiments.stats); +-inf = outside the swept range: the gain is then censored (+-inf) "
+             "when only the "
              "controller's crossing is outside, undefined when the one without control is (stats.gain_percent). "
              "The data only "
              "place that crossing between two swept heights (the 'first crossed between' column): the straight line "
