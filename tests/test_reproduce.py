@@ -120,19 +120,24 @@ def test_each_figure_keeps_what_made_it_and_report_only_runs_nothing(quick_out):
 
 
 def test_results_page_is_rebuilt_from_the_stored_fig10_json(tmp_path):
-    """results/repro/fig10.json predates the `command` and `versions` fields: the page takes the command from the
-    folder's report.md (which names that run) and the versions from the sweep's provenance, and indexes every
+    """results/repro/fig10.json in the format before the `command` and `versions` fields: the page takes the command
+    from the folder's report.md (which names that run) and the versions from the sweep's provenance, and indexes every
     results/*/README.md."""
     from tools import reproduce
 
     stored = REPO / "results" / "repro"
     out = tmp_path / "repro"
     out.mkdir()
-    for f in ("fig10.json", "report.md", "fig10_nao_like.png", "fig10_cycloid_like.png"):
+    for f in ("fig10_nao_like.png", "fig10_cycloid_like.png"):
         shutil.copy(stored / f, out / f)
-    old = json.loads((out / "fig10.json").read_text())
-    assert "command" not in old  # the old format
-    report_cmd = re.search(r"by `(python -m tools\.reproduce [^`]*)`", (out / "report.md").read_text()).group(1)
+    old = json.loads((stored / "fig10.json").read_text())
+    made_by = old.pop("command", None) or "python -m tools.reproduce --out results/repro --only fig10"
+    old.pop("versions", None)  # the format before these fields (a rebuild adds them to the stored file)
+    (out / "fig10.json").write_text(json.dumps(old))
+    # the report.md the sweep's own run wrote: it names that run's command, finished when the figure did
+    (out / "report.md").write_text(f"# Reproduction report\n\nGenerated {old['finished_utc'][:16]} UTC by "
+                                   f"`{made_by}`; figures run now: fig10 ({old['wall_s']:.0f} s wall); others ...\n")
+    report_cmd = made_by
     page = tmp_path / "docs" / "results.md"
     page.parent.mkdir()
     assert reproduce.main(["--out", str(out), "--report-only", "--results-page", str(page)]) == 0
