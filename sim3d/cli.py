@@ -98,14 +98,14 @@ def values_may_be_negative(argv: list[str], flags: set[str]) -> list[str]:
     return out
 
 
-def add_executor_arguments(ap: argparse.ArgumentParser) -> None:
+def add_executor_arguments(ap: argparse.ArgumentParser, same: str = "the same trials.csv rows either way") -> None:
     """--executor pool|ray and --address ADDR of a sweep (sim3d.experiments.sweep.run_sweep); check_executor validates
     them."""
     from sim3d.experiments.sweep import EXECUTORS
 
     ap.add_argument("--executor", default="pool", choices=EXECUTORS,
                     help="pool: this machine's worker processes (default); ray: Ray tasks (pip install -e "
-                         "'.[ray]'), --workers of them in flight; the same trials.csv rows either way")
+                         f"'.[ray]'), --workers of them in flight; {same}")
     ap.add_argument("--address", default=None, metavar="ADDR",
                     help="with --executor ray: a running Ray cluster's address (e.g. auto, or HOST:6379); default a "
                          "local Ray of --workers CPUs")

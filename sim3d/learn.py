@@ -471,7 +471,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the run (default 0)")
     ap.add_argument("--workers", type=positive_int, default=None,
                     help="worker processes, or Ray tasks in flight with --executor ray (default: all cores)")
-    add_executor_arguments(ap)
+    add_executor_arguments(ap, same="the same refined table either way")
     ap.add_argument("--allow-mismatch", action="store_true",
                     help="learn from a table trained for another walk period or pivot span than the robot's")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
