@@ -42,6 +42,8 @@ CASES = [
     ("stall_pitch", ["--robot", "asimo"], "unknown robot 'asimo'"),
     ("stall_pitch", ["--controllers", "bogus"], "'bogus' is neither"),
     ("stall_pitch", ["--height", "0"], "--height: must be a positive number"),
+    ("gyro_bias_probe", ["--bias", "99"], "--bias must be within +-90 deg/s"),
+    ("gyro_bias_probe", ["--seconds", "0"], "--seconds: must be a positive number"),
 ]
 
 
