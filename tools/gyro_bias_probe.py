@@ -21,7 +21,7 @@ import numpy as np
 
 from sim3d.cli import OneLineErrorParser, fail, nonnegative_int, positive_float
 
-PROG = "tools.gyro_bias_probe"
+PROG = "gyro_bias_probe"
 VARIANTS = (("ground", "estimate"), ("torso", "estimate"), ("ground", "gait"), ("torso", "gait"))
 SETTLE_TICKS = 100  # the first second (start-up) is left out of the statistics
 
