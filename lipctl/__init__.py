@@ -6,15 +6,15 @@ Pure numerics: nothing in this package imports MuJoCo. Units follow the paper: m
 from lipctl import numba_cache as _numba_cache  # noqa: F401, E402 (before any kernel: the cache's stamp)
 
 
-def _register_gym_envs() -> None:
-    """With gymnasium installed (the `.[gym]` extra), register `biped_feet/Lip-v0` (lipctl.envs.LipEnv; the module
-    itself is imported only by gymnasium.make)."""
+def register_gym_env(env_id: str, entry_point: str) -> None:
+    """With gymnasium installed (the `.[gym]` extra), register `env_id` (its module is imported only by
+    gymnasium.make); without it, nothing. Each package registers its own environment at import."""
     try:
         import gymnasium
     except ImportError:
         return
-    if "biped_feet/Lip-v0" not in gymnasium.registry:
-        gymnasium.register(id="biped_feet/Lip-v0", entry_point="lipctl.envs:LipEnv")
+    if env_id not in gymnasium.registry:
+        gymnasium.register(id=env_id, entry_point=entry_point)
 
 
-_register_gym_envs()
+register_gym_env("biped_feet/Lip-v0", "lipctl.envs:LipEnv")

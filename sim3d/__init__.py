@@ -4,17 +4,6 @@ Units here are SI (m, s, rad, N); the paper's mm/ms live in lipctl and are conve
 """
 
 from lipctl import numba_cache as _numba_cache  # noqa: F401, E402 (before any kernel: the cache's stamp)
+from lipctl import register_gym_env
 
-
-def _register_gym_envs() -> None:
-    """With gymnasium installed (the `.[gym]` extra), register `biped_feet/StepObstacle-v0` (sim3d.envs; the module
-    itself is imported only by gymnasium.make)."""
-    try:
-        import gymnasium
-    except ImportError:
-        return
-    if "biped_feet/StepObstacle-v0" not in gymnasium.registry:
-        gymnasium.register(id="biped_feet/StepObstacle-v0", entry_point="sim3d.envs:StepObstacleEnv")
-
-
-_register_gym_envs()
+register_gym_env("biped_feet/StepObstacle-v0", "sim3d.envs:StepObstacleEnv")

@@ -56,7 +56,15 @@ from sim3d.cli import (
     worker_count,
 )
 from sim3d.experiments import stats
-from sim3d.experiments.sweep import ERROR, ResumeError, SweepStopped, claim_folder, provenance, run_sweep
+from sim3d.experiments.sweep import (
+    ERROR,
+    ResumeError,
+    SweepStopped,
+    claim_folder,
+    print_run_summary,
+    provenance,
+    run_sweep,
+)
 from sim3d.robot import faults as fault_flags
 
 # low_bar_speed: sim3d.low_bar (the bar at hip height) at each walk speed
@@ -513,12 +521,7 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - t0
     head, summary = write_outputs(args.out, rows, args.scenario, args.robot, levels, controllers, args.seed)
     unit = UNITS[args.scenario]
-    print(f"{len(rows)} trials ({len(rows) - resumed} run now, {resumed} resumed) in {wall:.0f} s with {workers} "
-          f"worker(s); outputs in {args.out}")
-    errors = [r for r in rows if r.get(ERROR)]
-    if errors:
-        print(f"  {len(errors)} trial(s) raised an error and are left out of the rates (column '{ERROR}' of "
-              f"trials.csv), e.g. {errors[0][ERROR]}")
+    print_run_summary(rows, resumed, wall, workers, args.out)
     for ctl in controllers:
         h = head["h50"][ctl]
         lo, hi = h["ci95"]

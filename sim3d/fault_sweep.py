@@ -45,7 +45,15 @@ from sim3d.cli import (
     worker_count,
 )
 from sim3d.experiments import stats
-from sim3d.experiments.sweep import ERROR, ResumeError, SweepStopped, claim_folder, provenance, run_sweep
+from sim3d.experiments.sweep import (
+    ERROR,
+    ResumeError,
+    SweepStopped,
+    claim_folder,
+    print_run_summary,
+    provenance,
+    run_sweep,
+)
 from sim3d.robot.faults import FaultError, Faults
 
 PROG = "sim3d.fault_sweep"
@@ -305,12 +313,7 @@ def main(argv: list[str] | None = None) -> int:
         f"# {args.robot}: falls / trials (95 % Wilson interval) under each fault\n\n" + "\n".join(table)
         + f"\n\nProvenance: {json.dumps(prov, sort_keys=True)}\n")
     plot(summary, scenarios, conds, controllers, args.robot, args.out / "fault_sweep.png")
-    print(f"{len(rows)} trials ({len(rows) - resumed} run now, {resumed} resumed) in {wall:.0f} s with {workers} "
-          f"worker(s); outputs in {args.out}")
-    errors = [r for r in rows if r.get(ERROR)]
-    if errors:
-        print(f"  {len(errors)} trial(s) raised an error and are left out of the rates (column '{ERROR}'), "
-              f"e.g. {errors[0][ERROR]}")
+    print_run_summary(rows, resumed, wall, workers, args.out)
     print("\n".join(table))
     return 0
 

@@ -251,6 +251,17 @@ def run_sweep(
     return [r for r in read_rows(out_csv) if r[ID] in wanted], len(specs) - len(todo)
 
 
+def print_run_summary(rows: list[dict], resumed: int, wall_s: float, workers: int, out: Path) -> None:
+    """The lines a sweep CLI prints at its end: trials run now and resumed, the wall time, and the errored trials
+    (left out of every rate) with the first error."""
+    print(f"{len(rows)} trials ({len(rows) - resumed} run now, {resumed} resumed) in {wall_s:.0f} s with {workers} "
+          f"worker(s); outputs in {out}")
+    errors = [r for r in rows if r.get(ERROR)]
+    if errors:
+        print(f"  {len(errors)} trial(s) raised an error and are left out of the rates (column '{ERROR}' of "
+              f"trials.csv), e.g. {errors[0][ERROR]}")
+
+
 class SweepStopped(Exception):
     """The sweep stopped before its end (Ctrl-C, or a worker process died); every finished trial is in the file.
     `status`: the exit status a CLI should give (130 after Ctrl-C, 1 after a crash)."""
