@@ -61,7 +61,7 @@ def lip_array(params: LipParams) -> np.ndarray:
                      params.ankle_w_ratio, params.exchange_xdot_ratio])
 
 
-@njit
+@njit(error_model="numpy")
 def swing_in_air(t, lip):
     """Whether the swing foot is in the air at cycle time t (ms): lift-off <= t - step start < touch-down."""
     half = 0.5 * lip[L_PERIOD]
@@ -69,7 +69,7 @@ def swing_in_air(t, lip):
     return lip[L_LIFT_OFF] <= tp < lip[L_TOUCH_DOWN]
 
 
-@njit
+@njit(error_model="numpy")
 def start_phase_ms(u, lip):
     """A trial's start time from a uniform u in [0, 1): a whole ms in the phases the walk visits, [0, E) and
     [T/2, T/2 + E) (E the exchange time); floor(u T) in the paper's LIP (E = T/2)."""
@@ -87,7 +87,7 @@ def start_phases_ms(u: np.ndarray, params: LipParams) -> np.ndarray:
     return np.where(t >= ex, t + (0.5 * params.period_ms - ex), t)
 
 
-@njit
+@njit(error_model="numpy")
 def advance(x, xd, w, t, c, d, lip, ankle_only):
     """One learner step (10 physics steps at the defaults) from (x mm, x-dot mm/s, w mm, t ms) with action (c, d).
 

@@ -215,13 +215,13 @@ class RewardSpec:
 # ---- numba kernels (shared by the learner and the Python wrappers below) ----
 
 
-@njit
+@njit(error_model="numpy")
 def raw_nearest(v, start, step):
     """Nearest-value index, NOT clipped (may be < 0 or >= n): the module's one discretisation rule."""
     return int(math.floor((v - start) / step + 0.5))
 
 
-@njit
+@njit(error_model="numpy")
 def nearest_index(v, start, step, n):
     """Nearest-value index clipped to [0, n - 1]."""
     i = raw_nearest(v, start, step)
@@ -232,7 +232,7 @@ def nearest_index(v, start, step, n):
     return i
 
 
-@njit
+@njit(error_model="numpy")
 def state_index(x, xd, w, t, grid):
     """Flat table index of a state, C order over (x, x-dot, w, t). grid: Grid.as_array()."""
     ix = nearest_index(x, grid[0, 0], grid[0, 1], grid[0, 2])
@@ -242,13 +242,13 @@ def state_index(x, xd, w, t, grid):
     return flat_index(ix, ixd, iw, it, grid)
 
 
-@njit
+@njit(error_model="numpy")
 def flat_index(ix, ixd, iw, it, grid):
     """Flat table index of the axis indices, C order over (x, x-dot, w, t). grid: Grid.as_array()."""
     return ((ix * int(grid[1, 2]) + ixd) * int(grid[2, 2]) + iw) * int(grid[3, 2]) + it
 
 
-@njit
+@njit(error_model="numpy")
 def out_of_range(x, xd, w, grid):
     """True when x, x-dot or w leaves [first, last] grid value (w unchecked without a w axis: w = x)."""
     if x < grid[0, 0] or x > grid[0, 0] + (grid[0, 2] - 1.0) * grid[0, 1]:
@@ -260,12 +260,12 @@ def out_of_range(x, xd, w, grid):
     return False
 
 
-@njit
+@njit(error_model="numpy")
 def _close(v, target, start, step, n):
     return nearest_index(v, start, step, n) == nearest_index(target, start, step, n)
 
 
-@njit
+@njit(error_model="numpy")
 def reward(x, xd, w, t, c, d, grid, spec):
     """Reward for reaching (x, x-dot, w, t) with action (c, d). Returns (reward, failed)."""
     r = 0.0
