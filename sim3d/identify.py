@@ -14,6 +14,15 @@ sim3d.walk_check uses), records every 1 ms physics step after the start ramp (si
 - the pivots: the PIVOT_PERCENTILES (2nd / 98th) of the true CoP relative to the foot centre in single support are
   the heel and toe pivots; the centre pivot is 0 (the controller's c = 0 target, the foot centre) when it lies
   between them, else the median.
+- reported beside them, not used (issue 21 asks for "the pivot span the ankle can actually put the CoP at"): the
+  ankle's authority. Closed-loop probe walks (the same goals and seeds, the whole sensing -> estimation -> section
+  V-B ankle loop) with a `PivotProbe` policy: at every step's start a pivot c drawn uniformly from {-1, 0, +1} (a
+  seeded Generator), held for the step, d = 0; the mean true CoP relative to the foot centre (along the support
+  foot's heading) over the control ticks of eq 9's single-support windows, per c (the mean, as the LIP's x-ddot is
+  linear in p). On the Nao-like it is -10.6 / +1.9 / +12.0 mm (heel / centre / toe, sd 14-18 mm), a 23 mm span
+  against the open-loop CoP's 64 mm and the paper's 120 mm. Tables trained on smaller spans did worse on the robot,
+  not better (docs/notebook.md, 2026-12-21; `python -m tools.lip_counterfactual`): the LIP's fixed pivot is not
+  how this ankle loop moves the CoM, and the LIP with the probe's span is one the learner cannot walk forward in.
 - the exchange: the gait's step durations (its support switches, tp at the switch): median and spread.
 - the swing window (when the swing foot can still move): from the later of the foot's lift-off (its load falls below
   CONTACT_FRAC of the weight) and the gait's swing start, to the earliest of its touch-down (the start of the loaded
@@ -98,6 +107,72 @@ def swing_times(t_s: np.ndarray, loaded: np.ndarray) -> tuple[float, float, int,
     return float(t_s[first_up]), float(t_s[last_up + 1]), first_up, last_up + 1
 
 
+def true_cop_along_heading_m(phys: Physics, sup: str) -> tuple[float, float] | None:
+    """(true CoP of all foot contacts - the support-foot centre, along its heading (m); the swing foot's normal load
+    (N)), from MuJoCo's contact forces; None without any load. Flat ground: the normal-force weighted point."""
+    spec, d = phys.spec, phys.data
+    feet = phys.truth.feet_contact_sums()
+    total = feet["l"] + feet["r"]
+    if total[2] <= 0.0:
+        return None
+    body = phys.model.body(spec.foot_body(sup)).id
+    R = d.xmat[body].reshape(3, 3)
+    heading = np.array([R[0, 0], R[1, 0], 0.0])
+    heading /= np.linalg.norm(heading)
+    c_w = d.xpos[body] + R @ np.asarray(spec.foot_centre_m(sup))
+    cop = np.array([total[3] / total[2], total[4] / total[2], 0.0])
+    swing = "r" if sup == "l" else "l"
+    return float((cop - c_w) @ heading), float(feet[swing][2])
+
+
+class PivotProbe:
+    """The identification's probing policy (a sim3d.control.controller.PolicyLike): at the start of every step (t
+    crossing 0 or T/2) a pivot c drawn uniformly from {-1, 0, +1} with `rng`, held for the step; d = 0."""
+
+    ankle_only = True
+
+    def __init__(self, rng: np.random.Generator, period_ms: float) -> None:
+        self.rng, self.half_ms = rng, 0.5 * period_ms
+        self._second_half: bool | None = None
+        self.c = 0
+
+    def action(self, x_mm: float, xdot_mm_s: float, w_mm: float, t_ms: float) -> tuple[int, int]:  # noqa: ARG002
+        second = t_ms >= self.half_ms
+        if second != self._second_half:
+            self._second_half = second
+            self.c = int(self.rng.integers(-1, 2))
+        return self.c, 0
+
+
+PROBE_SEED_OFFSET = 7919  # the probe's Generator: seed + this (its own stream, apart from the start's perturbation)
+
+
+def record_probe_walk(robot: str, goal: str, seed: int, seconds: float) -> tuple[np.ndarray, np.ndarray, float | None]:
+    """One closed-loop walk under PivotProbe (see the module docstring): (c, true CoP - support-foot centre along
+    its heading, mm) per control tick after SETTLE_S inside a single-support window of eq 9 with the swing foot
+    unloaded, and the time of the fall (None: none)."""
+    from sim3d.scenario import ControllerChoice, Walker, episode_streams
+
+    walker = Walker(robot, ControllerChoice.parse("cp-ankle"), episode_streams(seed))  # a loop without tables
+    probe = PivotProbe(np.random.default_rng(seed + PROBE_SEED_OFFSET), walker.lip.period_ms)
+    walker.controller.use_policies({g: probe for g in GOALS})
+    walker.forward_mm_s = GOAL_SPEED_MM_S[goal]
+    walker.set_goal(goal)
+    weight_n = walker.spec.mass_kg * G_M_S2
+    cs, ps = [], []
+    for _ in range(int(round(seconds / walker.spec.control_dt_s))):
+        if walker.tick():
+            return np.array(cs, dtype=int), np.array(ps), walker.time_s
+        ctl = walker.last.control
+        if walker.time_s < SETTLE_S or ctl is None or ctl.support is None:
+            continue
+        cop = true_cop_along_heading_m(walker.phys, ctl.support)
+        if cop is not None and cop[1] < SINGLE_SUPPORT_FRAC * weight_n:
+            cs.append(ctl.c)
+            ps.append(1e3 * cop[0])
+    return np.array(cs, dtype=int), np.array(ps), None
+
+
 def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
     """Walk open loop (sim3d.walk_check.run_walk's start and gait) and record the truth every physics step."""
     phys = Physics(robot)
@@ -179,9 +254,12 @@ class Fit:
     samples: dict  # arrays for the plot (mm, mm/s^2, ms)
 
 
-def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_ms: tuple[float, float]) -> Fit:
+def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_ms: tuple[float, float],
+            probe_c: np.ndarray | None = None, probe_p_mm: np.ndarray | None = None) -> Fit:
     """Fit the LIP from the walks' records (see the module docstring). cycle_ms: the gait's cycle T; gait_swing_ms:
-    the gait's own swing window (when it moves the swing foot at all, sim3d.control.gait_kernel.swing_fraction)."""
+    the gait's own swing window (when it moves the swing foot at all, sim3d.control.gait_kernel.swing_fraction);
+    probe_c, probe_p_mm: the probe walks' pivot commands and true CoPs (record_probe_walk), concatenated (reported
+    only; None: no probe walks)."""
     single = np.concatenate([np.asarray(r.single, dtype=bool) for r in records])
     x = 1e3 * np.concatenate([r.x_m for r in records])[single]
     p = 1e3 * np.concatenate([r.p_m for r in records])[single]
@@ -198,6 +276,9 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
     heel, toe = (float(v) for v in np.percentile(p, PIVOT_PERCENTILES))
     median_p = float(np.median(p))
     centre = 0.0 if heel < 0.0 < toe else median_p
+    probe_c = np.zeros(0, dtype=int) if probe_c is None else np.asarray(probe_c)
+    probe_p_mm = np.zeros(0) if probe_p_mm is None else np.asarray(probe_p_mm, dtype=float)
+    under = {c: probe_p_mm[probe_c == c] for c in (-1, 0, 1)}  # c -> the probe ticks' true CoPs (mm): reported
     steps_ms = 1e3 * np.concatenate([r.step_s for r in records])
     lift_ms = 1e3 * np.concatenate([r.lift_off_s for r in records])
     down_ms = 1e3 * np.concatenate([r.touch_down_s for r in records])
@@ -250,6 +331,11 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
         "pivot_heel_mm": heel, "pivot_centre_mm": centre, "pivot_toe_mm": toe,
         "pivot_span_mm": toe - heel, "cop_median_mm": median_p,
         "pivot_percentiles": list(PIVOT_PERCENTILES),
+        # the ankle's authority (reported, not used): the probe walks' mean true CoP under each c (PivotProbe)
+        "probe_cop_under_c_mm": {str(c): {"mean": float(v.mean()) if len(v) else math.nan, **spread(v)}
+                                 for c, v in under.items()},
+        "probe_span_mm": (float(under[1].mean() - under[-1].mean()) if len(under[1]) and len(under[-1])
+                          else math.nan),
         "exchange_ms": params.exchange_ms, "exchange_median_ms": exchange, "exchange_spread_ms": spread(steps_ms),
         "swing_lift_off_ms": params.swing_window_ms[0], "swing_touch_down_ms": params.swing_window_ms[1],
         "foot_lift_off_ms": lift_phys, "foot_lift_off_spread_ms": spread(lift_ms),
@@ -269,7 +355,8 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
         "walks": [{"goal": r.goal, "seed": r.seed, "fell_at_s": r.fell_at_s, "steps": len(r.step_s)}
                   for r in records],
     }
-    samples = {"u_mm": u, "a_mm_s2": a, "k_per_s2": k, "p_mm": p, "steps_ms": steps_ms, "lift_ms": lift_ms,
+    samples = {"u_mm": u, "a_mm_s2": a, "k_per_s2": k, "p_mm": p, "probe_p_mm": under, "steps_ms": steps_ms,
+               "lift_ms": lift_ms,
                "down_ms": down_ms, "x_td_mm": xt[ok], "w_td_mm": wt[ok]}
     return Fit(params, report, samples)
 
@@ -319,6 +406,11 @@ def table(report: dict, paper: dict) -> str:
                 note = f"RMS {v:.1f} mm (n {report['w_ratio_fit_steps']}); the paper's LIP: 1"
             else:
                 note = f"RMS {v:.1f} mm/s (n {report['xdot_ratio_fit_exchanges']})"
+        if key == "pivot_span_mm":
+            under = report["probe_cop_under_c_mm"]
+            note = ("the ankle's authority (probe walks, not used): mean CoP under c = -1 / 0 / +1 "
+                    + " / ".join(f"{under[c]['mean']:+.1f}" for c in ("-1", "0", "1"))
+                    + f" mm, span {report['probe_span_mm']:.1f}")
         if key == "period_ms":
             note = f"gait's T; 2 x median step {report['period_from_steps_ms']:.0f}"
         lines.append(f"{label:<30} {report[key]:>9.2f} {paper[key]:>9.2f}  {note}")
@@ -340,10 +432,16 @@ def plot(path: Path, robot: str, fit: Fit) -> None:
     a0.set(xlabel="x - p (mm)", ylabel="x-ddot (mm/s^2)", title="single support: x-ddot = (g/h)(x - p)")
     a0.legend()
     a1 = ax[0, 1]
-    a1.hist(s["p_mm"], bins=80)
+    probes = {c: v for c, v in s["probe_p_mm"].items() if len(v)}
+    allp = np.concatenate([s["p_mm"], *probes.values()])
+    bins = np.linspace(allp.min(), allp.max(), 80)
+    a1.hist(s["p_mm"], bins=bins, density=True, histtype="step", color="k", label="open loop")
+    for c, v in probes.items():
+        a1.hist(v, bins=bins, density=True, alpha=0.4, label=f"probe, c = {c:+d}")
     for key in ("pivot_heel_mm", "pivot_centre_mm", "pivot_toe_mm"):
         a1.axvline(r[key], color="r")
-    a1.set(xlabel="true CoP - foot centre (mm)", title="CoP in single support, pivots")
+    a1.set(xlabel="true CoP - foot centre (mm)", title="CoP in single support; pivots (red)")
+    a1.legend(fontsize=8)
     a2 = ax[1, 0]
     bins = np.linspace(0, max(1.0, float(np.nanmax(s["steps_ms"]))) * 1.05, 60)
     for key, label in (("steps_ms", "exchange"), ("lift_ms", "lift-off"), ("down_ms", "touch-down")):
@@ -365,16 +463,23 @@ def plot(path: Path, robot: str, fit: Fit) -> None:
 
 def identify(robot: str, seeds: int, seconds: float, progress=None) -> tuple[Fit, float]:  # noqa: ANN001
     """Run the walks (3 goals x seeds) and fit. Returns (the fit, the gait's cycle in ms)."""
-    records = []
+    records, probe_c, probe_p, probe_falls = [], [], [], []
     for goal in GOALS:
         for seed in range(seeds):
             records.append(record_walk(robot, goal, seed, seconds))
+            c, p, fell_at_s = record_probe_walk(robot, goal, seed, seconds)
+            probe_c.append(c)
+            probe_p.append(p)
+            probe_falls.append({"goal": goal, "seed": seed, "fell_at_s": fell_at_s, "ticks": len(c)})
             if progress is not None:
                 progress(1)
     gp = make_gait(Physics(robot)).p
     q = 0.25 * gp.double_support_s  # the gait moves the swing foot over [q, Ts - q] (sim3d.control.gait_kernel)
     cycle_ms = 1e3 * gp.cycle_s
-    return fit_lip(robot, records, cycle_ms, (1e3 * q, 1e3 * (gp.step_s - q))), cycle_ms
+    fit = fit_lip(robot, records, cycle_ms, (1e3 * q, 1e3 * (gp.step_s - q)), np.concatenate(probe_c),
+                  np.concatenate(probe_p))
+    fit.report["probe_walks"] = probe_falls
+    return fit, cycle_ms
 
 
 def main(argv: list[str] | None = None) -> int:

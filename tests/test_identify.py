@@ -101,3 +101,18 @@ def test_short_run_writes_a_file_lipctl_reads(tmp_path, capsys):
     bad.write_text(json.dumps({**doc, "format": "other"}))
     with pytest.raises(LipFileError, match="not an identified-LIP file"):
         read_lip_file(bad)
+
+
+def test_the_probe_holds_one_pivot_a_step_and_is_reported_not_used():
+    probe = identify.PivotProbe(np.random.default_rng(0), 480.0)
+    acts = [probe.action(0.0, 0.0, 0.0, t) for t in np.arange(0.0, 4800.0, 10.0) % 480.0]
+    c = np.array([a[0] for a in acts]).reshape(20, 24)  # 20 steps of 240 ms, 24 ticks each
+    assert (c == c[:, :1]).all() and set(c[:, 0]) == {-1, 0, 1} and all(a[1] == 0 for a in acts)
+    rec = synthetic(0.180, 20000, np.random.default_rng(0))
+    probe_c = np.repeat([-1, 0, 1], 50)
+    probe_p = np.concatenate([np.full(50, -10.0), np.full(50, 1.0), np.full(50, 12.0)])
+    with_probe = fit_lip("nao_like", [rec], 483.4, (24.2, 217.5), probe_c, probe_p)
+    assert with_probe.report["probe_span_mm"] == pytest.approx(22.0)
+    assert with_probe.report["probe_cop_under_c_mm"]["0"]["mean"] == pytest.approx(1.0)
+    assert with_probe.params == fit_lip("nao_like", [rec], 483.4, (24.2, 217.5)).params  # the LIP does not use it
+    assert "span 22.0" in identify.table(with_probe.report, identify.paper_values("nao_like", 483.4))

@@ -44,6 +44,10 @@ CASES = [
     ("stall_pitch", ["--height", "0"], "--height: must be a positive number"),
     ("gyro_bias_probe", ["--bias", "99"], "--bias must be within +-90 deg/s"),
     ("gyro_bias_probe", ["--seconds", "0"], "--seconds: must be a positive number"),
+    ("lip_counterfactual", ["--out", "o", "--heights", "14:12:2"], "--heights must be START:STOP:STEP"),
+    ("lip_counterfactual", ["--out", "o", "--probe-json", "/no/such.json"], "--probe-json /no/such.json: cannot read"),
+    ("lip_counterfactual", ["--out", "/proc/no/such"], "--out '/proc/no/such' is not writable"),
+    ("lip_counterfactual", ["--robot", "asimo", "--out", "o"], "invalid choice: 'asimo'"),
 ]
 
 
