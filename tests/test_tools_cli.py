@@ -48,6 +48,7 @@ CASES = [
     ("lip_counterfactual", ["--out", "o", "--probe-json", "/no/such.json"], "--probe-json /no/such.json: cannot read"),
     ("lip_counterfactual", ["--out", "/proc/no/such"], "--out '/proc/no/such' is not writable"),
     ("lip_counterfactual", ["--robot", "asimo", "--out", "o"], "invalid choice: 'asimo'"),
+    ("lip_counterfactual", ["--out", "/no/such/run", "--report-only"], "--report-only: no earlier run"),
 ]
 
 

@@ -15,7 +15,9 @@ Trains, like the shipped tables (Watkins Q(lambda), 100,000 trials, seed 0; ankl
                    probe walks' mean CoP under c = -1 / 0 / +1 (the ankle's authority)
 then runs them all in one sim3d.fall_curve sweep (the step trials of `python -m sim3d.step_obstacle`, the same
 seeds for every table: common random numbers, --allow-mismatch since most variants do not match the robot) into
-DIR/sweep, and prints the falls per variant and height. The tables are in DIR/tables.
+DIR/sweep, and prints the falls per variant and height, and each variant against 'identified' trial by trial
+(McNemar's exact test on the trials only one of the two fell in). The tables are in DIR/tables; --report-only
+prints the report of an earlier run again.
 """
 
 from __future__ import annotations
@@ -57,6 +59,34 @@ def variants(robot: str, probe_json: Path | None) -> dict:
     return out
 
 
+def report(out: Path, names: list[str], args: argparse.Namespace) -> None:
+    """Falls per variant and height from DIR/sweep/trials.csv, and each variant against 'identified' trial by trial
+    (the same seeds): the trials only one of the two fell in, and McNemar's exact test on them."""
+    import csv
+
+    from scipy.stats import binomtest
+
+    fell: dict[str, dict[tuple[str, str], bool]] = {n: {} for n in names}
+    for r in csv.DictReader((out / "sweep" / "trials.csv").open()):
+        name = Path(r["controller"].removesuffix("+foot")).stem
+        if name in fell:
+            fell[name][(r["level"], r["seed"])] = r["outcome"] == "fell"
+    levels = sorted({lv for n in names for lv, _ in fell[n]}, key=float)
+    print(f"\nfalls of {args.trials} a height ({args.robot}, {args.goal} tables, "
+          f"{'ankle + foot' if args.foot_placement else 'ankle-only'}); against 'identified' on the same trials:")
+    print(f"{'variant':<24}" + "".join(f"{float(lv):>7g} mm" for lv in levels)
+          + "    total   only identified fell / only this one / McNemar exact p")
+    base = fell.get("identified", {})
+    for n in names:
+        counts = [sum(f for (lv, _), f in fell[n].items() if lv == level) for level in levels]
+        line = f"{n:<24}" + "".join(f"{c:>10d}" for c in counts) + f"{sum(counts):>9d}"
+        if n != "identified" and base:
+            b = sum(1 for k, f in base.items() if f and not fell[n].get(k, False))
+            c = sum(1 for k, f in base.items() if not f and fell[n].get(k, False))
+            line += f"   {b:>4d} / {c:>4d} / {binomtest(b, b + c).pvalue if b + c else 1.0:.3f}"
+        print(line)
+
+
 def main(argv: list[str] | None = None) -> int:
     from sim3d.cli import OneLineErrorParser, fail, make_writable_dir, positive_int, worker_count
     from sim3d.robot.specs import ROBOTS
@@ -72,6 +102,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="a sim3d.identify output: adds the 'probe' variant from its probe walks")
     ap.add_argument("--workers", type=worker_count, default=1)
     ap.add_argument("--out", type=Path, required=True, metavar="DIR")
+    ap.add_argument("--report-only", action="store_true", help="print the report of an earlier run in DIR")
     args = ap.parse_args(argv)
     from sim3d.fall_curve import check_levels, parse_range, scenario_class
     from sim3d.scenario import UserError
@@ -85,6 +116,11 @@ def main(argv: list[str] | None = None) -> int:
         lips = variants(args.robot, args.probe_json)
     except (OSError, ValueError, KeyError) as e:
         fail(PROG, f"--probe-json {args.probe_json}: cannot read the probe's pivots ({e})")
+    if args.report_only:
+        if not (args.out / "sweep" / "trials.csv").is_file():
+            fail(PROG, f"--report-only: no earlier run in {args.out} ({args.out / 'sweep' / 'trials.csv'} is missing)")
+        report(args.out, list(lips), args)
+        return 0
     make_writable_dir(PROG, args.out)
 
     from lipctl.mdp import RewardSpec
@@ -109,16 +145,7 @@ def main(argv: list[str] | None = None) -> int:
                           "--out", str(args.out / "sweep"), "--no-progress"])
     if rc:
         return rc
-    import csv
-
-    rows = list(csv.DictReader((args.out / "sweep" / "summary.csv").open()))
-    levels = sorted({float(r["level"]) for r in rows})
-    print(f"\nfalls of {args.trials} a height ({args.robot}, {args.goal} tables, "
-          f"{'ankle + foot' if args.foot_placement else 'ankle-only'}):")
-    print(f"{'variant':<24}" + "".join(f"{lv:>7g} mm" for lv in levels) + "    total")
-    for name, path in zip(lips, paths):
-        mine = {float(r["level"]): int(r["falls"]) for r in rows if Path(r["controller"].removesuffix("+foot")) == path}
-        print(f"{name:<24}" + "".join(f"{mine.get(lv, 0):>10d}" for lv in levels) + f"{sum(mine.values()):>9d}")
+    report(args.out, list(lips), args)
     return 0
 
 
