@@ -9,7 +9,9 @@ support sole touches in MuJoCo's ground truth, at the state the tick's readings 
     air       neither (the support exchange's last ticks, or a fall)
 and prints, per robot, controller and class, the mean and RMS of x_est - x_true (the Kalman estimate against MuJoCo's
 CoM minus the support-foot centre), the mean of x_kin - x_true (the kinematic observation the filter corrects
-toward) and of xdot_est - xdot_true, and the falls. Ground truth is only read here, after the loop's tick: nothing
+toward) and of xdot_est - xdot_true, the mean of the observer's torso pitch minus the true one (x_kin's error is
+that pitch error times the CoM's lever, ~0.26 mm per mrad), the share of ticks its foot-tilt gate held the support
+foot as not flat, and the falls. Ground truth is only read here, after the loop's tick: nothing
 of it reaches the robot.
 
     python tools/edge_bias.py                                   # 20 seeds, on and off, both robots, 2 mm
@@ -31,7 +33,8 @@ DEFAULT_HEIGHT_MM = 2.0
 
 def episode_rows(robot: str, height_mm: float, seed: int, controller: str,
                  noise: bool = False) -> tuple[list[tuple], bool]:
-    """One step trial's per-tick rows (class, x_est - x_true mm, x_kin - x_true mm, xdot_est - xdot_true mm/s) and
+    """One step trial's per-tick rows (class, x_est - x_true mm, x_kin - x_true mm, xdot_est - xdot_true mm/s, the
+    observer's torso pitch - the true one mrad, 1 if its foot-tilt gate held the support foot as not flat) and
     whether it fell; noise: with sim3d.scenario.SENSOR_NOISE (the CLIs' --noise)."""
     from sim3d.scenario import SENSOR_NOISE, ControllerChoice, make_walker
     from sim3d.step_obstacle import StepObstacle
@@ -52,10 +55,13 @@ def episode_rows(robot: str, height_mm: float, seed: int, controller: str,
         mine = pairs[(pairs[:, 0] == g) | (pairs[:, 1] == g)]
         on_floor, on_step = bool((mine == floor).any()), bool(step >= 0 and (mine == step).any())
         cls = "straddle" if on_floor and on_step else "floor" if on_floor else "step" if on_step else "air"
+        true_pitch_rad = float(walker.phys.truth.torso_rpy_rad()[1])  # the state the tick's readings describe
         fallen = walker.tick()
         r = walker.last
         if r.x_true_mm is not None and r.x_kin_mm is not None:
-            rows.append((cls, r.x_est_mm - r.x_true_mm, r.x_kin_mm - r.x_true_mm, r.xdot_est_mm_s - r.xdot_true_mm_s))
+            obs = walker.loop.obs
+            rows.append((cls, r.x_est_mm - r.x_true_mm, r.x_kin_mm - r.x_true_mm, r.xdot_est_mm_s - r.xdot_true_mm_s,
+                         1e3 * (obs.pitch_rad - true_pitch_rad), float(obs.support_foot_tilted)))
         if scenario.after_tick(walker, k) or fallen:
             break
     return rows, walker.fall.fallen
@@ -68,14 +74,16 @@ def _job(args: tuple) -> tuple:
 
 
 def summary(rows: list[tuple]) -> dict[str, dict[str, float]]:
-    """Per class: ticks, x error mean / RMS, x_kin error mean, xdot error mean."""
+    """Per class: ticks, x error mean / RMS, x_kin error mean, xdot error mean, pitch error mean, the share of ticks
+    the observer's foot-tilt gate held the foot as not flat."""
     out = {}
     for cls in CLASSES:
         a = np.array([r[1:] for r in rows if r[0] == cls], dtype=float)
         if len(a):
             out[cls] = {"ticks": len(a), "x_mean_mm": float(a[:, 0].mean()),
                         "x_rms_mm": float(np.sqrt((a[:, 0] ** 2).mean())), "x_kin_mean_mm": float(a[:, 1].mean()),
-                        "xdot_mean_mm_s": float(a[:, 2].mean())}
+                        "xdot_mean_mm_s": float(a[:, 2].mean()), "pitch_mean_mrad": float(a[:, 3].mean()),
+                        "tilted_frac": float(a[:, 4].mean())}
     return out
 
 
@@ -125,11 +133,12 @@ def main(argv: list[str] | None = None) -> int:
     noise = ", sensor noise" if args.noise else ""
     print(f"{args.height:g} mm step, {args.seeds} seeds{noise}; x_est - x_true while the support sole touches ...")
     print(f"{'robot':13s} {'ctl':4s} {'falls':>5s} {'class':9s} {'ticks':>6s} {'x mean':>7s} {'x RMS':>6s} "
-          f"{'x_kin mean':>10s} {'xdot mean':>9s}   (mm, mm/s)")
+          f"{'x_kin mean':>10s} {'xdot mean':>9s} {'pitch mean':>10s} {'tilted':>6s}   (mm, mm/s, mrad, share)")
     for (robot, controller), a in agg.items():
         for cls, s in summary(a["rows"]).items():
             print(f"{robot:13s} {controller:4s} {a['falls']:5d} {cls:9s} {s['ticks']:6d} {s['x_mean_mm']:+7.2f} "
-                  f"{s['x_rms_mm']:6.2f} {s['x_kin_mean_mm']:+10.2f} {s['xdot_mean_mm_s']:+9.1f}")
+                  f"{s['x_rms_mm']:6.2f} {s['x_kin_mean_mm']:+10.2f} {s['xdot_mean_mm_s']:+9.1f} "
+                  f"{s['pitch_mean_mrad']:+10.2f} {s['tilted_frac']:6.2f}")
     return 0
 
 

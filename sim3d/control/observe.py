@@ -196,6 +196,7 @@ class KinematicObserver:
         n = len(self.spec.actuator_names)
         self._prev_enc = np.zeros(n)  # the last finite encoder reading, for the joint rates, if _has_prev
         self._has_prev = False
+        self._last_pitch_rad = math.nan
         self._q = self.kin.neutral()  # the observer's configuration and velocity, filled in place each tick
         self._v = np.zeros(self.kin.model.nv)
 
@@ -203,6 +204,12 @@ class KinematicObserver:
         self.tilt.reset()
         self._pitch_foot[:] = 0.0
         self._has_prev = False
+        self._last_pitch_rad = math.nan
+
+    @property
+    def pitch_rad(self) -> float:
+        """The torso pitch (rad) the last observation used (NaN before the first)."""
+        return self._last_pitch_rad
 
     @property
     def support_foot_tilted(self) -> bool:
@@ -239,6 +246,7 @@ class KinematicObserver:
                              enc, self._prev_enc, q, v, self.kin.actuator_v_idx, tilt.dt_s, self.foot_pitch_gain,
                              self.foot_tilt_gate_rad, tilt.acc_gain)
         roll = float(tilt.v[T_ROLL])
+        self._last_pitch_rad = pitch
         self._has_prev = enc_ok  # no joint rates across a lost reading
         if enc_ok:
             if moving:  # forward kinematics (to first order) and the CoM (and its velocity)
