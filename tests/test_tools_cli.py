@@ -49,6 +49,8 @@ CASES = [
     ("lip_counterfactual", ["--out", "/proc/no/such"], "--out '/proc/no/such' is not writable"),
     ("lip_counterfactual", ["--robot", "asimo", "--out", "o"], "invalid choice: 'asimo'"),
     ("lip_counterfactual", ["--out", "/no/such/run", "--report-only"], "--report-only: no earlier run"),
+    ("foot_landing", ["--ticks", "2:1"], "--ticks: must be A:B seconds"),
+    ("foot_landing", ["--ticks", "x"], "--ticks: must be A:B seconds"),
 ]
 
 

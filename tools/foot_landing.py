@@ -11,6 +11,8 @@ the identified LIP (lipctl.lip.advance with the same table, greedy) does from th
 previous exchange until its own exchange: its landing w and its x, x-dot after it. Prints the mean and spread of e
 and of x after each exchange (robot and LIP), the first `--steps` exchanges one a line, and the versions and commit
 (sim3d.experiments.sweep.provenance). The first second (the gait's start ramp) is left out of the summary.
+--ticks A:B also prints every tick from A to B s: where the gait sends the swing ankle and where the swing foot is,
+both ahead of the support foot, and the swing foot's load (does the leg follow its target, when does it land).
 """
 
 from __future__ import annotations
@@ -27,8 +29,26 @@ GOAL_SIGN = {"balance": 0.0, "forward": 1.0, "backward": -1.0}
 SKIP_S = 1.0  # the start ramp (GaitParams.start_ramp_s) left out of the summary
 
 
+def swing_line(walker) -> str:  # noqa: ANN001 (sim3d.scenario.Walker)
+    """One tick of --ticks: the step's time, the swing ankle's target ahead of the support ankle's (the gait's last
+    targets, torso frame), the swing foot's true place ahead of the support foot's (MuJoCo, along the support foot's
+    heading) and the swing foot's normal load (mm, N)."""
+    from sim3d.control import gait_kernel as gk
+    from sim3d.control.observe import _heading
+
+    st, truth = walker.gait.state, walker.phys.truth
+    sup = walker.gait.support
+    sw = "r" if sup == "l" else "l"
+    i_sup, i_sw = (0, 3) if sup == "l" else (3, 0)
+    target_mm = 1e3 * (st.v[gk.S_FEET + i_sw] - st.v[gk.S_FEET + i_sup])
+    d = truth.foot_pos_m(sw) - truth.foot_pos_m(sup)
+    true_mm = 1e3 * float(np.dot(d[:2], _heading(truth.foot_rot(sup))))
+    load_n = float(truth.foot_contact_force_n(sw)[2])
+    return f"{walker.time_s:6.2f} {1e3 * st.v[gk.S_TP]:5.0f} | {target_mm:+32.1f} {true_mm:+6.1f} | {load_n:6.1f}"
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = OneLineErrorParser(prog="python -m tools.foot_landing", description=__doc__.split("\n\n")[0])
+    ap = OneLineErrorParser(prog="foot_landing", description=__doc__.split("\n\n")[0])
     ap.add_argument("--robot", default="nao_like", choices=ROBOTS)
     ap.add_argument("--goal", default="backward", choices=GOALS)
     ap.add_argument("--controller", default="on+foot", help="a foot-placement controller (default on+foot)")
@@ -37,7 +57,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--speed", type=positive_float, default=DEFAULT_WALK_SPEED_MM_S,
                     help=f"forward / backward speed, mm/s (default {DEFAULT_WALK_SPEED_MM_S:g})")
     ap.add_argument("--steps", type=nonnegative_int, default=0, help="print the first N exchanges one a line")
+    ap.add_argument("--ticks", default=None, metavar="A:B",
+                    help="also print every tick from A to B s: the swing foot's target and true place against the "
+                         "support foot, and its load")
     args = ap.parse_args(argv)
+    tick_window = None
+    if args.ticks is not None:
+        try:
+            tick_window = tuple(float(v) for v in args.ticks.split(":"))
+            if len(tick_window) != 2 or not 0.0 <= tick_window[0] < tick_window[1] < float("inf"):
+                raise ValueError
+        except ValueError:
+            ap.error(f"argument --ticks: must be A:B seconds with 0 <= A < B, got {args.ticks!r}")
 
     from lipctl.identified import read_lip_file, shipped_lip_path
     from lipctl.lip import advance, lip_array
@@ -51,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
             raise UserError(f"--controller {args.controller}: not a foot-placement controller (NAME+foot)")
         walker = Walker(args.robot, choice, episode_streams(args.seed))
     except UserError as e:
-        print(f"python -m tools.foot_landing: {e}", file=sys.stderr)
+        print(f"foot_landing: error: {e}", file=sys.stderr)
         return 2
     lip = read_lip_file(shipped_lip_path(args.robot), args.robot).params
     lipv = lip_array(lip)
@@ -72,6 +103,8 @@ def main(argv: list[str] | None = None) -> int:
         return float("nan"), float("nan"), float("nan")
 
     rows, start, fell = [], None, None
+    if tick_window is not None:
+        print("  time s  tp ms | swing foot ahead of support, mm: target   true | its load N")
     for _ in range(int(round(args.seconds * 100))):
         sup = walker.gait.support
         truth = (true_x_mm(walker.phys, sup), true_xdot_mm_s(walker.phys, sup), true_w_mm(walker.phys, sup))
@@ -79,6 +112,8 @@ def main(argv: list[str] | None = None) -> int:
             fell = walker.time_s
             break
         rec = walker.last
+        if tick_window is not None and tick_window[0] <= walker.time_s <= tick_window[1]:
+            print("  " + swing_line(walker))
         if walker.gait.support != sup:  # exchanged on this tick: the landing, then the state on the new foot
             new = walker.gait.support
             after = (true_x_mm(walker.phys, new), true_xdot_mm_s(walker.phys, new))
