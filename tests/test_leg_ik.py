@@ -86,3 +86,30 @@ def test_closed_form_ankle_position_equals_forward_kinematics(geom: LegGeometry)
     for roll, pitch, knee, a_pitch, a_roll in rng.uniform(-1.2, 1.2, (500, 5)):
         p, _ = forward(geom, LegAngles(0.0, roll, pitch, knee, a_pitch, a_roll))
         np.testing.assert_allclose(ankle_position_m(geom, roll, pitch, knee), p, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("geom", [NAO, OFFSET, LegGeometry(thigh_m=0.09, tibia_m=0.06)], ids=["nao", "offset", "unequal"])
+def test_clamp_to_reach_makes_every_target_solvable_and_leaves_the_solvable_ones(geom: LegGeometry) -> None:
+    """Above the hip, beside it, folded too close or beyond the straight leg: clamped onto a point solve reaches.
+    A target solve already reaches is returned unchanged (the gait's trajectories do not move) unless it lies in
+    the last 0.5 % of the straight leg (REACH_MARGIN, as before)."""
+    from sim3d.robot.leg_ik import MIN_DEPTH_FRAC, REACH_MARGIN, clamp_to_reach
+
+    rng = np.random.default_rng(2)
+    reach = geom.thigh_m + geom.tibia_m
+    for target in rng.uniform(-1.5 * reach, 1.5 * reach, (2000, 3)):
+        (x, y, z), clamped = clamp_to_reach(geom, *target)
+        solve(geom, x, y, z)
+        try:
+            solve(geom, *target)
+        except UnreachableError:
+            assert clamped
+            continue
+        below = math.hypot(target[1], target[2]) - geom.hip_roll_to_pitch_m
+        if math.hypot(target[0], below) <= REACH_MARGIN * reach:
+            assert not clamped and (x, y, z) == tuple(target)
+    (x, y, z), clamped = clamp_to_reach(geom, 0.01, 0.0, 0.004)  # 4 mm above the hip (Fig 10's errored trial)
+    assert clamped and y == 0.0 and z < 0.0
+    depth = MIN_DEPTH_FRAC * reach
+    if math.hypot(0.01, depth) >= abs(geom.thigh_m - geom.tibia_m):  # lowered only (else also unfolded)
+        assert x == 0.01 and -z - geom.hip_roll_to_pitch_m == pytest.approx(depth)

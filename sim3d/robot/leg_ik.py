@@ -75,15 +75,23 @@ def _ry(a: float) -> np.ndarray:
 
 
 REACH_MARGIN = 0.995  # clamp_to_reach's default: the fraction of the straight leg a target is shortened to
+# the least depth (m, in the leg plane) below the hip pitch axis that clamp_to_reach leaves a target at, as a fraction
+# of the straight leg: a target at or above the hip (only when the torso pitch estimate is some 40 deg off, the robot
+# already falling: 1 of Fig 10's 11,000 trials, 3 of the fault table's 2,448 raised here before) is lowered to it
+MIN_DEPTH_FRAC = 0.05
 
 
 def clamp_to_reach(geom: LegGeometry, x_m: float, y_m: float, z_m: float, margin: float = REACH_MARGIN
                    ) -> tuple[tuple[float, float, float], bool]:
-    """The ankle target moved onto the reachable workspace if it lies beyond it: the hip-to-ankle line in the leg
-    plane keeps its direction and is shortened to margin x (thigh + tibia), like a servo stopping at full leg
-    extension. Returns ((x, y, z), clamped). Points above the hip are not handled here (solve raises).
-    margin 0.995 is a design choice: the target stops 0.5 % short of a straight leg, away from the knee's
-    straight-leg singularity, and rounding cannot carry it past solve's reach check."""
+    """The ankle target moved onto the reachable workspace if it lies outside it, as the servos stop at their limits:
+    - beyond the straight leg: the hip-to-ankle line in the leg plane keeps its direction and is shortened to
+      margin x (thigh + tibia);
+    - closer to the hip than the folded knee reaches (|thigh - tibia|): lengthened to that over margin;
+    - at or above the hip (z >= 0, or not below the hip pitch axis in the leg plane): lowered to MIN_DEPTH_FRAC of
+      the straight leg below the hip pitch axis, x kept (the hip roll of a point above the hip is taken as 0), then
+      the two rules above.
+    Returns ((x, y, z), clamped). margin 0.995 is a design choice: the target stops 0.5 % short of a straight leg,
+    away from the knee's straight-leg singularity, and rounding cannot carry it past solve's reach check."""
     x, y, z, clamped = clamp_kernel(geom.thigh_m, geom.tibia_m, geom.hip_roll_to_pitch_m, x_m, y_m, z_m, margin)
     return (x, y, z), clamped
 
@@ -92,18 +100,25 @@ def clamp_to_reach(geom: LegGeometry, x_m: float, y_m: float, z_m: float, margin
 def clamp_kernel(thigh_m: float, tibia_m: float, roll_to_pitch_m: float, x_m: float, y_m: float, z_m: float,
                  margin: float) -> tuple[float, float, float, bool]:
     """`clamp_to_reach` on the geometry's three lengths (compiled: the gait's kernel calls it): (x, y, z, clamped)."""
-    if not z_m < 0:
-        return x_m, y_m, z_m, False
-    roll = math.atan2(y_m, -z_m)
-    below_pitch = math.hypot(y_m, z_m) - roll_to_pitch_m
+    min_depth = MIN_DEPTH_FRAC * (thigh_m + tibia_m)
+    clamped = False
+    if z_m < 0:
+        roll = math.atan2(y_m, -z_m)
+        below_pitch = math.hypot(y_m, z_m) - roll_to_pitch_m
+    else:
+        roll, below_pitch = 0.0, 0.0
+    if not below_pitch > 0.0:  # at or above the hip: solve's BELOW_HIP_NEEDED / OUT_OF_REACH
+        below_pitch, clamped = min_depth, True
     leg = math.hypot(x_m, below_pitch)
     reach = margin * (thigh_m + tibia_m)
-    if leg <= reach or below_pitch <= 0:
+    fold = abs(thigh_m - tibia_m)
+    if leg > reach or leg < fold:
+        k = (reach if leg > reach else fold / margin) / leg
+        x_m, below_pitch, clamped = k * x_m, k * below_pitch, True
+    if not clamped:
         return x_m, y_m, z_m, False
-    k = reach / leg
-    x_new, below_new = k * x_m, k * below_pitch
-    r = below_new + roll_to_pitch_m
-    return x_new, r * math.sin(roll), -r * math.cos(roll), True
+    r = below_pitch + roll_to_pitch_m
+    return x_m, r * math.sin(roll), -r * math.cos(roll), True
 
 
 def solve(geom: LegGeometry, x_m: float, y_m: float, z_m: float) -> LegAngles:
