@@ -50,6 +50,7 @@ CASES = [
     ("lip_counterfactual", ["--robot", "asimo", "--out", "o"], "invalid choice: 'asimo'"),
     ("lip_counterfactual", ["--out", "/no/such/run", "--report-only"], "--report-only: no earlier run"),
     ("foot_landing", ["--ticks", "2:1"], "--ticks: must be A:B seconds"),
+    ("paired_falls", ["/no/such"], "cannot read /no/such/trials.csv"),
     ("foot_landing", ["--ticks", "x"], "--ticks: must be A:B seconds"),
 ]
 
@@ -91,3 +92,18 @@ def test_a_missing_2011_table_is_one_line(tool, tmp_path, monkeypatch, capsys):
 def test_an_image_type_matplotlib_cannot_write_is_refused_up_front(tool, flag, tmp_path, capsys):
     assert "matplotlib cannot write '.xyz'" in tool_error(tool, [flag, str(tmp_path / "figure.xyz")], capsys)
     assert list(tmp_path.iterdir()) == []  # the probe left nothing behind
+
+
+def test_paired_falls_counts_the_trials_only_one_controller_fell_in(tmp_path):
+    from tools.paired_falls import mcnemar, read_falls, report
+
+    rows = ["controller,foot_placement,level,seed,outcome"]
+    for seed in range(10):  # 'on' falls on seeds 0-1, 'x' on seeds 1-9: 1 trial only 'on' fell in, 8 only 'x'
+        rows.append(f"on,0,1.5,{seed},{'fell' if seed < 2 else 'survived'}")
+        rows.append(f"x,1,1.5,{seed},{'fell' if seed >= 1 else 'survived'}")
+    (tmp_path / "trials.csv").write_text("\n".join(rows) + "\n")
+    falls = read_falls(tmp_path / "trials.csv")
+    assert set(falls) == {"on", "x+foot"}
+    b, c, p = mcnemar(falls["on"], falls["x+foot"])
+    assert (b, c) == (1, 8) and p == pytest.approx(2 * 10 / 2**9)  # P(<= 1 of 9) twice
+    assert any("x+foot" in line and "9 / 10" in line for line in report(falls, "on"))

@@ -61,29 +61,22 @@ def variants(robot: str, probe_json: Path | None) -> dict:
 
 def report(out: Path, names: list[str], args: argparse.Namespace) -> None:
     """Falls per variant and height from DIR/sweep/trials.csv, and each variant against 'identified' trial by trial
-    (the same seeds): the trials only one of the two fell in, and McNemar's exact test on them."""
-    import csv
+    (tools.paired_falls: the trials only one of the two fell in, McNemar's exact test on them)."""
+    from tools.paired_falls import mcnemar, read_falls
 
-    from scipy.stats import binomtest
-
-    fell: dict[str, dict[tuple[str, str], bool]] = {n: {} for n in names}
-    for r in csv.DictReader((out / "sweep" / "trials.csv").open()):
-        name = Path(r["controller"].removesuffix("+foot")).stem
-        if name in fell:
-            fell[name][(r["level"], r["seed"])] = r["outcome"] == "fell"
+    by_stem = {Path(k.removesuffix("+foot")).stem: v for k, v in read_falls(out / "sweep" / "trials.csv").items()}
+    fell = {n: by_stem.get(n, {}) for n in names}
     levels = sorted({lv for n in names for lv, _ in fell[n]}, key=float)
     print(f"\nfalls of {args.trials} a height ({args.robot}, {args.goal} tables, "
           f"{'ankle + foot' if args.foot_placement else 'ankle-only'}); against 'identified' on the same trials:")
     print(f"{'variant':<24}" + "".join(f"{float(lv):>7g} mm" for lv in levels)
           + "    total   only identified fell / only this one / McNemar exact p")
-    base = fell.get("identified", {})
     for n in names:
         counts = [sum(f for (lv, _), f in fell[n].items() if lv == level) for level in levels]
         line = f"{n:<24}" + "".join(f"{c:>10d}" for c in counts) + f"{sum(counts):>9d}"
-        if n != "identified" and base:
-            b = sum(1 for k, f in base.items() if f and not fell[n].get(k, False))
-            c = sum(1 for k, f in base.items() if not f and fell[n].get(k, False))
-            line += f"   {b:>4d} / {c:>4d} / {binomtest(b, b + c).pvalue if b + c else 1.0:.3f}"
+        if n != "identified" and fell.get("identified"):
+            b, c, p = mcnemar(fell["identified"], fell[n])
+            line += f"   {b:>4d} / {c:>4d} / {p:.3f}"
         print(line)
 
 
