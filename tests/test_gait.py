@@ -215,17 +215,15 @@ def test_policy_d_moves_the_swing_target_by_5_mm_per_tick() -> None:
         WalkCommand(placement_d=2)
 
 
-def test_targets_beyond_the_leg_are_clamped_and_above_the_hip_refused() -> None:
-    """The compiled IK's two outcomes: a target beyond the straight leg is clamped onto its reach (and counted), a
-    target above the hip joint is an UnreachableError naming it, as sim3d.robot.leg_ik.solve raises."""
-    from sim3d.robot.leg_ik import UnreachableError
-
+def test_targets_beyond_the_leg_or_above_the_hip_are_clamped() -> None:
+    """The compiled IK clamps, as the servos stop: a target beyond the straight leg onto its reach, one above the hip
+    joint (the torso pitch estimate far off, a robot already falling) below it; each counted, neither raises."""
     g = Gait(ROBOT, PARAMS)
     far = {"l": np.array([0.3, 0.05, -0.1]), "r": np.array([0.0, -0.05, -0.18])}
     targets = g.targets_for(far)
     assert g.state.reach_clamps == 1 and np.all(np.isfinite(targets))
-    with pytest.raises(UnreachableError, match="below the hip joint"):
-        g.targets_for({"l": np.array([0.0, 0.05, 0.01]), "r": np.array([0.0, -0.05, -0.18])})
+    above = g.targets_for({"l": np.array([0.0, 0.05, 0.01]), "r": np.array([0.0, -0.05, -0.18])})
+    assert g.state.reach_clamps == 2 and np.all(np.isfinite(above))
 
 
 def test_state_slots_read_and_write_the_kernel_state() -> None:
