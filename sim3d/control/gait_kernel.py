@@ -161,8 +161,7 @@ def targets_for(s: np.ndarray, p: np.ndarray, feet: np.ndarray, ankle_offset_rad
     """Actuator targets (rad, into out) that put each ankle at feet[side] (m from its hip joint), feet parallel to
     the torso, the offset added to the support foot's ankle pitch and swing_offset_rad to the swing foot's (-pitch:
     parallel to the ground); a target outside the leg's workspace is clamped (leg_ik.clamp_kernel; counted in
-    S_REACH_CLAMPS). Returns 0, or
-    UNREACHABLE."""
+    S_REACH_CLAMPS). Returns 0, or UNREACHABLE (not after clamping: a guard)."""
     out[:] = home_ctrl
     ang = np.empty(6)
     for side in range(2):
