@@ -261,36 +261,59 @@ def out_of_range(x, xd, w, grid):
 
 
 @njit(error_model="numpy")
-def _close(v, target, start, step, n):
-    return nearest_index(v, start, step, n) == nearest_index(target, start, step, n)
+def goal_indices(grid, spec):
+    """The grid indices of the reward's targets (the 'close to' rule's right-hand sides): x 0; x-dot 0 (balance) or
+    the desired velocity (walk); w 0 (on the x grid without a w axis); t's two mid-step times."""
+    ix0 = nearest_index(0.0, grid[0, 0], grid[0, 1], grid[0, 2])
+    ixd0 = nearest_index(0.0 if spec[0] == 0.0 else spec[1], grid[1, 0], grid[1, 1], grid[1, 2])
+    if grid[2, 2] > 1.0:
+        iw0 = nearest_index(0.0, grid[2, 0], grid[2, 1], grid[2, 2])
+    else:
+        iw0 = ix0
+    it1 = nearest_index(spec[2], grid[3, 0], grid[3, 1], grid[3, 2])
+    it2 = nearest_index(spec[3], grid[3, 0], grid[3, 1], grid[3, 2])
+    return ix0, ixd0, iw0, it1, it2
 
 
 @njit(error_model="numpy")
-def reward(x, xd, w, t, c, d, grid, spec):
-    """Reward for reaching (x, x-dot, w, t) with action (c, d). Returns (reward, failed)."""
+def reward_at(ix, ixd, iw, it, failed, c, d, walk, targets):
+    """The reward of a transition from the reached state's reward_indices, whether it left the range (out_of_range),
+    the action, the goal (walk: a walk goal, else balance) and its goal_indices."""
     r = 0.0
     if c != 0:
         r += COST_PIVOT
     if d != 0:
         r += COST_SWING
-    if out_of_range(x, xd, w, grid):
-        return r + REWARD_FAIL, True
-    goal = _close(x, 0.0, grid[0, 0], grid[0, 1], grid[0, 2])
-    if spec[0] == 0.0:  # balance: x, x-dot, w close to zero
-        goal = goal and _close(xd, 0.0, grid[1, 0], grid[1, 1], grid[1, 2])
-        if grid[2, 2] > 1.0:
-            goal = goal and _close(w, 0.0, grid[2, 0], grid[2, 1], grid[2, 2])
-        else:  # no w axis: w = x, judged on the x grid
-            goal = goal and _close(w, 0.0, grid[0, 0], grid[0, 1], grid[0, 2])
-    else:  # walk: x close to 0, x-dot at the desired velocity, t near T/4 or 3T/4
-        goal = goal and _close(xd, spec[1], grid[1, 0], grid[1, 1], grid[1, 2])
-        tg = _close(t, spec[2], grid[3, 0], grid[3, 1], grid[3, 2]) or _close(
-            t, spec[3], grid[3, 0], grid[3, 1], grid[3, 2]
-        )
-        goal = goal and tg
+    if failed:
+        return r + REWARD_FAIL
+    ix0, ixd0, iw0, it1, it2 = targets
+    goal = ix == ix0 and ixd == ixd0
+    if walk:
+        goal = goal and (it == it1 or it == it2)
+    else:
+        goal = goal and iw == iw0
     if goal:
         r += REWARD_GOAL
-    return r, False
+    return r
+
+
+@njit(error_model="numpy")
+def reward_indices(x, xd, w, t, grid):
+    """(ix, ixd, iw, it): the grid indices the reward judges a state by (the 'close to' rule), x, x-dot and t on
+    their axes, w on its own or, without a w axis (ankle-only: w = x), on the x axis."""
+    wa = 2 if grid[2, 2] > 1.0 else 0
+    return (nearest_index(x, grid[0, 0], grid[0, 1], grid[0, 2]),
+            nearest_index(xd, grid[1, 0], grid[1, 1], grid[1, 2]),
+            nearest_index(w, grid[wa, 0], grid[wa, 1], grid[wa, 2]),
+            nearest_index(t, grid[3, 0], grid[3, 1], grid[3, 2]))
+
+
+@njit(error_model="numpy")
+def reward(x, xd, w, t, c, d, grid, spec):
+    """Reward for reaching (x, x-dot, w, t) with action (c, d). Returns (reward, failed)."""
+    ix, ixd, iw, it = reward_indices(x, xd, w, t, grid)
+    failed = out_of_range(x, xd, w, grid)
+    return reward_at(ix, ixd, iw, it, failed, c, d, spec[0] != 0.0, goal_indices(grid, spec)), failed
 
 
 def reward_of(x_mm, xdot_mm_s, w_mm, t_ms, c, d, grid: Grid, spec: RewardSpec) -> tuple[float, bool]:

@@ -38,7 +38,18 @@ import numpy as np
 from numba import njit
 
 from lipctl.lip import advance, lip_array, start_phase_ms
-from lipctl.mdp import Grid, RewardSpec, action_tables, reward, state_index, training_grid
+from lipctl.mdp import (
+    Grid,
+    RewardSpec,
+    action_tables,
+    flat_index,
+    goal_indices,
+    out_of_range,
+    reward_at,
+    reward_indices,
+    state_index,
+    training_grid,
+)
 from lipctl.params import LipParams
 
 # The most trials one training takes: it keeps a reward and a step count per trial (16 bytes), 1.6 GB at this bound,
@@ -129,6 +140,9 @@ def train_kernel(Q, rnd, lip, ankle_only, grid, spec, act_c, act_d, cfg, out_rew
     x_span = (grid[0, 2] - 1.0) * grid[0, 1]
     xd_lo = grid[1, 0]
     xd_span = (grid[1, 2] - 1.0) * grid[1, 1]
+    targets = goal_indices(grid, spec)
+    walk = spec[0] != 0.0
+    has_w = grid[2, 2] > 1.0
     for i in range(rnd.shape[0]):
         x = x_lo + float(rnd[i, 0]) * x_span
         xd = xd_lo + float(rnd[i, 1]) * xd_span
@@ -146,7 +160,10 @@ def train_kernel(Q, rnd, lip, ankle_only, grid, spec, act_c, act_d, cfg, out_rew
             c = act_c[a]
             d = act_d[a]
             x, xd, w, t = advance(x, xd, w, t, c, d, lip, ankle_only)
-            r, failed = reward(x, xd, w, t, c, d, grid, spec)
+            # mdp.reward, with the reached state's indices kept for its table index (and the goal's computed once)
+            failed = out_of_range(x, xd, w, grid)
+            ix, ixd, iw, it = reward_indices(x, xd, w, t, grid)
+            r = reward_at(ix, ixd, iw, it, failed, c, d, walk, targets)
             total += r
             k += 1
             if failed:
@@ -155,7 +172,7 @@ def train_kernel(Q, rnd, lip, ankle_only, grid, spec, act_c, act_d, cfg, out_rew
                 a2 = 0
                 cut = True
             else:
-                s2 = state_index(x, xd, w, t, grid)
+                s2 = flat_index(ix, ixd, iw if has_w else 0, it, grid)  # state_index(x, xd, w, t, grid)
                 a_star = _greedy(Q, s2, n_a)
                 a2 = _epsilon_greedy(a_star, n_a, rnd[i, 4 + k], eps)
                 delta = np.float32(r) + gamma * Q[s2, a_star] - Q[s, a]
