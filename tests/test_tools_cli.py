@@ -51,6 +51,8 @@ CASES = [
     ("lip_counterfactual", ["--out", "/no/such/run", "--report-only"], "--report-only: no earlier run"),
     ("foot_landing", ["--ticks", "2:1"], "--ticks: must be A:B seconds"),
     ("paired_falls", ["/no/such"], "cannot read /no/such/trials.csv"),
+    ("foot_landing", ["--push", "push_forward"], "--push and --impulse go together"),
+    ("foot_landing", ["--push", "push", "--impulse", "1.4"], "use --goal balance"),
     ("foot_landing", ["--ticks", "x"], "--ticks: must be A:B seconds"),
 ]
 

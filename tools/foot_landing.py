@@ -11,7 +11,8 @@ the identified LIP (lipctl.lip.advance with the same table, greedy) does from th
 previous exchange until its own exchange: its landing w and its x, x-dot after it. Prints the mean and spread of e
 and of x after each exchange (robot and LIP), the first `--steps` exchanges one a line, and the versions and commit
 (sim3d.experiments.sweep.provenance). The first second (the gait's start ramp) is left out of the summary.
---ticks A:B also prints every tick from A to B s: where the gait sends the swing ankle and where the swing foot is,
+--push push|push_forward --impulse N_S --goal balance replays a push trial of sim3d.fall_curve instead (the same
+seed gives the same push phase and start). --ticks A:B also prints every tick from A to B s: where the gait sends the swing ankle and where the swing foot is,
 both ahead of the support foot, and the swing foot's load (does the leg follow its target, when does it land).
 """
 
@@ -60,7 +61,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ticks", default=None, metavar="A:B",
                     help="also print every tick from A to B s: the swing foot's target and true place against the "
                          "support foot, and its load")
+    ap.add_argument("--push", default=None, choices=("push", "push_forward"),
+                    help="instead of the flat walk, a sweep's push trial (sim3d.fall_curve --scenario push or "
+                         "push_forward, marking time: --goal is balance) of --impulse N s with this --seed")
+    ap.add_argument("--impulse", type=positive_float, default=None, metavar="N_S", help="the push's impulse (N s)")
     args = ap.parse_args(argv)
+    if (args.push is None) != (args.impulse is None):
+        ap.error("--push and --impulse go together")
+    if args.push is not None and args.goal != "balance":
+        ap.error("--push: the push trials mark time, use --goal balance")
     tick_window = None
     if args.ticks is not None:
         try:
@@ -74,20 +83,29 @@ def main(argv: list[str] | None = None) -> int:
     from lipctl.lip import advance, lip_array
     from sim3d.control.observe import true_w_mm, true_x_mm, true_xdot_mm_s
     from sim3d.experiments.sweep import provenance
-    from sim3d.scenario import ControllerChoice, UserError, Walker, episode_streams
+    from sim3d.scenario import ControllerChoice, UserError, Walker, episode_streams, make_walker
 
+    scenario = None
     try:
         choice = ControllerChoice.parse(args.controller)
         if not choice.foot_placement:
             raise UserError(f"--controller {args.controller}: not a foot-placement controller (NAME+foot)")
-        walker = Walker(args.robot, choice, episode_streams(args.seed))
+        if args.push is None:
+            walker = Walker(args.robot, choice, episode_streams(args.seed))
+        else:  # the sweep's trial: its scenario at this level, its seed's streams (the same push phase)
+            from sim3d.fall_curve import make_scenario
+
+            scenario = make_scenario(args.push, args.impulse, args.seconds)
+            scenario.validate()
+            walker = make_walker(scenario, args.robot, choice, args.seed)
     except UserError as e:
         print(f"foot_landing: error: {e}", file=sys.stderr)
         return 2
     lip = read_lip_file(shipped_lip_path(args.robot), args.robot).params
     lipv = lip_array(lip)
-    walker.forward_mm_s = GOAL_SIGN[args.goal] * args.speed
-    walker.set_goal(args.goal)
+    if scenario is None:
+        walker.forward_mm_s = GOAL_SIGN[args.goal] * args.speed
+        walker.set_goal(args.goal)
     table = walker.controller.policies[args.goal].kernel_table
     from lipctl.policy import lookup
 
@@ -105,12 +123,16 @@ def main(argv: list[str] | None = None) -> int:
     rows, start, fell = [], None, None
     if tick_window is not None:
         print("  time s  tp ms | swing foot ahead of support, mm: target   true | its load N")
-    for _ in range(int(round(args.seconds * 100))):
+    for k in range(int(round(args.seconds * 100))):
         sup = walker.gait.support
         truth = (true_x_mm(walker.phys, sup), true_xdot_mm_s(walker.phys, sup), true_w_mm(walker.phys, sup))
+        if scenario is not None:
+            scenario.before_tick(walker, k)
         if walker.tick():
             fell = walker.time_s
             break
+        if scenario is not None:
+            scenario.after_tick(walker, k)
         rec = walker.last
         if tick_window is not None and tick_window[0] <= walker.time_s <= tick_window[1]:
             print("  " + swing_line(walker))
