@@ -88,7 +88,10 @@ def test_closed_form_ankle_position_equals_forward_kinematics(geom: LegGeometry)
         np.testing.assert_allclose(ankle_position_m(geom, roll, pitch, knee), p, rtol=0, atol=1e-15)
 
 
-@pytest.mark.parametrize("geom", [NAO, OFFSET, LegGeometry(thigh_m=0.09, tibia_m=0.06)], ids=["nao", "offset", "unequal"])
+UNEQUAL = LegGeometry(thigh_m=0.09, tibia_m=0.06)  # a knee that cannot fold the ankle onto the hip
+
+
+@pytest.mark.parametrize("geom", [NAO, OFFSET, UNEQUAL], ids=["nao", "offset", "unequal"])
 def test_clamp_to_reach_makes_every_target_solvable_and_leaves_the_solvable_ones(geom: LegGeometry) -> None:
     """Above the hip, beside it, folded too close or beyond the straight leg: clamped onto a point solve reaches.
     A target solve already reaches is returned unchanged (the gait's trajectories do not move) unless it lies in

@@ -12,8 +12,9 @@ previous exchange until its own exchange: its landing w and its x, x-dot after i
 and of x after each exchange (robot and LIP), the first `--steps` exchanges one a line, and the versions and commit
 (sim3d.experiments.sweep.provenance). The first second (the gait's start ramp) is left out of the summary.
 --push push|push_forward --impulse N_S --goal balance replays a push trial of sim3d.fall_curve instead (the same
-seed gives the same push phase and start). --ticks A:B also prints every tick from A to B s: where the gait sends the swing ankle and where the swing foot is,
-both ahead of the support foot, and the swing foot's load (does the leg follow its target, when does it land).
+seed gives the same push phase and start). --ticks A:B also prints every tick from A to B s: where the gait sends
+the swing ankle and where the swing foot is, both ahead of the support foot, and the swing foot's load (does the
+leg follow its target, when does it land).
 """
 
 from __future__ import annotations
