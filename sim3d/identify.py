@@ -107,22 +107,31 @@ def swing_times(t_s: np.ndarray, loaded: np.ndarray) -> tuple[float, float, int,
     return float(t_s[first_up]), float(t_s[last_up + 1]), first_up, last_up + 1
 
 
+def support_frame_m(d, body: int, centre_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # noqa: ANN001 (MjData)
+    """(the foot body's heading: its x axis made horizontal, unit; the foot centre in the world, m), MuJoCo's truth."""
+    R = d.xmat[body].reshape(3, 3)
+    heading = np.array([R[0, 0], R[1, 0], 0.0])
+    heading /= np.linalg.norm(heading)
+    return heading, d.xpos[body] + R @ centre_m
+
+
+def cop_point_m(total: np.ndarray) -> np.ndarray:
+    """The normal-force weighted point of feet_contact_sums' total (flat ground: the true CoP), m; total[2] > 0."""
+    return np.array([total[3] / total[2], total[4] / total[2], 0.0])
+
+
 def true_cop_along_heading_m(phys: Physics, sup: str) -> tuple[float, float] | None:
     """(true CoP of all foot contacts - the support-foot centre, along its heading (m); the swing foot's normal load
-    (N)), from MuJoCo's contact forces; None without any load. Flat ground: the normal-force weighted point."""
-    spec, d = phys.spec, phys.data
+    (N)), from MuJoCo's contact forces; None without any load."""
+    spec = phys.spec
     feet = phys.truth.feet_contact_sums()
     total = feet["l"] + feet["r"]
     if total[2] <= 0.0:
         return None
-    body = phys.model.body(spec.foot_body(sup)).id
-    R = d.xmat[body].reshape(3, 3)
-    heading = np.array([R[0, 0], R[1, 0], 0.0])
-    heading /= np.linalg.norm(heading)
-    c_w = d.xpos[body] + R @ np.asarray(spec.foot_centre_m(sup))
-    cop = np.array([total[3] / total[2], total[4] / total[2], 0.0])
+    heading, c_w = support_frame_m(phys.data, phys.model.body(spec.foot_body(sup)).id,
+                                   np.asarray(spec.foot_centre_m(sup)))
     swing = "r" if sup == "l" else "l"
-    return float((cop - c_w) @ heading), float(feet[swing][2])
+    return float((cop_point_m(total) - c_w) @ heading), float(feet[swing][2])
 
 
 class PivotProbe:
@@ -213,10 +222,7 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
             # after mj_step, positions, CoM and contact forces are all of the state 1 ms before qpos: consistent
             t_s = phys.time_s - spec.physics_dt_s
             feet = phys.truth.feet_contact_sums()
-            R = d.xmat[foot_body[sup]].reshape(3, 3)
-            heading = np.array([R[0, 0], R[1, 0], 0.0])
-            heading /= np.linalg.norm(heading)
-            c_w = d.xpos[foot_body[sup]] + R @ centre[sup]
+            heading, c_w = support_frame_m(d, foot_body[sup], centre[sup])
             com = d.subtree_com[torso]
             x = float((com - c_w) @ heading)
             swing_fz = feet[swg][2]
@@ -233,7 +239,7 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
             total = feet["l"] + feet["r"]
             if total[2] <= 0.0:
                 continue
-            cop = np.array([total[3] / total[2], total[4] / total[2], 0.0])
+            cop = cop_point_m(total)
             rec.single.append(bool(swing_fz < SINGLE_SUPPORT_FRAC * weight_n))
             rec.x_m.append(x)
             rec.p_m.append(float((cop - c_w) @ heading))
