@@ -40,12 +40,12 @@ def mcnemar(base: dict[tuple[str, str], bool], other: dict[tuple[str, str], bool
     return b, c, (float(binomtest(b, b + c).pvalue) if b + c else 1.0)
 
 
-def report(falls: dict[str, dict[tuple[str, str], bool]], baseline: str, label=str) -> list[str]:  # noqa: ANN001
-    """Lines: per controller (label(name) printed) its falls and, but for the baseline, mcnemar against it."""
-    width = max(len(label(n)) for n in falls)
+def report(falls: dict[str, dict[tuple[str, str], bool]], baseline: str) -> list[str]:
+    """Lines: per controller its falls and, but for the baseline, mcnemar against it."""
+    width = max(len(n) for n in falls)
     lines = [f"{'controller':<{width}}  falls / trials   only {baseline} fell / only this one / McNemar exact p"]
     for name, trials in falls.items():
-        line = f"{label(name):<{width}}  {sum(trials.values()):>5d} / {len(trials):<6d}"
+        line = f"{name:<{width}}  {sum(trials.values()):>5d} / {len(trials):<6d}"
         if name != baseline:
             b, c, p = mcnemar(falls[baseline], trials)
             line += f"   {b:>4d} / {c:>4d} / {p:.3g}"
