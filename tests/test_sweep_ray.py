@@ -90,3 +90,12 @@ def test_ray_map_reruns_a_lost_worker_and_keeps_the_order(tmp_path, local_ray):
         return i * shared
 
     assert sweep.ray_map(work, [(i,) for i in range(4)], shared=10) == [0, 10, 20, 30] and marker.exists()
+
+
+def test_a_finished_map_cancels_nothing(local_ray, monkeypatch):
+    """Cancelling a task Ray is still completing aborts the driver (ray 2.60.1's "Tried to complete task that was
+    not pending"; it killed CI's pytest): ray_map cancels only on the way out of an error."""
+    cancelled = []
+    monkeypatch.setattr(ray, "cancel", lambda ref, **kw: cancelled.append(ref))
+    assert sweep.ray_map(lambda i, shared: i + shared, [(i,) for i in range(4)], shared=1) == [1, 2, 3, 4]
+    assert cancelled == []

@@ -357,14 +357,12 @@ def ray_map(fn: Callable, jobs: list[tuple], shared: object = None) -> list:
     refs = [task.remote(*job, ref_shared) for job in jobs]
     try:
         return ray.get(refs)
-    except RayTaskError:  # fn raised: a bug, not a lost worker
+    except BaseException as err:
+        _cancel_in_flight(ray, refs)
+        if isinstance(err, RayError) and not isinstance(err, RayTaskError):  # not fn raising (a bug): a lost worker
+            raise SweepStopped(f"a Ray worker was lost {RAY_TASK_RETRIES + 1} times ({type(err).__name__})",
+                               status=1) from None
         raise
-    except RayError as err:
-        raise SweepStopped(f"a Ray worker was lost {RAY_TASK_RETRIES + 1} times ({type(err).__name__})",
-                           status=1) from None
-    finally:
-        for ref in refs:
-            ray.cancel(ref, force=True)  # a no-op for finished tasks
 
 
 def _run_ray(todo: list[dict], worker: Callable[[dict], dict], workers: int, writer: _RowWriter, bar: tqdm,
@@ -405,7 +403,17 @@ def _ray_tasks(todo: list[dict], worker: Callable[[dict], dict], workers: int, w
                 if nxt is not None:
                     pending[task.remote(nxt)] = nxt
     finally:
-        for ref in pending:
+        _cancel_in_flight(ray, list(pending))
+
+
+def _cancel_in_flight(ray, refs: list) -> None:  # noqa: ANN001 (the ray module)
+    """Cancel those of `refs` whose tasks have not finished; call it only when stopping early (an error, Ctrl-C).
+    Cancelling a task whose reply Ray is still processing aborts the driver (ray 2.60.1: "Check failed: it !=
+    submissible_tasks_.end() Tried to complete task that was not pending"; CI's pytest died of it when ray_map
+    cancelled every ref after a successful get), so finished tasks are left alone."""
+    if refs:
+        _, in_flight = ray.wait(refs, num_returns=len(refs), timeout=0)
+        for ref in in_flight:
             ray.cancel(ref, force=True)
 
 
