@@ -12,9 +12,10 @@ previous exchange until its own exchange: its landing w and its x, x-dot after i
 and of x after each exchange (robot and LIP), the first `--steps` exchanges one a line, and the versions and commit
 (sim3d.experiments.sweep.provenance). The first second (the gait's start ramp) is left out of the summary.
 --push push|push_forward --impulse N_S --goal balance replays a push trial of sim3d.fall_curve instead (the same
-seed gives the same push phase and start). --ticks A:B also prints every tick from A to B s: where the gait sends
-the swing ankle and where the swing foot is, both ahead of the support foot, and the swing foot's load (does the
-leg follow its target, when does it land).
+seed gives the same push phase and start). --ticks A:B also prints every tick from A to B s the swing ankle ahead of
+the support ankle: where the gait sends it, where the servo setpoints (after Physics's speed ramp) and the encoders
+put it, and where the swing foot truly is; the swing foot's load and the leg servos at their force limit (does the
+leg follow its target, where does it lag, when does it land).
 """
 
 from __future__ import annotations
@@ -25,28 +26,51 @@ import numpy as np
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS
 from sim3d.cli import OneLineErrorParser, nonnegative_int, positive_float
-from sim3d.robot.specs import ROBOTS
+from sim3d.robot.specs import LEG_JOINTS, ROBOTS
 
 GOAL_SIGN = {"balance": 0.0, "forward": 1.0, "backward": -1.0}
 SKIP_S = 1.0  # the start ramp (GaitParams.start_ramp_s) left out of the summary
 
 
+def ankle_x_mm(walker, angles_rad: np.ndarray, side: str) -> float:  # noqa: ANN001 (sim3d.scenario.Walker)
+    """The ankle's x ahead of its hip joint (mm, torso frame) for the leg angles in angles_rad (actuator order):
+    the gait's closed-form leg (sim3d.robot.leg_ik.ankle_position_m)."""
+    from sim3d.robot.leg_ik import ankle_position_m
+
+    robot = walker.gait.robot
+    _, roll, pitch, knee = angles_rad[robot.leg_index(side)][:4]  # LEG_JOINTS: hip yaw, roll, pitch, knee, ...
+    return 1e3 * ankle_position_m(robot.leg, roll, pitch, knee)[0]
+
+
 def swing_line(walker) -> str:  # noqa: ANN001 (sim3d.scenario.Walker)
-    """One tick of --ticks: the step's time, the swing ankle's target ahead of the support ankle's (the gait's last
-    targets, torso frame), the swing foot's true place ahead of the support foot's (MuJoCo, along the support foot's
-    heading) and the swing foot's normal load (mm, N)."""
+    """One tick of --ticks, the swing ankle ahead of the support ankle (mm) four ways: where the gait sends it (its
+    last targets, torso frame); where the servo setpoints MuJoCo holds put it (the gait's joint targets after
+    Physics's no-load-speed ramp, FK); where the encoders put it (FK); where MuJoCo says the swing foot is (along
+    the support foot's heading). Then the swing foot's normal load (N) and the leg actuators at their force limit
+    (torque-saturated servos)."""
     from sim3d.control import gait_kernel as gk
     from sim3d.control.observe import _heading
 
-    st, truth = walker.gait.state, walker.phys.truth
+    st, phys = walker.gait.state, walker.phys
+    truth = phys.truth
     sup = walker.gait.support
     sw = "r" if sup == "l" else "l"
     i_sup, i_sw = (0, 3) if sup == "l" else (3, 0)
     target_mm = 1e3 * (st.v[gk.S_FEET + i_sw] - st.v[gk.S_FEET + i_sup])
+    setpoint = np.asarray(phys.data.ctrl)
+    setpoint_mm = ankle_x_mm(walker, setpoint, sw) - ankle_x_mm(walker, setpoint, sup)
+    enc = phys.encoders_rad()
+    enc_mm = ankle_x_mm(walker, enc, sw) - ankle_x_mm(walker, enc, sup)
     d = truth.foot_pos_m(sw) - truth.foot_pos_m(sup)
     true_mm = 1e3 * float(np.dot(d[:2], _heading(truth.foot_rot(sup))))
     load_n = float(truth.foot_contact_force_n(sw)[2])
-    return f"{walker.time_s:6.2f} {1e3 * st.v[gk.S_TP]:5.0f} | {target_mm:+32.1f} {true_mm:+6.1f} | {load_n:6.1f}"
+    m = phys.model
+    limit = np.abs(m.actuator_forcerange[:, 1])
+    saturated = [m.actuator(i).name for i in range(m.nu)
+                 if m.actuator_forcelimited[i] and abs(phys.data.actuator_force[i]) >= 0.99 * limit[i]
+                 and m.actuator(i).name[2:] in LEG_JOINTS]
+    return (f"{walker.time_s:6.2f} {1e3 * st.v[gk.S_TP]:5.0f} | {target_mm:+7.1f} {setpoint_mm:+7.1f} {enc_mm:+7.1f} "
+            f"{true_mm:+7.1f} | {load_n:6.1f} | {' '.join(saturated) or '-'}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -123,7 +147,8 @@ def main(argv: list[str] | None = None) -> int:
 
     rows, start, fell = [], None, None
     if tick_window is not None:
-        print("  time s  tp ms | swing foot ahead of support, mm: target   true | its load N")
+        print("  time s  tp ms | swing ankle ahead of support, mm: | swing   | leg servos at\n"
+              "                |  target setpoint encoders  true   | load N  | their force limit")
     for k in range(int(round(args.seconds * 100))):
         sup = walker.gait.support
         truth = (true_x_mm(walker.phys, sup), true_xdot_mm_s(walker.phys, sup), true_w_mm(walker.phys, sup))
