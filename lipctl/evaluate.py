@@ -21,11 +21,11 @@ from numba import njit
 from lipctl.lip import advance, lip_array, start_phases_ms
 from lipctl.mdp import TABLE_I_GRID, RewardSpec, out_of_range, reward
 from lipctl.params import LipParams
-from lipctl.policy import Policy, lookup
+from lipctl.policy import Policy, d_window_ms, lookup
 
 
 @njit
-def _survive_kernel(c_flat, d_flat, pgrid, zero_outside, has_policy, lip, ankle_only, starts, n_steps,
+def _survive_kernel(c_flat, d_flat, pgrid, zero_outside, d_window, has_policy, lip, ankle_only, starts, n_steps,
                     range_grid, balance_spec, out_steps, out_settle):
     period = lip[2]
     for i in range(starts.shape[0]):
@@ -36,7 +36,7 @@ def _survive_kernel(c_flat, d_flat, pgrid, zero_outside, has_policy, lip, ankle_
         out_settle[i] = -1
         while k < n_steps:
             if has_policy:
-                c, d = lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t)
+                c, d = lookup(c_flat, d_flat, pgrid, zero_outside, period, d_window, x, xd, w, t)
             else:
                 c, d = 0, 0
             x, xd, w, t = advance(x, xd, w, t, c, d, lip, ankle_only)
@@ -77,13 +77,12 @@ def survival_steps(policy: Policy | None, params: LipParams, starts: np.ndarray,
     if policy is None:
         c = d = np.zeros(1, dtype=np.int8)
         pgrid = TABLE_I_GRID.as_array()
-        zero, has = False, False
+        zero, has, window = False, False, d_window_ms(None)
     else:
-        c, d = policy.c.ravel(), policy.d.ravel()
-        pgrid = policy.meta.grid.as_array()
-        zero, has = policy.meta.outside == "zero", True
+        c, d, pgrid, zero, _, window = policy.kernel_table
+        has = True
         _check_period(policy, params)
-    _survive_kernel(c, d, pgrid, zero, has, lip_array(params), bool(ankle_only),
+    _survive_kernel(c, d, pgrid, zero, window, has, lip_array(params), bool(ankle_only),
                     np.ascontiguousarray(starts, dtype=float), n_steps, TABLE_I_GRID.as_array(),
                     RewardSpec.for_goal("balance").as_array(), out, out_settle)
     return (out, out_settle) if settle else out

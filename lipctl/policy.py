@@ -131,9 +131,10 @@ class Policy:
         self._c.flags.writeable = self._d.flags.writeable = False
         self.meta = meta
         self.q = q
-        # lookup's first arguments: the flat tables, the grid (Grid.as_array), the off-grid rule, the period (ms)
+        # lookup's first arguments: the flat tables, the grid (Grid.as_array), the off-grid rule, the period (ms),
+        # the trained LIP's swing window (ms after each step's start; d acts only inside it, see `lookup`)
         self.kernel_table = (self._c.ravel(), self._d.ravel(), meta.grid.as_array(), meta.outside == "zero",
-                             float(meta.period_ms))
+                             float(meta.period_ms), d_window_ms(meta.lip_params))
         self._has_w = meta.grid.w_mm is not None
 
     @property
@@ -344,11 +345,23 @@ def _axis_index(v, pgrid, k, zero_outside):  # noqa: ANN001, ANN202
     return 0 if i < 0 else int(n) - 1 if i > n - 1 else i  # mdp.nearest_index's clip
 
 
+def d_window_ms(lip: LipParams | None) -> np.ndarray:
+    """[lift-off, touch-down) ms after each step's start (steps start at t = 0 and T/2) in which the LIP a table was
+    trained on applies its d (LipParams.swing_window_ms; always, (-inf, inf), in the paper's LIP)."""
+    if lip is None or lip.swing_window_ms is None:
+        return np.array([-math.inf, math.inf])
+    return np.array([float(v) for v in lip.swing_window_ms])
+
+
 @njit(cache=True)
-def lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t):  # noqa: ANN001, ANN201
+def lookup(c_flat, d_flat, pgrid, zero_outside, period, d_window, x, xd, w, t):  # noqa: ANN001, ANN201
     """Policy.action compiled, on Policy.kernel_table (flat tables over pgrid = Grid.as_array()): (c, d) of the
     state's nearest cell, t wrapped at the period, off the grid clipped or (0, 0) (zero_outside); the state must be
-    finite. The LIP evaluation (lipctl.evaluate) and the simulator's controller both look tables up here."""
+    finite. The LIP evaluation (lipctl.evaluate) and the simulator's controller both look tables up here.
+
+    d is 0 outside d_window (`d_window_ms`: the trained LIP's swing window, ms after the step's start): there that
+    LIP ignores d (the foot is on the floor), so the table's d was never learnt, and on the robot it would move the
+    swing-foot target and the estimator's w by 5 mm a tick that the LIP never counted."""
     t = t % period
     ix = _axis_index(x, pgrid, 0, zero_outside)
     ixd = _axis_index(xd, pgrid, 1, zero_outside)
@@ -357,4 +370,6 @@ def lookup(c_flat, d_flat, pgrid, zero_outside, period, x, xd, w, t):  # noqa: A
     if ix < 0 or ixd < 0 or iw < 0 or it < 0:
         return 0, 0
     s = flat_index(ix, ixd, iw, it, pgrid)
-    return int(c_flat[s]), int(d_flat[s])
+    tp = t if t < 0.5 * period else t - 0.5 * period
+    d = int(d_flat[s]) if d_window[0] <= tp < d_window[1] else 0
+    return int(c_flat[s]), d

@@ -5,10 +5,11 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from lipctl.identified import LIP_FILE_FORMAT, PAPER_SOURCE, read_lip_file
-from lipctl.mdp import RewardSpec
+from lipctl.mdp import RewardSpec, nearest_index
 from lipctl.params import LipParams, robot_preset
 from lipctl.policy import (
     POLICY_DIR,
@@ -116,3 +117,37 @@ def test_lipctl_reads_identified_files_without_mujoco():
             "assert not {'mujoco', 'pinocchio'} & set(sys.modules), 'lipctl imported MuJoCo'")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])
+def test_d_acts_only_in_the_trained_lips_swing_window(robot):
+    """Outside its LIP's swing window the LIP ignores d, so the table's d there was never learnt: the lookup (LIP and
+    robot alike) returns d = 0 there and the table's own d inside."""
+    pol = shipped_policy(robot, "forward", ankle_only=False, lip="identified")
+    lo, hi = pol.meta.lip_params.swing_window_ms
+    half = 0.5 * pol.meta.period_ms
+    grid = pol.meta.grid
+    rng = np.random.default_rng(0)
+    inside = outside = 0
+    for _ in range(3000):
+        x, xd, w = rng.uniform(-45, 45), rng.uniform(-250, 250), rng.uniform(-45, 45)
+        t = rng.uniform(0, pol.meta.period_ms)
+        tp = t if t < half else t - half
+        c, d = pol.action(x, xd, w, t)
+        cell = tuple(nearest_index(v, a.start, a.step, a.n)
+                     for v, a in zip((x, xd, w, t), (grid.x_mm, grid.xdot_mm_s, grid.w_mm, grid.t_ms), strict=True))
+        assert c == pol.c[cell]
+        if lo <= tp < hi:
+            inside += int(pol.d[cell] != 0)
+            assert d == pol.d[cell]
+        else:
+            outside += int(pol.d[cell] != 0)
+            assert d == 0
+    assert inside > 100 and outside > 10  # both kinds of cell were met, with d != 0 in the table
+
+
+def test_paper_tables_keep_every_d():
+    pol = shipped_policy("nao_like", "forward", ankle_only=False)
+    assert pol.meta.lip_params.swing_window_ms is None
+    table = pol.kernel_table
+    assert list(table[5]) == [-np.inf, np.inf]

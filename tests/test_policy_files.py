@@ -11,7 +11,7 @@ import pytest
 from lipctl.evaluate import impulse_table, lookup
 from lipctl.mdp import GOALS, RewardSpec
 from lipctl.params import RL_PATH, ROBOT_PRESETS, robot_preset
-from lipctl.policy import Policy, PolicyError, shipped_policy
+from lipctl.policy import Policy, PolicyError, d_window_ms, shipped_policy
 from lipctl.policy_file import load_policy
 from lipctl.qlearning import train
 from lipctl.rl2011 import load_rl
@@ -157,7 +157,7 @@ def test_compiled_lookup_agrees_with_policy_action(small_policy, which):
         zero = pol.meta.outside == "zero"
         for _ in range(500):
             x, xd, w, t = rng.uniform(-60, 60), rng.uniform(-320, 320), rng.uniform(-60, 60), rng.uniform(0, 480)
-            assert lookup(c, d, g, zero, 480.0, x, xd, w, t) == pol.action(x, xd, w, t)
+            assert lookup(c, d, g, zero, 480.0, d_window_ms(None), x, xd, w, t) == pol.action(x, xd, w, t)
 
 
 @pytest.mark.parametrize("robot", sorted(ROBOT_PRESETS))

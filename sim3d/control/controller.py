@@ -171,13 +171,14 @@ def foot_cops_centre(fsr_l: np.ndarray, fsr_r: np.ndarray, x_l_mm: np.ndarray, x
 
 @njit(cache=True)
 def policy_ankle_tick(c_flat: np.ndarray, d_flat: np.ndarray, pgrid: np.ndarray, zero_outside: bool,
-                      period_ms: float, x_mm: float, xdot_mm_s: float, w_mm: float, t_policy_ms: float,
+                      period_ms: float, d_window_ms: np.ndarray, x_mm: float, xdot_mm_s: float, w_mm: float,
+                      t_policy_ms: float,
                       offsets: np.ndarray, table: np.ndarray, support: int, cop_l_mm: float, cop_r_mm: float,
                       foot_mm: float, threshold_frac: float, delta_f_rad: float, max_offset_rad: float,
                       mode: int) -> tuple[int, int, int, int, float]:
     """A lipctl Policy's lookup (lipctl.policy.lookup on its kernel_table; the state must be finite) and
     ankle_tick in one call: (c, d, p, a, delta_f)."""
-    c, d = lookup(c_flat, d_flat, pgrid, zero_outside, period_ms, x_mm, xdot_mm_s, w_mm, t_policy_ms)
+    c, d = lookup(c_flat, d_flat, pgrid, zero_outside, period_ms, d_window_ms, x_mm, xdot_mm_s, w_mm, t_policy_ms)
     p, a, delta_f = ankle_tick(c, offsets, table, support, cop_l_mm, cop_r_mm, foot_mm, threshold_frac, delta_f_rad,
                                max_offset_rad, mode)
     return c, d, p, a, delta_f
