@@ -29,7 +29,8 @@ def pendulum_accel_mm_s2(x_mm: float, p_mm: float, h_mm: float, g_mm_s2: float =
 #
 # One learner action (c, d) is held for `physics_steps_per_action` physics steps of `physics_dt_ms`:
 #   - eq 4 first: w <- w + d * swing_step_mm (once per action: d is the learner's "step change" in w), if the swing
-#     foot is in the air at the action's start (always, in the paper's LIP);
+#     foot is in the air at the action's start and will still follow it before it lands (LipParams.d_window_ms:
+#     lift-off to touch-down minus the swing delay; always, in the paper's LIP);
 #   - then per physics step k: eq 3 with the pivot p = pivot_mm[c] (heel -1, centre 0, toe +1, relative to the
 #     support-foot centre; the paper's -foot/2, 0, +foot/2 by default), eqs 1-2 (x, x-dot), eq 5 (t <- t + dt);
 #   - ankle-only mode: w <- x / ankle_w_ratio (the paper: w <- x, the swing foot mirrors the support foot,
@@ -45,20 +46,20 @@ def pendulum_accel_mm_s2(x_mm: float, p_mm: float, h_mm: float, g_mm_s2: float =
 
 # lip_array's slots (the numba kernels' view of LipParams)
 (L_H, L_FOOT, L_PERIOD, L_DT, L_STEPS, L_SWING_STEP, L_G, L_HEEL, L_CENTRE, L_TOE, L_EXCHANGE, L_LIFT_OFF,
- L_TOUCH_DOWN, L_W_RATIO, L_XDOT_RATIO) = range(15)
-N_LIP = L_XDOT_RATIO + 1
+ L_TOUCH_DOWN, L_W_RATIO, L_XDOT_RATIO, L_D_END) = range(16)
+N_LIP = L_D_END + 1
 
 
 def lip_array(params: LipParams) -> np.ndarray:
     """LipParams as the float64 vector the numba kernels take (the L_* slots): [h_mm, foot_mm, period_ms,
     physics_dt_ms, physics_steps_per_action, swing_step_mm, g_mm_s2, heel, centre and toe pivots mm, exchange ms
     after a step's start, swing lift-off and touch-down ms after it (-inf, +inf: always in the air), ankle_w_ratio,
-    exchange_xdot_ratio]."""
+    exchange_xdot_ratio, the end of d's window (ms after a step's start; +inf: always)]."""
     lift_off, touch_down = params.swing_window_ms if params.swing_window_ms is not None else (-math.inf, math.inf)
     return np.array([params.h_mm, params.foot_mm, params.period_ms, params.physics_dt_ms,
                      float(params.physics_steps_per_action), params.swing_step_mm, params.g_mm_s2,
                      *params.pivot_mm, params.exchange_time_ms, float(lift_off), float(touch_down),
-                     params.ankle_w_ratio, params.exchange_xdot_ratio])
+                     params.ankle_w_ratio, params.exchange_xdot_ratio, params.d_window_ms[1]])
 
 
 @njit(error_model="numpy")
@@ -113,7 +114,7 @@ def advance(x, xd, w, t, c, d, lip, ankle_only):
     if always_in_air or lift_off <= tp < touch_down:
         if ankle_only:
             w = x * inv_ratio
-        else:
+        elif tp < lip[L_D_END]:  # the foot still follows before it lands (+inf in the paper's LIP)
             w = w + d * lip[L_SWING_STEP]  # eq 4
     for _ in range(n):
         u = x - p

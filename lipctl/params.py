@@ -60,6 +60,10 @@ class LipParams:
     # swing foot stands on the floor: d has no effect and w + x stays constant (w = swing-foot centre - CoM, so the
     # foot keeps its place while the CoM moves on, as sim3d.control.gait's foot on the ground does)
     swing_window_ms: tuple[float, float] | None = None
+    # the swing leg's delay, ms: the robot's swing foot follows its commanded place this late (servos), so a d given
+    # later than touch-down minus this lands after the foot: the LIP ignores it (d_window_ms). 0: the foot follows at
+    # once (the paper). Needs a swing window
+    swing_delay_ms: float = 0.0
     # ankle-only mode: while in the air the swing foot is put at w = x / ankle_w_ratio (1: the paper's mirror; the
     # robots' gait aims at x / 1.2, section V-B, and lands short: the per-step loss)
     ankle_w_ratio: float = 1.0
@@ -88,6 +92,15 @@ class LipParams:
             if not (0 <= lo < hi <= ex):
                 raise ValueError(f"swing window must satisfy 0 <= lift-off < touch-down <= exchange ({ex:g} ms), "
                                  f"got {self.swing_window_ms} ms")
+        if not (math.isfinite(self.swing_delay_ms) and self.swing_delay_ms >= 0):
+            raise ValueError(f"swing_delay_ms must be >= 0, got {self.swing_delay_ms} ms")
+        if self.swing_delay_ms > 0:
+            if self.swing_window_ms is None:
+                raise ValueError("swing_delay_ms needs a swing window (a touch-down to count back from)")
+            lo, hi = self.swing_window_ms
+            if not self.swing_delay_ms < hi - lo:
+                raise ValueError(f"swing_delay_ms {self.swing_delay_ms:g} must be shorter than the swing window "
+                                 f"{self.swing_window_ms} ms")
         if not (math.isfinite(self.ankle_w_ratio) and self.ankle_w_ratio > 0):
             raise ValueError(f"ankle_w_ratio must be positive, got {self.ankle_w_ratio}")
         if not (math.isfinite(self.exchange_xdot_ratio) and self.exchange_xdot_ratio > 0):
@@ -122,10 +135,19 @@ class LipParams:
         return 0.5 * self.period_ms if self.exchange_ms is None else float(self.exchange_ms)
 
     @property
+    def d_window_ms(self) -> tuple[float, float]:
+        """[from, to) ms after a step's start in which d moves the swing foot (eq 4): lift-off to touch-down minus
+        the swing delay; (-inf, inf) without a swing window (the paper: always)."""
+        if self.swing_window_ms is None:
+            return (-math.inf, math.inf)
+        lo, hi = (float(v) for v in self.swing_window_ms)
+        return (lo, hi - float(self.swing_delay_ms))
+
+    @property
     def is_paper(self) -> bool:
         """True when the identified-LIP fields are all at their defaults (the paper's model)."""
         return (self.pivots_given_mm is None and self.exchange_ms is None and self.swing_window_ms is None
-                and self.ankle_w_ratio == 1.0 and self.exchange_xdot_ratio == 1.0)
+                and self.ankle_w_ratio == 1.0 and self.exchange_xdot_ratio == 1.0 and self.swing_delay_ms == 0.0)
 
     def to_dict(self) -> dict:
         """Plain JSON-able fields (lists for the tuples); LipParams.from_dict reads them back."""

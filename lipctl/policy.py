@@ -346,11 +346,10 @@ def _axis_index(v, pgrid, k, zero_outside):  # noqa: ANN001, ANN202
 
 
 def d_window_ms(lip: LipParams | None) -> np.ndarray:
-    """[lift-off, touch-down) ms after each step's start (steps start at t = 0 and T/2) in which the LIP a table was
-    trained on applies its d (LipParams.swing_window_ms; always, (-inf, inf), in the paper's LIP)."""
-    if lip is None or lip.swing_window_ms is None:
-        return np.array([-math.inf, math.inf])
-    return np.array([float(v) for v in lip.swing_window_ms])
+    """[from, to) ms after each step's start (steps start at t = 0 and T/2) in which the LIP a table was trained on
+    applies its d (LipParams.d_window_ms: lift-off to touch-down minus the swing delay; always, (-inf, inf), in the
+    paper's LIP and for a table whose LIP is unknown)."""
+    return np.array(lip.d_window_ms if lip is not None else (-math.inf, math.inf), dtype=float)
 
 
 @njit(cache=True)
@@ -359,9 +358,10 @@ def lookup(c_flat, d_flat, pgrid, zero_outside, period, d_window, x, xd, w, t): 
     state's nearest cell, t wrapped at the period, off the grid clipped or (0, 0) (zero_outside); the state must be
     finite. The LIP evaluation (lipctl.evaluate) and the simulator's controller both look tables up here.
 
-    d is 0 outside d_window (`d_window_ms`: the trained LIP's swing window, ms after the step's start): there that
-    LIP ignores d (the foot is on the floor), so the table's d was never learnt, and on the robot it would move the
-    swing-foot target and the estimator's w by 5 mm a tick that the LIP never counted."""
+    d is 0 outside d_window (`d_window_ms`, ms after the step's start: the trained LIP's swing window, shortened by
+    its swing delay): there that LIP ignores d (the foot is on the floor, or will land before it follows), so the
+    table's d was never learnt, and on the robot it would move the swing-foot target and the estimator's w by 5 mm a
+    tick that the LIP never counted."""
     t = t % period
     ix = _axis_index(x, pgrid, 0, zero_outside)
     ixd = _axis_index(xd, pgrid, 1, zero_outside)

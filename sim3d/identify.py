@@ -28,6 +28,11 @@ sim3d.walk_check uses), records every 1 ms physics step after the start ramp (si
   CONTACT_FRAC of the weight) and the gait's swing start, to the earliest of its touch-down (the start of the loaded
   stretch that ends the step), the gait's swing end and the exchange; ms after the step's start, medians.
   The LIP's times are rounded to its 1 ms physics step.
+- the swing leg's delay: how late the swing ankle (the encoders, through the gait's closed-form leg) follows the
+  target the gait sends it, from the correlation of their per-tick moves over the swing ticks (servo_delay_ms; the
+  servos' setpoint ramp and their kp / kv lag). A d later than the foot's touch-down minus that delay reaches the
+  floor after the foot: the LIP's d window (LipParams.d_window_ms) ends there, or at the swing window's end if that
+  is earlier; the swing window itself (where w mirrors x in ankle-only mode) is unchanged.
 - the period: the gait's cycle T (the t axis the controller's table lookups use, sim3d.control.gait.Gait.lip), and, for
   comparison, twice the median step.
 - the per-step loss: the ratio r of x to w at touch-down (w = swing-foot centre minus CoM), least squares of
@@ -91,6 +96,49 @@ class WalkRecord:
     w_td_m: list[float] = field(default_factory=list)  # swing-foot centre - CoM at touch-down
     v_td_m_s: list[float] = field(default_factory=list)  # CoM velocity along the heading at touch-down
     v_lift_m_s: list[float] = field(default_factory=list)  # ... at this step's lift-off (after the exchange)
+    # per control tick (after its 10 physics steps): the swing ankle ahead of its hip joint (mm, torso frame) where
+    # the gait sent it this tick and where the encoders put it (the gait's closed-form leg), and whether the tick is
+    # one of a step's swing ticks (after SETTLE_S, the gait moving the foot, the foot unloaded); its step's number
+    swing_target_mm: list[float] = field(default_factory=list)
+    swing_encoders_mm: list[float] = field(default_factory=list)
+    swing_tick: list[bool] = field(default_factory=list)
+    swing_step: list[int] = field(default_factory=list)
+
+
+MAX_SERVO_DELAY_TICKS = 8  # the delays tried for the swing leg's response, control ticks
+
+
+def servo_delay_ms(target_mm: np.ndarray, encoders_mm: np.ndarray, swing: np.ndarray, step: np.ndarray,
+                   tick_ms: float = 10.0, max_lag: int = MAX_SERVO_DELAY_TICKS) -> tuple[float, list[float]]:
+    """How late the swing ankle follows its target: the correlation of the target's per-tick moves with the
+    encoders' moves j ticks later (j = 0 .. max_lag; both moves inside one step's swing ticks), its peak refined by
+    a parabola through the peak and its neighbours; the delay is (j_peak + 1/2) ticks (the encoders, read at a
+    tick's end, show the move made during that tick). Returns (delay ms, the correlation per j); (nan, ...) when
+    there is nothing to correlate."""
+    target_mm, encoders_mm = np.asarray(target_mm, dtype=float), np.asarray(encoders_mm, dtype=float)
+    swing, step = np.asarray(swing, dtype=bool), np.asarray(step)
+    n = len(target_mm)
+    # a move of tick k: k-1 -> k inside one step's swing
+    ok = np.zeros(n, dtype=bool)
+    ok[1:] = swing[1:] & swing[:-1] & (step[1:] == step[:-1])
+    vt, ve = np.zeros(n), np.zeros(n)
+    vt[1:], ve[1:] = np.diff(target_mm), np.diff(encoders_mm)
+    corr = []
+    for j in range(max_lag + 1):
+        k = np.arange(1, n - j)
+        m = ok[k] & ok[k + j] & (step[k] == step[k + j])
+        a, b = vt[k][m], ve[k + j][m]
+        den = math.sqrt(float(a @ a) * float(b @ b))
+        corr.append(float(a @ b) / den if den > 0 else math.nan)
+    c = np.array(corr)
+    if not np.isfinite(c).any():
+        return math.nan, corr
+    j = int(np.nanargmax(c))
+    shift = 0.0
+    if 0 < j < max_lag and np.isfinite(c[j - 1]) and np.isfinite(c[j + 1]):
+        den = c[j - 1] - 2.0 * c[j] + c[j + 1]
+        shift = 0.5 * (c[j - 1] - c[j + 1]) / den if den < 0 else 0.0
+    return tick_ms * (j + shift + 0.5), corr
 
 
 def swing_times(t_s: np.ndarray, loaded: np.ndarray) -> tuple[float, float, int, int]:
@@ -217,6 +265,7 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
             step_start_s = tick_start_s
             step_t, step_loaded, step_x, step_w, step_v = [], [], [], [], []
         sup, swg = gait.support, gait.swing
+        swing_target_mm = 1e3 * float(gait.last_foot_targets[swg][0])
         for _k in range(spec.control_steps):
             phys.step(1)
             # after mj_step, positions, CoM and contact forces are all of the state 1 ms before qpos: consistent
@@ -245,6 +294,11 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
             rec.p_m.append(float((cop - c_w) @ heading))
             rec.a_m_s2.append(float(total[:3] @ heading) / spec.mass_kg)
             rec.com_z_m.append(float(com[2] - c_w[2]))
+        rec.swing_target_mm.append(swing_target_mm)
+        rec.swing_encoders_mm.append(gait.ankle_x_mm(phys.encoders_rad(), swg))
+        rec.swing_tick.append(bool(phys.time_s > SETTLE_S and 0.0 < gait.swing_fraction() < 1.0
+                                   and swing_fz < CONTACT_FRAC * weight_n))
+        rec.swing_step.append(int(gait.state.switches))
         if det.update():
             rec.fell_at_s = phys.time_s
             break
@@ -300,6 +354,22 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
     touch_down = min(gait_swing_ms[1], down_phys if math.isfinite(down_phys) else gait_swing_ms[1], exchange)
     if not lift_off < touch_down:
         raise RuntimeError(f"{robot}: no swing window (lift-off {lift_off:.0f} ms, touch-down {touch_down:.0f} ms)")
+    # the swing leg's delay (servo_delay_ms over every walk's swing ticks; steps numbered apart per walk): a d later
+    # than the foot's own touch-down minus it lands too late. The LIP's d window ends that long before the foot's
+    # touch-down, or at the swing window's end if that is earlier (the gait stops moving the foot there)
+    offset, steps = 0, []
+    for r in records:
+        steps.append(np.asarray(r.swing_step, dtype=np.int64) + offset)
+        offset += (max(r.swing_step) + 1) if r.swing_step else 0
+    servo_ms, servo_corr = servo_delay_ms(np.concatenate([r.swing_target_mm for r in records]),
+                                          np.concatenate([r.swing_encoders_mm for r in records]),
+                                          np.concatenate([np.asarray(r.swing_tick, dtype=bool) for r in records]),
+                                          np.concatenate(steps) if steps else np.zeros(0, dtype=np.int64))
+    foot_down = down_phys if math.isfinite(down_phys) else touch_down
+    d_end = min(round(touch_down), round(foot_down - servo_ms)) if math.isfinite(servo_ms) else round(touch_down)
+    swing_delay = float(max(0, round(touch_down) - d_end))
+    if not swing_delay < round(touch_down) - round(lift_off):
+        raise RuntimeError(f"{robot}: the swing leg's delay ({servo_ms:.0f} ms) leaves d no time in the swing window")
     xt = 1e3 * np.concatenate([r.x_td_m for r in records])
     wt = 1e3 * np.concatenate([r.w_td_m for r in records])
     ok = np.isfinite(xt) & np.isfinite(wt)
@@ -317,7 +387,7 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
     params = LipParams(h_mm=float(h_mm), foot_mm=toe - heel, period_ms=float(cycle_ms),
                        pivots_given_mm=(heel, centre, toe), exchange_ms=float(round(exchange)),
                        swing_window_ms=(float(round(lift_off)), float(round(touch_down))),
-                       ankle_w_ratio=ratio if math.isfinite(ratio) and ratio > 0 else 1.0,
+                       swing_delay_ms=swing_delay, ankle_w_ratio=ratio if math.isfinite(ratio) and ratio > 0 else 1.0,
                        exchange_xdot_ratio=xdot_ratio if math.isfinite(xdot_ratio) and xdot_ratio > 0 else 1.0)
 
     def spread(v: np.ndarray) -> dict:
@@ -347,6 +417,8 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
         "foot_lift_off_ms": lift_phys, "foot_lift_off_spread_ms": spread(lift_ms),
         "foot_touch_down_ms": down_phys, "foot_touch_down_spread_ms": spread(down_ms),
         "gait_swing_start_ms": gait_swing_ms[0], "gait_swing_end_ms": gait_swing_ms[1],
+        "swing_servo_delay_ms": servo_ms, "swing_servo_delay_corr_by_tick": servo_corr,
+        "swing_delay_ms": params.swing_delay_ms, "d_window_ms": list(params.d_window_ms),
         "steps_never_lifted": int((~lifted).sum()), "steps_not_down_before_exchange": int((~landed).sum()),
         "period_ms": float(cycle_ms), "period_from_steps_ms": 2.0 * exchange,
         "ankle_w_ratio": params.ankle_w_ratio,
@@ -375,7 +447,8 @@ def paper_values(robot: str, cycle_ms: float) -> dict:
     return {"h_mm": pre.h_mm, "pivot_heel_mm": heel, "pivot_centre_mm": centre, "pivot_toe_mm": toe,
             "pivot_span_mm": toe - heel, "exchange_ms": 0.5 * pre.period_ms,
             "swing_lift_off_ms": q, "swing_touch_down_ms": 0.5 * pre.period_ms - q,
-            "period_ms": pre.period_ms, "ankle_w_ratio": W_RATIO, "exchange_xdot_ratio": 1.0}
+            "period_ms": pre.period_ms, "ankle_w_ratio": W_RATIO, "exchange_xdot_ratio": 1.0,
+            "swing_delay_ms": 0.0}
 
 
 TABLE_ROWS = (  # (report key, label, residual / spread key)
@@ -387,6 +460,7 @@ TABLE_ROWS = (  # (report key, label, residual / spread key)
     ("exchange_ms", "exchange (ms into the step)", "exchange_spread_ms"),
     ("swing_lift_off_ms", "swing window from (ms)", "foot_lift_off_spread_ms"),
     ("swing_touch_down_ms", "swing window to (ms)", "foot_touch_down_spread_ms"),
+    ("swing_delay_ms", "d window ends earlier by (ms)", None),
     ("period_ms", "period T (ms)", None),
     ("ankle_w_ratio", "per-step loss: w = x / r, r", "w_ratio_fit_residual_rms_mm"),
     ("exchange_xdot_ratio", "x-dot kept at the exchange", "xdot_ratio_fit_residual_rms_mm_s"),
@@ -419,6 +493,12 @@ def table(report: dict, paper: dict) -> str:
                     + f" mm, span {report['probe_span_mm']:.1f}")
         if key == "period_ms":
             note = f"gait's T; 2 x median step {report['period_from_steps_ms']:.0f}"
+        if key == "swing_delay_ms":
+            corr = np.array(report["swing_servo_delay_corr_by_tick"], dtype=float)
+            window = "d window " + "..".join(f"{v:.0f}" for v in report["d_window_ms"]) + " ms"
+            note = (f"the swing leg follows {report['swing_servo_delay_ms']:.1f} ms late (peak correlation "
+                    f"{np.nanmax(corr):.2f} of target and encoder moves); {window}" if np.isfinite(corr).any()
+                    else f"no swing ticks to find the swing leg's delay; {window}")
         lines.append(f"{label:<30} {report[key]:>9.2f} {paper[key]:>9.2f}  {note}")
     return "\n".join(lines)
 

@@ -116,3 +116,16 @@ def test_the_probe_holds_one_pivot_a_step_and_is_reported_not_used():
     assert with_probe.report["probe_cop_under_c_mm"]["0"]["mean"] == pytest.approx(1.0)
     assert with_probe.params == fit_lip("nao_like", [rec], 483.4, (24.2, 217.5)).params  # the LIP does not use it
     assert "span 22.0" in identify.table(with_probe.report, identify.paper_values("nao_like", 483.4))
+
+
+def test_servo_delay_finds_a_known_delay_within_steps():
+    rng = np.random.default_rng(0)
+    n = 3000
+    target = np.cumsum(rng.normal(0.0, 1.0, n))
+    encoders = np.r_[np.zeros(3), target[:-3]]  # the leg follows 3 ticks late
+    step = np.arange(n) // 20
+    swing = (np.arange(n) % 20) >= 2
+    delay_ms, corr = identify.servo_delay_ms(target, encoders, swing, step)
+    assert int(np.nanargmax(corr)) == 3 and corr[3] == pytest.approx(1.0)
+    assert delay_ms == pytest.approx(35.0, abs=1.0)  # (3 + 1/2) ticks of 10 ms
+    assert math.isnan(identify.servo_delay_ms(target, encoders, np.zeros(n, dtype=bool), step)[0])

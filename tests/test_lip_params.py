@@ -3,6 +3,7 @@ ratio; and that the defaults still give the paper's LIP bit for bit (against num
 
 import hashlib
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -127,6 +128,19 @@ def test_d_has_no_effect_outside_the_swing_window():
         assert a[:2] == b[:2]
 
 
+def test_d_late_in_the_swing_has_no_effect_under_a_swing_delay():
+    p = LipParams(h_mm=300.0, foot_mm=120.0, swing_window_ms=(30.0, 200.0), swing_delay_ms=40.0)
+    assert p.d_window_ms == (30.0, 160.0)
+    lip, no_delay = lip_array(p), lip_array(replace(p, swing_delay_ms=0.0))
+    for t0 in (160.0, 190.0, 400.0, 430.0):  # in the air, but the foot lands before it follows
+        assert advance(5.0, 50.0, 8.0, t0, 0, 1, lip, False) == advance(5.0, 50.0, 8.0, t0, 0, 0, lip, False), t0
+        assert advance(5.0, 50.0, 8.0, t0, 0, 1, no_delay, False) != advance(5.0, 50.0, 8.0, t0, 0, 0, lip, False)
+    for t0 in (30.0, 150.0, 270.0, 390.0):  # early enough: eq 4 as without the delay
+        assert advance(5.0, 50.0, 8.0, t0, 0, 1, lip, False) == advance(5.0, 50.0, 8.0, t0, 0, 1, no_delay, False)
+    for t0 in (0.0, 100.0, 170.0, 195.0, 300.0):  # ankle-only mode: the delay is about d, the mirror is kept
+        assert advance(5.0, 50.0, 8.0, t0, 1, 0, lip, True) == advance(5.0, 50.0, 8.0, t0, 1, 0, no_delay, True)
+
+
 def test_swing_foot_on_the_floor_keeps_its_place():
     p = LipParams(h_mm=300.0, foot_mm=120.0, swing_window_ms=(30.0, 200.0))
     lip = lip_array(p)
@@ -178,6 +192,9 @@ def test_start_phases_skip_the_phases_the_walk_never_visits():
     {"exchange_ms": 200.0, "swing_window_ms": (20.0, 210.0)}, {"pivots_given_mm": (10.0, 0.0, 30.0)},
     {"pivots_given_mm": (-60.0, 0.0, 50.0)},  # foot_mm 120 is not the span 110
     {"ankle_w_ratio": 0.0}, {"exchange_xdot_ratio": -0.5}, {"h_mm": -1.0}, {"period_ms": math.nan},
+    {"swing_delay_ms": 20.0},  # no window to count back from
+    {"swing_window_ms": (30.0, 200.0), "swing_delay_ms": 170.0},
+    {"swing_window_ms": (30.0, 200.0), "swing_delay_ms": -1.0},
 ])
 def test_bad_params_are_refused(kw):
     with pytest.raises(ValueError):
@@ -186,7 +203,7 @@ def test_bad_params_are_refused(kw):
 
 def test_dict_round_trip_and_with_foot():
     p = LipParams(h_mm=180.0, foot_mm=60.0, period_ms=483.4, pivots_given_mm=(-33.0, 0.0, 27.0), exchange_ms=210.0,
-                  swing_window_ms=(24.0, 205.0), ankle_w_ratio=1.4, exchange_xdot_ratio=0.9)
+                  swing_window_ms=(24.0, 205.0), ankle_w_ratio=1.4, exchange_xdot_ratio=0.9, swing_delay_ms=30.0)
     assert LipParams.from_dict(p.to_dict()) == p
     assert not p.is_paper and robot_preset("nao_like").is_paper
     with pytest.raises(ValueError):

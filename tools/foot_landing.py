@@ -32,16 +32,6 @@ GOAL_SIGN = {"balance": 0.0, "forward": 1.0, "backward": -1.0}
 SKIP_S = 1.0  # the start ramp (GaitParams.start_ramp_s) left out of the summary
 
 
-def ankle_x_mm(walker, angles_rad: np.ndarray, side: str) -> float:  # noqa: ANN001 (sim3d.scenario.Walker)
-    """The ankle's x ahead of its hip joint (mm, torso frame) for the leg angles in angles_rad (actuator order):
-    the gait's closed-form leg (sim3d.robot.leg_ik.ankle_position_m)."""
-    from sim3d.robot.leg_ik import ankle_position_m
-
-    robot = walker.gait.robot
-    _, roll, pitch, knee = angles_rad[robot.leg_index(side)][:4]  # LEG_JOINTS: hip yaw, roll, pitch, knee, ...
-    return 1e3 * ankle_position_m(robot.leg, roll, pitch, knee)[0]
-
-
 def swing_line(walker) -> str:  # noqa: ANN001 (sim3d.scenario.Walker)
     """One tick of --ticks, the swing ankle ahead of the support ankle (mm) four ways: where the gait sends it (its
     last targets, torso frame); where the servo setpoints MuJoCo holds put it (the gait's joint targets after
@@ -57,10 +47,11 @@ def swing_line(walker) -> str:  # noqa: ANN001 (sim3d.scenario.Walker)
     sw = "r" if sup == "l" else "l"
     i_sup, i_sw = (0, 3) if sup == "l" else (3, 0)
     target_mm = 1e3 * (st.v[gk.S_FEET + i_sw] - st.v[gk.S_FEET + i_sup])
+    ankle_x_mm = walker.gait.ankle_x_mm
     setpoint = np.asarray(phys.data.ctrl)
-    setpoint_mm = ankle_x_mm(walker, setpoint, sw) - ankle_x_mm(walker, setpoint, sup)
+    setpoint_mm = ankle_x_mm(setpoint, sw) - ankle_x_mm(setpoint, sup)
     enc = phys.encoders_rad()
-    enc_mm = ankle_x_mm(walker, enc, sw) - ankle_x_mm(walker, enc, sup)
+    enc_mm = ankle_x_mm(enc, sw) - ankle_x_mm(enc, sup)
     d = truth.foot_pos_m(sw) - truth.foot_pos_m(sup)
     true_mm = 1e3 * float(np.dot(d[:2], _heading(truth.foot_rot(sup))))
     load_n = float(truth.foot_contact_force_n(sw)[2])

@@ -50,7 +50,7 @@ from lipctl.params import W_RATIO, LipParams
 from sim3d.control import gait_kernel as gk
 from sim3d.control.gait_kernel import DT_S, lip_sway_m, parabolic_return, parabolic_step
 from sim3d.control.slots import Slot
-from sim3d.robot.leg_ik import LegGeometry, clamp_to_reach, solve
+from sim3d.robot.leg_ik import LegGeometry, ankle_position_m, clamp_to_reach, solve
 from sim3d.robot.sensors import MOV_FRAC, SensorReadings
 from sim3d.robot.specs import G_M_S2, LEG_JOINTS, SIDES, RobotSpec
 
@@ -313,6 +313,13 @@ class Gait:
         if not v[gk.S_HAVE_FEET]:
             return {}
         return {side: v[gk.S_FEET + 3 * i:gk.S_FEET + 3 * i + 3].copy() for i, side in enumerate(SIDES)}
+
+    def ankle_x_mm(self, angles_rad: np.ndarray, side: str) -> float:
+        """Where this side's ankle is ahead of its hip joint (mm, torso frame; hip yaw taken as 0) for the joint
+        angles angles_rad (actuator order: the encoders, the servo setpoints or targets), by the gait's
+        closed-form leg (sim3d.robot.leg_ik.ankle_position_m): comparable with last_foot_targets' x."""
+        _, roll, pitch, knee = np.asarray(angles_rad)[self.robot.leg_index(side)][:4]  # LEG_JOINTS order
+        return 1e3 * ankle_position_m(self.robot.leg, roll, pitch, knee)[0]
 
     def lip(self, lip: LipParams) -> LipParams:
         """`lip` with this gait's walk cycle T (tuned to the robot's rocking): the estimator's and the controller's
