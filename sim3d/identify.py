@@ -28,11 +28,13 @@ sim3d.walk_check uses), records every 1 ms physics step after the start ramp (si
   CONTACT_FRAC of the weight) and the gait's swing start, to the earliest of its touch-down (the start of the loaded
   stretch that ends the step), the gait's swing end and the exchange; ms after the step's start, medians.
   The LIP's times are rounded to its 1 ms physics step.
-- the swing leg's delay: how late the swing ankle (the encoders, through the gait's closed-form leg) follows the
-  target the gait sends it, from the correlation of their per-tick moves over the swing ticks (servo_delay_ms; the
-  servos' setpoint ramp and their kp / kv lag). A d later than the foot's touch-down minus that delay reaches the
-  floor after the foot: the LIP's d window (LipParams.d_window_ms) ends there, or at the swing window's end if that
-  is earlier; the swing window itself (where w mirrors x in ankle-only mode) is unchanged.
+- reported beside them, not used: the swing leg's delay, how late the swing ankle (the encoders, through the
+  gait's closed-form leg) follows the target the gait sends it, from the correlation of their per-tick moves over
+  the swing ticks (servo_delay_ms; the servos' setpoint ramp and their kp / kv lag): Nao-like 37.7 ms, Cycloid-like
+  50.6 ms. A d later than the foot's touch-down minus it reaches the floor after the foot; a LIP with
+  LipParams.swing_delay_ms set so (d window 24..167 / 20..141 ms) gave ankle + foot tables that fell in 32 of 120
+  flat 60 s walks (Nao-like backward 5/20, Cycloid-like forward 7/20, backward 20/20; without it 1/120) and no
+  fewer after pushes (docs/notebook.md, 2026-12-24), so the LIP keeps swing_delay_ms = 0.
 - the period: the gait's cycle T (the t axis the controller's table lookups use, sim3d.control.gait.Gait.lip), and, for
   comparison, twice the median step.
 - the per-step loss: the ratio r of x to w at touch-down (w = swing-foot centre minus CoM), least squares of
@@ -354,9 +356,9 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
     touch_down = min(gait_swing_ms[1], down_phys if math.isfinite(down_phys) else gait_swing_ms[1], exchange)
     if not lift_off < touch_down:
         raise RuntimeError(f"{robot}: no swing window (lift-off {lift_off:.0f} ms, touch-down {touch_down:.0f} ms)")
-    # the swing leg's delay (servo_delay_ms over every walk's swing ticks; steps numbered apart per walk): a d later
-    # than the foot's own touch-down minus it lands too late. The LIP's d window ends that long before the foot's
-    # touch-down, or at the swing window's end if that is earlier (the gait stops moving the foot there)
+    # the swing leg's delay (servo_delay_ms over every walk's swing ticks; steps numbered apart per walk), reported,
+    # not used: a d later than the foot's own touch-down minus it lands too late, so a LIP with it (swing_delay)
+    # ends its d window that long before the foot's touch-down, or at the swing window's end if that is earlier
     offset, steps = 0, []
     for r in records:
         steps.append(np.asarray(r.swing_step, dtype=np.int64) + offset)
@@ -368,8 +370,6 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
     foot_down = down_phys if math.isfinite(down_phys) else touch_down
     d_end = min(round(touch_down), round(foot_down - servo_ms)) if math.isfinite(servo_ms) else round(touch_down)
     swing_delay = float(max(0, round(touch_down) - d_end))
-    if not swing_delay < round(touch_down) - round(lift_off):
-        raise RuntimeError(f"{robot}: the swing leg's delay ({servo_ms:.0f} ms) leaves d no time in the swing window")
     xt = 1e3 * np.concatenate([r.x_td_m for r in records])
     wt = 1e3 * np.concatenate([r.w_td_m for r in records])
     ok = np.isfinite(xt) & np.isfinite(wt)
@@ -387,7 +387,7 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
     params = LipParams(h_mm=float(h_mm), foot_mm=toe - heel, period_ms=float(cycle_ms),
                        pivots_given_mm=(heel, centre, toe), exchange_ms=float(round(exchange)),
                        swing_window_ms=(float(round(lift_off)), float(round(touch_down))),
-                       swing_delay_ms=swing_delay, ankle_w_ratio=ratio if math.isfinite(ratio) and ratio > 0 else 1.0,
+                       ankle_w_ratio=ratio if math.isfinite(ratio) and ratio > 0 else 1.0,
                        exchange_xdot_ratio=xdot_ratio if math.isfinite(xdot_ratio) and xdot_ratio > 0 else 1.0)
 
     def spread(v: np.ndarray) -> dict:
@@ -418,7 +418,9 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
         "foot_touch_down_ms": down_phys, "foot_touch_down_spread_ms": spread(down_ms),
         "gait_swing_start_ms": gait_swing_ms[0], "gait_swing_end_ms": gait_swing_ms[1],
         "swing_servo_delay_ms": servo_ms, "swing_servo_delay_corr_by_tick": servo_corr,
-        "swing_delay_ms": params.swing_delay_ms, "d_window_ms": list(params.d_window_ms),
+        # reported, not used (the module docstring): the LIP's swing_delay_ms if it modelled the delay
+        "swing_delay_if_modelled_ms": swing_delay, "swing_delay_ms": params.swing_delay_ms,
+        "d_window_ms": list(params.d_window_ms),
         "steps_never_lifted": int((~lifted).sum()), "steps_not_down_before_exchange": int((~landed).sum()),
         "period_ms": float(cycle_ms), "period_from_steps_ms": 2.0 * exchange,
         "ankle_w_ratio": params.ankle_w_ratio,
@@ -460,7 +462,7 @@ TABLE_ROWS = (  # (report key, label, residual / spread key)
     ("exchange_ms", "exchange (ms into the step)", "exchange_spread_ms"),
     ("swing_lift_off_ms", "swing window from (ms)", "foot_lift_off_spread_ms"),
     ("swing_touch_down_ms", "swing window to (ms)", "foot_touch_down_spread_ms"),
-    ("swing_delay_ms", "d window ends earlier by (ms)", None),
+    ("swing_delay_ms", "swing delay in the LIP (ms)", None),
     ("period_ms", "period T (ms)", None),
     ("ankle_w_ratio", "per-step loss: w = x / r, r", "w_ratio_fit_residual_rms_mm"),
     ("exchange_xdot_ratio", "x-dot kept at the exchange", "xdot_ratio_fit_residual_rms_mm_s"),
@@ -495,10 +497,10 @@ def table(report: dict, paper: dict) -> str:
             note = f"gait's T; 2 x median step {report['period_from_steps_ms']:.0f}"
         if key == "swing_delay_ms":
             corr = np.array(report["swing_servo_delay_corr_by_tick"], dtype=float)
-            window = "d window " + "..".join(f"{v:.0f}" for v in report["d_window_ms"]) + " ms"
-            note = (f"the swing leg follows {report['swing_servo_delay_ms']:.1f} ms late (peak correlation "
-                    f"{np.nanmax(corr):.2f} of target and encoder moves); {window}" if np.isfinite(corr).any()
-                    else f"no swing ticks to find the swing leg's delay; {window}")
+            note = (f"not used: the swing leg follows {report['swing_servo_delay_ms']:.1f} ms late (peak correlation "
+                    f"{np.nanmax(corr):.2f} of target and encoder moves; as a LIP delay "
+                    f"{report['swing_delay_if_modelled_ms']:.0f} ms)" if np.isfinite(corr).any()
+                    else "no swing ticks to find the swing leg's delay")
         lines.append(f"{label:<30} {report[key]:>9.2f} {paper[key]:>9.2f}  {note}")
     return "\n".join(lines)
 
