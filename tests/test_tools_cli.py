@@ -109,3 +109,14 @@ def test_paired_falls_counts_the_trials_only_one_controller_fell_in(tmp_path):
     b, c, p = mcnemar(falls["on"], falls["x+foot"])
     assert (b, c) == (1, 8) and p == pytest.approx(2 * 10 / 2**9)  # P(<= 1 of 9) twice
     assert any("x+foot" in line and "9 / 10" in line for line in report(falls, "on"))
+
+
+def test_lip_impulse_eval_on_the_identified_lips_needs_no_2011_table(tmp_path, monkeypatch, capsys):
+    from tools import lip_impulse_eval
+
+    monkeypatch.setattr(lip_impulse_eval, "RL_PATH", tmp_path / "controller.rl")  # absent: not needed here
+    assert lip_impulse_eval.main(["--identified", "--n", "20"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("the identified LIP (h ") == 2 and "| push mm/s | none | ankle | foot |" in out
+    rows = [line for line in out.splitlines() if line.startswith("| 100 |")]
+    assert len(rows) == 2 and all(cell.strip().startswith("1.00") for r in rows for cell in r.split("|")[3:5])

@@ -15,6 +15,11 @@ Table I's range for 3 s. Controllers, all on the same start states per cell:
 Tables trained here use --trials (default the paper's 100,000) and seed --seed. Also printed: the median time (ms)
 from the push until x, x-dot (and w) are first all in the balance goal's bins, over the trials that survive
 (Fig 5).
+
+    python tools/lip_impulse_eval.py --identified [--n 400] [--seed 0]
+
+instead takes each robot's identified LIP (lipctl/policies/identified_lip/<robot>.json, issue 21) and its shipped
+identified balance tables, none / ankle / foot, at pushes of 100-350 mm/s (the 2011 table's period is not theirs).
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from lipctl.evaluate import impulse_table
+from lipctl.identified import read_lip_file, shipped_lip_path
 from lipctl.mdp import RewardSpec
 from lipctl.params import RL_PATH, RL_SOURCE, RL_TABLE_HELP, ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy, PolicyError, shipped_policy
@@ -34,6 +40,7 @@ from lipctl.rl2011 import load_rl
 from lipctl.train import FOOT_TRIALS, PAPER_TRIALS
 
 PUSHES_MM_S = (100.0, 150.0, 200.0, 250.0)
+IDENTIFIED_PUSHES_MM_S = (100.0, 150.0, 200.0, 250.0, 300.0, 350.0)  # the identified LIP survives harder pushes
 
 
 def trained(robot: str, foot_mm: float, ankle_only: bool, trials: int, seed: int) -> Policy:
@@ -53,8 +60,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trials", type=training_trials, default=PAPER_TRIALS, help="training trials for the 40 mm tables")
     ap.add_argument("--big-trials", type=nonnegative_int, default=FOOT_TRIALS,
                     help="trials of the foot-big column (0: skip)")
+    ap.add_argument("--identified", action="store_true",
+                    help="each robot's identified LIP and its shipped identified tables (none, ankle, foot) instead")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
+    if args.identified:
+        print(f"# impulse recovery in the identified LIPs: fraction of {args.n} trials in range for 3 s (seed "
+              f"{args.seed}); median settle time ms in brackets")
+        for robot in sorted(ROBOT_PRESETS):
+            params = read_lip_file(shipped_lip_path(robot), robot).params
+            ctrls = {"none": None, "ankle": shipped_policy(robot, "balance", True, lip="identified"),
+                     "foot": shipped_policy(robot, "balance", False, lip="identified")}
+            print(f"\n## {robot}: the identified LIP (h {params.h_mm:.1f} mm, pivots "
+                  + " / ".join(f"{p:+.1f}" for p in params.pivot_mm) + " mm)")
+            _print_table(ctrls, params, IDENTIFIED_PUSHES_MM_S, [args.seed, len(robot)], args.n)
+        print(f"\n# total {time.perf_counter() - t_start:.0f} s")
+        return 0
     try:
         rl = load_rl(RL_PATH if args.rl_table is None else args.rl_table, "balance")
     except PolicyError as err:  # the 2011 table lives beside the checkout (../shared/reference), or --rl-table
@@ -79,21 +100,28 @@ def main(argv: list[str] | None = None) -> int:
                 else:
                     ctrls["foot-big"] = trained(robot, foot, False, args.big_trials, args.seed)
             print(f"\n## {robot}: h {params.h_mm:g} mm, foot {foot:g} mm")
-            print("| push mm/s | " + " | ".join(ctrls) + " |")
-            print("|---" * (len(ctrls) + 1) + "|")
-            seed_key = [args.seed, int(foot), len(robot)]  # the cells' streams (as measured for the README)
-            table = impulse_table(ctrls, params, PUSHES_MM_S, args.n,
-                                  lambda j, k=seed_key: np.random.default_rng([k[0], k[1], j, k[2]]))
-            for dv in PUSHES_MM_S:
-                cells = []
-                for name in ctrls:
-                    cell = table[name][dv]
-                    med = "-" if cell["median_settle_ms"] is None else f"{cell['median_settle_ms']:.0f}"
-                    cells.append(f"{cell['survival']:.2f} ({med})")
-                print(f"| {dv:g} | " + " | ".join(cells) + " |")
-            sys.stdout.flush()
+            # the cells' streams (as measured for the README)
+            _print_table(ctrls, params, PUSHES_MM_S, [args.seed, int(foot), len(robot)], args.n)
     print(f"\n# total {time.perf_counter() - t_start:.0f} s")
     return 0
+
+
+def _print_table(ctrls: dict, params, pushes_mm_s: tuple[float, ...], seed_key: list[int], n: int  # noqa: ANN001
+                 ) -> None:
+    """One markdown table: survival (median settle ms) per push and controller; push j's start states from
+    default_rng(seed_key[:-1] + [j, seed_key[-1]]), the same for every controller."""
+    print("| push mm/s | " + " | ".join(ctrls) + " |")
+    print("|---" * (len(ctrls) + 1) + "|")
+    table = impulse_table(ctrls, params, pushes_mm_s, n,
+                          lambda j, k=seed_key: np.random.default_rng([*k[:-1], j, k[-1]]))
+    for dv in pushes_mm_s:
+        cells = []
+        for name in ctrls:
+            cell = table[name][dv]
+            med = "-" if cell["median_settle_ms"] is None else f"{cell['median_settle_ms']:.0f}"
+            cells.append(f"{cell['survival']:.2f} ({med})")
+        print(f"| {dv:g} | " + " | ".join(cells) + " |")
+    sys.stdout.flush()
 
 
 if __name__ == "__main__":
