@@ -15,14 +15,15 @@ sim3d.walk_check uses), records every 1 ms physics step after the start ramp (si
   the heel and toe pivots; the centre pivot is 0 (the controller's c = 0 target, the foot centre) when it lies
   between them, else the median.
 - reported beside them, not used (issue 21 asks for "the pivot span the ankle can actually put the CoP at"): the
-  ankle's authority. Closed-loop probe walks (the same goals and seeds, the whole sensing -> estimation -> section
-  V-B ankle loop) with a `PivotProbe` policy: at every step's start a pivot c drawn uniformly from {-1, 0, +1} (a
-  seeded Generator), held for the step, d = 0; the mean true CoP relative to the foot centre (along the support
-  foot's heading) over the control ticks of eq 9's single-support windows, per c (the mean, as the LIP's x-ddot is
-  linear in p). On the Nao-like it is -10.6 / +1.9 / +12.0 mm (heel / centre / toe, sd 14-18 mm), a 23 mm span
-  against the open-loop CoP's 64 mm and the paper's 120 mm. Tables trained on smaller spans did worse on the robot,
-  not better (docs/notebook.md, 2026-12-21; `python -m tools.lip_counterfactual`): the LIP's fixed pivot is not
-  how this ankle loop moves the CoM, and the LIP with the probe's span is one the learner cannot walk forward in.
+  ankle's authority. Closed-loop probe walks (the same goals and seeds, the whole sensing -> estimation -> section V-B
+  ankle loop) with a `PivotProbe` policy: at every step's start a pivot c drawn uniformly from {-1, 0, +1} (a seeded
+  Generator), held for the step, d = 0; the mean true CoP relative to the foot centre (along the support foot's
+  heading) over the control ticks of eq 9's single-support windows, per c (the mean, as the LIP's x-ddot is linear in
+  p). On the Nao-like it is -10.0 / +0.6 / +8.6 mm (heel / centre / toe, sd 15-18 mm; 5 seeds, the shipped file; 3
+  seeds gave a 22.5 mm span), an 18.6 mm span against the open-loop CoP's 64 mm and the paper's 120 mm. Tables trained
+  on smaller spans did worse on the robot, not better (docs/notebook.md, 2026-12-21; `python -m
+  tools.lip_counterfactual`): the LIP's fixed pivot is not how this ankle loop moves the CoM, and the LIP with the
+  probe's span is one the learner cannot walk forward in.
 - the exchange: the gait's step durations (its support switches, tp at the switch): median and spread.
 - the swing window (when the swing foot can still move): from the later of the foot's lift-off (its load falls below
   CONTACT_FRAC of the weight) and the gait's swing start, to the earliest of its touch-down (the start of the loaded
