@@ -63,10 +63,15 @@ def lip_array(params: LipParams) -> np.ndarray:
 
 
 @njit(error_model="numpy")
+def time_in_step_ms(t, half_period):
+    """Cycle time t (ms, in [0, T)) from the start of its step: steps start at t = 0 and T/2 = half_period."""
+    return t if t < half_period else t - half_period
+
+
+@njit(error_model="numpy")
 def swing_in_air(t, lip):
     """Whether the swing foot is in the air at cycle time t (ms): lift-off <= t - step start < touch-down."""
-    half = 0.5 * lip[L_PERIOD]
-    tp = t if t < half else t - half
+    tp = time_in_step_ms(t, 0.5 * lip[L_PERIOD])
     return lip[L_LIFT_OFF] <= tp < lip[L_TOUCH_DOWN]
 
 
@@ -110,7 +115,7 @@ def advance(x, xd, w, t, c, d, lip, ankle_only):
     inv_ratio = 1.0 / lip[L_W_RATIO]
     xdot_ratio = lip[L_XDOT_RATIO]
     always_in_air = lift_off == -math.inf and touch_down == math.inf  # the paper's LIP: no phase test per step
-    tp = t if t < half else t - half  # swing_in_air, inlined here and below
+    tp = time_in_step_ms(t, half)
     if always_in_air or lift_off <= tp < touch_down:
         if ankle_only:
             w = x * inv_ratio
@@ -126,7 +131,7 @@ def advance(x, xd, w, t, c, d, lip, ankle_only):
             if ankle_only:
                 w = x * inv_ratio
         else:
-            tp = t if t < half else t - half
+            tp = time_in_step_ms(t, half)
             if lift_off <= tp < touch_down:
                 if ankle_only:
                     w = x * inv_ratio

@@ -36,6 +36,7 @@ import numpy as np
 from numba import njit
 
 from lipctl.identified import PAPER_SOURCE
+from lipctl.lip import time_in_step_ms
 from lipctl.mdp import GOALS, Grid, RewardSpec, action_tables, check_goal, flat_index, raw_nearest
 from lipctl.params import LipParams, robot_preset
 
@@ -370,6 +371,6 @@ def lookup(c_flat, d_flat, pgrid, zero_outside, period, d_window, x, xd, w, t): 
     if ix < 0 or ixd < 0 or iw < 0 or it < 0:
         return 0, 0
     s = flat_index(ix, ixd, iw, it, pgrid)
-    tp = t if t < 0.5 * period else t - 0.5 * period
+    tp = time_in_step_ms(t, 0.5 * period)
     d = int(d_flat[s]) if d_window[0] <= tp < d_window[1] else 0
     return int(c_flat[s]), d

@@ -67,7 +67,7 @@ from sim3d.experiments.sweep import provenance
 from sim3d.robot.fall import FallDetector
 from sim3d.robot.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Physics
 from sim3d.robot.sensors import MOV_FRAC, read_sensors
-from sim3d.robot.specs import G_M_S2, ROBOTS, SIDES
+from sim3d.robot.specs import G_M_S2, ROBOTS, SIDES, get_robot
 from sim3d.walk_check import SETTLE_S
 
 GOAL_SPEED_MM_S = {"balance": 0.0, "forward": DEFAULT_WALK_SPEED_MM_S, "backward": -DEFAULT_WALK_SPEED_MM_S}
@@ -112,7 +112,7 @@ MAX_SERVO_DELAY_TICKS = 8  # the delays tried for the swing leg's response, cont
 
 
 def servo_delay_ms(target_mm: np.ndarray, encoders_mm: np.ndarray, swing: np.ndarray, step: np.ndarray,
-                   tick_ms: float = 10.0, max_lag: int = MAX_SERVO_DELAY_TICKS) -> tuple[float, list[float]]:
+                   tick_ms: float, max_lag: int = MAX_SERVO_DELAY_TICKS) -> tuple[float, list[float]]:
     """How late the swing ankle follows its target: the correlation of the target's per-tick moves with the
     encoders' moves j ticks later (j = 0 .. max_lag; both moves inside one step's swing ticks), its peak refined by
     a parabola through the peak and its neighbours; the delay is (j_peak + 1/2) ticks (the encoders, read at a
@@ -367,7 +367,8 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
     servo_ms, servo_corr = servo_delay_ms(np.concatenate([r.swing_target_mm for r in records]),
                                           np.concatenate([r.swing_encoders_mm for r in records]),
                                           np.concatenate([np.asarray(r.swing_tick, dtype=bool) for r in records]),
-                                          np.concatenate(steps) if steps else np.zeros(0, dtype=np.int64))
+                                          np.concatenate(steps) if steps else np.zeros(0, dtype=np.int64),
+                                          1e3 * get_robot(robot).control_dt_s)
     foot_down = down_phys if math.isfinite(down_phys) else touch_down
     d_end = min(round(touch_down), round(foot_down - servo_ms)) if math.isfinite(servo_ms) else round(touch_down)
     swing_delay = float(max(0, round(touch_down) - d_end))

@@ -13,4 +13,4 @@ def test_ticks_show_where_the_swing_ankle_lags(capsys):
         target, setpoint, encoders, true = (float(v) for v in r[1].split())
         # the encoders' closed-form ankle is where MuJoCo has the foot (the sole is rigid on the ankle)
         assert abs(encoders - true) < 3.0, r
-        assert abs(setpoint - target) < 80.0, r  # the speed ramp trails the gait's target, it does not run off
+        assert abs(setpoint - target) < 15.0, r  # the speed ramp trails the target (13 mm at most seen), no more

@@ -125,7 +125,7 @@ def test_servo_delay_finds_a_known_delay_within_steps():
     encoders = np.r_[np.zeros(3), target[:-3]]  # the leg follows 3 ticks late
     step = np.arange(n) // 20
     swing = (np.arange(n) % 20) >= 2
-    delay_ms, corr = identify.servo_delay_ms(target, encoders, swing, step)
+    delay_ms, corr = identify.servo_delay_ms(target, encoders, swing, step, 10.0)
     assert int(np.nanargmax(corr)) == 3 and corr[3] == pytest.approx(1.0)
     assert delay_ms == pytest.approx(35.0, abs=1.0)  # (3 + 1/2) ticks of 10 ms
-    assert math.isnan(identify.servo_delay_ms(target, encoders, np.zeros(n, dtype=bool), step)[0])
+    assert math.isnan(identify.servo_delay_ms(target, encoders, np.zeros(n, dtype=bool), step, 10.0)[0])

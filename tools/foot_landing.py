@@ -26,7 +26,7 @@ import numpy as np
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS
 from sim3d.cli import OneLineErrorParser, nonnegative_int, positive_float
-from sim3d.robot.specs import LEG_JOINTS, ROBOTS
+from sim3d.robot.specs import ROBOTS, SIDES
 
 GOAL_SIGN = {"balance": 0.0, "forward": 1.0, "backward": -1.0}
 SKIP_S = 1.0  # the start ramp (GaitParams.start_ramp_s) left out of the summary
@@ -56,10 +56,10 @@ def swing_line(walker) -> str:  # noqa: ANN001 (sim3d.scenario.Walker)
     true_mm = 1e3 * float(np.dot(d[:2], _heading(truth.foot_rot(sup))))
     load_n = float(truth.foot_contact_force_n(sw)[2])
     m = phys.model
+    legs = np.concatenate([walker.gait.robot.leg_index(side) for side in SIDES])
     limit = np.abs(m.actuator_forcerange[:, 1])
-    saturated = [m.actuator(i).name for i in range(m.nu)
-                 if m.actuator_forcelimited[i] and abs(phys.data.actuator_force[i]) >= 0.99 * limit[i]
-                 and m.actuator(i).name[2:] in LEG_JOINTS]
+    saturated = [m.actuator(i).name for i in legs
+                 if m.actuator_forcelimited[i] and abs(phys.data.actuator_force[i]) >= 0.99 * limit[i]]
     return (f"{walker.time_s:6.2f} {1e3 * st.v[gk.S_TP]:5.0f} | {target_mm:+7.1f} {setpoint_mm:+7.1f} {enc_mm:+7.1f} "
             f"{true_mm:+7.1f} | {load_n:6.1f} | {' '.join(saturated) or '-'}")
 
