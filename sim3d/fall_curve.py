@@ -445,7 +445,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trials", type=int, default=50, help="trials per level and controller (default 50)")
     ap.add_argument("--controller", default="on,off", metavar="LIST",
                     help="comma list of on, off, paper, identified or policy files (.npz / the 2011 .rl), each but "
-                         "off also as NAME+foot (its ankle + swing-foot placement tables); the baselines gyro "
+                         "off also as NAME+foot (its ankle + swing-foot placement tables; NAME+rawfoot: without "
+                         "the mirror where their LIP falls); the baselines gyro "
                          "(Walk2014's gyro feedback), cp-ankle and cp-step (the capture point), and NAME+gyro "
                          "(NAME with the gyro feedback, e.g. on+gyro), sim3d.control.baselines; default on,off")
     ap.add_argument("--foot-placement", action="store_true",
@@ -491,7 +492,8 @@ def main(argv: list[str] | None = None) -> int:
         choices = [ControllerChoice.parse(c, foot_placement=args.foot_placement, allow_mismatch=args.allow_mismatch)
                    for c in controllers]
         # distinct as parsed: 'on' is the identified set, NAME+foot is NAME with --foot-placement
-        distinct = {(ch.kind, ch.lip, ch.path, ch.foot_placement, ch.gyro) for ch in choices}
+        distinct = {(ch.kind, ch.lip, ch.path, ch.foot_placement, ch.gyro, ch.mirror_fallback)
+                    for ch in choices}
         if not controllers or len(distinct) != len(choices):
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
         goals = scenario_class(args.scenario)().goals()  # every level's (forward; balance for the pushes)

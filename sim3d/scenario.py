@@ -64,13 +64,15 @@ class UserError(ValueError):
 # controller selection
 
 CONTROLLER_CHOICES = ("on | off | paper | identified | PATH (a policy .npz from lipctl.train, or the 2011 .rl "
-                      "table), each but off also NAME+foot for its ankle + swing-foot placement tables; the baselines "
+                      "table), each but off also NAME+foot for its ankle + swing-foot placement tables (NAME+rawfoot: "
+                      "the same without the mirror where their LIP falls); the baselines "
                       "gyro (Walk2014's gyro feedback), cp-ankle, cp-step (the capture point, "
                       "sim3d.control.baselines); NAME+gyro adds Walk2014's gyro feedback to any of them (e.g. on+gyro)")
 # the shipped tables `on` means: trained on the paper's LIP ('paper') or on the LIP identified from the robot
 # ('identified', sim3d.identify; lipctl/policies/*_identified.npz)
 SHIPPED_LIPS = ("paper", "identified")
 FOOT_SUFFIX = "+foot"  # a controller name's suffix for its ankle + swing-foot placement tables
+RAW_FOOT_SUFFIX = "+rawfoot"  # ... for them without the mirror fallback (ControllerConfig.mirror_fallback False)
 GYRO_SUFFIX = "+gyro"  # ... for Walk2014's gyro feedback on the support ankle (sim3d.control.baselines.GyroFeedback)
 GYRO_NAME = "gyro"  # Walk2014's gyro feedback alone, on the open-loop walk
 CAPTURE_POINT_NAMES = {"cp-ankle": False, "cp-step": True}  # the capture-point baselines: name -> places the foot
@@ -90,6 +92,9 @@ class ControllerChoice:
     lip: str = DEFAULT_SHIPPED_LIP  # which shipped set 'on' loads (SHIPPED_LIPS)
     allow_mismatch: bool = False
     gyro: bool = False  # Walk2014's gyro feedback on the support ankle (sim3d.control.baselines.GyroFeedback)
+    # with foot_placement: the swing foot follows the mirror where the table's LIP falls (lipctl.fallback); False:
+    # the table's d everywhere (RAW_FOOT_SUFFIX)
+    mirror_fallback: bool = True
 
     @property
     def label(self) -> str:
@@ -104,7 +109,8 @@ class ControllerChoice:
                 base = self.lip
             else:
                 base = self.kind
-            base += FOOT_SUFFIX if self.foot_placement else ""
+            if self.foot_placement:
+                base += FOOT_SUFFIX if self.mirror_fallback else RAW_FOOT_SUFFIX
         return base + (GYRO_SUFFIX if self.gyro else "")
 
     @property
@@ -115,7 +121,8 @@ class ControllerChoice:
     @staticmethod
     def parse(text: str, foot_placement: bool = False, allow_mismatch: bool = False) -> ControllerChoice:
         """A --controller value; a name ending in '+foot' (on+foot, paper+foot, identified+foot, PATH+foot) asks for
-        the ankle + swing-foot placement tables as --foot-placement does, so that one sweep can hold both modes; a
+        the ankle + swing-foot placement tables as --foot-placement does, so that one sweep can hold both modes
+        ('+rawfoot': the same tables without the mirror fallback, ControllerConfig.mirror_fallback); a
         name ending in '+gyro' (after any '+foot') adds Walk2014's gyro feedback. The capture-point baselines
         choose their own foot placement (cp-ankle: none, cp-step: theirs), whatever --foot-placement says."""
         gyro = False
@@ -127,21 +134,26 @@ class ControllerChoice:
             return ControllerChoice("off", None, False, allow_mismatch=allow_mismatch, gyro=True)
         if text in CAPTURE_POINT_NAMES:
             return ControllerChoice("cp", None, CAPTURE_POINT_NAMES[text], allow_mismatch=allow_mismatch, gyro=gyro)
-        if text.endswith(FOOT_SUFFIX) and text != FOOT_SUFFIX:
-            text, foot_placement = text[:-len(FOOT_SUFFIX)], True
-            if text in ("off", GYRO_NAME, *CAPTURE_POINT_NAMES):
-                raise UserError(f"--controller: {text}{FOOT_SUFFIX}: {text} has no foot-placement table "
-                                f"(the capture point's is cp-step)")
+        mirror = True
+        for suffix in (FOOT_SUFFIX, RAW_FOOT_SUFFIX):
+            if text.endswith(suffix) and text != suffix:
+                text, foot_placement, mirror = text[:-len(suffix)], True, suffix == FOOT_SUFFIX
+                if text in ("off", GYRO_NAME, *CAPTURE_POINT_NAMES):
+                    raise UserError(f"--controller: {text}{suffix}: {text} has no foot-placement table "
+                                    f"(the capture point's is cp-step)")
+                break
         if text in ("on", "off"):
             return ControllerChoice(text, None, foot_placement and text != "off", allow_mismatch=allow_mismatch,
-                                    gyro=gyro)
+                                    gyro=gyro, mirror_fallback=mirror)
         if text in SHIPPED_LIPS:
-            return ControllerChoice("on", None, foot_placement, lip=text, allow_mismatch=allow_mismatch, gyro=gyro)
+            return ControllerChoice("on", None, foot_placement, lip=text, allow_mismatch=allow_mismatch, gyro=gyro,
+                                    mirror_fallback=mirror)
         path = Path(text)
         if not path.is_file():
             raise UserError(f"--controller: {text!r} is neither on, off, {', '.join(SHIPPED_LIPS)}, a baseline "
                             f"({GYRO_NAME}, {', '.join(CAPTURE_POINT_NAMES)}) nor an existing policy file")
-        return ControllerChoice("file", path, foot_placement, allow_mismatch=allow_mismatch, gyro=gyro)
+        return ControllerChoice("file", path, foot_placement, allow_mismatch=allow_mismatch, gyro=gyro,
+                                mirror_fallback=mirror)
 
 
 @functools.cache
@@ -292,7 +304,8 @@ class Walker:
         self.policy_goals: dict[str, str] = {}  # goal -> the goal of the table that drove it, if another (allowed)
         span_mm = 1000.0 * self.spec.foot_length_m  # the sensing span: the CoP thresholds' length
         if controller.kind != "off":
-            cfg = ControllerConfig(foot_placement=controller.foot_placement)
+            cfg = ControllerConfig(foot_placement=controller.foot_placement,
+                                   mirror_fallback=controller.mirror_fallback)
             if controller.kind == "cp":
                 policies = capture_point_policies(self.gait, self.lip, span_mm, controller.foot_placement)
             else:

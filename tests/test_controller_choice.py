@@ -27,6 +27,12 @@ def test_names_and_the_foot_suffix():
     other = next(lip for lip in SHIPPED_LIPS if lip != DEFAULT_SHIPPED_LIP)
     assert ControllerChoice.parse(other + "+foot").label == other + "+foot"
     assert ControllerChoice.parse("on+foot").label == "on+foot"
+    raw = ControllerChoice.parse("paper+rawfoot+gyro")  # the foot tables without the mirror fallback
+    assert (raw.lip, raw.foot_placement, raw.mirror_fallback, raw.gyro) == ("paper", True, False, True)
+    assert raw.label == "paper+rawfoot+gyro"
+    assert ControllerChoice.parse("on+foot").mirror_fallback
+    with pytest.raises(UserError, match="off"):
+        ControllerChoice.parse("off+rawfoot")
     with pytest.raises(UserError, match="off"):
         ControllerChoice.parse("off+foot")
     with pytest.raises(UserError, match="neither"):

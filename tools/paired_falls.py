@@ -24,7 +24,7 @@ def read_falls(trials_csv: Path) -> dict[str, dict[tuple[str, str], bool]]:
     with trials_csv.open() as f:
         for r in csv.DictReader(f):
             name = r["controller"]
-            if r.get("foot_placement") in ("1", "True") and not name.endswith("+foot"):
+            if r.get("foot_placement") in ("1", "True") and not name.endswith(("+foot", "+rawfoot")):
                 name += "+foot"
             out.setdefault(name, {})[(r["level"], r["seed"])] = r["outcome"] == "fell"
     return out

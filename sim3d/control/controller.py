@@ -10,7 +10,9 @@ Per control tick (100 Hz):
 4. the action sets the support ankle's pitch offset, which the gait adds to that ankle's pitch target
    (`ControllerConfig.ankle_mode`, see "The mapping" below);
 5. with foot placement on, the policy's d goes to the gait, which moves the swing-foot target by d x 5 mm (eq 4);
-   otherwise the gait keeps its own rule w = x / 1.2 (section V-B, sim3d.control.gait).
+   otherwise the gait keeps its own rule w = x / 1.2 (section V-B, sim3d.control.gait). In states from which the
+   table's own LIP falls (Table I's range left within 1 s), the table's d was never learnt and the d that moves w
+   toward that LIP's ankle-only mirror is used instead (lipctl.fallback; ControllerConfig.mirror_fallback).
 
 Sign convention. The paper's table gives a in units of delta_f with a > 0 moving the CoP toward the heel (c = -1,
 p = 0 -> a = +delta_f). The models' ankle pitch rotates about +y (y left), so a positive angle turns the foot's +x
@@ -69,6 +71,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numba import njit
 
+from lipctl.fallback import MirrorFallback
 from lipctl.mdp import GOALS
 from lipctl.params import SWING_STEP_MM, LipParams
 from lipctl.policy import Policy, lookup
@@ -119,6 +122,10 @@ class ControllerConfig:
     cop_threshold_frac: float = 0.25  # |p| > frac * foot length (from the foot centre) -> back / front
     mov_frac: float = MOV_FRAC  # eq 9 windows (sim3d.robot.sensors.MOV_FRAC)
     foot_placement: bool = False  # True: the gait moves w by the policy's d (SWING_STEP_MM per tick, eq 4), else x/1.2
+    # ankle + foot tables: where the table's own LIP falls from the estimated state (Table I's range left within
+    # lipctl.fallback.FALLBACK_HORIZON_MS), the table's d was never learnt; the swing foot heads for that LIP's
+    # ankle-only mirror instead (lipctl.fallback.MirrorFallback). False: the table's d everywhere
+    mirror_fallback: bool = True
 
     def __post_init__(self) -> None:
         if self.ankle_mode not in ANKLE_MODES:
@@ -262,6 +269,7 @@ class SagittalController:
         for g in self.policies:
             if g not in GOALS:
                 raise KeyError(f"unknown goal {g!r}; valid goals: {', '.join(GOALS)}")
+        self._fallbacks: dict[int, MirrorFallback | None] = {}  # id(policy) -> its MirrorFallback (set_goal)
         self.goal = ""
         self.set_goal(goal)
         self.reset()
@@ -275,10 +283,24 @@ class SagittalController:
         self._policy = self.policies[goal]  # read here, once per switch
         pol = self._policy  # a lipctl Policy (not a subclass with its own action()): its table goes to the kernel
         self._kernel_table = pol.kernel_table if type(pol).action is Policy.action else None
+        self._fallback = self._fallback_of(pol) if self._kernel_table is not None else None
         # a policy that takes the walk's speed (sim3d.control.baselines)
         self._set_speed = getattr(pol, "set_speed", None)
         t_pol = getattr(getattr(self._policy, "meta", None), "period_ms", None)
         self._t_pol = None if t_pol is None or t_pol == self.lip.period_ms else float(t_pol)
+
+    def _fallback_of(self, pol: Policy) -> MirrorFallback | None:
+        """The table's MirrorFallback when the config asks for one and it is an ankle + foot table of a known LIP."""
+        if not self.config.mirror_fallback or pol.ankle_only or pol.meta.lip_params is None:
+            return None
+        if id(pol) not in self._fallbacks:
+            self._fallbacks[id(pol)] = MirrorFallback(pol)
+        return self._fallbacks[id(pol)]
+
+    @property
+    def fallback_active(self) -> bool:
+        """Whether the last step's d was the mirror's (MirrorFallback) instead of the table's."""
+        return self._fallback is not None and self._fallback.last_replaced
 
     def use_policies(self, policies: Mapping[str, PolicyLike]) -> None:
         """Replace the goal -> policy mapping (sim3d.learn's exploring policy) and re-read the current goal's."""
@@ -336,8 +358,11 @@ class SagittalController:
         ankle = (self._offsets, ANKLE_ARRAY, side, cop_l, cop_r, self.foot_length_mm, cfg.cop_threshold_frac,
                  cfg.delta_f, cfg.max_offset_rad, cfg.ankle_mode_code)
         if finite and self._kernel_table is not None:  # a lipctl Policy: its lookup and the ankle in one call
+            t_pol = float(self.policy_time_ms(t_ms))
             c, d, p, a, delta_f = policy_ankle_tick(*self._kernel_table, float(x_mm), float(xdot_mm_s), float(w_mm),
-                                                    float(self.policy_time_ms(t_ms)), *ankle)
+                                                    t_pol, *ankle)
+            if self._fallback is not None:
+                d = self._fallback.d(x_mm, xdot_mm_s, w_mm, t_pol, d)
         else:
             if finite:
                 c, d = self.policy.action(x_mm, xdot_mm_s, w_mm, self.policy_time_ms(t_ms))

@@ -1,0 +1,73 @@
+"""lipctl.fallback: which states an ankle + foot table's own LIP falls from, and the mirror's d the controller uses
+there instead of the table's (issue 21)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lipctl.evaluate import survival_steps
+from lipctl.fallback import FALLBACK_HORIZON_MS, MirrorFallback, mirror_d
+from lipctl.lip import time_in_step_ms
+from lipctl.policy import shipped_policy
+from sim3d.control.controller import ControllerConfig, SagittalController
+
+
+def test_mirror_d_heads_for_x_over_the_ratio():
+    assert mirror_d(30.0, 0.0, 1.5, 5.0) == 1  # the mirror is at +20 mm, w at 0: forward
+    assert mirror_d(-30.0, 0.0, 1.5, 5.0) == -1
+    assert mirror_d(30.0, 19.0, 1.5, 5.0) == 0  # within half a step of it
+    assert mirror_d(30.0, 40.0, 1.5, 5.0) == -1
+
+
+@pytest.fixture(scope="module")
+def foot_table():
+    return shipped_policy("cycloid_like", "balance", ankle_only=False, lip="identified")
+
+
+def _states(fb, n, rng):
+    lip = fb.lip
+    return np.column_stack([rng.uniform(-50, 50, n), rng.uniform(-300, 300, n), rng.uniform(-50, 50, n),
+                            rng.uniform(0, lip.period_ms, n)])
+
+
+def test_falls_where_the_lip_evaluation_says_it_falls(foot_table):
+    """lip_falls_within agrees, state by state, with lipctl.evaluate's greedy runs of the same table."""
+    fb = MirrorFallback(foot_table)
+    starts = _states(fb, 400, np.random.default_rng(0))
+    steps = survival_steps(foot_table, fb.lip, starts, FALLBACK_HORIZON_MS)
+    falls = steps < fb.lip.actions_in(FALLBACK_HORIZON_MS)
+    for (x, xd, w, t), fell in zip(starts, falls, strict=True):
+        fb.d(x, xd, w, t, 0)
+        assert fb.last_replaced == fell
+    assert 0.05 < falls.mean() < 0.95  # both kinds of state are in the sample
+
+
+def test_the_table_d_where_the_lip_survives_the_mirror_where_it_falls(foot_table):
+    fb = MirrorFallback(foot_table)
+    lip = fb.lip
+    assert fb.d(0.0, 0.0, 0.0, 100.0, -1) == -1  # at rest the LIP survives: the table's own d
+    assert not fb.last_replaced
+    lo, hi = lip.d_window_ms
+    in_air, on_floor = 0.5 * (lo + hi), 0.5 * (hi + lip.exchange_time_ms)
+    assert time_in_step_ms(on_floor, 0.5 * lip.period_ms) >= hi
+    # beyond Table I's x-dot: fallen already; the mirror of x = 40 mm is ahead of w = 0
+    assert fb.d(40.0, 400.0, 0.0, in_air, -1) == 1
+    assert fb.last_replaced
+    assert fb.d(40.0, 400.0, 0.0, on_floor, -1) == 0  # the foot is on the floor: no d at all
+    assert fb.d(-40.0, -400.0, 0.0, in_air, 1) == -1
+
+
+def test_only_foot_tables_of_a_known_lip_get_one(foot_table):
+    ankle = shipped_policy("cycloid_like", "balance", ankle_only=True, lip="identified")
+    with pytest.raises(ValueError, match="ankle-only"):
+        MirrorFallback(ankle)
+    lip = foot_table.meta.lip_params
+    on = SagittalController(foot_table, lip, ControllerConfig(foot_placement=True))
+    off = SagittalController(foot_table, lip, ControllerConfig(foot_placement=True, mirror_fallback=False))
+    t = 0.5 * sum(lip.d_window_ms)
+    out_on, out_off = (c.step(40.0, 400.0, 0.0, t, 0.0, None, gait_support="l") for c in (on, off))
+    assert on.fallback_active and not off.fallback_active
+    assert out_on.c == out_off.c  # the pivot stays the table's
+    assert out_on.d == 1
+    assert not SagittalController(ankle, lip, ControllerConfig()).fallback_active
