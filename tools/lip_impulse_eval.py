@@ -22,8 +22,8 @@ instead takes each robot's identified LIP (lipctl/policies/identified_lip/<robot
 identified balance tables, none / ankle / foot, at pushes of 100-350 mm/s (the 2011 table's period is not theirs).
 Read the last two pushes with care: 300 mm/s is the end of Table I's x-dot range, so a trial survives it only if its
 first action slows the pendulum (the failed ones last a median of 0 actions), and 350 mm/s starts outside it (in an
-identified LIP only a support exchange in the first action, which scales x-dot down, saves one). They rank the tables' first action in
-the range's edge cells, not how they recover (docs/notebook.md, 2026-12-24).
+identified LIP only a support exchange in the first action, which scales x-dot down, saves one). They rank the
+tables' first action in the range's edge cells, not how they recover (docs/notebook.md, 2026-12-24).
 """
 
 from __future__ import annotations

@@ -11,8 +11,9 @@ before the change, compare after it.
     python -m tools.trajectory_fingerprint --compare before.json     # exit 1 and the names if any differs
 
 The set covers every scenario, both robots, controller on and off, sensor noise, lost readings and a dead force
-sensor, foot placement and, when it is beside the checkout (or given with --rl-table PATH), the 2011 table
-(controller.rl from rUNSWift's 2014 code release, GPL-2, image/home/nao/data/controller.rl; not shipped here).
+sensor, foot placement (on flat ground, and after a hard push where its mirror fallback acts) and, when it is
+beside the checkout (or given with --rl-table PATH), the 2011 table (controller.rl from rUNSWift's 2014 code
+release, GPL-2, image/home/nao/data/controller.rl; not shipped here).
 The fingerprints depend on the machine's floating point (libm, OpenBLAS): compare runs made on the same machine
 and library versions.
 """
@@ -34,7 +35,7 @@ def _cases(rl_path: Path | None = None) -> dict[str, tuple]:
     """name -> (scenario, robot, controller choice, seed, sensor realism or None); the 2011 table's episode when
     rl_path (default RL_PATH) is a file."""
     from sim3d.low_bar import LowBar
-    from sim3d.push import Push
+    from sim3d.push import Push, PushForward
     from sim3d.reverse import Reverse
     from sim3d.robot.sensors import SensorRealism
     from sim3d.scenario import SENSOR_NOISE, ControllerChoice
@@ -52,6 +53,9 @@ def _cases(rl_path: Path | None = None) -> dict[str, tuple]:
         "flat, nao, dropouts and a dead FSR": (StepObstacle(height_mm=0.0, duration_s=4), "nao_like", on, 6,
                                                SensorRealism(fsr_noise_n=0.5, dead_fsr="l_rl", dropout_prob=0.05)),
         "push, nao": (Push(duration_s=4), "nao_like", on, 2, None),
+        # a hard push: the foot table's mirror fallback (lipctl.fallback) acts on 21 of its ticks
+        "push forward 1.5 N s, cycloid, foot placement": (PushForward(impulse_ns=1.5, duration_s=3), "cycloid_like",
+                                                           ControllerChoice("on", foot_placement=True), 50014, None),
         "reverse, cycloid": (Reverse(duration_s=6), "cycloid_like", on, 2, None),
         "low bar, nao": (LowBar(duration_s=5), "nao_like", on, 2, None),
     }
