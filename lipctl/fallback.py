@@ -1,15 +1,16 @@
 """Where an ankle + foot table knows nothing, and the swing-foot move the controller makes there instead.
 
 A table is learnt in its LIP only up to Table I's range (|x|, |w| <= 50 mm, |x-dot| <= 300 mm/s): a trial that
-leaves it ends with -1000. From a state whose greedy trajectory leaves the range whatever is done on the way, every
-action has the same fate, so the table's d there is whichever action the learner's noise ranked first. The
+leaves it ends with -1000. From a state the LIP cannot bring back, every action ends there, sooner or later, so
+the table's d ranks ways of putting the end off (gamma 0.9 a tick), or the learner's noise, not a recovery. The
 ankle-only mode does not depend on it: its swing foot follows the mirror w = x / ankle_w_ratio (section IV), which is
 a catching step after a push. The ankle + foot tables have no such default, and after a push on the full-body
 robot their d in those states can hold the swing foot behind the CoM (issue 21; docs/notebook.md, 2026-12-24).
 
 `lip_falls_within` asks the table's own LIP whether the table's greedy trajectory from a state leaves Table I's
-range within a horizon; `MirrorFallback.d` then gives the d that moves w toward that LIP's ankle-only mirror, 5 mm
-a tick (eq 4's step), in place of the table's. Units: mm, mm/s, ms.
+range within a horizon (a state already outside it, e.g. x-dot beyond 300 mm/s after a push, counts as fallen:
+the table was never trained there); `MirrorFallback.d` then gives the d that moves w toward that LIP's ankle-only
+mirror, 5 mm a tick (eq 4's step), in place of the table's. Units: mm, mm/s, ms.
 """
 
 from __future__ import annotations
@@ -68,7 +69,8 @@ class MirrorFallback:
         if not (math.isfinite(horizon_ms) and horizon_ms > 0):
             raise ValueError(f"horizon_ms must be positive, got {horizon_ms}")
         self.lip = lip
-        self._table = policy.kernel_table[:6]
+        self._table = policy.kernel_table[:6]  # (c, d, grid, zero outside, period ms, d window ms): lookup's
+        self._period_ms = float(self._table[4])  # the table's own period, as lookup wraps t with
         self._lip = lip_array(lip)
         self._range = TABLE_I_GRID.as_array()
         self._n_actions = lip.actions_in(horizon_ms)
@@ -83,7 +85,7 @@ class MirrorFallback:
         if not self.last_replaced:
             return int(table_d)
         lip = self.lip
-        tp = time_in_step_ms(float(t_ms) % lip.period_ms, 0.5 * lip.period_ms)
+        tp = time_in_step_ms(float(t_ms) % self._period_ms, 0.5 * self._period_ms)
         if not self._window[0] <= tp < self._window[1]:
             return 0
         return int(mirror_d(float(x_mm), float(w_mm), lip.ankle_w_ratio, lip.swing_step_mm))

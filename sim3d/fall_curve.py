@@ -491,10 +491,9 @@ def main(argv: list[str] | None = None) -> int:
         controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
         choices = [ControllerChoice.parse(c, foot_placement=args.foot_placement, allow_mismatch=args.allow_mismatch)
                    for c in controllers]
-        # distinct as parsed: 'on' is the identified set, NAME+foot is NAME with --foot-placement
-        distinct = {(ch.kind, ch.lip, ch.path, ch.foot_placement, ch.gyro, ch.mirror_fallback)
-                    for ch in choices}
-        if not controllers or len(distinct) != len(choices):
+        # distinct as parsed (a ControllerChoice is a frozen dataclass): 'on' is the identified set, NAME+foot is
+        # NAME with --foot-placement
+        if not controllers or len(set(choices)) != len(choices):
             raise ValueError(f"--controller needs distinct entries, got {args.controller!r}")
         goals = scenario_class(args.scenario)().goals()  # every level's (forward; balance for the pushes)
         for choice in choices:  # load every table now: a file that is no usable policy fails here, not per trial

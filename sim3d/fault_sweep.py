@@ -278,8 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         conds = conditions(_list(args.faults))
         choices = [ControllerChoice.parse(c) for c in controllers]
-        if not controllers or len({(ch.kind, ch.lip, ch.path, ch.foot_placement, ch.gyro) for ch in choices}) \
-                != len(choices):
+        if not controllers or len(set(choices)) != len(choices):  # distinct as parsed (fall_curve's rule)
             raise UserError(f"--controller needs distinct entries, got {args.controller!r}")
         for ch in choices:
             load_policies(ch, args.robot)

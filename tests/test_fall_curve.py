@@ -106,6 +106,18 @@ def test_bad_flags_exit_2(argv, needle, tmp_path, capsys):
     assert needle in one_line_error(fc.main, ["--out", str(tmp_path), *argv], capsys)
 
 
+def test_the_foot_tables_with_and_without_the_mirror_fallback_are_distinct_controllers(tmp_path, capsys):
+    """on+foot and on+rawfoot can share a sweep (fall_curve, fault_sweep): the run stops at the later bad flag."""
+    from sim3d import fault_sweep
+
+    for main in (fc.main, fault_sweep.main):
+        err = one_line_error(main, ["--out", str(tmp_path), "--controller", "on+foot,on+rawfoot", "--duration", "0"],
+                             capsys)
+        assert "distinct" not in err and "--duration" in err
+        err = one_line_error(main, ["--out", str(tmp_path), "--controller", "on+rawfoot,on+rawfoot"], capsys)
+        assert "distinct" in err
+
+
 def test_a_folder_written_before_a_column_was_added_exits_2_before_any_trial(tmp_path, monkeypatch, capsys):
     spec = fc.trial_specs("step_obstacle", "nao_like", [0.0], ["on"], 1, 0, 1.5)[0]
     old = [c for c in [*spec, *fc.OUTCOME_COLUMNS] if c not in ("sensor_noise", "fall_direction", "error")]

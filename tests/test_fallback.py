@@ -71,3 +71,37 @@ def test_only_foot_tables_of_a_known_lip_get_one(foot_table):
     assert out_on.c == out_off.c  # the pivot stays the table's
     assert out_on.d == 1
     assert not SagittalController(ankle, lip, ControllerConfig()).fallback_active
+
+
+def test_a_falling_state_inside_the_range_gets_the_mirror_and_outside_it_counts_as_fallen(foot_table):
+    fb = MirrorFallback(foot_table)
+    lip = fb.lip
+    lo, hi = lip.d_window_ms
+    rng = np.random.default_rng(1)
+    starts = _states(fb, 2000, rng)
+    starts[:, 3] = rng.uniform(lo, hi, len(starts))  # in the first step's d window
+    steps = survival_steps(foot_table, lip, starts, FALLBACK_HORIZON_MS)
+    x, xd, w, t = starts[np.argmax(steps < lip.actions_in(FALLBACK_HORIZON_MS))]
+    got = fb.d(x, xd, w, t, 0)
+    assert fb.last_replaced and got == mirror_d(x, w, lip.ankle_w_ratio, lip.swing_step_mm)
+    fb.d(0.0, 301.0, 0.0, t, 0)  # just off Table I's x-dot range: the table was never trained there
+    assert fb.last_replaced
+
+
+def test_a_paper_lip_table_mirrors_w_equals_x_at_any_phase():
+    paper = shipped_policy("nao_like", "balance", ankle_only=False, lip="paper")
+    fb = MirrorFallback(paper)
+    assert fb.lip.ankle_w_ratio == 1.0 and fb.lip.swing_window_ms is None
+    for t in (5.0, 235.0, 470.0):  # the paper's foot is in the air the whole step
+        assert fb.d(40.0, 400.0, 10.0, t, 0) == 1  # toward w = x = 40 mm
+        assert fb.d(40.0, 400.0, 60.0, t, 0) == -1
+
+
+def test_the_walker_passes_the_choice_on():
+    from sim3d.scenario import ControllerChoice, make_walker
+    from sim3d.step_obstacle import StepObstacle
+
+    for name, mirror in (("on+foot", True), ("on+rawfoot", False)):
+        walker = make_walker(StepObstacle(height_mm=0.0, duration_s=0.1), "cycloid_like", ControllerChoice.parse(name))
+        assert walker.controller.config.mirror_fallback is mirror
+        assert (walker.controller._fallback is not None) is mirror

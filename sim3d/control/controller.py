@@ -269,7 +269,8 @@ class SagittalController:
         for g in self.policies:
             if g not in GOALS:
                 raise KeyError(f"unknown goal {g!r}; valid goals: {', '.join(GOALS)}")
-        self._fallbacks: dict[int, MirrorFallback | None] = {}  # id(policy) -> its MirrorFallback (set_goal)
+        # id(policy) -> (the policy, kept so that its id is not reused, and its MirrorFallback): set_goal's
+        self._fallbacks: dict[int, tuple[Policy, MirrorFallback]] = {}
         self.goal = ""
         self.set_goal(goal)
         self.reset()
@@ -294,8 +295,8 @@ class SagittalController:
         if not self.config.mirror_fallback or pol.ankle_only or pol.meta.lip_params is None:
             return None
         if id(pol) not in self._fallbacks:
-            self._fallbacks[id(pol)] = MirrorFallback(pol)
-        return self._fallbacks[id(pol)]
+            self._fallbacks[id(pol)] = (pol, MirrorFallback(pol))
+        return self._fallbacks[id(pol)][1]
 
     @property
     def fallback_active(self) -> bool:
