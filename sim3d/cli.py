@@ -300,6 +300,9 @@ def run_cli(prog: str, args: argparse.Namespace, make_scenario: Callable[[], Sce
             lines.append(f"  fell {result.fall_direction} at t = {result.fall_time_s:.2f} s "
                          f"({result.fall_reason}{where})")
         lines.append(f"  largest torso tilt {result.max_tilt_deg:.1f} deg over {result.duration_s:.2f} s simulated")
+        if result.mirror_fallback_ticks is not None:
+            lines.append(f"  the foot table's d replaced by the mirror's on {result.mirror_fallback_ticks} control "
+                         "ticks (where its LIP falls, lipctl.fallback)")
         lines += [f"  {line}" for line in summary(result)]
         lines.append(f"  real-time factor {result.rtf:.1f}")
         if args.rrd is not None:

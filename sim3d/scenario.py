@@ -527,6 +527,9 @@ class EpisodeResult:
     # this one; 'TABLE_GOAL for GOAL' for each goal a table of another goal drove
     policy_robot: str | None = None
     policy_goal: str | None = None
+    # with an ankle + foot table and its mirror fallback (lipctl.fallback): the control ticks whose d was the
+    # mirror's; None (and not in to_dict) otherwise
+    mirror_fallback_ticks: int | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The result without timing (rtf), so that the same seed gives the same object."""
@@ -538,8 +541,8 @@ class EpisodeResult:
             "fall_reason": self.fall_reason, "fall_direction": self.fall_direction,
             "max_tilt_deg": round(self.max_tilt_deg, 4),
             **{k: _jsonable(v) for k, v in self.extras.items()},
-            **{k: v for k, v in (("policy_robot", self.policy_robot), ("policy_goal", self.policy_goal))
-               if v is not None},
+            **{k: v for k, v in (("policy_robot", self.policy_robot), ("policy_goal", self.policy_goal),
+                                 ("mirror_fallback_ticks", self.mirror_fallback_ticks)) if v is not None},
         }
 
 
@@ -622,6 +625,8 @@ def run_episode(scenario: Scenario, robot: str, controller: ControllerChoice, se
         rtf=walker.time_s / wall if wall > 0 else math.nan,
         policy_robot=walker.policy_robot,
         policy_goal=", ".join(f"{t} for {g}" for g, t in walker.policy_goals.items()) or None,
+        mirror_fallback_ticks=(walker.controller.fallback_ticks if walker.controller is not None
+                               and walker.controller.has_fallback else None),
     )
 
 

@@ -105,3 +105,19 @@ def test_the_walker_passes_the_choice_on():
         walker = make_walker(StepObstacle(height_mm=0.0, duration_s=0.1), "cycloid_like", ControllerChoice.parse(name))
         assert walker.controller.config.mirror_fallback is mirror
         assert (walker.controller._fallback is not None) is mirror
+
+
+def test_an_episode_reports_how_often_the_mirror_acted():
+    """After a hard push (1.5 N s forward, the Cycloid-like's foot tables) the fallback acts, and says so; an
+    ankle-only episode has no such field."""
+    from sim3d.push import PushForward
+    from sim3d.scenario import ControllerChoice, run_episode
+
+    def run(name):
+        return run_episode(PushForward(impulse_ns=1.5, duration_s=3), "cycloid_like", ControllerChoice.parse(name),
+                           seed=50014)
+
+    foot = run("on+foot")
+    assert foot.mirror_fallback_ticks > 0 and foot.to_dict()["mirror_fallback_ticks"] == foot.mirror_fallback_ticks
+    assert "mirror_fallback_ticks" not in run("on").to_dict()
+    assert run("on+rawfoot").mirror_fallback_ticks is None

@@ -274,6 +274,7 @@ class SagittalController:
         self.goal = ""
         self.set_goal(goal)
         self.reset()
+        self.fallback_ticks = 0  # steps whose d was the mirror's (MirrorFallback) instead of the table's
 
     def set_goal(self, goal: str) -> None:
         """Switch the policy immediately, even mid-stride (section IV: 'by switching controllers')."""
@@ -297,6 +298,12 @@ class SagittalController:
         if id(pol) not in self._fallbacks:
             self._fallbacks[id(pol)] = (pol, MirrorFallback(pol))
         return self._fallbacks[id(pol)][1]
+
+    @property
+    def has_fallback(self) -> bool:
+        """Whether any goal's table runs with a MirrorFallback (an ankle + foot table, mirror_fallback on)."""
+        return any(type(p).action is Policy.action and self._fallback_of(p) is not None
+                   for p in self.policies.values())
 
     @property
     def fallback_active(self) -> bool:
@@ -364,6 +371,7 @@ class SagittalController:
                                                     t_pol, *ankle)
             if self._fallback is not None:
                 d = self._fallback.d(x_mm, xdot_mm_s, w_mm, t_pol, d)
+                self.fallback_ticks += self._fallback.last_replaced
         else:
             if finite:
                 c, d = self.policy.action(x_mm, xdot_mm_s, w_mm, self.policy_time_ms(t_ms))
