@@ -6,16 +6,16 @@ One flat-ground episode (sim3d.scenario's base walk, `--controller`, default on+
 foot tables). At every support exchange it takes, from the tick the gait switches on: the w the policy read (the
 estimator's eq-4 w, its command) and the true w (MuJoCo's swing-foot centre minus CoM along the support foot's
 heading: where the foot landed), their difference e = true - commanded (mm; > 0: ahead of where it was sent), the
-true x and x-dot before the exchange and after it (the next tick, on the new support foot), and beside them what
-the identified LIP (lipctl.lip.advance with the same table, greedy) does from the robot's true state at the
-previous exchange until its own exchange: its landing w and its x, x-dot after it. Prints the mean and spread of e
-and of x after each exchange (robot and LIP), the first `--steps` exchanges one a line, and the versions and commit
-(sim3d.experiments.sweep.provenance). The first second (the gait's start ramp) is left out of the summary.
---push push|push_forward --impulse N_S --goal balance replays a push trial of sim3d.fall_curve instead (the same
-seed gives the same push phase and start). --ticks A:B also prints every tick from A to B s the swing ankle ahead of
-the support ankle: where the gait sends it, where the servo setpoints (after Physics's speed ramp) and the encoders
-put it, and where the swing foot truly is; the swing foot's load and the leg servos at their force limit (does the
-leg follow its target, where does it lag, when does it land).
+true x and x-dot before the exchange and after it (the next tick, on the new support foot), and beside them what the
+identified LIP (lipctl.lip.advance with the same table, greedy, and the controller's mirror fallback unless
+`NAME+rawfoot`) does from the robot's true state at the previous exchange until its own exchange: its landing w and
+its x, x-dot after it. Prints the mean and spread of e and of x after each exchange (robot and LIP), the first
+`--steps` exchanges one a line, and the versions and commit (sim3d.experiments.sweep.provenance). The first second
+(the gait's start ramp) is left out of the summary. --push push|push_forward --impulse N_S --goal balance replays a
+push trial of sim3d.fall_curve instead (the same seed gives the same push phase and start). --ticks A:B also prints
+every tick from A to B s the swing ankle ahead of the support ankle: where the gait sends it, where the servo
+setpoints (after Physics's speed ramp) and the encoders put it, and where the swing foot truly is; the swing foot's
+load and the leg servos at their force limit (does the leg follow its target, where does it lag, when does it land).
 """
 
 from __future__ import annotations
@@ -122,13 +122,19 @@ def main(argv: list[str] | None = None) -> int:
     if scenario is None:
         walker.forward_mm_s = GOAL_SIGN[args.goal] * args.speed
         walker.set_goal(args.goal)
-    table = walker.controller.policies[args.goal].kernel_table
+    policy = walker.controller.policies[args.goal]
+    table = policy.kernel_table
+    from lipctl.fallback import MirrorFallback
     from lipctl.policy import lookup
+
+    fallback = MirrorFallback(policy) if choice.mirror_fallback else None  # the rule the robot's controller runs
 
     def lip_step(x: float, xd: float, w: float, t: float) -> tuple[float, float, float]:
         """The LIP from (x, x-dot, w, t) to its next exchange: (landing w, x and x-dot after it)."""
         for _ in range(100):
             c, d = lookup(*table, x, xd, w, t)
+            if fallback is not None:
+                d = fallback.d(x, xd, w, t, d)
             t_old = t
             x_new, xd, w_new, t = advance(x, xd, w, t, c, d, lipv, False)
             if abs((t - t_old) % lip.period_ms - lip.action_dt_ms) > 1e-6:  # t jumped: an exchange
