@@ -17,12 +17,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
-from lipctl.lip import advance, lip_array, time_in_step_ms
+from lipctl.lip import advance, lip_array
 from lipctl.mdp import TABLE_I_GRID, out_of_range
-from lipctl.policy import Policy, lookup
+from lipctl.policy import Policy, in_d_window, lookup
 
 # how far ahead the LIP is asked (ms): two of its steps at the robots' ~200-240 ms. A scratch sweep of the
 # Cycloid-like's forward pushes (2026-12-24) gave the same falls at 500, 1000 and 2000 ms
@@ -70,11 +69,9 @@ class MirrorFallback:
             raise ValueError(f"horizon_ms must be positive, got {horizon_ms}")
         self.lip = lip
         self._table = policy.kernel_table[:6]  # (c, d, grid, zero outside, period ms, d window ms): lookup's
-        self._period_ms = float(self._table[4])  # the table's own period, as lookup wraps t with
         self._lip = lip_array(lip)
         self._range = TABLE_I_GRID.as_array()
         self._n_actions = lip.actions_in(horizon_ms)
-        self._window = np.asarray(policy.kernel_table[5], dtype=float)
         self.last_replaced = False  # whether the last call gave the mirror's d
 
     def d(self, x_mm: float, xdot_mm_s: float, w_mm: float, t_ms: float, table_d: int) -> int:
@@ -84,8 +81,7 @@ class MirrorFallback:
                                                    float(x_mm), float(xdot_mm_s), float(w_mm), float(t_ms)))
         if not self.last_replaced:
             return int(table_d)
-        lip = self.lip
-        tp = time_in_step_ms(float(t_ms) % self._period_ms, 0.5 * self._period_ms)
-        if not self._window[0] <= tp < self._window[1]:
+        period_ms, window_ms = self._table[4], self._table[5]  # as lookup wraps t and gates d
+        if not in_d_window(float(t_ms) % period_ms, period_ms, window_ms):
             return 0
-        return int(mirror_d(float(x_mm), float(w_mm), lip.ankle_w_ratio, lip.swing_step_mm))
+        return int(mirror_d(float(x_mm), float(w_mm), self.lip.ankle_w_ratio, self.lip.swing_step_mm))

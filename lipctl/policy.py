@@ -354,6 +354,13 @@ def d_window_ms(lip: LipParams | None) -> np.ndarray:
 
 
 @njit(cache=True)
+def in_d_window(t, period, d_window):  # noqa: ANN001, ANN201
+    """Whether cycle time t (ms, in [0, period)) lies in d_window (`d_window_ms`, ms after its step's start)."""
+    tp = time_in_step_ms(t, 0.5 * period)
+    return d_window[0] <= tp < d_window[1]
+
+
+@njit(cache=True)
 def lookup(c_flat, d_flat, pgrid, zero_outside, period, d_window, x, xd, w, t):  # noqa: ANN001, ANN201
     """Policy.action compiled, on Policy.kernel_table (flat tables over pgrid = Grid.as_array()): (c, d) of the
     state's nearest cell, t wrapped at the period, off the grid clipped or (0, 0) (zero_outside); the state must be
@@ -371,6 +378,5 @@ def lookup(c_flat, d_flat, pgrid, zero_outside, period, d_window, x, xd, w, t): 
     if ix < 0 or ixd < 0 or iw < 0 or it < 0:
         return 0, 0
     s = flat_index(ix, ixd, iw, it, pgrid)
-    tp = time_in_step_ms(t, 0.5 * period)
-    d = int(d_flat[s]) if d_window[0] <= tp < d_window[1] else 0
+    d = int(d_flat[s]) if in_d_window(t, period, d_window) else 0
     return int(c_flat[s]), d

@@ -269,8 +269,7 @@ class SagittalController:
         for g in self.policies:
             if g not in GOALS:
                 raise KeyError(f"unknown goal {g!r}; valid goals: {', '.join(GOALS)}")
-        # id(policy) -> (the policy, kept so that its id is not reused, and its MirrorFallback): set_goal's
-        self._fallbacks: dict[int, tuple[Policy, MirrorFallback]] = {}
+        self._fallbacks: dict[Policy, MirrorFallback] = {}  # per table (by identity), made at its first set_goal
         self.goal = ""
         self.set_goal(goal)
         self.reset()
@@ -295,9 +294,9 @@ class SagittalController:
         """The table's MirrorFallback when the config asks for one and it is an ankle + foot table of a known LIP."""
         if not self.config.mirror_fallback or pol.ankle_only or pol.meta.lip_params is None:
             return None
-        if id(pol) not in self._fallbacks:
-            self._fallbacks[id(pol)] = (pol, MirrorFallback(pol))
-        return self._fallbacks[id(pol)][1]
+        if pol not in self._fallbacks:
+            self._fallbacks[pol] = MirrorFallback(pol)
+        return self._fallbacks[pol]
 
     @property
     def has_fallback(self) -> bool:
