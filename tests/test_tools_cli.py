@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib
 
+import numpy as np
 import pytest
 from cli_check import one_line_error
 
@@ -54,6 +55,11 @@ CASES = [
     ("foot_landing", ["--push", "push_forward"], "--push and --impulse go together"),
     ("foot_landing", ["--push", "push", "--impulse", "1.4"], "use --goal balance"),
     ("foot_landing", ["--ticks", "x"], "--ticks: must be A:B seconds"),
+    ("ankle_swap", ["--a", "on+foot"], "--a on+foot: an ankle-only table is needed"),
+    ("ankle_swap", ["--b", "off"], "--b off: an ankle-only table is needed"),
+    ("ankle_swap", ["--heights", "14:12:2"], "--heights must be START:STOP:STEP"),
+    ("ankle_swap", ["--json", "/no/such/x.json"], "--json: cannot write '/no/such/x.json'"),
+    ("ankle_swap", ["--ahead-mm", "0"], "--ahead-mm: must be a positive number"),
 ]
 
 
@@ -67,6 +73,31 @@ def test_edge_bias_sorts_the_ticks_by_what_the_support_sole_touches():
     assert not fell
     assert {"floor", "straddle", "step"} <= set(s)
     assert s["straddle"]["ticks"] > 20 and s["floor"]["x_rms_mm"] < 1.1
+
+
+def test_ankle_swap_replaces_c_only_where_its_rule_says():
+    """tools.ankle_swap's counterfactual table: the other table's c (looked up at the same walk phase in its own
+    period) exactly where the rule picks a state, its own (c, d) elsewhere; the regions' bounds."""
+    from lipctl.policy import shipped_policy
+    from tools.ankle_swap import SwappedPolicy, region_of, replacement_rule
+
+    own, other = (shipped_policy("nao_like", "forward", True, lip) for lip in ("identified", "paper"))
+    assert own.meta.period_ms != other.meta.period_ms  # the phase conversion is exercised
+    rng = np.random.default_rng(0)
+    states = np.column_stack([rng.uniform(-30, 30, 400), rng.uniform(-200, 200, 400), rng.uniform(-40, 40, 400),
+                              rng.uniform(0, own.meta.period_ms, 400)])
+    swapped = SwappedPolicy(own, other, replacement_rule("A heel off", 5.0))
+    differ = 0
+    for x, xd, w, t in states:
+        c_own, d_own = own.action(x, xd, w, t)
+        c_other = other.action(x, xd, w, t * other.meta.period_ms / own.meta.period_ms)[0]
+        expect = c_other if (x >= 5.0 and c_own == -1) else c_own
+        assert swapped.action(x, xd, w, t) == (expect, d_own)
+        differ += expect != c_own
+    assert differ > 0  # the tables disagree somewhere the rule reaches
+    assert [region_of(x, 5.0) for x in (-5.1, -5.0, 4.9, 5.0)] == [0, 1, 1, 2]
+    with pytest.raises(ValueError, match="unknown counterfactual"):
+        replacement_rule("B middle", 5.0)
 
 
 def tool_error(tool: str, argv: list[str], capsys) -> str:  # noqa: ANN001
