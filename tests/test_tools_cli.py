@@ -75,6 +75,19 @@ def test_edge_bias_sorts_the_ticks_by_what_the_support_sole_touches():
     assert s["straddle"]["ticks"] > 20 and s["floor"]["x_rms_mm"] < 1.1
 
 
+def test_edge_bias_interval_resamples_whole_episodes():
+    """tools.edge_bias's seed bootstrap: one episode's ticks move together, so one long biased episode among short
+    unbiased ones widens the interval as far as the episode count, not the tick count, says."""
+    from tools.edge_bias import seed_bootstrap_mean
+
+    same = seed_bootstrap_mean(np.repeat([0, 1, 2], 50), np.full(150, -1.0))
+    assert same == pytest.approx((-1.0, -1.0))
+    seeds = np.concatenate([np.zeros(1000), np.repeat(np.arange(1, 10), 10)])
+    values = np.concatenate([np.full(1000, 2.0), np.zeros(90)])
+    lo, hi = seed_bootstrap_mean(seeds, values)
+    assert lo < 0.5 and hi == pytest.approx(2.0, abs=0.1)  # per tick the mean is 1.83 +- ~0.02
+
+
 def test_ankle_swap_replaces_c_only_where_its_rule_says():
     """tools.ankle_swap's counterfactual table: the other table's c (looked up at the same walk phase in its own
     period) exactly where the rule picks a state, its own (c, d) elsewhere; the regions' bounds."""

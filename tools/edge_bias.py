@@ -11,7 +11,8 @@ and prints, per robot, controller and class, the mean and RMS of x_est - x_true 
 CoM minus the support-foot centre), the mean of x_kin - x_true (the kinematic observation the filter corrects
 toward) and of xdot_est - xdot_true, the mean of the observer's torso pitch minus the true one (x_kin's error is
 that pitch error times the CoM's lever, ~0.26 mm per mrad), the share of ticks its foot-tilt gate held the support
-foot as not flat, and the falls. Ground truth is only read here, after the loop's tick: nothing
+foot as not flat, and the falls; beside the x mean, its 95 % interval from a bootstrap over the seeds (whole
+episodes: one episode's ticks are not independent). Ground truth is only read here, after the loop's tick: nothing
 of it reaches the robot.
 
     python tools/edge_bias.py                                   # 20 seeds, on and off, both robots, 2 mm
@@ -27,6 +28,8 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 CLASSES = ("straddle", "floor", "step", "air")
+BOOTSTRAP_SEED = 0  # the seed bootstrap's numpy.random.Generator
+BOOTSTRAP_DRAWS = 4000
 DEFAULT_SEEDS = 20
 DEFAULT_HEIGHT_MM = 2.0
 
@@ -70,7 +73,7 @@ def episode_rows(robot: str, height_mm: float, seed: int, controller: str,
 def _job(args: tuple) -> tuple:
     robot, height_mm, seed, controller, noise = args
     rows, fell = episode_rows(robot, height_mm, seed, controller, noise)
-    return robot, controller, rows, fell
+    return robot, controller, seed, rows, fell
 
 
 def summary(rows: list[tuple]) -> dict[str, dict[str, float]]:
@@ -85,6 +88,16 @@ def summary(rows: list[tuple]) -> dict[str, dict[str, float]]:
                         "xdot_mean_mm_s": float(a[:, 2].mean()), "pitch_mean_mrad": float(a[:, 3].mean()),
                         "tilted_frac": float(a[:, 4].mean())}
     return out
+
+
+def seed_bootstrap_mean(seeds: np.ndarray, values: np.ndarray) -> tuple[float, float]:
+    """95 % interval of the pooled mean of `values`, resampling whole episodes (their `seeds`) with replacement."""
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    _, episode = np.unique(seeds, return_inverse=True)
+    sums, counts = np.bincount(episode, weights=values), np.bincount(episode)
+    pick = rng.integers(0, len(sums), size=(BOOTSTRAP_DRAWS, len(sums)))
+    lo, hi = np.percentile(sums[pick].sum(axis=1) / counts[pick].sum(axis=1), [2.5, 97.5])
+    return float(lo), float(hi)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -122,21 +135,27 @@ def main(argv: list[str] | None = None) -> int:
     jobs = [(r, args.height, s, c, args.noise) for r in robots for c in controllers for s in range(args.seeds)]
     agg: dict[tuple[str, str], dict] = {}
     with ProcessPoolExecutor(args.workers) as ex:
-        for robot, controller, rows, fell in ex.map(_job, jobs):
-            a = agg.setdefault((robot, controller), {"falls": 0, "rows": []})
+        for robot, controller, seed, rows, fell in ex.map(_job, jobs):
+            a = agg.setdefault((robot, controller), {"falls": 0, "rows": [], "seeds": []})
             a["falls"] += fell
             a["rows"] += rows
+            a["seeds"] += [seed] * len(rows)
     p = provenance()
     print("command: python tools/edge_bias.py " + " ".join(sys.argv[1:] if argv is None else argv))
     print(f"commit {p['git_commit']}; mujoco {p['mujoco']}, pinocchio {p['pinocchio']}, numpy {p['numpy']}, "
           f"python {p['python']}")
     noise = ", sensor noise" if args.noise else ""
     print(f"{args.height:g} mm step, {args.seeds} seeds{noise}; x_est - x_true while the support sole touches ...")
-    print(f"{'robot':13s} {'ctl':4s} {'falls':>5s} {'class':9s} {'ticks':>6s} {'x mean':>7s} {'x RMS':>6s} "
-          f"{'x_kin mean':>10s} {'xdot mean':>9s} {'pitch mean':>10s} {'tilted':>6s}   (mm, mm/s, mrad, share)")
+    print(f"{'robot':13s} {'ctl':4s} {'falls':>5s} {'class':9s} {'ticks':>6s} {'x mean':>7s} "
+          f"{'95 % (seeds)':>13s} {'x RMS':>6s} {'x_kin mean':>10s} {'xdot mean':>9s} {'pitch mean':>10s} "
+          f"{'tilted':>6s}   (mm, mm/s, mrad, share)")
     for (robot, controller), a in agg.items():
+        seeds = np.array(a["seeds"])
         for cls, s in summary(a["rows"]).items():
+            mine = np.array([r[0] == cls for r in a["rows"]])
+            lo, hi = seed_bootstrap_mean(seeds[mine], np.array([r[1] for r in a["rows"]])[mine])
             print(f"{robot:13s} {controller:4s} {a['falls']:5d} {cls:9s} {s['ticks']:6d} {s['x_mean_mm']:+7.2f} "
+                  f"{lo:+6.2f}..{hi:+5.2f} "
                   f"{s['x_rms_mm']:6.2f} {s['x_kin_mean_mm']:+10.2f} {s['xdot_mean_mm_s']:+9.1f} "
                   f"{s['pitch_mean_mrad']:+10.2f} {s['tilted_frac']:6.2f}")
     return 0
