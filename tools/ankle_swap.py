@@ -17,7 +17,8 @@ the ESTIMATED x (CoM minus the support-foot centre): behind (x < -X), middle, ah
        B ahead      B's c wherever x >= X
        B behind     B's c wherever x < -X
        A heel off   only A's heel requests where x >= X are replaced by B's c
-   falls of each, and against A trial by trial (the trials only A fell in / only this one / McNemar's exact p).
+   falls of each, against A and against B trial by trial (the trials only A (B) fell in / only this one /
+   McNemar's exact p). --json keeps every trial's outcome.
 
 Nothing of MuJoCo's truth reaches the controller: the regions are the estimate's. Prints the command, the commit and
 the versions first; --json FILE also writes the numbers.
@@ -135,14 +136,20 @@ def report(falls: dict[str, dict], counts: dict[str, np.ndarray], args: argparse
                 "ticks": int(sub.sum()), "heel": own[0], "toe": own[1], f"{other}_heel": oth[0],
                 f"{other}_toe": oth[1]}
         data["same_states"][drive]["falls"] = sum(falls[drive].values())
-    lines.append("2. counterfactuals, A driving: falls; against A, the trials only A fell in / only this one / "
-                 "McNemar's exact p")
+    lines.append("2. counterfactuals, A driving: falls; against A and against B, the trials only A (B) fell in / "
+                 "only this one / McNemar's exact p")
     for run in ("A", "B", *COUNTERFACTUALS):
         f = sum(falls[run].values())
-        b, c, p = mcnemar(falls["A"], falls[run]) if run != "A" else (0, 0, 1.0)
-        vs = "" if run == "A" else f"  ({b} / {c} / {p:.2g})"
-        lines.append(f"   {run:10s} {f:4d} of {n}{vs}")
-        data["counterfactuals"][run] = {"falls": f, "only_a": b, "only_this": c, "mcnemar_p": p}
+        entry = {"falls": f}
+        vs = []
+        for base in ("A", "B"):
+            if run != base:
+                b, c, p = mcnemar(falls[base], falls[run])
+                vs.append(f"against {base} {b} / {c} / {p:.2g}")
+                entry[f"against_{base}"] = {f"only_{base}": b, "only_this": c, "mcnemar_p": p}
+        lines.append(f"   {run:10s} {f:4d} of {n}   " + ";  ".join(vs))
+        entry["fell"] = [[int(i), int(k), bool(v)] for (i, k), v in sorted(falls[run].items())]
+        data["counterfactuals"][run] = entry
     return lines, data
 
 
