@@ -60,6 +60,7 @@ CASES = [
     ("ankle_swap", ["--heights", "14:12:2"], "--heights must be START:STOP:STEP"),
     ("ankle_swap", ["--json", "/no/such/x.json"], "--json: cannot write '/no/such/x.json'"),
     ("ankle_swap", ["--ahead-mm", "0"], "--ahead-mm: must be a positive number"),
+    ("ankle_swap", ["--plot", "fig.xyz"], "--plot: matplotlib cannot write '.xyz'"),
 ]
 
 

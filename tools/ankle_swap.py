@@ -21,7 +21,7 @@ the ESTIMATED x (CoM minus the support-foot centre): behind (x < -X), middle, ah
    McNemar's exact p). --json keeps every trial's outcome.
 
 Nothing of MuJoCo's truth reaches the controller: the regions are the estimate's. Prints the command, the commit and
-the versions first; --json FILE also writes the numbers.
+the versions first; --json FILE also writes the numbers, --plot FILE.png draws both parts.
 """
 
 from __future__ import annotations
@@ -153,6 +153,41 @@ def report(falls: dict[str, dict], counts: dict[str, np.ndarray], args: argparse
     return lines, data
 
 
+def plot(data: dict, args: argparse.Namespace, path: Path) -> None:
+    """Left: the heel share per region, each table on the states A drives through and on B's. Right: part 2's
+    falls, with the two tables' own."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), gridspec_kw={"width_ratios": [3, 2]})
+    same = data["same_states"]
+    x = np.arange(len(REGIONS))
+    bars = [(f"A ({args.a}) on A's states", same["A"], "heel", "tab:blue", ""),
+            (f"B ({args.b}) on A's states", same["A"], "B_heel", "tab:orange", ""),
+            (f"A ({args.a}) on B's states", same["B"], "A_heel", "tab:blue", "//"),
+            (f"B ({args.b}) on B's states", same["B"], "heel", "tab:orange", "//")]
+    for j, (label, d, key, colour, hatch) in enumerate(bars):
+        ax1.bar(x + (j - 1.5) * 0.2, [d[r][key] for r in REGIONS], 0.2, label=label, color=colour, hatch=hatch,
+                edgecolor="white")
+    ax1.set_xticks(x, [f"behind\nx < -{args.ahead_mm:g} mm", "middle", f"ahead\nx >= {args.ahead_mm:g} mm"])
+    ax1.set_ylabel("share of ticks asking for the heel (c = -1)")
+    ax1.set_title("1. the same estimated states, after the first contact", fontsize=10)
+    ax1.legend(fontsize=8)
+    runs = list(data["counterfactuals"])
+    falls = [data["counterfactuals"][r]["falls"] for r in runs]
+    ax2.bar(runs, falls, color=["tab:blue", "tab:orange"] + ["tab:grey"] * (len(runs) - 2))
+    ax2.set_ylabel(f"falls of {data['trials']}")
+    ax2.set_title("2. A driving, B's c put in", fontsize=10)
+    ax2.tick_params(axis="x", labelsize=8)
+    fig.suptitle(f"{args.robot}, steps {args.heights} mm: A = {args.a}, B = {args.b} (x: estimated CoM minus the "
+                 f"support foot's centre)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     from tqdm import tqdm
 
@@ -178,6 +213,7 @@ def main(argv: list[str] | None = None) -> int:
                     help=f"the regions' bound on the estimated x, mm (default {DEFAULT_AHEAD_MM:g})")
     ap.add_argument("--workers", type=worker_count, default=1, help="worker processes (default 1)")
     ap.add_argument("--json", default=None, metavar="FILE", help="also write the numbers here")
+    ap.add_argument("--plot", default=None, metavar="FILE.png", help="also draw both parts here")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     from sim3d.fall_curve import check_levels, parse_range
@@ -196,6 +232,8 @@ def main(argv: list[str] | None = None) -> int:
         fail(PROG, str(err))
     if args.json is not None:
         check_writable_file(PROG, Path(args.json), "--json")
+    if args.plot is not None:
+        check_writable_file(PROG, Path(args.plot), "--plot", image=True)
     from sim3d.experiments.sweep import provenance
 
     jobs = [(run, args.robot, args.a, args.b, (i, k), h, (args.seed * 1000 + i) * 10000 + k, args.ahead_mm)
@@ -218,6 +256,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.json is not None:
         with open(args.json, "w") as f:
             json.dump({"command": command, "provenance": prov, **data}, f, indent=1)
+    if args.plot is not None:
+        plot(data, args, Path(args.plot))
     return 0
 
 
