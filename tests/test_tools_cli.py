@@ -114,6 +114,28 @@ def test_ankle_swap_replaces_c_only_where_its_rule_says():
         replacement_rule("B middle", 5.0)
 
 
+def test_ankle_swap_runs_the_sweeps_trials(tmp_path, capsys):
+    """tools.ankle_swap on one 12 mm trial: its A and B runs are the plain episodes of sim3d.fall_curve's seed (the
+    same fall or not), the JSON holds every run's outcome, and only A and B count ticks (the riser was reached)."""
+    import json
+
+    from sim3d.scenario import ControllerChoice, run_episode
+    from sim3d.step_obstacle import StepObstacle
+    from tools.ankle_swap import COUNTERFACTUALS, main
+
+    out = tmp_path / "swap.json"
+    assert main(["--heights", "12", "--trials", "1", "--no-progress", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    seed = 0  # (seed * 1000 + level 0) * 10000 + trial 0
+    for run, name in (("A", "on"), ("B", "paper")):
+        plain = run_episode(StepObstacle(height_mm=12.0), "nao_like", ControllerChoice.parse(name, allow_mismatch=True),
+                            seed=seed)
+        assert data["counterfactuals"][run]["fell"] == [[0, 0, plain.fell]]
+        assert data["same_states"][run]["all"]["ticks"] > 50
+    assert set(data["counterfactuals"]) == {"A", "B", *COUNTERFACTUALS}
+    assert "command: python -m tools.ankle_swap" in capsys.readouterr().out
+
+
 def tool_error(tool: str, argv: list[str], capsys) -> str:  # noqa: ANN001
     """Run tools.<tool>.main(argv): one stderr line naming the tool and exit status 2 (cli_check), returned."""
     err = one_line_error(importlib.import_module(f"tools.{tool}").main, argv, capsys)
