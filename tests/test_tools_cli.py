@@ -61,6 +61,11 @@ CASES = [
     ("ankle_swap", ["--json", "/no/such/x.json"], "--json: cannot write '/no/such/x.json'"),
     ("ankle_swap", ["--ahead-mm", "0"], "--ahead-mm: must be a positive number"),
     ("ankle_swap", ["--plot", "fig.xyz"], "--plot: matplotlib cannot write '.xyz'"),
+    ("scenario_speed", ["--robots", "asimo"], "unknown robot 'asimo'"),
+    ("scenario_speed", ["--speeds", "0"], "--speeds must be non-zero"),
+    ("scenario_speed", ["--speeds", "x"], "--speeds must be a comma list of numbers"),
+    ("scenario_speed", ["--from-s", "5", "--to-s", "4"], "--from-s and --to-s must satisfy"),
+    ("scenario_speed", ["--controllers", "paper"], "--allow-mismatch runs it anyway"),
 ]
 
 
@@ -134,6 +139,20 @@ def test_ankle_swap_runs_the_sweeps_trials(tmp_path, capsys):
         assert data["same_states"][run]["all"]["ticks"] > 50
     assert set(data["counterfactuals"]) == {"A", "B", *COUNTERFACTUALS}
     assert "command: python -m tools.ankle_swap" in capsys.readouterr().out
+
+
+def test_scenario_speed_measures_the_com_over_the_ground():
+    """tools.scenario_speed: the open loop's CoM advances at a positive speed below the command when walking
+    forward and the other way backward; with the gait's own w rule the ground-frame swing foot walks faster than
+    with the estimate's (the tool's --variants finding: the estimate's x takes the speed calibration's compensation
+    away)."""
+    from tools.scenario_speed import com_speed_mm_s
+
+    fwd, fell = com_speed_mm_s("nao_like", "off", 100.0, 0, 2.0, 4.0)
+    back, _ = com_speed_mm_s("nao_like", "off", -100.0, 0, 2.0, 4.0)
+    gait_rule, _ = com_speed_mm_s("nao_like", "off", 100.0, 0, 2.0, 4.0, w_rule_x="gait")
+    assert not fell and 20.0 < fwd < 100.0 and back < -20.0
+    assert gait_rule > fwd + 10.0
 
 
 def tool_error(tool: str, argv: list[str], capsys) -> str:  # noqa: ANN001
