@@ -9,7 +9,7 @@ The gait's speed scales (sim3d.control.gait.GAIT_PRESETS, `python -m tools.walk_
 on the gait alone (sim3d.walk_check). This tool walks sim3d.scenario's base scenario (flat ground, the commanded
 --speeds, one episode per seed) and prints the CoM's ground speed between --from-s and --to-s (MuJoCo's truth,
 after the start ramp), and sim3d.walk_check's open-loop walk of the gait alone at the same command for comparison
-(--to-s long; its own measure, the CoM's mean speed after its settling second).
+(--to-s long; its own measure, the CoM's mean speed over the run's second half).
 --variants also runs the open loop (controller off) with each of ControlLoop's swing frames and w rules
 ('torso' / 'ground' x 'gait' / 'estimate'): which of the two takes the calibration's compensation away.
 
