@@ -66,6 +66,11 @@ CASES = [
     ("scenario_speed", ["--speeds", "x"], "--speeds must be a comma list of numbers"),
     ("scenario_speed", ["--from-s", "5", "--to-s", "4"], "--from-s and --to-s must satisfy"),
     ("scenario_speed", ["--controllers", "paper"], "--allow-mismatch runs it anyway"),
+    ("speed_counterfactual", [], "the following arguments are required: --scale"),
+    ("speed_counterfactual", ["--scale", "9"], "--scale must be at most 5"),
+    ("speed_counterfactual", ["--scale", "0"], "--scale: must be a positive number"),
+    ("speed_counterfactual", ["--scale", "1.8", "--controllers", "bogus"], "'bogus' is neither"),
+    ("speed_counterfactual", ["--scale", "1.8", "--json", "/no/such/x.json"], "--json: cannot write"),
 ]
 
 
@@ -153,6 +158,26 @@ def test_scenario_speed_measures_the_com_over_the_ground():
     gait_rule, _ = com_speed_mm_s("nao_like", "off", 100.0, 0, 2.0, 4.0, w_rule_x="gait")
     assert not fell and 20.0 < fwd < 100.0 and back < -20.0
     assert gait_rule > fwd + 10.0
+
+
+def test_speed_counterfactual_sets_the_scale_of_one_robot_only():
+    """tools.speed_counterfactual's override: the named robot's walkers get the scale, the other robot's keep the
+    shipped one, and None puts the shipped gait back."""
+    from sim3d.control.gait import GAIT_PRESETS
+    from sim3d.scenario import ControllerChoice, Scenario, make_walker
+    from tools.speed_counterfactual import _use_scale
+
+    def scale_of(robot: str) -> float:
+        walker = make_walker(Scenario(duration_s=0.1), robot, ControllerChoice.parse("off"), 0)
+        return walker.gait.p.speed_scale_forward
+
+    try:
+        _use_scale("nao_like", 1.8)
+        assert scale_of("nao_like") == 1.8
+        assert scale_of("cycloid_like") == GAIT_PRESETS["cycloid_like"]["speed_scale_forward"]
+    finally:
+        _use_scale("nao_like", None)
+    assert scale_of("nao_like") == GAIT_PRESETS["nao_like"]["speed_scale_forward"]
 
 
 def tool_error(tool: str, argv: list[str], capsys) -> str:  # noqa: ANN001
