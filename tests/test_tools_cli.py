@@ -68,6 +68,7 @@ CASES = [
     ("scenario_speed", ["--controllers", "paper"], "--allow-mismatch runs it anyway"),
     ("speed_counterfactual", [], "the following arguments are required: --scale"),
     ("speed_counterfactual", ["--scale", "9"], "--scale must be at most 5"),
+    ("speed_counterfactual", ["--scale", "1.8", "--trials", "10000"], "--trials must be below 10000"),
     ("speed_counterfactual", ["--scale", "0"], "--scale: must be a positive number"),
     ("speed_counterfactual", ["--scale", "1.8", "--controllers", "bogus"], "'bogus' is neither"),
     ("speed_counterfactual", ["--scale", "1.8", "--json", "/no/such/x.json"], "--json: cannot write"),

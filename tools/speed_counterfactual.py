@@ -13,7 +13,8 @@ override; sim3d.control.gait.GAIT_PRESETS holds the shipped value), and then:
    the seed (seed * 1000 + i) * 10000 + k, as sim3d.fall_curve --heights gives them), for each controller, at
    --scale and at the shipped scale: falls and climbs per height, and each controller against the first trial by
    trial (the trials only the first fell in / only this one / McNemar's exact p).
-Nothing is written into the project; --json FILE keeps the numbers and every trial's outcome.
+Tables whose LIP does not fit the robot run anyway (as with --allow-mismatch). Nothing is written into the
+project; --json FILE keeps the numbers and whether each trial fell.
 """
 
 from __future__ import annotations
@@ -97,12 +98,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--controllers", default="on,paper,off",
                     help="comma-separated --controller values, the first the baseline (default on,paper,off)")
     ap.add_argument("--workers", type=worker_count, default=1, help="worker processes (default 1)")
-    ap.add_argument("--json", default=None, metavar="FILE", help="also write the numbers and every trial's outcome")
+    ap.add_argument("--json", default=None, metavar="FILE", help="also write the numbers and whether each trial fell")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     if args.scale > MAX_SCALE:
         fail(PROG, f"--scale must be at most {MAX_SCALE:g}, got {args.scale:g}")
-    from sim3d.fall_curve import check_levels, parse_range
+    from sim3d.fall_curve import MAX_TRIALS, check_levels, parse_range
+
+    if args.trials >= MAX_TRIALS:  # the seed packing of sim3d.fall_curve.trial_specs
+        fail(PROG, f"--trials must be below {MAX_TRIALS}, got {args.trials}")
     from sim3d.scenario import ControllerChoice, UserError, load_policies
     from sim3d.step_obstacle import StepObstacle
 
