@@ -210,10 +210,16 @@ def level_text(level: float) -> str:
     return short if float(short) == level else repr(float(level))
 
 
+def trial_seed(seed: int, level_index: int, trial: int) -> int:
+    """The episode seed of trial `trial` at level `level_index` of a sweep seeded `seed` (the same for every
+    controller; distinct while trial < MAX_TRIALS and level_index < MAX_LEVELS)."""
+    return (seed * MAX_LEVELS + level_index) * MAX_TRIALS + trial
+
+
 def trial_specs(scenario: str, robot: str, levels: list[float], controllers: list[str], trials: int,
                 seed: int, duration_s: float, foot_placement: bool = False, sensor_noise: bool = False,
                 step_length_mm: float | None = None, faults: str = "") -> list[dict]:
-    """Every trial of the sweep; trial k at level i gets seed (seed * 1000 + i) * 10000 + k for every controller.
+    """Every trial of the sweep; trial k at level i gets seed trial_seed(seed, i, k) for every controller.
     The trial id names every setting of the trial (not the code, nor a policy file's contents), so a folder resumes
     only trials of the same settings. A plank (step_length_mm) adds '|plank<L>mm' to the id (the flat-ground level
     0 has no step, so no plank: its trials are the platform's); without one the ids are as before the platform
@@ -232,7 +238,7 @@ def trial_specs(scenario: str, robot: str, levels: list[float], controllers: lis
         length = "" if step_length_mm is None or level == 0 else level_text(step_length_mm)
         plank = f"|plank{length}mm" if length else ""
         for k in range(trials):
-            s = (seed * 1000 + i) * 10000 + k
+            s = trial_seed(seed, i, k)
             for ctl in controllers:
                 specs.append({
                     "trial_id": f"{scenario}|{robot}|{ctl}|{int(foot_placement)}|{text}|{s}|{seconds}s{noise}{plank}"

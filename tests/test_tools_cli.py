@@ -60,6 +60,7 @@ CASES = [
     ("ankle_swap", ["--heights", "14:12:2"], "--heights must be START:STOP:STEP"),
     ("ankle_swap", ["--json", "/no/such/x.json"], "--json: cannot write '/no/such/x.json'"),
     ("ankle_swap", ["--ahead-mm", "0"], "--ahead-mm: must be a positive number"),
+    ("ankle_swap", ["--trials", "10000"], "--trials must be below 10000"),
     ("ankle_swap", ["--plot", "fig.xyz"], "--plot: matplotlib cannot write '.xyz'"),
     ("scenario_speed", ["--robots", "asimo"], "unknown robot 'asimo'"),
     ("scenario_speed", ["--speeds", "0"], "--speeds must be non-zero"),
@@ -130,6 +131,7 @@ def test_ankle_swap_runs_the_sweeps_trials(tmp_path, capsys):
     same fall or not), the JSON holds every run's outcome, and only A and B count ticks (the riser was reached)."""
     import json
 
+    from sim3d.fall_curve import trial_seed
     from sim3d.scenario import ControllerChoice, run_episode
     from sim3d.step_obstacle import StepObstacle
     from tools.ankle_swap import COUNTERFACTUALS, main
@@ -137,7 +139,7 @@ def test_ankle_swap_runs_the_sweeps_trials(tmp_path, capsys):
     out = tmp_path / "swap.json"
     assert main(["--heights", "12", "--trials", "1", "--no-progress", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
-    seed = 0  # (seed * 1000 + level 0) * 10000 + trial 0
+    seed = trial_seed(0, 0, 0)  # the sweep's seed 0, level 0, trial 0
     for run, name in (("A", "on"), ("B", "paper")):
         plain = run_episode(StepObstacle(height_mm=12.0), "nao_like", ControllerChoice.parse(name, allow_mismatch=True),
                             seed=seed)

@@ -4,7 +4,7 @@ states the other drives the robot through, and the first table driving with the 
     python -m tools.ankle_swap --robot nao_like --heights 12:14:2 --trials 50 --workers 2
 
 Two ankle-only controllers (--a, default `on`: the identified-LIP tables; --b, default `paper`) run the same step
-trials (`python -m sim3d.step_obstacle`; trial k at height index i has the seed (seed * 1000 + i) * 10000 + k, as in
+trials (`python -m sim3d.step_obstacle`; trial k at height index i seeded sim3d.fall_curve.trial_seed(seed, i, k), as in
 `sim3d.fall_curve --heights` and so `tools.lip_counterfactual`). Ticks are counted after the first contact with the
 step (Fig 10's stall at the riser) and inside a support window (where section V-B acts on c), in three regions of
 the ESTIMATED x (CoM minus the support-foot centre): behind (x < -X), middle, ahead (x >= X), X = --ahead-mm.
@@ -191,22 +191,11 @@ def plot(data: dict, args: argparse.Namespace, path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     from tqdm import tqdm
 
-    from sim3d.cli import (
-        OneLineErrorParser,
-        check_writable_file,
-        fail,
-        nonnegative_int,
-        positive_float,
-        positive_int,
-        worker_count,
-    )
-    from sim3d.robot.specs import ROBOTS
+    from sim3d.cli import OneLineErrorParser, check_writable_file, fail, positive_float, worker_count
+    from tools import step_trials
 
     ap = OneLineErrorParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--robot", default="nao_like", choices=ROBOTS)
-    ap.add_argument("--heights", default="12:14:2", metavar="A:B:STEP", help="step heights, mm (default 12:14:2)")
-    ap.add_argument("--trials", type=positive_int, default=50, help="trials a height (default 50)")
-    ap.add_argument("--seed", type=nonnegative_int, default=0, help="the sweep seed (default 0, sim3d.fall_curve's)")
+    step_trials.add_arguments(ap)
     ap.add_argument("--a", default="on", help="the first ankle-only controller (default on: the identified tables)")
     ap.add_argument("--b", default="paper", help="the second (default paper: the paper-LIP tables)")
     ap.add_argument("--ahead-mm", type=positive_float, default=DEFAULT_AHEAD_MM,
@@ -216,13 +205,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plot", default=None, metavar="FILE.png", help="also draw both parts here")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
-    from sim3d.fall_curve import check_levels, parse_range
     from sim3d.scenario import ControllerChoice, UserError, load_policies
-    from sim3d.step_obstacle import StepObstacle
 
+    heights = step_trials.checked_heights(PROG, args)
     try:
-        heights = parse_range(args.heights, "--heights")
-        check_levels("step_obstacle", heights, StepObstacle.duration_s)
         for flag, text in (("--a", args.a), ("--b", args.b)):
             choice = ControllerChoice.parse(text, allow_mismatch=True)
             if choice.kind != "on" or choice.foot_placement or choice.gyro:
@@ -234,10 +220,11 @@ def main(argv: list[str] | None = None) -> int:
         check_writable_file(PROG, Path(args.json), "--json")
     if args.plot is not None:
         check_writable_file(PROG, Path(args.plot), "--plot", image=True)
-    from sim3d.experiments.sweep import provenance
+    from sim3d.experiments.sweep import provenance, provenance_line
 
-    jobs = [(run, args.robot, args.a, args.b, (i, k), h, (args.seed * 1000 + i) * 10000 + k, args.ahead_mm)
-            for run in ("A", "B", *COUNTERFACTUALS) for i, h in enumerate(heights) for k in range(args.trials)]
+    jobs = [(run, args.robot, args.a, args.b, (i, k), h, seed, args.ahead_mm)
+            for run in ("A", "B", *COUNTERFACTUALS) for i, k, h, seed in step_trials.trials(heights, args.trials,
+                                                                                              args.seed)]
     falls: dict[str, dict] = {run: {} for run in ("A", "B", *COUNTERFACTUALS)}
     counts = {run: np.zeros((3, 3, 3), dtype=np.int64) for run in ("A", "B")}
     with ProcessPoolExecutor(args.workers) as ex:
@@ -249,8 +236,7 @@ def main(argv: list[str] | None = None) -> int:
     prov = provenance()
     command = "python -m tools.ankle_swap " + " ".join(sys.argv[1:] if argv is None else argv)
     print(f"command: {command}")
-    print(f"commit {prov['git_commit']}; mujoco {prov['mujoco']}, pinocchio {prov['pinocchio']}, numpy "
-          f"{prov['numpy']}, python {prov['python']}")
+    print(provenance_line(prov))
     lines, data = report(falls, counts, args)
     print("\n".join(lines))
     if args.json is not None:

@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         fail(prog, str(err))
     if not controllers:
         fail(prog, "--controllers needs at least one controller")
-    from sim3d.experiments.sweep import provenance
+    from sim3d.experiments.sweep import provenance, provenance_line
 
     jobs = [(r, args.height, s, c, args.noise) for r in robots for c in controllers for s in range(args.seeds)]
     agg: dict[tuple[str, str], dict] = {}
@@ -142,8 +142,7 @@ def main(argv: list[str] | None = None) -> int:
             a["seeds"] += [seed] * len(rows)
     p = provenance()
     print("command: python tools/edge_bias.py " + " ".join(sys.argv[1:] if argv is None else argv))
-    print(f"commit {p['git_commit']}; mujoco {p['mujoco']}, pinocchio {p['pinocchio']}, numpy {p['numpy']}, "
-          f"python {p['python']}")
+    print(provenance_line(p))
     noise = ", sensor noise" if args.noise else ""
     print(f"{args.height:g} mm step, {args.seeds} seeds{noise}; x_est - x_true while the support sole touches ...")
     print(f"{'robot':13s} {'ctl':4s} {'falls':>5s} {'class':9s} {'ticks':>6s} {'x mean':>7s} "

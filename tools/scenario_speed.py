@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
                 load_policies(ControllerChoice.parse(c, allow_mismatch=args.allow_mismatch), robot)
     except UserError as err:
         fail(PROG, str(err))
-    from sim3d.experiments.sweep import provenance
+    from sim3d.experiments.sweep import provenance, provenance_line
 
     rows = [(robot, c, v, None, None) for robot in robots for v in speeds for c in controllers]
     if args.variants:
@@ -132,8 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         bar.close()
     prov = provenance()
     print("command: python -m tools.scenario_speed " + " ".join(sys.argv[1:] if argv is None else argv))
-    print(f"commit {prov['git_commit']}; mujoco {prov['mujoco']}, pinocchio {prov['pinocchio']}, numpy "
-          f"{prov['numpy']}, python {prov['python']}")
+    print(provenance_line(prov))
     print(f"flat ground, {args.seeds} seeds; the CoM's ground speed from {args.from_s:g} to {args.to_s:g} s, mm/s "
           f"(mean, and the seeds' range; falls are left out)")
     print(f"{'robot':13s} {'command':>7s} {'walk':52s} {'speed':>7s} {'range':>15s} {'/ cmd':>6s} {'falls':>5s}")

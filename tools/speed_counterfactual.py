@@ -10,7 +10,7 @@ override; sim3d.control.gait.GAIT_PRESETS holds the shipped value), and then:
 1. the CoM's ground speed on flat ground from 3 to 8 s at the 100 mm/s command, per controller (3 seeds;
    tools.scenario_speed's measure), at --scale and at the shipped scale;
 2. the step trials of `python -m sim3d.step_obstacle` at --heights, --trials a height (trial k at height index i has
-   the seed (seed * 1000 + i) * 10000 + k, as sim3d.fall_curve --heights gives them), for each controller, at
+   the seed sim3d.fall_curve.trial_seed(seed, i, k), as sim3d.fall_curve --heights gives them), for each controller, at
    --scale and at the shipped scale: falls and climbs per height, and each controller against the first trial by
    trial (the trials only the first fell in / only this one / McNemar's exact p).
 Tables whose LIP does not fit the robot run anyway (as with --allow-mismatch). Nothing is written into the
@@ -75,26 +75,16 @@ def _dispatch(args: tuple) -> tuple:
 def main(argv: list[str] | None = None) -> int:
     from tqdm import tqdm
 
-    from sim3d.cli import (
-        OneLineErrorParser,
-        check_writable_file,
-        fail,
-        nonnegative_int,
-        positive_float,
-        positive_int,
-        worker_count,
-    )
+    from sim3d.cli import OneLineErrorParser, check_writable_file, fail, positive_float, worker_count
     from sim3d.control.gait import GAIT_PRESETS
     from sim3d.robot.specs import ROBOTS
+    from tools import step_trials
 
     ap = OneLineErrorParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--robot", default="nao_like", choices=ROBOTS)
+    step_trials.add_arguments(ap)
     shipped_text = ", ".join(f"{r} {GAIT_PRESETS[r]['speed_scale_forward']:g}" for r in ROBOTS)
     ap.add_argument("--scale", type=positive_float, required=True,
                     help=f"the forward speed scale to try (the shipped: {shipped_text})")
-    ap.add_argument("--heights", default="12:14:2", metavar="A:B:STEP", help="step heights, mm (default 12:14:2)")
-    ap.add_argument("--trials", type=positive_int, default=50, help="trials a height (default 50)")
-    ap.add_argument("--seed", type=nonnegative_int, default=0, help="the sweep seed (default 0, sim3d.fall_curve's)")
     ap.add_argument("--controllers", default="on,paper,off",
                     help="comma-separated --controller values, the first the baseline (default on,paper,off)")
     ap.add_argument("--workers", type=worker_count, default=1, help="worker processes (default 1)")
@@ -103,33 +93,29 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.scale > MAX_SCALE:
         fail(PROG, f"--scale must be at most {MAX_SCALE:g}, got {args.scale:g}")
-    from sim3d.fall_curve import MAX_TRIALS, check_levels, parse_range
-
-    if args.trials >= MAX_TRIALS:  # the seed packing of sim3d.fall_curve.trial_specs
-        fail(PROG, f"--trials must be below {MAX_TRIALS}, got {args.trials}")
     from sim3d.scenario import ControllerChoice, UserError, load_policies
-    from sim3d.step_obstacle import StepObstacle
+
+    heights = step_trials.checked_heights(PROG, args)
 
     controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
     if not controllers:
         fail(PROG, "--controllers needs at least one controller")
     try:
-        heights = parse_range(args.heights, "--heights")
-        check_levels("step_obstacle", heights, StepObstacle.duration_s)
         for c in controllers:
             load_policies(ControllerChoice.parse(c, allow_mismatch=True), args.robot)
     except (UserError, ValueError) as err:
         fail(PROG, str(err))
     if args.json is not None:
         check_writable_file(PROG, Path(args.json), "--json")
-    from sim3d.experiments.sweep import provenance
+    from sim3d.experiments.sweep import provenance, provenance_line
     from tools.paired_falls import mcnemar
 
     shipped = GAIT_PRESETS[args.robot]["speed_scale_forward"]
     scales = (args.scale, None)  # None: the shipped gait
     jobs = [("speed", s, args.robot, c, seed) for s in scales for c in controllers for seed in range(SPEED_SEEDS)]
-    jobs += [("step", s, args.robot, c, i, k, h, (args.seed * 1000 + i) * 10000 + k)
-             for s in scales for c in controllers for i, h in enumerate(heights) for k in range(args.trials)]
+    jobs += [("step", s, args.robot, c, i, k, h, seed)
+             for s in scales for c in controllers for i, k, h, seed in step_trials.trials(heights, args.trials,
+                                                                                         args.seed)]
     got: dict = {}
     with ProcessPoolExecutor(args.workers) as ex:
         for key, value in tqdm(ex.map(_dispatch, jobs), total=len(jobs), desc=PROG, unit="episode",
@@ -138,8 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     prov = provenance()
     command = "python -m tools.speed_counterfactual " + " ".join(sys.argv[1:] if argv is None else argv)
     print(f"command: {command}")
-    print(f"commit {prov['git_commit']}; mujoco {prov['mujoco']}, pinocchio {prov['pinocchio']}, numpy "
-          f"{prov['numpy']}, python {prov['python']}")
+    print(provenance_line(prov))
     names = {args.scale: f"{args.scale:g}", None: f"{shipped:g} (shipped)"}
     print(f"{args.robot}: the CoM's ground speed on flat ground, 3-8 s, at {SPEED_MM_S:g} mm/s ({SPEED_SEEDS} seeds), "
           f"mm/s; falls and climbs of {args.trials * len(heights)} step trials at {args.heights} mm")

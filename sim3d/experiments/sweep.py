@@ -137,6 +137,12 @@ def provenance(repo: Path | None = None) -> dict[str, str]:
             "git_commit": (head or "unknown") + (" + uncommitted changes" if head and dirty else "")}
 
 
+def provenance_line(prov: dict[str, str]) -> str:
+    """One printed line of a provenance(): the commit and the versions of MuJoCo, Pinocchio, numpy and Python."""
+    return (f"commit {prov['git_commit']}; mujoco {prov['mujoco']}, pinocchio {prov['pinocchio']}, numpy "
+            f"{prov['numpy']}, python {prov['python']}")
+
+
 def _module_version(name: str) -> str:
     try:
         return str(__import__(name).__version__)
