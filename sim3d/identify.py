@@ -2,7 +2,8 @@
 
     python -m sim3d.identify --robot nao_like --out nao_like.json [--seeds 3] [--seconds 10] [--plot fit.png]
 
-Walks the robot open loop on flat ground (sim3d.control.gait, no ankle control; the three goals: balance = marking time,
+Walks the robot open loop on flat ground (sim3d.control.controller.open_loop: the gait in the loop the scenarios run,
+no ankle control; the three goals: balance = marking time,
 forward and backward at lipctl.mdp.DEFAULT_WALK_SPEED_MM_S; seeds 0 .. N-1 of the perturbed start that
 sim3d.walk_check uses), records every 1 ms physics step after the start ramp (sim3d.walk_check.SETTLE_S) and fits:
 
@@ -39,7 +40,9 @@ sim3d.walk_check uses), records every 1 ms physics step after the start ramp (si
 - the period: the gait's cycle T (the t axis the controller's table lookups use, sim3d.control.gait.Gait.lip), and, for
   comparison, twice the median step.
 - the per-step loss: the ratio r of x to w at touch-down (w = swing-foot centre minus CoM), least squares of
-  w = x / r: what the paper folds into w = x / 1.2 (the ankle-only LIP puts the swing foot at w = x / r); and the
+  w = x / r: what the paper folds into w = x / 1.2 (the ankle-only LIP puts the swing foot at w = x / r; where w
+  and x have opposite signs no r > 0 fits, the report says NOT FITTED and the LIP keeps the paper LIP's r = 1: the
+  Cycloid-like since 2026-12-24, whose swing foot lands behind its CoM, w = -0.2 x); and the
   share of x-dot kept through the exchange, least squares of the CoM velocity at the next lift-off against that at
   touch-down (the LIP multiplies x-dot by it at the exchange). The paper's LIP has neither loss (r = 1, x-dot kept):
   its robots' w = x / 1.2 stood for both.
@@ -62,11 +65,12 @@ import numpy as np
 from lipctl.identified import LIP_FILE_FORMAT
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS
 from lipctl.params import W_RATIO, LipParams, robot_preset
-from sim3d.control.gait import WalkCommand, make_gait
+from sim3d.control.controller import open_loop
+from sim3d.control.gait import make_gait
 from sim3d.experiments.sweep import provenance
 from sim3d.robot.fall import FallDetector
 from sim3d.robot.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Physics
-from sim3d.robot.sensors import MOV_FRAC, read_sensors
+from sim3d.robot.sensors import MOV_FRAC
 from sim3d.robot.specs import G_M_S2, ROBOTS, SIDES, get_robot
 from sim3d.walk_check import SETTLE_S
 
@@ -234,11 +238,13 @@ def record_probe_walk(robot: str, goal: str, seed: int, seconds: float) -> tuple
 
 
 def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
-    """Walk open loop (sim3d.walk_check.run_walk's start and gait) and record the truth every physics step."""
+    """Walk open loop (sim3d.walk_check.run_walk's start and loop: sim3d.control.controller.open_loop, as the
+    scenarios run with the controller off) and record the truth every physics step."""
     phys = Physics(robot)
     spec = phys.spec
     phys.reset("home", rng=np.random.default_rng(seed), perturb_qpos_rad=PERTURB_QPOS_RAD, perturb_qvel=PERTURB_QVEL)
     gait = make_gait(phys)
+    loop = open_loop(phys, gait)
     det = FallDetector(phys)
     m, d = phys.model, phys.data
     torso = m.body(spec.torso_body).id
@@ -246,14 +252,14 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
     centre = {s: np.asarray(spec.foot_centre_m(s)) for s in SIDES}
     weight_n = spec.mass_kg * G_M_S2
     rec = WalkRecord(goal, seed)
-    cmd = WalkCommand(forward_mm_s=GOAL_SPEED_MM_S[goal])
+    speed_mm_s = GOAL_SPEED_MM_S[goal]
     step_start_s, switches = math.nan, gait.state.switches
     step_t, step_loaded, step_x, step_w, step_v = [], [], [], [], []  # this step's samples: swing load, x, w, v
     com_prev = None
     n_ticks = int(round(seconds / spec.control_dt_s))
     for _ in range(n_ticks):
         tick_start_s = phys.time_s
-        phys.set_targets_rad(gait.step(read_sensors(phys), cmd))
+        loop.command(speed_mm_s)  # the servo targets of this tick; the physics steps below, 1 ms at a time
         if gait.state.switches != switches:  # the step that just ended
             switches = gait.state.switches
             if step_start_s >= SETTLE_S:
@@ -426,6 +432,9 @@ def fit_lip(robot: str, records: list[WalkRecord], cycle_ms: float, gait_swing_m
         "steps_never_lifted": int((~lifted).sum()), "steps_not_down_before_exchange": int((~landed).sum()),
         "period_ms": float(cycle_ms), "period_from_steps_ms": 2.0 * exchange,
         "ankle_w_ratio": params.ankle_w_ratio,
+        # False: w and x at touch-down have opposite signs (the swing foot lands behind the CoM walking forward), no
+        # positive r fits, and the LIP keeps the paper LIP's r = 1 (LipParams needs r > 0); w_over_x says how far off
+        "ankle_w_ratio_fitted": bool(math.isfinite(ratio) and ratio > 0), "w_over_x_at_touch_down": inv_r,
         "w_ratio_fit_residual_rms_mm": float(np.sqrt(np.mean(w_resid**2))) if ok.any() else math.nan,
         "w_ratio_fit_steps": int(ok.sum()),
         "exchange_xdot_ratio": params.exchange_xdot_ratio,
@@ -486,6 +495,9 @@ def table(report: dict, paper: dict) -> str:
                         else "no data")
             elif key == "h_mm":
                 note = f"RMS {v:.0f} mm/s^2, R^2 {report['h_fit_r2']:.3f} (n {report['h_fit_samples']})"
+            elif key == "ankle_w_ratio" and not report.get("ankle_w_ratio_fitted", True):
+                note = (f"NOT FITTED: w = {report['w_over_x_at_touch_down']:+.2f} x at touch-down (the swing foot "
+                        f"lands behind the CoM; n {report['w_ratio_fit_steps']}): the paper's LIP's 1 kept")
             elif key == "ankle_w_ratio":
                 note = f"RMS {v:.1f} mm (n {report['w_ratio_fit_steps']}); the paper's LIP: 1"
             else:

@@ -1,9 +1,11 @@
 """Open-loop walk episodes for the gait's acceptance (issue 4): mark time, forward, backward, mid-stride reversal.
 
 `run_walk(robot, mode, seconds, seed)` resets the robot to `home` with a small seeded random perturbation, runs the
-gait (no ankle control) through the physics wrapper at 100 Hz, referees it with sim3d.robot.fall, and returns a
-`WalkResult`: the fall (if any), torso-height variation, step period, forward speed reached, torso tilt, real-time
-factor. The gait reads only the sensors (sim3d.robot.sensors.read_sensors); the metrics read the ground truth.
+gait in the open loop every scenario runs with the controller off (sim3d.control.controller.open_loop: no ankle
+control, the swing foot landing at the estimated x + w) through the physics wrapper at 100 Hz, referees it with
+sim3d.robot.fall, and returns a `WalkResult`: the fall (if any), torso-height variation, step period, forward speed
+reached, torso tilt, real-time factor. The loop reads only the sensors (sim3d.robot.sensors.read_sensors); the
+metrics read the ground truth.
 
 Modes (speed = `speed_mm_s`, default lipctl.mdp.DEFAULT_WALK_SPEED_MM_S = 100 mm/s):
   mark      0 mm/s for the whole run
@@ -25,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S
+from sim3d.control.controller import open_loop
 from sim3d.control.gait import WalkCommand, make_gait
 from sim3d.robot.fall import Fall, FallDetector
 from sim3d.robot.physics import PERTURB_QPOS_RAD, PERTURB_QVEL, Box, Physics, platform_length_m, step_box
@@ -58,8 +61,12 @@ class WalkResult:
 
 
 def run_walk(robot: str, mode: str, seconds: float, seed: int, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
-             obstacles: Sequence[Box] = (), **gait_overrides: float) -> WalkResult:
-    """One open-loop walk episode."""
+             obstacles: Sequence[Box] = (), gait_only: bool = False, **gait_overrides: float) -> WalkResult:
+    """One open-loop walk episode: the gait inside sim3d.control.controller.open_loop, the loop every scenario runs
+    with the controller off (its swing foot lands at the estimated x + w in the ground frame). gait_only: the gait
+    alone (the encoders' x for w, the swing foot placed in the torso frame), as this module walked before
+    2026-12-24, when the speed scales were calibrated on it and the scenarios walked 24-48 % slower than commanded
+    (tools.scenario_speed)."""
     if mode not in MODES:
         raise ValueError(f"unknown mode {mode!r}; valid modes: {', '.join(MODES)}")
     if not seconds > SETTLE_S:
@@ -68,6 +75,7 @@ def run_walk(robot: str, mode: str, seconds: float, seed: int, speed_mm_s: float
     rng = np.random.default_rng(seed)
     phys.reset("home", rng=rng, perturb_qpos_rad=PERTURB_QPOS_RAD, perturb_qvel=PERTURB_QVEL)
     gait = make_gait(phys, **gait_overrides)
+    loop = None if gait_only else open_loop(phys, gait)
     det = FallDetector(phys)
     truth = phys.truth
     speed = {"mark": 0.0, "forward": speed_mm_s, "backward": -speed_mm_s, "reverse": speed_mm_s}[mode]
@@ -79,9 +87,11 @@ def run_walk(robot: str, mode: str, seconds: float, seed: int, speed_mm_s: float
     for _ in range(n):
         if mode == "reverse" and math.isnan(reversal_s) and phys.time_s >= 0.5 * seconds and gait.in_mid_swing():
             speed, reversal_s = -speed_mm_s, phys.time_s
-        targets = gait.step(read_sensors(phys), WalkCommand(forward_mm_s=speed))
-        phys.set_targets_rad(targets)
-        phys.tick()
+        if loop is None:
+            phys.set_targets_rad(gait.step(read_sensors(phys), WalkCommand(forward_mm_s=speed)))
+            phys.tick()
+        else:
+            loop.tick(speed)
         if gait.state.switches != last_switches:
             switch_t.append(phys.time_s)
             last_switches = gait.state.switches
@@ -157,7 +167,7 @@ def run_step(robot: str, height_mm: float, seed: int, seconds: float = 7.0,
 CALIBRATION_SEEDS: tuple[int, ...] = (0, 1, 2)
 CALIBRATION_SECONDS = 10.0  # per walk; the speed is measured over its second half (run_walk)
 CALIBRATION_TOLERANCE = 0.05  # stop when |achieved / commanded - 1| is below this in both directions
-CALIBRATION_MAX_ROUNDS = 4  # measurement rounds at most (the first measures the starting scales)
+CALIBRATION_MAX_ROUNDS = 6  # measurement rounds at most (the first measures the starting scales)
 
 
 @dataclass(frozen=True)
@@ -206,13 +216,14 @@ def calibrate_speed(robot: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
     CoM speed reached over the seeds, and set each scale to scale * command / achieved; measure again with the new
     scales and from then on take the secant step through the last two measurements (see _next_scale); stop when
     both directions are within `tolerance` of the command, after at most `max_rounds` measurements (`converged`
-    says which). on_run() is called after every walk (progress). Falls are counted, never hidden: a round with a
-    fall is reported as such.
+    says which). A direction in which a walk fell goes half-way back to its last scale without a fall (the first
+    round falling ends the calibration, not converged). on_run() is called after every walk (progress). Falls are
+    counted, never hidden: a round with a fall is reported as such.
     """
     if not speed_mm_s > 0:
         raise ValueError(f"speed_mm_s must be positive, got {speed_mm_s}")
     scale = {"forward": 1.0, "backward": 1.0}
-    seen: dict[str, list[tuple[float, float]]] = {"forward": [], "backward": []}  # (scale, |speed| reached)
+    seen: dict[str, list[tuple[float, float]]] = {"forward": [], "backward": []}  # (scale, |speed| reached), no fall
     rounds = []
     converged = False
     for _ in range(max_rounds):
@@ -221,12 +232,18 @@ def calibrate_speed(robot: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
         vb, fb = _mean_speed(robot, "backward", scales, speed_mm_s, seeds, seconds, gait_overrides, on_run)
         rounds.append(CalibrationRound(scale["forward"], scale["backward"], vf, vb, ff + fb))
         reached = {"forward": vf, "backward": -vb}
-        if all(abs(reached[d] / speed_mm_s - 1.0) <= tolerance for d in reached):
+        fell = {"forward": ff > 0, "backward": fb > 0}
+        if not any(fell.values()) and all(abs(reached[d] / speed_mm_s - 1.0) <= tolerance for d in reached):
             converged = True
             break
-        if not all(v > 0 for v in reached.values()):  # not walking the commanded way: a ratio would be meaningless
+        if not all(fell[d] or reached[d] > 0 for d in reached):  # not walking the commanded way: no ratio
             break
         for d in ("forward", "backward"):
+            if fell[d]:  # too far: half-way back to the last scale that did not fall, if there was one
+                if not seen[d]:
+                    return SpeedCalibration(robot, tuple(rounds), False)
+                scale[d] = 0.5 * (scale[d] + seen[d][-1][0])
+                continue
             seen[d].append((scale[d], reached[d]))
             if abs(reached[d] / speed_mm_s - 1.0) > tolerance:
                 scale[d] = _next_scale(seen[d], speed_mm_s)
@@ -236,7 +253,16 @@ def calibrate_speed(robot: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
 def _next_scale(seen: list[tuple[float, float]], target_mm_s: float) -> float:
     """The next scale: scale * command / achieved after one measurement; then the secant through the last two
     (the speed reached is not proportional to the scale: the robot drifts forward while marking time and falls
-    shorter of its target at larger steps), falling back to the ratio if the two do not rise with the scale."""
+    shorter of its target at larger steps), falling back to the ratio if the two do not rise with the scale.
+    Once the target is bracketed (a scale fell short of it, a larger one overshot), the secant through the bracket's
+    two ends instead (false position): the speed is not smooth in the scale (Cycloid-like, 3 seeds: 2.339 -> 86.9,
+    2.516 -> 110.8, 2.633 -> 108.7 mm/s), so a secant through the last two can leave the bracket."""
+    below = [(sc, v) for sc, v in seen if v < target_mm_s]
+    above = [(sc, v) for sc, v in seen if v > target_mm_s]
+    if below and above:
+        (s0, v0), (s1, v1) = max(below), min(above)
+        if s0 < s1:
+            return s0 + (target_mm_s - v0) * (s1 - s0) / (v1 - v0)
     s1, v1 = seen[-1]
     if len(seen) >= 2:
         s0, v0 = seen[-2]

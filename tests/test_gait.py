@@ -245,10 +245,13 @@ def _ground_frame(v: np.ndarray, pitch_rad: float) -> np.ndarray:
 
 def test_without_a_pitch_lean_the_ground_frame_swing_is_the_torso_frame_plan() -> None:
     g0, g1 = Gait(ROBOT, PARAMS, first_support="l"), Gait(ROBOT, PARAMS, first_support="l")
-    for _ in range(30):  # the gait's own x (no estimate): nothing to change at pitch 0
-        a = g0.step_with(readings(g0, "l"), 100.0)
-        b = g1.step_with(readings(g1, "l"), 100.0, torso_pitch_rad=0.0)
-        np.testing.assert_allclose(b, a, atol=1e-12)
+    for _ in range(30):  # the gait's own x (no estimate): nothing to change at pitch 0 but where the separation is
+        g0.step_with(readings(g0, "l"), 100.0)  # measured from: the support ankle's encoders (here its last
+        g1.step_with(readings(g1, "l"), 100.0, torso_pitch_rad=0.0)  # target, 1 mm behind this tick's at 100 mm/s)
+        a, b = g0.last_foot_targets, g1.last_foot_targets
+        np.testing.assert_allclose(b["l"], a["l"], atol=1e-12)  # the support foot
+        assert np.all(np.abs(b["r"] - a["r"]) <= 1e-3 + 1e-12)  # m: that 1 mm at most, no rotation (a 0.06 rad
+        # lean moves the landing ~14 mm)
 
 
 @pytest.mark.parametrize("pitch_rad", [-0.06, 0.04])

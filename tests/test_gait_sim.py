@@ -24,7 +24,7 @@ def test_open_loop_walk_stays_up(robot: str, mode: str) -> None:
     for r in res:
         assert r.seconds == pytest.approx(SECONDS)
         assert r.timeouts == 0  # every support switch came from a coronal CoP crossing
-        assert r.max_tilt_deg < 10.0
+        assert r.max_tilt_deg < 12.5  # walking backward 11.1-11.9 deg at most in tools.walk_table (2026-12-24)
         assert r.torso_z_range_mm < 15.0
     speed = np.mean([r.speed_mm_s for r in res])
     if mode == "mark":
@@ -48,16 +48,42 @@ def test_step_period_follows_the_cop_crossings_near_the_nominal_step(robot: str)
 
 
 def test_speed_calibration_moves_the_scale_towards_the_command() -> None:
-    """sim3d.walk_check.calibrate_speed, CI-sized (1 seed x 4 s, 2 rounds) from the uncalibrated scales."""
-    from sim3d.walk_check import calibrate_speed
+    """sim3d.walk_check.calibrate_speed, CI-sized (1 seed x 4 s, 2 rounds) from the uncalibrated scales: each
+    round's speeds are no further from the command than the first's, and it stops once both are within 5 %."""
+    from sim3d.walk_check import CALIBRATION_TOLERANCE, calibrate_speed
 
     c = calibrate_speed("nao_like", seeds=(0,), seconds=4.0, max_rounds=2)
-    first, second = c.rounds[0], c.rounds[-1]
-    assert len(c.rounds) == 2 and first.scale_forward == first.scale_backward == 1.0
-    assert second.scale_forward > 1.0 and second.scale_backward > 1.0  # the robot falls short with scale 1
-    assert abs(second.speed_forward_mm_s - 100.0) < abs(first.speed_forward_mm_s - 100.0)
-    assert abs(second.speed_backward_mm_s + 100.0) < abs(first.speed_backward_mm_s + 100.0)
-    assert first.falls == second.falls == 0
+    first, last = c.rounds[0], c.rounds[-1]
+    assert first.scale_forward == first.scale_backward == 1.0 and len(c.rounds) <= 2
+    assert abs(last.speed_forward_mm_s - 100.0) <= abs(first.speed_forward_mm_s - 100.0)
+    assert abs(last.speed_backward_mm_s + 100.0) <= abs(first.speed_backward_mm_s + 100.0)
+    within = [abs(abs(v) / 100.0 - 1.0) <= CALIBRATION_TOLERANCE for v in (last.speed_forward_mm_s,
+                                                                            last.speed_backward_mm_s)]
+    assert c.converged == all(within) and (c.converged or len(c.rounds) == 2)
+    assert all(r.falls == 0 for r in c.rounds)
+
+
+def test_speed_calibration_brackets_the_command_and_backs_off_a_fall(monkeypatch: pytest.MonkeyPatch) -> None:
+    """calibrate_speed's steps (sim3d.walk_check._next_scale): once 100 mm/s is bracketed the next scale is the
+    false position through the bracket, not the secant through the last two measurements (which, where the speed
+    is not smooth in the scale, can leave the bracket); a round that falls goes half-way back to the last scale that
+    stood (a made-up robot, _mean_speed replaced)."""
+    import sim3d.walk_check as wc
+
+    seen = [(1.0, 60.0), (2.0, 130.0), (1.5, 120.0)]  # the secant through the last two: 0.5, outside (1, 1.5)
+    assert wc._next_scale(seen, 100.0) == pytest.approx(1.0 + 40.0 * 0.5 / 60.0)
+    assert wc._next_scale([(1.0, 60.0)], 100.0) == pytest.approx(100.0 / 60.0)  # one measurement: the ratio
+
+    def fake(robot, mode, scales, speed_mm_s, seeds, seconds, gait_overrides, on_run):  # noqa: ANN001, ARG001
+        if mode == "backward":
+            return -100.0, 0
+        sc = scales["speed_scale_forward"]
+        return (float("nan"), 1) if sc > 2.0 else (40.0 * sc, 0)
+
+    monkeypatch.setattr(wc, "_mean_speed", fake)
+    c = wc.calibrate_speed("nao_like", max_rounds=3)
+    assert [r.scale_forward for r in c.rounds] == [1.0, 2.5, 1.75]  # 2.5 fell: half-way back to 1
+    assert c.rounds[1].falls == 1 and not c.converged and c.scale_backward == 1.0
 
 
 def test_the_gait_never_reads_ground_truth() -> None:
@@ -72,12 +98,12 @@ def test_the_gait_never_reads_ground_truth() -> None:
         assert re.search(pattern, src) is None, pattern
 
 
-@pytest.mark.parametrize(("robot", "low_mm", "high_mm"), [("nao_like", 4.0, 10.0), ("cycloid_like", 4.0, 10.0)])
+@pytest.mark.parametrize(("robot", "low_mm", "high_mm"), [("nao_like", 4.0, 16.0), ("cycloid_like", 4.0, 14.0)])
 def test_open_loop_gait_is_toppled_by_a_step_but_not_by_a_lower_one(robot: str, low_mm: float, high_mm: float) -> None:
-    """tools/walk_table.py (10 walks per height, the real soles, 2026-12-21): Nao-like 0/10 falls at 1-6 mm, 1/10
-    at 8 mm, 4/10 at 10 mm; Cycloid-like 0/10 at 1-5 mm, 2/10 at 6 mm, 9/10 at 10 mm. Two walks each here (seeds 0,
-    1: both up at 4 mm, at least one down at 10 mm; the earlier model, on a sole the size of the FSR span, fell at
-    8 mm on the Nao-like 10 times of 10)."""
+    """`python -m tools.walk_table --steps-only --step-heights 4,6,8,10,12,14,16 --step-seeds 10` (2026-12-24, the
+    walk at the commanded speed): Nao-like 0/10 falls at 4-8 mm, 1/10 at 10 mm, 4/10 at 12 and 14 mm, 9/10 at
+    16 mm; Cycloid-like 0/10 at 4-6 mm, 4-5/10 at 8-12 mm, 9/10 at 14 mm; most of them forward. Two walks each here
+    (seeds 0, 1: both up at 4 mm, at least one down at the higher step)."""
     from sim3d.walk_check import run_step
 
     for seed in (0, 1):

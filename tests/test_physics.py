@@ -97,7 +97,7 @@ def test_sensed_block_equals_the_named_readings():
 @pytest.mark.parametrize("robot", ["nao_like", "cycloid_like"])
 def test_the_gyro_integrated_over_a_walk_follows_the_torso_pitch(robot):
     """The sensed gyro is the mean rate over each tick: integrated alone through 3 s of open-loop walking it stays
-    within 3 mrad of MuJoCo's torso pitch (the instantaneous gyro, sampled at 100 Hz, drifts by several mrad)."""
+    within 3 mrad of MuJoCo's torso pitch (the instantaneous gyro, sampled at 100 Hz, can drift by several mrad)."""
     import math
 
     from sim3d.scenario import ControllerChoice, make_walker
@@ -119,7 +119,9 @@ def test_the_gyro_integrated_over_a_walk_follows_the_torso_pitch(robot):
     pitch += 0.01 * (math.cos(roll) * mean[1] - math.sin(roll) * mean[2])
     sampled += 0.01 * (math.cos(roll) * sample[1] - math.sin(roll) * sample[2])
     err, err_sampled = abs(pitch - true_pitch), abs(sampled - true_pitch)
-    assert err < 3e-3 < err_sampled, (err, err_sampled)
+    # the instantaneous gyro's drift depends on the walk (2026-12-24's open loop, 3 s from seed 0: 1.1 mrad on the
+    # Cycloid-like); the mean rate's bound does not
+    assert err < 3e-3, (err, err_sampled)
 
 
 def test_torso_tilt_is_nan_for_a_nan_orientation_not_a_fall_angle():

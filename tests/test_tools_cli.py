@@ -150,17 +150,16 @@ def test_ankle_swap_runs_the_sweeps_trials(tmp_path, capsys):
 
 
 def test_scenario_speed_measures_the_com_over_the_ground():
-    """tools.scenario_speed: the open loop's CoM advances at a positive speed below the command when walking
-    forward and the other way backward; with the gait's own w rule the ground-frame swing foot walks faster than
-    with the estimate's (the tool's --variants finding: the estimate's x takes the speed calibration's compensation
-    away)."""
+    """tools.scenario_speed: the open loop's CoM advances at the commanded speed within 10 %, forward and backward:
+    the speed scales are calibrated on the loop the scenarios run (sim3d.control.controller.open_loop). Until
+    2026-12-24 they were calibrated on the gait alone and this walked at 76 mm/s of 100."""
     from tools.scenario_speed import com_speed_mm_s
 
-    fwd, fell = com_speed_mm_s("nao_like", "off", 100.0, 0, 2.0, 4.0)
-    back, _ = com_speed_mm_s("nao_like", "off", -100.0, 0, 2.0, 4.0)
-    gait_rule, _ = com_speed_mm_s("nao_like", "off", 100.0, 0, 2.0, 4.0, w_rule_x="gait")
-    assert not fell and 20.0 < fwd < 100.0 and back < -20.0
-    assert gait_rule > fwd + 10.0
+    for robot in ("nao_like", "cycloid_like"):
+        fwd, fell = com_speed_mm_s(robot, "off", 100.0, 0, 3.0, 6.0)
+        back, fell_back = com_speed_mm_s(robot, "off", -100.0, 0, 3.0, 6.0)
+        assert not (fell or fell_back)
+        assert fwd == pytest.approx(100.0, rel=0.1) and back == pytest.approx(-100.0, rel=0.1), (robot, fwd, back)
 
 
 def test_speed_counterfactual_sets_the_scale_of_one_robot_only():

@@ -1,4 +1,4 @@
-"""Issue 4 acceptance table: the open-loop gait on flat ground from N seeds, and the step height that topples it.
+"""Issue 4 acceptance table: the open loop on flat ground from N seeds, and the step height that topples it.
 
     python -m tools.walk_table                       # 20 seeds: mark time 60 s, forward/backward/reverse 30 s
     python -m tools.walk_table --seeds 3 --mark-seconds 10 --walk-seconds 10 --robots nao_like
@@ -8,6 +8,8 @@
     python -m tools.walk_table --calibrate             # measure the speed scales of sim3d.control.gait.GAIT_PRESETS
     python -m tools.walk_table --speed-table 50,100    # speed reached vs commanded, +-50 and +-100 mm/s
 
+Every walk is sim3d.walk_check.run_walk: the gait inside the open loop the scenarios run with the controller off
+(sim3d.control.controller.open_loop), so the speeds here and the scales --calibrate measures are the scenarios'.
 For every robot and mode it prints: falls / runs, torso-height variation (peak to peak, mean over seeds, and the
 worst seed), step period (mean and sd between CoP-crossing support switches), forward speed reached (CoM, mean and
 range over seeds), the largest torso tilt, switches forced by the timeout, and the real-time factor (simulated /
@@ -18,8 +20,9 @@ overrides any sim3d.control.gait.GaitParams field in every run. Runs one simulat
 
 Speed calibration (Walk2014 5.4 item 1.6; sim3d.walk_check.calibrate_speed): --calibrate walks 3 seeds x 10 s
 forward and backward at --speed with both scales 1, sets each scale to command / achieved, measures again and takes
-secant steps until both directions are within 5 % (at most 4 rounds), and prints every round and the scales to put
-into GAIT_PRESETS. --speed-table S1,S2,... prints the speed reached (3 seeds x 10 s, CoM over the second half) at
+secant steps until both directions are within 5 % (at most 6 rounds; a direction that fell goes half-way back),
+and prints every round and the scales to put into GAIT_PRESETS. --speed-table S1,S2,... prints the speed reached
+(3 seeds x 10 s, CoM over the second half) at
 +-each speed with the presets' scales (add --gait speed_scale_forward=1 --gait speed_scale_backward=1 for none).
 """
 

@@ -75,8 +75,9 @@ from lipctl.fallback import MirrorFallback
 from lipctl.mdp import GOALS
 from lipctl.params import SWING_STEP_MM, LipParams
 from lipctl.policy import Policy, lookup
+from sim3d.control.estimator import LipStateEstimator
 from sim3d.control.gait import support_offset_rad
-from sim3d.control.observe import true_x_mm, true_xdot_mm_s
+from sim3d.control.observe import KinematicObserver, true_x_mm, true_xdot_mm_s
 from sim3d.robot.sensors import (
     MIN_CONTACT_FORCE_N,
     MOV_FRAC,
@@ -498,6 +499,14 @@ class ControlLoop:
         return {"l": None if math.isnan(cl) else cl, "r": None if math.isnan(cr) else cr}
 
     def tick(self, forward_mm_s: float = 0.0) -> TickRecord:
+        """One control tick: `command` this tick's servo targets, then advance the physics by one control period."""
+        rec = self.command(forward_mm_s)
+        self.phys.tick()
+        return rec
+
+    def command(self, forward_mm_s: float = 0.0) -> TickRecord:
+        """Sense, estimate, control and set this tick's servo targets, without stepping the physics (a caller that
+        records every physics step, sim3d.identify, steps it itself)."""
         est, gait = self.est, self.gait
         r = self.last_readings = self.sensors.apply(read_sensors(self.phys))
         support = gait.support
@@ -558,5 +567,14 @@ class ControlLoop:
             self._commands.append(np.array(targets, dtype=float))
             targets = self._commands.popleft()
         self.phys.set_targets_rad(targets)
-        self.phys.tick()
         return rec
+
+
+def open_loop(phys, gait, record_truth: bool = False) -> ControlLoop:  # noqa: ANN001 (Physics, Gait)
+    """The open loop every scenario runs with `--controller off` (sim3d.scenario.Walker): the gait inside the
+    ControlLoop, its swing foot landing in the ground frame at the estimated x plus w = x / 1.2, no ankle control,
+    ideal sensors. sim3d.walk_check (the walk table, the speed calibration) and sim3d.identify walk this, so that
+    what they measure is what the scenarios run."""
+    lip = gait.lip(phys.spec.lip)
+    return ControlLoop(phys, gait, LipStateEstimator(lip, w_source="kinematic"), KinematicObserver(phys.spec.name),
+                       None, record_truth=record_truth)

@@ -20,8 +20,8 @@ What it does each control tick (`Gait.step(readings, command) -> joint targets`)
    Walk2014 5.1) and moves sagittally along a parabolic step towards its target.
 4. Sagittal: the hips move at the commanded speed over the support foot (Walk2014 5.3.1: constant velocity), times a
    per-robot, per-direction calibration factor (speed_scale_forward / _backward, Walk2014 5.4 item 1.6: the robot
-   covers less ground than the feet are driven for -- measured here, the swing foot lands short of its target, see
-   GAIT_PRESETS -- so the feet must be driven faster than the command for the CoM to reach it); the speed is
+   does not cover the ground the feet are driven for -- measured here on the scenarios' loop, see GAIT_PRESETS --
+   so the feet are driven faster or slower than the command for the CoM to reach it); the speed is
    slew-limited (`max_accel_m_s2`) and may change at any tick, even mid-stride. The swing-foot target follows the
    paper's default rule w = x / 1.2 (section V-B), where x (CoM minus support-foot centre) is the estimator's value
    if the command carries one and otherwise the kinematic value from the encoders; with foot placement on
@@ -31,7 +31,8 @@ What it does each control tick (`Gait.step(readings, command) -> joint targets`)
    ankle-pitch offset of the command (the controller's delta-f, rad) is added to the support foot's ankle pitch. Given
    the estimated torso pitch (the control loop's, issue 20), the swing foot's landing is placed in the ground frame, at
    the support foot plus x + w, and the swing foot is kept parallel to the ground, not to a leaning torso
-   (sim3d.control.gait_kernel.swing_in_ground_frame).
+   (sim3d.control.gait_kernel.swing_in_ground_frame); at each exchange the plan's x over the new support foot is
+   then taken from the encoders (where the foot landed), not from the plan's w (gait_kernel.switch).
 
 Only sensed quantities enter: encoders (feet positions), the FSRs (CoP) and, if given, the estimator's x. Never
 ground truth. Units: the gait works in m, s, rad internally; the command and the exposed phase are in the paper's
@@ -444,21 +445,20 @@ WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
 
 # speed_scale_forward / _backward (Walk2014 5.4 item 1.6): measured with `python -m tools.walk_table --calibrate`
 #   (sim3d.walk_check.calibrate_speed: 3 seeds x 10 s each way at +-100 mm/s, scale = command / reached, then
-#   secant steps until within 5 %). Re-measured with the real soles (2026-12-21, mujoco 4.2.0): with scale 1 Nao-like
-#   75.0 / -58.9 mm/s, Cycloid-like 61.3 / -50.4; with these scales 97.2 / -97.8 and 98.2 / -97.7 (the earlier
-#   model, a sole the size of the FSR span: 79.5 / -67.6 and 61.9 / -50.3, scales 1.258 / 1.479 and 1.616 / 1.594).
-#   The loss is not ground slip here (the support foot moves
-#   < 4 mm/s in the world): the swing foot lands short of its target (servo lag, kp/kv of the position actuators:
-#   Nao-like ~5 mm of a 22 mm step, Cycloid-like ~8 mm of 20 mm), and the hips then travel only from where it landed.
-#   Neither the foot-placement limit nor the swing foot limits the Cycloid-like's large scales: |x| stays < 25 mm
-#   (max_x_m = 60 mm) and the swing foot touches the floor only at touch-down. One scale per direction holds at
-#   +-50 mm/s within 4 % except Cycloid-like backwards (-37.7 of -50): both robots creep forward while marking time
-#   (+5 / +7 mm/s), an offset a factor cannot cancel (`python -m tools.walk_table --speed-table 50,100`).
+#   secant / false-position steps until within 5 %), on the walk the scenarios run: the gait inside
+#   sim3d.control.controller.open_loop, whose swing foot lands at the estimated x + w in the ground frame, the plan
+#   re-synchronised to the landed foot at each exchange (gait_kernel.switch). 2026-12-24 (mujoco 4.2.0): with scale 1
+#   Nao-like 101.1 / -83.5 mm/s, Cycloid-like 75.4 / -97.8; with these scales 101.1 / -102.2 and 101.1 / -97.8.
+#   Before (to commit e4716b6) the scales were measured on the gait alone (sim3d.walk_check.run_walk(gait_only=True):
+#   the encoders' x for w, the swing foot in the torso frame), 1.333 / 1.585 and 1.632 / 1.607, with which the
+#   scenarios' loop, whose exchange took the foot to be at the plan's w, walked at 76 / 52 mm/s (tools.scenario_speed).
+#   The gait alone's swing foot lands short of its target (servo lag, kp/kv of the position actuators: Nao-like ~5 mm
+#   of a 22 mm step, Cycloid-like ~8 mm of 20 mm); the loss is not ground slip (the support foot moves < 4 mm/s).
 GAIT_PRESETS: dict[str, dict[str, float]] = {
     "nao_like": {"foot_lift_m": 0.012, "sway_gain": 0.0,
-                 "speed_scale_forward": 1.333, "speed_scale_backward": 1.585},
+                 "speed_scale_forward": 1.000, "speed_scale_backward": 1.197},
     "cycloid_like": {"foot_lift_m": 0.009, "sway_gain": 0.0,
-                     "speed_scale_forward": 1.632, "speed_scale_backward": 1.607},
+                     "speed_scale_forward": 1.249, "speed_scale_backward": 1.000},
 }
 
 

@@ -109,13 +109,26 @@ def feet_m(s: np.ndarray, p: np.ndarray, sway_m: float, lift_m: float, out: np.n
 
 
 @njit(cache=True)
-def switch(s: np.ndarray, p: np.ndarray) -> None:
-    """Exchange support and swing feet (eqs 6-7), re-synchronise the step time and blend out the target jump."""
+def switch(s: np.ndarray, p: np.ndarray, new_support_x_m: float = math.nan) -> None:
+    """Exchange support and swing feet (eqs 6-7), re-synchronise the step time and blend out the target jump.
+
+    new_support_x_m (NaN: the plan): where the encoders put the new support ankle (its x from the hip joint, m, in
+    the ground frame of the estimated torso pitch). The plan's x over the new support foot is then taken from it
+    instead of the plan's w, so that the hips go on from where they are over the foot that has landed, upright
+    (the ankle's x in the torso frame instead kept the torso's lean: the Nao-like walking backward tilted 11-18 deg
+    against 7-10 deg, 3 seeds x 10 s). In the ground frame (has_pitch) the swing foot lands at the
+    estimated x + w from the support foot, not at the plan's w; with the plan's w the blend then moved the hips back
+    over the grounded foot by the difference, every step, and the scenarios' loop walked 40 % (Nao-like) and 73 %
+    (Cycloid-like) slower than the gait alone at speed scale 1 (tools.walk_table --calibrate, 2026-12-24); keeping
+    the plan's hips without re-synchronising lets the plan drift from the robot by the landing errors, step after
+    step, until the Nao-like falls (4 of 6 walks in 10 s)."""
     x_old, w_old = s[S_X], s[S_W]
     s[S_LAST_STEP] = s[S_TP]
     s[S_SUPPORT] = 1.0 - s[S_SUPPORT]
     s[S_TP] = 0.0
     s[S_X], s[S_W] = -w_old, -x_old  # eqs 6-7: the feet stay where they are on the floor
+    if not math.isnan(new_support_x_m):
+        s[S_X] = p[P_COM_X_REL_HIP] - p[P_CENTRE_X] - new_support_x_m  # feet_m's x_sup, inverted
     s[S_W_TARGET] = s[S_W]
     s[S_SWITCHES] += 1.0
     for k in range(3):
@@ -202,7 +215,12 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
     if switched:
         if not on_other_foot:
             s[S_TIMEOUTS] += 1.0
-        switch(s, p)
+        new_support_x_m = math.nan
+        if has_pitch:  # the ground frame: the plan re-synchronised to the landed foot (see switch)
+            i = leg_idx[1 - int(s[S_SUPPORT])]
+            ax, _, az = ankle_kernel(p[P_THIGH], p[P_TIBIA], p[P_ROLL_TO_PITCH], enc[i[1]], enc[i[2]], enc[i[3]])
+            new_support_x_m = math.cos(pitch_rad) * ax + math.sin(pitch_rad) * az  # in the ground frame
+        switch(s, p, new_support_x_m)
 
     # 2. the commanded speed (calibrated for the distance lost per step by the caller), slew-limited
     dv = p[P_MAX_ACCEL] * DT_S
@@ -253,10 +271,11 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
     swing_offset = 0.0
     if has_pitch:
         x_over_support = 1e-3 * x_mm if has_x and not switched else s[S_X]
-        sup_x = math.nan  # the support foot's target; with the policy's w, where the encoders put the support ankle
-        if has_d and has_w and has_x:
-            i = leg_idx[support]
-            sup_x = ankle_kernel(p[P_THIGH], p[P_TIBIA], p[P_ROLL_TO_PITCH], enc[i[1]], enc[i[2]], enc[i[3]])[0]
+        # the separation is measured from where the encoders put the support ankle, not from its target, which it
+        # trails while it carries the weight (until 2026-12-24 only with the policy's w: the ankle-only and open
+        # loops' swing foot landed w = x / 16.8 ahead of the CoM at touch-down, Nao-like forward, not x / 1.2)
+        i = leg_idx[support]
+        sup_x = ankle_kernel(p[P_THIGH], p[P_TIBIA], p[P_ROLL_TO_PITCH], enc[i[1]], enc[i[2]], enc[i[3]])[0]
         swing_in_ground_frame(s, feet, x_over_support + s[S_W], pitch_rad, parabolic_step(s_now), s_prev >= 1.0,
                               sup_x)
         swing_offset = -pitch_rad
