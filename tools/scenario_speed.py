@@ -5,13 +5,15 @@
 
 Every scenario runs the gait inside sim3d.control.ControlLoop: the swing foot lands in the ground frame, at the
 estimated x plus the w rule's w from the support foot (ControlLoop's swing_frame 'ground', w_rule_x 'estimate').
-The gait's speed scales (sim3d.control.gait.GAIT_PRESETS, `python -m tools.walk_table --calibrate`) were measured
-on the gait alone (sim3d.walk_check). This tool walks sim3d.scenario's base scenario (flat ground, the commanded
---speeds, one episode per seed) and prints the CoM's ground speed between --from-s and --to-s (MuJoCo's truth,
-after the start ramp), and sim3d.walk_check's open-loop walk of the gait alone at the same command for comparison
-(--to-s long; its own measure, the CoM's mean speed over the run's second half).
+The gait's speed scales (sim3d.control.gait.GAIT_PRESETS, `python -m tools.walk_table --calibrate`) are measured
+on that loop with the controller off (sim3d.control.controller.open_loop; until commit 0d05d8b on the gait alone,
+and the scenarios then walked at 76 / 52 mm/s of 100). This tool walks sim3d.scenario's base scenario (flat
+ground, the commanded --speeds, one episode per seed) and prints the CoM's ground speed between --from-s and --to-s
+(MuJoCo's truth, after the start ramp), and the gait alone (sim3d.walk_check.run_walk(gait_only=True): the
+encoders' x for w, the swing foot in the torso frame) at the same command for comparison (--to-s long; its own
+measure, the CoM's mean speed over the run's second half).
 --variants also runs the open loop (controller off) with each of ControlLoop's swing frames and w rules
-('torso' / 'ground' x 'gait' / 'estimate'): which of the two takes the calibration's compensation away.
+('torso' / 'ground' x 'gait' / 'estimate').
 
 Prints the command, the commit and the versions first.
 """
@@ -66,7 +68,7 @@ def _walk_check_job(args: tuple) -> tuple:
 
     key, robot, speed, seed, seconds = args
     mode = "forward" if speed > 0 else "backward"
-    r = run_walk(robot, mode, seconds, seed, speed_mm_s=abs(speed))
+    r = run_walk(robot, mode, seconds, seed, speed_mm_s=abs(speed), gait_only=True)
     return key, (float(r.speed_mm_s), bool(r.fell))
 
 
@@ -148,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
 
     for robot in robots:
         for v in speeds:
-            line(robot, v, "the gait alone (sim3d.walk_check)", got[(robot, v)])
+            line(robot, v, "the gait alone (walk_check gait_only)", got[(robot, v)])
             for i, (r, c, vv, frame, rule) in enumerate(rows):
                 if r == robot and vv == v:
                     what = (f"scenario, controller {c}" if frame is None else

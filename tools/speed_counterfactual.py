@@ -1,10 +1,11 @@
 """Step trials with the gait's forward speed scale set to another value: how much the step results depend on the
-walk speed the scenarios deliver (a counterfactual for the next re-baseline; see tools.scenario_speed).
+walk speed the scenarios deliver (see tools.scenario_speed).
 
-    python -m tools.speed_counterfactual --robot nao_like --scale 1.8 --heights 12:14:2 --trials 50 --workers 2
+    python -m tools.speed_counterfactual --robot nao_like --scale 0.8 --heights 12:14:2 --trials 50 --workers 2
 
-The scenarios walk slower than commanded (`python -m tools.scenario_speed`: their control loop lands the swing foot
-at the estimated x plus w, which takes away the compensation the gait's speed scale gives). This tool runs, in its
+It was made when the scenarios walked slower than commanded (until commit 0d05d8b, which fixed the gait's exchange
+and re-calibrated the scales on the scenarios' loop); it still asks how the step results depend on the speed
+(--scale 0.8 walks slower than the command, 1.2 faster). This tool runs, in its
 own worker processes only, every gait with `speed_scale_forward` = --scale for --robot (sim3d.control.gait.make_gait's
 override; sim3d.control.gait.GAIT_PRESETS holds the shipped value), and then:
 1. the CoM's ground speed on flat ground from 3 to 8 s at the 100 mm/s command, per controller (3 seeds;
