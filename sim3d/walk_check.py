@@ -64,7 +64,7 @@ def run_walk(robot: str, mode: str, seconds: float, seed: int, speed_mm_s: float
              obstacles: Sequence[Box] = (), gait_only: bool = False, **gait_overrides: float) -> WalkResult:
     """One open-loop walk episode: the gait inside sim3d.control.controller.open_loop, the loop every scenario runs
     with the controller off (its swing foot lands at the estimated x + w in the ground frame). gait_only: the gait
-    alone (the encoders' x for w, the swing foot placed in the torso frame), as this module walked before
+    alone (the plan's x for w, the swing foot placed in the torso frame), as this module walked before
     2026-12-24, when the speed scales were calibrated on it and the scenarios walked 24-48 % slower than commanded
     (tools.scenario_speed)."""
     if mode not in MODES:
@@ -217,13 +217,15 @@ def calibrate_speed(robot: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
     scales and from then on take the secant step through the last two measurements (see _next_scale); stop when
     both directions are within `tolerance` of the command, after at most `max_rounds` measurements (`converged`
     says which). A direction in which a walk fell goes half-way back to its last scale without a fall (the first
-    round falling ends the calibration, not converged). on_run() is called after every walk (progress). Falls are
-    counted, never hidden: a round with a fall is reported as such.
+    round falling ends the calibration, not converged), and no later step goes back to a scale that fell. on_run()
+    is called after every walk (progress). Falls are counted, never hidden: a round with a fall is reported as such;
+    when it does not converge, the result is the last round's scales, whatever they did (walk_table says so).
     """
     if not speed_mm_s > 0:
         raise ValueError(f"speed_mm_s must be positive, got {speed_mm_s}")
     scale = {"forward": 1.0, "backward": 1.0}
     seen: dict[str, list[tuple[float, float]]] = {"forward": [], "backward": []}  # (scale, |speed| reached), no fall
+    fell_at = {"forward": math.inf, "backward": math.inf}  # the smallest scale that fell so far
     rounds = []
     converged = False
     for _ in range(max_rounds):
@@ -242,11 +244,14 @@ def calibrate_speed(robot: str, speed_mm_s: float = DEFAULT_WALK_SPEED_MM_S,
             if fell[d]:  # too far: half-way back to the last scale that did not fall, if there was one
                 if not seen[d]:
                     return SpeedCalibration(robot, tuple(rounds), False)
+                fell_at[d] = min(fell_at[d], scale[d])
                 scale[d] = 0.5 * (scale[d] + seen[d][-1][0])
                 continue
             seen[d].append((scale[d], reached[d]))
             if abs(reached[d] / speed_mm_s - 1.0) > tolerance:
                 scale[d] = _next_scale(seen[d], speed_mm_s)
+                if scale[d] >= fell_at[d]:  # never back to a scale that fell, or beyond it
+                    scale[d] = 0.5 * (seen[d][-1][0] + fell_at[d])
     return SpeedCalibration(robot, tuple(rounds), converged)
 
 

@@ -327,3 +327,26 @@ def test_with_the_policys_w_the_landing_is_measured_from_where_the_support_ankle
     f = g.last_foot_targets
     assert 1e3 * (f["r"][0] - (f["l"][0] - lag_m)) == pytest.approx(x_mm + w_mm, abs=0.05)  # from the ankle
     assert 1e3 * (f["r"][0] - f["l"][0]) == pytest.approx(x_mm + w_mm - 9.0, abs=0.05)  # not from its target
+
+
+def test_the_exchange_takes_the_landed_foot_where_the_encoders_put_it() -> None:
+    """Ground frame, the CoM 10 mm behind the plan (servo lag): the swing foot lands at the estimated x + w, so
+    short of where the plan thinks it is. At the exchange the plan's x over the new support foot comes from the
+    encoders (gait_kernel.switch): over the next ticks the support ankle moves back under the hips at the walk's
+    speed only (1 mm a 10 ms tick at 100 mm/s). Until 2026-12-24 the plan took the foot to be at its w, and the
+    switch's blend pulled the hips back by the difference within 50 ms. (With a lean the blend also brings the
+    torso upright over the foot: the plan is an upright one.)"""
+    pitch_rad = 0.0
+    g = Gait(ROBOT, PARAMS, first_support="l")
+    for _ in range(200):  # walk on the left foot until the CoP crosses, after the swing foot has landed
+        on = "l" if g.state.tp_s < 0.85 * g.p.step_s else "r"
+        g.step_with(readings(g, on), 100.0, 1e3 * g.state.x_m - 10.0, torso_pitch_rad=pitch_rad)
+        if g.state.switches:
+            break
+    assert g.support == "r" and g.state.switches == 1
+    xs = []
+    for _ in range(6):
+        xs.append(g.last_foot_targets["r"][0])
+        g.step_with(readings(g, "r"), 100.0, 1e3 * g.state.x_m, torso_pitch_rad=pitch_rad)
+    moves_mm = 1e3 * np.diff(xs)
+    assert np.all(np.abs(moves_mm + 1.0) < 0.3), moves_mm

@@ -81,9 +81,10 @@ def test_speed_calibration_brackets_the_command_and_backs_off_a_fall(monkeypatch
         return (float("nan"), 1) if sc > 2.0 else (40.0 * sc, 0)
 
     monkeypatch.setattr(wc, "_mean_speed", fake)
-    c = wc.calibrate_speed("nao_like", max_rounds=3)
-    assert [r.scale_forward for r in c.rounds] == [1.0, 2.5, 1.75]  # 2.5 fell: half-way back to 1
-    assert c.rounds[1].falls == 1 and not c.converged and c.scale_backward == 1.0
+    c = wc.calibrate_speed("nao_like", max_rounds=4)
+    # 2.5 fell: half-way back to 1; then the ratio 100 / 70 asks for 2.5 again, kept below it: half-way to it
+    assert [r.scale_forward for r in c.rounds] == [1.0, 2.5, 1.75, pytest.approx(2.125)]
+    assert c.rounds[1].falls == 1 and c.rounds[3].falls == 1 and not c.converged and c.scale_backward == 1.0
 
 
 def test_the_gait_never_reads_ground_truth() -> None:

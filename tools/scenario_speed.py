@@ -10,7 +10,7 @@ on that loop with the controller off (sim3d.control.controller.open_loop; until 
 and the scenarios then walked at 76 / 52 mm/s of 100). This tool walks sim3d.scenario's base scenario (flat
 ground, the commanded --speeds, one episode per seed) and prints the CoM's ground speed between --from-s and --to-s
 (MuJoCo's truth, after the start ramp), and the gait alone (sim3d.walk_check.run_walk(gait_only=True): the
-encoders' x for w, the swing foot in the torso frame) at the same command for comparison (--to-s long; its own
+plan's x for w, the swing foot in the torso frame) at the same command for comparison (--to-s long; its own
 measure, the CoM's mean speed over the run's second half).
 --variants also runs the open loop (controller off) with each of ControlLoop's swing frames and w rules
 ('torso' / 'ground' x 'gait' / 'estimate').

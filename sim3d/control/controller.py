@@ -574,7 +574,8 @@ def open_loop(phys, gait, record_truth: bool = False) -> ControlLoop:  # noqa: A
     """The open loop every scenario runs with `--controller off` (sim3d.scenario.Walker): the gait inside the
     ControlLoop, its swing foot landing in the ground frame at the estimated x plus w = x / 1.2, no ankle control,
     ideal sensors. sim3d.walk_check (the walk table, the speed calibration) and sim3d.identify walk this, so that
-    what they measure is what the scenarios run."""
+    what they measure is what the scenarios run. sim3d.scenario.Walker builds its own loop (sensor realism, faults,
+    gyro feedback, a controller): with the controller off and none of those it is this one."""
     lip = gait.lip(phys.spec.lip)
     return ControlLoop(phys, gait, LipStateEstimator(lip, w_source="kinematic"), KinematicObserver(phys.spec.name),
                        None, record_truth=record_truth)

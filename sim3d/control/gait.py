@@ -24,7 +24,7 @@ What it does each control tick (`Gait.step(readings, command) -> joint targets`)
    so the feet are driven faster or slower than the command for the CoM to reach it); the speed is
    slew-limited (`max_accel_m_s2`) and may change at any tick, even mid-stride. The swing-foot target follows the
    paper's default rule w = x / 1.2 (section V-B), where x (CoM minus support-foot centre) is the estimator's value
-   if the command carries one and otherwise the kinematic value from the encoders; with foot placement on
+   if the command carries one and otherwise the gait's own plan of it; with foot placement on
    (command.placement_d in {-1, 0, 1}) w moves instead by d * 5 mm per tick (eq 4), starting each step from the
    foot's actual place (eq 7).
 5. Closed-form IK (sim3d.robot.leg_ik) for both legs, torso upright, feet parallel to the ground, hip yaw 0; the
@@ -450,7 +450,7 @@ WALK2014_KAPPA = 0.240 / math.sqrt(0.26 / G_M_S2)
 #   re-synchronised to the landed foot at each exchange (gait_kernel.switch). 2026-12-24 (mujoco 4.2.0): with scale 1
 #   Nao-like 101.1 / -83.5 mm/s, Cycloid-like 75.4 / -97.8; with these scales 101.1 / -102.2 and 101.1 / -97.8.
 #   Before (to commit e4716b6) the scales were measured on the gait alone (sim3d.walk_check.run_walk(gait_only=True):
-#   the encoders' x for w, the swing foot in the torso frame), 1.333 / 1.585 and 1.632 / 1.607, with which the
+#   the plan's x for w, the swing foot in the torso frame), 1.333 / 1.585 and 1.632 / 1.607, with which the
 #   scenarios' loop, whose exchange took the foot to be at the plan's w, walked at 76 / 52 mm/s (tools.scenario_speed).
 #   The gait alone's swing foot lands short of its target (servo lag, kp/kv of the position actuators: Nao-like ~5 mm
 #   of a 22 mm step, Cycloid-like ~8 mm of 20 mm); the loss is not ground slip (the support foot moves < 4 mm/s).

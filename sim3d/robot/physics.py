@@ -498,8 +498,9 @@ class Physics:
     def targets_rad(self) -> np.ndarray:
         return self._target.copy()
 
-    def step(self, n: int = 1) -> None:
-        """n physics steps (1 ms each) towards the current targets."""
+    def step(self, n: int = 1, after_each=None) -> None:  # noqa: ANN001 (a callable of no arguments)
+        """n physics steps (1 ms each) towards the current targets. after_each(): called after every one of them
+        (sim3d.identify records the truth at each); the gyro's mean rate is the one over all n either way."""
         m, d, ctrl, mj_step = self.model, self.data, self._ctrl, mujoco.mj_step
         mujoco.mju_mat2Quat(self._imu_quat_before, self._imu_xmat)
         t_before = d.time - (self._physics_dt_s if self._stepped else 0.0)  # the state the sensor data describe
@@ -509,9 +510,16 @@ class Physics:
                 ctrl[:] = row
                 mj_step(m, d)
                 left -= 1
+                if after_each is not None:
+                    after_each()
         if left > 0:  # setpoints reached: the remaining steps in one call (same result, less Python overhead)
             ctrl[:] = self._target
-            mj_step(m, d, nstep=left)
+            if after_each is None:
+                mj_step(m, d, nstep=left)
+            else:
+                for _ in range(left):
+                    mj_step(m, d)
+                    after_each()
         if n > 0:  # the mean rate between the states the sensor data described before and after (an integrating gyro)
             self._stepped = True
             interval_s = (d.time - self._physics_dt_s) - t_before  # 0 for one step right after a reset
