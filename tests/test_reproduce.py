@@ -142,7 +142,7 @@ def test_results_page_is_rebuilt_from_the_stored_fig10_json(tmp_path):
     page.parent.mkdir()
     assert reproduce.main(["--out", str(out), "--report-only", "--results-page", str(page)]) == 0
     new = json.loads((out / "fig10.json").read_text())
-    assert new["command"] == report_cmd and "--only fig10" in report_cmd
+    assert new["command"] == report_cmd and re.search(r"--only \S*fig10", report_cmd)
     assert {k: v for k, v in new.items() if k not in ("command", "versions")} == old  # the numbers as they were
     text = page.read_text()
     assert "### Fig. 10: P(fall) against step height" in text and old["summary"] in text
