@@ -10,14 +10,27 @@ at their next use (some seconds, once), and nothing runs stale.
 `install()` (run by importing this module, which both packages' `__init__` do before any kernel is defined)
 puts these locators ahead of numba's own ones with the same cache folders (NUMBA_CACHE_DIR if set, else the
 package's __pycache__, else numba's user-wide folder).
+
+It also makes numba read and write each kernel's cache files under a lock (`LockedIndexDataCacheFile`). numba saves
+a new entry as: read the index, pick the first free data-file name, write the index, write the data file; two
+processes compiling the same kernel at once (a sweep's workers, the first run after an edit) can then map a
+signature to the other one's machine code, and every later run that loads it crashes (numba issues #4807 and
+#10128, open). Seen here on 2026-12-25: `python -m tools.edge_bias --workers 2` right after an edit to
+sim3d/control/observe.py left `any_contact_between` segfaulting in every process until __pycache__ was cleared.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import warnings
 from pathlib import Path
+
+try:
+    import fcntl  # POSIX; elsewhere the cache files are used unlocked, as numba does
+except ImportError:  # pragma: no cover (Windows)
+    fcntl = None
 
 from numba.core import caching
 
@@ -79,12 +92,47 @@ class UserWideLocator(_ProjectStamped, caching.UserWideCacheLocator):
     """numba's user-wide cache folder (a package folder that cannot be written)."""
 
 
+@contextlib.contextmanager
+def cache_lock(index_path: str, exclusive: bool):  # noqa: ANN201 (a context manager)
+    """An advisory lock (fcntl.flock) on `index_path`.lock for as long as the block runs: exclusive for a writer,
+    shared for readers. No lock where fcntl is missing or the lock file cannot be made (a read-only folder, from
+    which numba only reads)."""
+    if fcntl is None:
+        yield
+        return
+    try:
+        f = open(index_path + ".lock", "a+b")  # noqa: SIM115 (held across the yield)
+    except OSError:
+        yield
+        return
+    with f:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        try:
+            yield
+        finally:
+            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+
+
+class LockedIndexDataCacheFile(caching.IndexDataCacheFile):
+    """numba's index and data files of one kernel's cache, each save (index and data together) under an exclusive
+    lock and each load under a shared one (the module's docstring)."""
+
+    def save(self, key, data):  # noqa: ANN001, ANN201 (numba's signature)
+        with cache_lock(self._index_path, exclusive=True):
+            return super().save(key, data)
+
+    def load(self, key):  # noqa: ANN001, ANN201
+        with cache_lock(self._index_path, exclusive=False):
+            return super().load(key)
+
+
 LOCATORS = ((UserProvidedLocator, caching.UserProvidedCacheLocator), (InTreeLocator, caching.InTreeCacheLocator),
             (UserWideLocator, caching.UserWideCacheLocator))
 
 
 def install() -> bool:
-    """Put each project locator just ahead of the numba locator it specialises (idempotent). Returns False, with
+    """Put each project locator just ahead of the numba locator it specialises and lock the cache files
+    (LockedIndexDataCacheFile; idempotent). Returns False, with
     a warning, if this numba has no such list (a version other than the pinned one): its per-file stamps then
     stand, and tests/test_numba_cache.py fails."""
     classes = getattr(getattr(caching, "CacheImpl", None), "_locator_classes", None)  # no public API to extend it
@@ -96,6 +144,7 @@ def install() -> bool:
     for ours, base in LOCATORS:
         if ours not in classes:
             classes.insert(classes.index(base), ours)
+    caching.IndexDataCacheFile = LockedIndexDataCacheFile  # numba.core.caching.Cache builds its file by this name
     return True
 
 

@@ -50,3 +50,23 @@ def test_the_stamp_follows_every_file_of_the_project(tmp_path, monkeypatch):
 @pytest.mark.parametrize("outside", ["/usr/lib/python3/dist-packages/x.py", "<ipython-input-1>"])
 def test_files_outside_the_project_keep_numba_s_own_locators(outside):
     assert not numba_cache._in_project(outside)
+
+
+def test_cache_files_are_written_under_the_lock_and_read_back(tmp_path):
+    """A save waits while another process holds the kernel's cache lock (numba's own save is not atomic across
+    processes: numba issues #4807, #10128), and an entry saved so is loaded back."""
+    import threading
+
+    from numba.core import caching
+
+    assert caching.IndexDataCacheFile is numba_cache.LockedIndexDataCacheFile
+    cache = numba_cache.LockedIndexDataCacheFile(str(tmp_path), "kernel-1.py311", "stamp")
+    saved = threading.Event()
+    with numba_cache.cache_lock(cache._index_path, exclusive=True):  # as another process would hold it
+        t = threading.Thread(target=lambda: (cache.save(("sig", "target"), b"code"), saved.set()))
+        t.start()
+        assert not saved.wait(0.5)  # blocked on the lock
+    t.join(5.0)
+    assert saved.is_set()
+    assert cache.load(("sig", "target")) == b"code"
+    assert (tmp_path / "kernel-1.py311.nbi.lock").exists()
