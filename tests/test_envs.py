@@ -207,8 +207,8 @@ def test_step_obstacle_env_runs_the_clis_closed_loop(robot, height_mm, seed):
 
 @pytest.mark.filterwarnings(_INF_BOX)
 def test_step_obstacle_env_terminates_on_a_fall_and_never_reads_truth(monkeypatch):
-    """Always heel (c = -1) on a 14 mm step (seed 1: a fall at 3.24 s): the episode terminates with the fall's
-    reward; the
+    """Always heel (c = -1) on a 20 mm step (seed 1: a fall at 3.25 s; on 14 mm it no longer fell there once the
+    observer's pitch stopped latching onto the accelerometer's): the episode terminates with the fall's reward; the
     observation comes from the estimator and the readings only (MuJoCo's truth helpers are made to fail)."""
     import sim3d  # noqa: F401
     import sim3d.control.controller as controller
@@ -218,7 +218,7 @@ def test_step_obstacle_env_terminates_on_a_fall_and_never_reads_truth(monkeypatc
 
     monkeypatch.setattr(controller, "true_x_mm", no_truth)
     monkeypatch.setattr(controller, "true_xdot_mm_s", no_truth)
-    env = gym.make("biped_feet/StepObstacle-v0", height_mm=14.0, duration_s=6.0).unwrapped
+    env = gym.make("biped_feet/StepObstacle-v0", height_mm=20.0, duration_s=6.0).unwrapped
     env.reset(seed=1)
     heel = int(np.flatnonzero(env._act_c == -1)[0])
     steps = 0

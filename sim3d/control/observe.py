@@ -9,7 +9,8 @@ Sensed (what the filter may use):
   `foot_pitch_gain` 0.05 per tick, a 0.2 s time constant) toward the pitch the encoders give with the support foot
   flat on the ground -- section V: "the support foot is assumed to be close to flat on the ground" -- except while
   the foot-flat pitch and the gyro-carried one differ by more than a gate (`FOOT_TILT_GATE_RAD`: the foot stands
-  across an edge or rolls), when it is pulled toward the accelerometer's pitch instead (`pitch_update`). The
+  across an edge or rolls), when the gyro alone carries it, less the bias the pull has estimated (`pitch_update`).
+  The
   accelerometer's pitch (pitch_source 'imu', the filter above) sees the walk's fore-aft accelerations as tilt: its
   pitch error was 10-16 mrad RMS while walking, i.e. 2.7-3.4 mm of x over the ~250 mm lever, against 4-6 mrad
   for the foot-flat pitch (the true support-foot pitch), measured on both robots (marking time and 100 mm/s, 4 seeds,
@@ -75,9 +76,13 @@ N_TILT = T_BAD_TICKS + 1
 class ImuTiltFilter:
     """Complementary filter for torso roll and pitch (rad) at the control rate.
 
-    Each tick: integrate the gyro through the Euler-angle kinematics, then move `acc_gain` of the way toward the
-    accelerometer's tilt (acc_gain 0.02 at 100 Hz: a 0.5 s time constant, long against the walk's 0.24 s steps,
-    so the sway accelerations average out while gyro bias cannot accumulate). For the first `startup_ticks`
+    Each tick: integrate the gyro through the Euler-angle kinematics, then move the pitch `acc_gain` and the roll
+    `roll_acc_gain` of the way toward the accelerometer's tilt (pitch 0.02 at 100 Hz: a 0.5 s time constant, long
+    against the walk's 0.24 s steps, so the walk's accelerations average out while gyro bias cannot accumulate; roll
+    0.005, 2 s: the coronal rocking's lateral accelerations, a few m/s^2 at the walk's 2 Hz, read as tilt, and at
+    0.02 the roll was 31-37 mrad RMS off on both robots walking at 100 mm/s, 8-22 mrad at 0.005, seed 0, on and
+    off; the 'foot' pitch turns the gyro into the gravity frame with this roll, ROLL_ACC_GAIN). For the first
+    `startup_ticks`
     (20 = 0.2 s) the gain is `startup_gain` (0.2), so that a first reading taken while the robot settles does not
     linger. Readings that are not finite are skipped (the filter holds / integrates what it has) and counted in
     `bad_ticks`. The update is compiled (`tilt_update`) on the state vector `v`.
@@ -90,17 +95,21 @@ class ImuTiltFilter:
     bad_ticks = Slot(T_BAD_TICKS, int)
 
     def __init__(self, dt_s: float = 0.01, acc_gain: float = 0.02, startup_gain: float = 0.2,
-                 startup_ticks: int = 20) -> None:
+                 startup_ticks: int = 20, roll_acc_gain: float | None = None) -> None:
         self.dt_s, self.acc_gain, self.startup_gain, self.startup_ticks = dt_s, acc_gain, startup_gain, startup_ticks
+        self.roll_acc_gain = ROLL_ACC_GAIN if roll_acc_gain is None else roll_acc_gain
         self.v = np.zeros(N_TILT)
 
     def reset(self) -> None:
         self.v[:] = 0.0
 
     def update(self, acc_m_s2: np.ndarray, gyro_rad_s: np.ndarray) -> tuple[float, float]:
-        tilt_update(self.v, self.dt_s, self.acc_gain, self.startup_gain, self.startup_ticks,
+        tilt_update(self.v, self.dt_s, self.acc_gain, self.roll_acc_gain, self.startup_gain, self.startup_ticks,
                     np.ascontiguousarray(acc_m_s2, dtype=float), np.ascontiguousarray(gyro_rad_s, dtype=float))
         return float(self.v[T_ROLL]), float(self.v[T_PITCH])
+
+
+ROLL_ACC_GAIN = 0.005  # ImuTiltFilter's pull of the roll toward the accelerometer's, per tick (its docstring)
 
 
 @njit(cache=True)
@@ -112,8 +121,8 @@ def all_finite(a: np.ndarray) -> bool:
 
 
 @njit(cache=True)
-def tilt_update(v: np.ndarray, dt_s: float, acc_gain: float, startup_gain: float, startup_ticks: int,
-                acc: np.ndarray, gyr: np.ndarray) -> None:
+def tilt_update(v: np.ndarray, dt_s: float, acc_gain: float, roll_acc_gain: float, startup_gain: float,
+                startup_ticks: int, acc: np.ndarray, gyr: np.ndarray) -> None:
     """One ImuTiltFilter tick on its state vector v (T_* slots)."""
     acc_ok = all_finite(acc) and math.sqrt(((0.0 + acc[0] * acc[0]) + acc[1] * acc[1]) + acc[2] * acc[2]) > 1.0
     gyr_ok = all_finite(gyr)
@@ -133,9 +142,9 @@ def tilt_update(v: np.ndarray, dt_s: float, acc_gain: float, startup_gain: float
         pitch += dt_s * (cr * q - sr * r)
     if acc_ok:
         ar, ap = _tilt_from_acc(acc[0], acc[1], acc[2])
-        k = startup_gain if v[T_TICKS] < startup_ticks else acc_gain
-        roll += k * (ar - roll)
-        pitch += k * (ap - pitch)
+        starting = v[T_TICKS] < startup_ticks
+        roll += (startup_gain if starting else roll_acc_gain) * (ar - roll)
+        pitch += (startup_gain if starting else acc_gain) * (ap - pitch)
     v[T_ROLL], v[T_PITCH] = roll, pitch
     v[T_TICKS] += 1.0
 
@@ -192,7 +201,7 @@ class KinematicObserver:
         self._feet_of = {s: (self._foot_fid[s], self._foot_fid[o], d.oMf[self._foot_fid[s]], d.oMf[self._foot_fid[o]],
                              self._centre[s], self._centre[o]) for s, o in (("l", "r"), ("r", "l"))}
         self._vcom = d.vcom[0]
-        self._pitch_foot = np.zeros(3)  # the 'foot' pitch filter's state: [pitch (rad), started, foot tilted]
+        self._pitch_foot = np.zeros(N_PITCH)  # the 'foot' pitch filter's state (pitch_update, P_* slots)
         n = len(self.spec.actuator_names)
         self._prev_enc = np.zeros(n)  # the last finite encoder reading, for the joint rates, if _has_prev
         self._has_prev = False
@@ -214,7 +223,12 @@ class KinematicObserver:
     @property
     def support_foot_tilted(self) -> bool:
         """Whether, at the last tick, the support foot's flat-foot pitch disagreed with the gyro's (pitch_update)."""
-        return bool(self._pitch_foot[2])
+        return bool(self._pitch_foot[P_TILTED])
+
+    @property
+    def gyro_pitch_bias_rad_s(self) -> float:
+        """The 'foot' pitch filter's estimate of the gyro's pitch-rate bias (rad/s; pitch_update)."""
+        return float(self._pitch_foot[P_BIAS])
 
     def foot_flat_pitch_rad(self, encoders_rad: np.ndarray, support: str) -> float:
         """Torso pitch (rad, the Ry of rot_rp) that puts the support foot's sole flat, from the encoders alone."""
@@ -234,8 +248,8 @@ class KinematicObserver:
         acc = np.ascontiguousarray(readings.imu_acc_m_s2, dtype=float)
         gyro = np.ascontiguousarray(readings.imu_gyro_rad_s, dtype=float)
         enc = np.ascontiguousarray(readings.encoders_rad, dtype=float)
-        ok = observe_start(tilt.v, tilt.dt_s, tilt.acc_gain, tilt.startup_gain, tilt.startup_ticks, acc, gyro, enc,
-                           q, self.kin.actuator_q_idx)
+        ok = observe_start(tilt.v, tilt.dt_s, tilt.acc_gain, tilt.roll_acc_gain, tilt.startup_gain,
+                           tilt.startup_ticks, acc, gyro, enc, q, self.kin.actuator_q_idx)
         enc_ok, gyro_ok = bool(ok & ENC_OK), bool(ok & GYRO_OK)
         foot_pitch = self.pitch_source == "foot"
         fid, other, sup_pose, other_pose, centre, other_centre = self._feet_of[support]
@@ -244,7 +258,7 @@ class KinematicObserver:
         moving = enc_ok and self.velocity and self._has_prev and gyro_ok
         pitch = observe_pose(self._pitch_foot, foot_pitch, has_ref, foot_rot, tilt.v, gyro_ok, enc_ok, moving, gyro,
                              enc, self._prev_enc, q, v, self.kin.actuator_v_idx, tilt.dt_s, self.foot_pitch_gain,
-                             self.foot_tilt_gate_rad, tilt.acc_gain)
+                             self.foot_tilt_gate_rad)
         roll = float(tilt.v[T_ROLL])
         self._last_pitch_rad = pitch
         self._has_prev = enc_ok  # no joint rates across a lost reading
@@ -274,11 +288,12 @@ ENC_OK, GYRO_OK, ACC_OK = 1, 2, 4  # observe_start's bits: the encoders / gyro /
 
 
 @njit(cache=True)
-def observe_start(tv: np.ndarray, dt_s: float, acc_gain: float, startup_gain: float, startup_ticks: int,
-                  acc: np.ndarray, gyro: np.ndarray, enc: np.ndarray, q: np.ndarray, q_idx: np.ndarray) -> int:
+def observe_start(tv: np.ndarray, dt_s: float, acc_gain: float, roll_acc_gain: float, startup_gain: float,
+                  startup_ticks: int, acc: np.ndarray, gyro: np.ndarray, enc: np.ndarray, q: np.ndarray,
+                  q_idx: np.ndarray) -> int:
     """The tilt filter's tick (tilt_update on tv) and, when the encoders read numbers, q upright at the origin with
     the joints at the encoder angles (upright_q); returns the ENC_OK | GYRO_OK | ACC_OK bits that hold."""
-    tilt_update(tv, dt_s, acc_gain, startup_gain, startup_ticks, acc, gyro)
+    tilt_update(tv, dt_s, acc_gain, roll_acc_gain, startup_gain, startup_ticks, acc, gyro)
     ok = 0
     if all_finite(enc):
         upright_q(q, enc, q_idx)
@@ -293,16 +308,16 @@ def observe_start(tv: np.ndarray, dt_s: float, acc_gain: float, startup_gain: fl
 @njit(cache=True)
 def observe_pose(pitch_state: np.ndarray, foot_pitch: bool, has_ref: bool, foot_rot: np.ndarray, tv: np.ndarray,
                  gyro_ok: bool, enc_ok: bool, moving: bool, gyro: np.ndarray, enc: np.ndarray, prev_enc: np.ndarray,
-                 q: np.ndarray, v: np.ndarray, v_idx: np.ndarray, dt_s: float, gain: float, tilt_gate_rad: float,
-                 imu_gain: float) -> float:
+                 q: np.ndarray, v: np.ndarray, v_idx: np.ndarray, dt_s: float, gain: float,
+                 tilt_gate_rad: float) -> float:
     """The torso pitch (the 'foot' pitch filter's, pitch_update, pulled toward the foot-flat pitch of the support
-    foot's rotation foot_rot in an upright base's frame when has_ref and the foot seems flat, else toward the tilt
-    filter's; or the tilt filter's) and, with the encoders read, q and v for it (tilted_state); returns the pitch
+    foot's rotation foot_rot in an upright base's frame when has_ref and the foot seems flat, else carried by the
+    gyro; or the tilt filter's) and, with the encoders read, q and v for it (tilted_state); returns the pitch
     (rad)."""
     roll, pitch = tv[T_ROLL], tv[T_PITCH]
     if foot_pitch:
         ref = foot_flat_pitch(foot_rot) if has_ref else math.nan
-        pitch = pitch_update(pitch_state, ref, pitch, gyro_ok, gyro, roll, dt_s, gain, tilt_gate_rad, imu_gain)
+        pitch = pitch_update(pitch_state, ref, pitch, gyro_ok, gyro, roll, dt_s, gain, tilt_gate_rad)
     if enc_ok:
         tilted_state(q, v, roll, pitch, enc, prev_enc, gyro, v_idx, dt_s, moving)
     return pitch
@@ -347,34 +362,72 @@ def upright_q(q: np.ndarray, enc: np.ndarray, q_idx: np.ndarray) -> None:
 # had to hide and so dragged the pitch onto a tilted sole): Nao-like, no gate +3.3 / +3.6 mm (on / off) on the edge,
 # 8 mrad -1.2 / +0.9 mm, 0.2 mm RMS flat either way; Cycloid-like, no gate +2.1 / +2.3 mm, 8 mrad -0.2 / +0.7 mm,
 # 0.4-0.5 mm RMS flat (0.5-0.6 mm without the gate). Before, with the sampled gyro, the gate made the Cycloid's flat
-# tracking worse (its accelerometer pitch is biased while walking) and it had none.
+# tracking worse (its accelerometer pitch is biased while walking) and it had none. (Those numbers are from before
+# the walk at the commanded speed and from when an open gate pulled toward the accelerometer; with the gyro carrying
+# the pitch across the edge, pitch_update, `python -m tools.edge_bias --seeds 20` gives -0.10 / -0.08 mm on the
+# edge for the Nao-like and -0.40 / -0.37 for the Cycloid-like, on / off.)
 FOOT_TILT_GATE_RAD: dict[str, float] = {"nao_like": 0.008, "cycloid_like": 0.008}
+
+
+# The 'foot' pitch filter's state slots (pitch_update): the pitch (rad), whether it has started, whether the support
+# foot is held as not flat this tick, the ticks since the start, the gyro's pitch-rate bias estimate (rad/s)
+P_PITCH, P_STARTED, P_TILTED, P_TICKS, P_BIAS = range(5)
+N_PITCH = P_BIAS + 1
+
+# For the first GATE_START_TICKS (0.5 s) there is no gate: the pitch is pulled toward the foot-flat one whatever
+# their difference. A perturbed reset can leave a sole off the floor by a fraction of a degree; the filter's first
+# value (the foot-flat pitch then) is off by that, and once the foot settled flat the gate would hold the difference
+# as a tilted foot for good.
+GATE_START_TICKS = 50
+# While the gate is open the pitch is carried by the gyro alone (less its estimated bias), for at most
+# GATE_MAX_TICKS in a row (2 s: longer than a sole stands across an edge, the Nao-like's 162 mm sole over a 2 mm edge
+# up to 1.2 s); a disagreement that outlasts it is taken for the pitch's own error and pulled toward the foot-flat
+# pitch (section V's assumption) again.
+GATE_MAX_TICKS = 200
+# The gyro's bias is estimated while the foot is flat (the pull's integral: bias -= BIAS_GAIN * innovation each
+# tick, rad/s per rad of innovation; with the 0.05 pull a loop of about 1 s), so that the gyro can carry the pitch
+# across an edge under SENSOR_NOISE's 0.01 rad/s bias.
+BIAS_GAIN = 0.02
 
 
 @njit(cache=True)
 def pitch_update(state: np.ndarray, ref: float, imu_pitch: float, gyro_ok: bool, gyro: np.ndarray, roll: float,
-                 dt_s: float, gain: float, tilt_gate_rad: float, imu_gain: float) -> float:
-    """The 'foot' pitch filter (state: [pitch, started, foot tilted]): the gyro's pitch rate integrated (not when
-    gyro_ok is False), then pulled by `gain` toward the foot-flat pitch `ref` (NaN: none this tick) while the two
-    agree within tilt_gate_rad. Where they differ by more, the support foot is not flat (it stands across an edge,
-    or rolls on its toe or heel: the encoders then put the torso where a flat foot would have it, the gyro does not
-    follow) and the pitch is pulled by `imu_gain` toward the accelerometer's (`imu_pitch`, the tilt filter's)
-    instead, as with pitch_source 'imu'; state[2] says which (1: not flat). Its first value is ref, or the IMU's
-    pitch without one. Returns the new pitch (rad)."""
-    if state[1] == 0.0:
-        state[0], state[1] = (imu_pitch if math.isnan(ref) else ref), 1.0
-        return state[0]
+                 dt_s: float, gain: float, tilt_gate_rad: float) -> float:
+    """The 'foot' pitch filter (state: the P_* slots). The gyro's pitch rate, turned into the gravity frame with the
+    tilt filter's roll and less the estimated bias, is integrated (not when gyro_ok is False); then, while the
+    foot-flat pitch `ref` (NaN: none this tick) and the carried pitch agree within tilt_gate_rad, the pitch is pulled
+    by `gain` toward ref and the bias is corrected (BIAS_GAIN). Where they differ by more, the support foot is not
+    flat (it stands across an edge, or rolls on its toe or heel: the encoders then put the torso where a flat foot
+    would have it, the gyro does not follow): P_TILTED is set and the gyro alone carries the pitch, for at most
+    GATE_MAX_TICKS ticks in a row (and with no gyro reading, or within GATE_START_TICKS of the start, the pull goes
+    on regardless). Its first value is ref, or the accelerometer's pitch (`imu_pitch`) without one. Returns the new
+    pitch (rad).
+
+    Before (commit a2afd8e) an open gate pulled the pitch toward the accelerometer's, and it latched: the
+    Cycloid-like's accelerometer pitch is 20-25 mrad off while it walks with the controller on (the walk's
+    accelerations read as tilt), the pull took the pitch there while its sole straddled a 2 mm edge, and on top of
+    the step, its foot flat and the foot-flat pitch right to 1 mrad, the two still differed by more than the gate:
+    open 92 % of those ticks, the pitch 27 mrad and x 5 mm off (4 seeds, instrumented). The gyro alone needs the
+    roll it is turned with: with the tilt filter's roll at its old gain the Cycloid-like's pitch drifted 7 mrad/s
+    (its torso yaws at 0.66 rad/s RMS; 1 mrad/s with the true roll), hence ROLL_ACC_GAIN."""
+    if state[P_STARTED] == 0.0:
+        state[P_PITCH], state[P_STARTED] = (imu_pitch if math.isnan(ref) else ref), 1.0
+        return state[P_PITCH]
+    state[P_TICKS] += 1.0
     if gyro_ok:
-        state[0] += dt_s * (math.cos(roll) * gyro[1] - math.sin(roll) * gyro[2])
-    if not math.isnan(ref):
-        innovation = ref - state[0]
-        if abs(innovation) > tilt_gate_rad:
-            state[2] = 1.0
-            state[0] += imu_gain * (imu_pitch - state[0])
-        else:
-            state[2] = 0.0
-            state[0] += gain * innovation
-    return state[0]
+        state[P_PITCH] += dt_s * (math.cos(roll) * gyro[1] - math.sin(roll) * gyro[2] - state[P_BIAS])
+    if math.isnan(ref):
+        return state[P_PITCH]
+    innovation = ref - state[P_PITCH]
+    if abs(innovation) > tilt_gate_rad and state[P_TICKS] > GATE_START_TICKS and gyro_ok:
+        state[P_TILTED] += 1.0  # ticks in a row: the gyro alone
+        if state[P_TILTED] <= GATE_MAX_TICKS:
+            return state[P_PITCH]
+    else:
+        state[P_TILTED] = 0.0
+        state[P_BIAS] -= BIAS_GAIN * innovation
+    state[P_PITCH] += gain * innovation
+    return state[P_PITCH]
 
 
 @njit(cache=True)
