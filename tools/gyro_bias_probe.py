@@ -8,7 +8,8 @@ the swing foot is placed in the ground frame of the observer's torso pitch (swin
 target w = x / 1.2 takes the estimated x (w_rule_x "estimate"). Per variant the run prints when it fell (or not),
 the mean and standard deviation of the observer's pitch minus the true torso pitch (deg, after the first second),
 the mean x_est - x_true (mm) and the fraction of ticks on which the observer's foot-tilt gate held (the pitch then
-follows the accelerometer filter instead of the flat support foot; sim3d.control.observe). Nao-like, flat ground,
+follows the gyro alone, less the bias it has estimated, instead of the flat support foot; before commit 66d8eda it
+followed the accelerometer filter; sim3d.control.observe.pitch_update). Nao-like, flat ground,
 100 mm/s forward; ground truth is read for this report only.
 """
 
