@@ -99,3 +99,52 @@ def test_observer_nan_encoders_and_bad_options():
     assert math.isfinite(obs.observe(good, "r").xdot_kin_mm_s)
     with pytest.raises(ValueError, match="valid"):
         KinematicObserver("nao_like", pitch_source="guess")
+
+
+def _pitch_filter_run(state, ticks, ref, imu_pitch, gyro_y, gyro_ok=True):
+    """Run the 'foot' pitch filter for `ticks` ticks on constant inputs (roll 0, the observer's gains); the pitch."""
+    from sim3d.control.observe import FOOT_TILT_GATE_RAD, pitch_update
+
+    gyro = np.array([0.0, gyro_y, 0.0])
+    for _ in range(ticks):
+        p = pitch_update(state, ref, imu_pitch, gyro_ok, gyro, 0.0, 0.01, 0.05, FOOT_TILT_GATE_RAD["nao_like"])
+    return p
+
+
+def test_pitch_filter_carries_the_gyro_across_a_tilted_foot_and_never_latches_on_the_accelerometer():
+    """A sole across an edge (the foot-flat pitch 25 mrad off) while the accelerometer reads 25 mrad the other way
+    (the walk's accelerations): the torso's true pitch stays 0 and so does the filter's (it pulled toward the
+    accelerometer before commit 66d8eda and then held the gate open once the foot was flat again); back on a flat
+    foot the gate closes."""
+    from sim3d.control.observe import GATE_START_TICKS, N_PITCH, P_TILTED
+
+    state = np.zeros(N_PITCH)
+    assert _pitch_filter_run(state, GATE_START_TICKS + 10, 0.0, -0.025, 0.0) == pytest.approx(0.0, abs=1e-12)
+    p = _pitch_filter_run(state, 40, 0.025, -0.025, 0.0)  # the foot tilted: the gyro (0) alone
+    assert abs(p) < 1e-9 and state[P_TILTED] == 40
+    p = _pitch_filter_run(state, 5, 0.0, -0.025, 0.0)  # flat again
+    assert abs(p) < 1e-9 and state[P_TILTED] == 0
+
+
+def test_pitch_filter_learns_the_gyro_bias_while_the_foot_is_flat():
+    """A gyro reading 0.01 rad/s too much (SENSOR_NOISE's bias) on a still torso with a flat foot: the filter's bias
+    estimate approaches it, so that the gyro can carry the pitch over a tilted foot without running off."""
+    from sim3d.control.observe import N_PITCH, P_BIAS
+
+    state = np.zeros(N_PITCH)
+    _pitch_filter_run(state, 2000, 0.0, 0.0, 0.01)  # 20 s
+    assert state[P_BIAS] == pytest.approx(0.01, rel=0.05)
+    p = _pitch_filter_run(state, 100, 0.03, 0.0, 0.01)  # then 1 s on a tilted foot: the biased gyro alone
+    assert abs(p) < 0.002  # 10 mrad without the bias estimate
+
+
+def test_pitch_filter_does_not_latch_on_its_first_value():
+    """The filter's first value is the foot-flat pitch of the first reading; a sole that starts off the floor by a
+    fraction of a degree (a perturbed reset) makes it 15 mrad off. Within the start-up the pull brings the pitch to
+    the settled foot's, so the gate does not hold the difference as a tilted foot."""
+    from sim3d.control.observe import GATE_START_TICKS, N_PITCH, P_TILTED
+
+    state = np.zeros(N_PITCH)
+    _pitch_filter_run(state, 1, 0.015, 0.0, 0.0)
+    p = _pitch_filter_run(state, GATE_START_TICKS + 50, 0.0, 0.0, 0.0)
+    assert abs(p) < 1e-3 and state[P_TILTED] == 0

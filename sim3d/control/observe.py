@@ -398,9 +398,9 @@ def pitch_update(state: np.ndarray, ref: float, imu_pitch: float, gyro_ok: bool,
     foot-flat pitch `ref` (NaN: none this tick) and the carried pitch agree within tilt_gate_rad, the pitch is pulled
     by `gain` toward ref and the bias is corrected (BIAS_GAIN). Where they differ by more, the support foot is not
     flat (it stands across an edge, or rolls on its toe or heel: the encoders then put the torso where a flat foot
-    would have it, the gyro does not follow): P_TILTED is set and the gyro alone carries the pitch, for at most
-    GATE_MAX_TICKS ticks in a row (and with no gyro reading, or within GATE_START_TICKS of the start, the pull goes
-    on regardless). Its first value is ref, or the accelerometer's pitch (`imu_pitch`) without one. Returns the new
+    would have it, the gyro does not follow): P_TILTED counts the ticks in a row and the gyro alone carries the
+    pitch, for at most GATE_MAX_TICKS of them (with no gyro reading the pull goes on regardless, and within
+    GATE_START_TICKS of the start there is no gate). Its first value is ref, or the accelerometer's pitch (`imu_pitch`) without one. Returns the new
     pitch (rad).
 
     Before (commit a2afd8e) an open gate pulled the pitch toward the accelerometer's, and it latched: the
@@ -419,13 +419,14 @@ def pitch_update(state: np.ndarray, ref: float, imu_pitch: float, gyro_ok: bool,
     if math.isnan(ref):
         return state[P_PITCH]
     innovation = ref - state[P_PITCH]
-    if abs(innovation) > tilt_gate_rad and state[P_TICKS] > GATE_START_TICKS and gyro_ok:
-        state[P_TILTED] += 1.0  # ticks in a row: the gyro alone
-        if state[P_TILTED] <= GATE_MAX_TICKS:
-            return state[P_PITCH]
+    if abs(innovation) > tilt_gate_rad and state[P_TICKS] > GATE_START_TICKS:
+        state[P_TILTED] += 1.0  # ticks in a row
+        if gyro_ok and state[P_TILTED] <= GATE_MAX_TICKS:
+            return state[P_PITCH]  # the gyro alone
     else:
         state[P_TILTED] = 0.0
-        state[P_BIAS] -= BIAS_GAIN * innovation
+        if gyro_ok:  # the bias of a rate it read
+            state[P_BIAS] -= BIAS_GAIN * innovation
     state[P_PITCH] += gain * innovation
     return state[P_PITCH]
 
