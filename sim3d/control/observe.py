@@ -400,8 +400,8 @@ def pitch_update(state: np.ndarray, ref: float, imu_pitch: float, gyro_ok: bool,
     flat (it stands across an edge, or rolls on its toe or heel: the encoders then put the torso where a flat foot
     would have it, the gyro does not follow): P_TILTED counts the ticks in a row and the gyro alone carries the
     pitch, for at most GATE_MAX_TICKS of them (with no gyro reading the pull goes on regardless, and within
-    GATE_START_TICKS of the start there is no gate). Its first value is ref, or the accelerometer's pitch (`imu_pitch`) without one. Returns the new
-    pitch (rad).
+    GATE_START_TICKS of the start there is no gate). Its first value is ref, or the accelerometer's pitch
+    (`imu_pitch`) without one. Returns the new pitch (rad).
 
     Before (commit a2afd8e) an open gate pulled the pitch toward the accelerometer's, and it latched: the
     Cycloid-like's accelerometer pitch is 20-25 mrad off while it walks with the controller on (the walk's
