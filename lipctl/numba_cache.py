@@ -95,14 +95,17 @@ class UserWideLocator(_ProjectStamped, caching.UserWideCacheLocator):
 @contextlib.contextmanager
 def cache_lock(index_path: str, exclusive: bool):  # noqa: ANN201 (a context manager)
     """An advisory lock (fcntl.flock) on `index_path`.lock for as long as the block runs: exclusive for a writer,
-    shared for readers. No lock where fcntl is missing or the lock file cannot be made (a read-only folder, from
-    which numba only reads)."""
-    if fcntl is None:
-        yield
-        return
-    try:
-        f = open(index_path + ".lock", "a+b")  # noqa: SIM115 (held across the yield)
-    except OSError:
+    shared for readers. A lock file that cannot be made or written (a read-only folder) is opened for reading, on
+    which flock works as well; no lock where fcntl is missing or the file cannot be opened at all."""
+    f = None
+    if fcntl is not None:
+        for mode in ("a+b", "rb"):
+            try:
+                f = open(index_path + ".lock", mode)  # noqa: SIM115 (held across the yield)
+                break
+            except OSError:
+                continue
+    if f is None:
         yield
         return
     with f:
@@ -135,6 +138,7 @@ def install() -> bool:
     (LockedIndexDataCacheFile; idempotent). Returns False, with
     a warning, if this numba has no such list (a version other than the pinned one): its per-file stamps then
     stand, and tests/test_numba_cache.py fails."""
+    caching.IndexDataCacheFile = LockedIndexDataCacheFile  # numba.core.caching.Cache builds its file by this name
     classes = getattr(getattr(caching, "CacheImpl", None), "_locator_classes", None)  # no public API to extend it
     if not isinstance(classes, list) or not all(base in classes for _, base in LOCATORS):
         warnings.warn("lipctl.numba_cache: this numba's cache locators are not the expected ones; a kernel may "
@@ -144,7 +148,6 @@ def install() -> bool:
     for ours, base in LOCATORS:
         if ours not in classes:
             classes.insert(classes.index(base), ours)
-    caching.IndexDataCacheFile = LockedIndexDataCacheFile  # numba.core.caching.Cache builds its file by this name
     return True
 
 

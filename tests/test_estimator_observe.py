@@ -148,3 +148,20 @@ def test_pitch_filter_does_not_latch_on_its_first_value():
     _pitch_filter_run(state, 1, 0.015, 0.0, 0.0)
     p = _pitch_filter_run(state, GATE_START_TICKS + 50, 0.0, 0.0, 0.0)
     assert abs(p) < 1e-3 and state[P_TILTED] == 0
+
+
+def test_pitch_filter_pulls_again_after_the_gate_s_limit_and_without_a_gyro():
+    """A disagreement beyond the gate that outlasts GATE_MAX_TICKS is taken for the pitch's own error (pulled toward
+    the foot-flat pitch again); without a gyro reading nothing can carry the pitch, so the pull goes on at once."""
+    from sim3d.control.observe import GATE_MAX_TICKS, GATE_START_TICKS, N_PITCH, P_TILTED
+
+    state = np.zeros(N_PITCH)
+    _pitch_filter_run(state, GATE_START_TICKS + 1, 0.0, 0.0, 0.0)
+    assert abs(_pitch_filter_run(state, GATE_MAX_TICKS, 0.03, 0.0, 0.0)) < 1e-12  # the gyro alone
+    assert _pitch_filter_run(state, 1, 0.03, 0.0, 0.0) == pytest.approx(0.05 * 0.03)  # pulled: the limit is past
+    assert state[P_TILTED] == GATE_MAX_TICKS + 1
+    p = _pitch_filter_run(state, 100, 0.03, 0.0, 0.0)  # within the gate once pulled there: held flat again
+    assert p == pytest.approx(0.03, abs=2e-3) and state[P_TILTED] == 0
+    state = np.zeros(N_PITCH)
+    _pitch_filter_run(state, GATE_START_TICKS + 1, 0.0, 0.0, 0.0)
+    assert _pitch_filter_run(state, 1, 0.03, 0.0, 0.0, gyro_ok=False) == pytest.approx(0.05 * 0.03)

@@ -7,8 +7,9 @@ The open-loop walk (`--controller off`) still reads the estimate in two places (
 the swing foot is placed in the ground frame of the observer's torso pitch (swing_frame "ground", issue 20) and its
 target w = x / 1.2 takes the estimated x (w_rule_x "estimate"). Per variant the run prints when it fell (or not),
 the mean and standard deviation of the observer's pitch minus the true torso pitch (deg, after the first second),
-the mean x_est - x_true (mm) and the fraction of ticks on which the observer's foot-tilt gate held (the pitch then
-follows the gyro alone, less the bias it has estimated, instead of the flat support foot; before commit 66d8eda it
+the mean x_est - x_true (mm) and the fraction of ticks on which the observer's foot-tilt gate held (the foot-flat
+pitch disagreed beyond the gate: the pitch then follows the gyro alone, less the bias it has estimated, for up to
+2 s, after which the pull toward the flat support foot resumes while the count goes on; before commit 66d8eda it
 followed the accelerometer filter; sim3d.control.observe.pitch_update). Nao-like, flat ground,
 100 mm/s forward; ground truth is read for this report only.
 """
@@ -41,9 +42,9 @@ def run(bias_deg_s: float, seed: int, seconds: float, swing_frame: str, w_rule_x
         scenario.before_tick(walker, k)
         fell = walker.tick()
         _, pitch_true_rad, _ = walker.phys.truth.torso_rpy_rad()
-        state = walker.loop.obs._pitch_foot  # [pitch (rad), started, foot tilted]
-        pitch_err_rad.append(state[0] - pitch_true_rad)
-        gated += bool(state[2])
+        obs = walker.loop.obs
+        pitch_err_rad.append(obs.pitch_rad - pitch_true_rad)
+        gated += obs.support_foot_tilted
         if walker.last.x_true_mm is not None:
             x_err_mm.append(walker.last.x_est_mm - walker.last.x_true_mm)
         if fell or scenario.after_tick(walker, k):

@@ -10,8 +10,7 @@ Sensed (what the filter may use):
   flat on the ground -- section V: "the support foot is assumed to be close to flat on the ground" -- except while
   the foot-flat pitch and the gyro-carried one differ by more than a gate (`FOOT_TILT_GATE_RAD`: the foot stands
   across an edge or rolls), when the gyro alone carries it, less the bias the pull has estimated (`pitch_update`).
-  The
-  accelerometer's pitch (pitch_source 'imu', the filter above) sees the walk's fore-aft accelerations as tilt: its
+  The accelerometer's pitch (pitch_source 'imu', the filter above) sees the walk's fore-aft accelerations as tilt: its
   pitch error was 10-16 mrad RMS while walking, i.e. 2.7-3.4 mm of x over the ~250 mm lever, against 4-6 mrad
   for the foot-flat pitch (the true support-foot pitch), measured on both robots (marking time and 100 mm/s, 4 seeds,
   prods; at commit 7f918d9, before the gait's speed calibration). Roll stays from the accelerometer: the feet roll
@@ -80,12 +79,11 @@ class ImuTiltFilter:
     `roll_acc_gain` of the way toward the accelerometer's tilt (pitch 0.02 at 100 Hz: a 0.5 s time constant, long
     against the walk's 0.24 s steps, so the walk's accelerations average out while gyro bias cannot accumulate; roll
     0.005, 2 s: the coronal rocking's lateral accelerations, a few m/s^2 at the walk's 2 Hz, read as tilt, and at
-    0.02 the roll was 31-37 mrad RMS off on both robots walking at 100 mm/s, 8-22 mrad at 0.005, seed 0, on and
-    off; the 'foot' pitch turns the gyro into the gravity frame with this roll, ROLL_ACC_GAIN). For the first
-    `startup_ticks`
-    (20 = 0.2 s) the gain is `startup_gain` (0.2), so that a first reading taken while the robot settles does not
-    linger. Readings that are not finite are skipped (the filter holds / integrates what it has) and counted in
-    `bad_ticks`. The update is compiled (`tilt_update`) on the state vector `v`.
+    0.02 the roll was 31-37 mrad RMS off on both robots walking at 100 mm/s, 11-22 mrad at 0.005, seed 0, the
+    controller on; the 'foot' pitch turns the gyro into the gravity frame with this roll, ROLL_ACC_GAIN). For the
+    first `startup_ticks` (20 = 0.2 s) the gain is `startup_gain` (0.2), so that a first reading taken while the
+    robot settles does not linger. Readings that are not finite are skipped (the filter holds / integrates what it
+    has) and counted in `bad_ticks`. The update is compiled (`tilt_update`) on the state vector `v`.
     """
 
     roll = Slot(T_ROLL)
@@ -369,8 +367,10 @@ def upright_q(q: np.ndarray, enc: np.ndarray, q_idx: np.ndarray) -> None:
 FOOT_TILT_GATE_RAD: dict[str, float] = {"nao_like": 0.008, "cycloid_like": 0.008}
 
 
-# The 'foot' pitch filter's state slots (pitch_update): the pitch (rad), whether it has started, whether the support
-# foot is held as not flat this tick, the ticks since the start, the gyro's pitch-rate bias estimate (rad/s)
+# The 'foot' pitch filter's state slots (pitch_update): the pitch (rad), whether it has started, for how many ticks
+# in a row the foot-flat pitch has disagreed with it beyond the gate (0: the foot is held as flat; the count goes
+# on after GATE_MAX_TICKS, when the pull has resumed, and on ticks without a gyro reading), the ticks since the
+# start, the gyro's pitch-rate bias estimate (rad/s)
 P_PITCH, P_STARTED, P_TILTED, P_TICKS, P_BIAS = range(5)
 N_PITCH = P_BIAS + 1
 
@@ -385,8 +385,11 @@ GATE_START_TICKS = 50
 # pitch (section V's assumption) again.
 GATE_MAX_TICKS = 200
 # The gyro's bias is estimated while the foot is flat (the pull's integral: bias -= BIAS_GAIN * innovation each
-# tick, rad/s per rad of innovation; with the 0.05 pull a loop of about 1 s), so that the gyro can carry the pitch
-# across an edge under SENSOR_NOISE's 0.01 rad/s bias.
+# tick, rad/s per rad of innovation; with the 0.05 pull it settles in about 2.3 s), so that the gyro can carry the
+# pitch across an edge under SENSOR_NOISE's 0.01 rad/s bias. A bias above gate x pull / dt (0.04 rad/s, 2.3 deg/s)
+# holds the pitch beyond the gate before it is learnt: the gate stays open, and after GATE_MAX_TICKS the pull holds
+# the pitch (README, known limitations). The bias is also corrected during the first GATE_START_TICKS, from a first
+# value that may be off (a few mrad/s for some seconds after a perturbed start); both left for a re-baseline.
 BIAS_GAIN = 0.02
 
 
@@ -408,8 +411,9 @@ def pitch_update(state: np.ndarray, ref: float, imu_pitch: float, gyro_ok: bool,
     accelerations read as tilt), the pull took the pitch there while its sole straddled a 2 mm edge, and on top of
     the step, its foot flat and the foot-flat pitch right to 1 mrad, the two still differed by more than the gate:
     open 92 % of those ticks, the pitch 27 mrad and x 5 mm off (4 seeds, instrumented). The gyro alone needs the
-    roll it is turned with: with the tilt filter's roll at its old gain the Cycloid-like's pitch drifted 7 mrad/s
-    (its torso yaws at 0.66 rad/s RMS; 1 mrad/s with the true roll), hence ROLL_ACC_GAIN."""
+    roll it is turned with: with the tilt filter's roll at its old gain the Cycloid-like's gyro-integrated pitch
+    drifted 6.9 mrad/s on a 2 mm step trial with the controller on and 4.3 mrad/s on a flat walk at 100 mm/s (seed
+    0; 1.1 and 0.7 with the true roll; its torso yaws at 0.66 rad/s RMS), hence ROLL_ACC_GAIN."""
     if state[P_STARTED] == 0.0:
         state[P_PITCH], state[P_STARTED] = (imu_pitch if math.isnan(ref) else ref), 1.0
         return state[P_PITCH]
