@@ -275,19 +275,19 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
             step_t, step_loaded, step_x, step_w, step_v = [], [], [], [], []
         sup, swg = gait.support, gait.swing
         swing_target_mm = 1e3 * float(gait.last_foot_targets[swg][0])
-        last: dict[str, float] = {}  # the last sample's swing-foot load (N), for the tick's swing flag
+        swing_fz = math.nan  # the last sample's swing-foot load (N), for the tick's swing flag
 
-        def sample(sup: str = sup, swg: str = swg, last: dict = last,  # this tick's values, bound now
+        def sample(sup: str = sup, swg: str = swg,  # this tick's values, bound now
                    step_t: list = step_t, step_loaded: list = step_loaded, step_x: list = step_x,
                    step_w: list = step_w, step_v: list = step_v) -> None:
-            nonlocal com_prev
+            nonlocal com_prev, swing_fz
             # after mj_step, positions, CoM and contact forces are all of the state 1 ms before qpos: consistent
             t_s = phys.time_s - spec.physics_dt_s
             feet = phys.truth.feet_contact_sums()
             heading, c_w = support_frame_m(d, foot_body[sup], centre[sup])
             com = d.subtree_com[torso]
             x = float((com - c_w) @ heading)
-            swing_fz = last["swing_fz"] = feet[swg][2]
+            swing_fz = feet[swg][2]
             Rs = d.xmat[foot_body[swg]].reshape(3, 3)
             step_t.append(t_s)
             step_loaded.append(swing_fz >= CONTACT_FRAC * weight_n)
@@ -311,7 +311,6 @@ def record_walk(robot: str, goal: str, seed: int, seconds: float) -> WalkRecord:
         # one control tick, the truth sampled after every 1 ms physics step (the gyro's mean rate over the tick,
         # as in the scenarios: stepping 1 ms at a time without after_each would give the observer 1 ms means)
         phys.step(spec.control_steps, after_each=sample)
-        swing_fz = last["swing_fz"]
         rec.swing_target_mm.append(swing_target_mm)
         rec.swing_encoders_mm.append(gait.ankle_x_mm(phys.encoders_rad(), swg))
         rec.swing_tick.append(bool(phys.time_s > SETTLE_S and 0.0 < gait.swing_fraction() < 1.0

@@ -212,15 +212,15 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
     s[S_COP_Y] = cop
     on_other_foot = (not math.isnan(cop)) and (cop < 0.0 if s[S_SUPPORT] == 0.0 else cop > 0.0)
     switched = (on_other_foot and s[S_TP] >= p[P_SWITCH_FRAC] * ts) or s[S_TP] >= p[P_TIMEOUT_STEPS] * ts
+    sup_ax = sup_az = math.nan  # ground frame: where the encoders put this tick's support ankle (after any switch)
+    if has_pitch:
+        i = leg_idx[1 - int(s[S_SUPPORT]) if switched else int(s[S_SUPPORT])]
+        sup_ax, _, sup_az = ankle_kernel(p[P_THIGH], p[P_TIBIA], p[P_ROLL_TO_PITCH], enc[i[1]], enc[i[2]], enc[i[3]])
     if switched:
         if not on_other_foot:
             s[S_TIMEOUTS] += 1.0
-        new_support_x_m = math.nan
-        if has_pitch:  # the ground frame: the plan re-synchronised to the landed foot (see switch)
-            i = leg_idx[1 - int(s[S_SUPPORT])]
-            ax, _, az = ankle_kernel(p[P_THIGH], p[P_TIBIA], p[P_ROLL_TO_PITCH], enc[i[1]], enc[i[2]], enc[i[3]])
-            new_support_x_m = math.cos(pitch_rad) * ax + math.sin(pitch_rad) * az  # in the ground frame
-        switch(s, p, new_support_x_m)
+        # the ground frame: the plan re-synchronised to the landed foot (see switch); NaN otherwise: the plan
+        switch(s, p, math.cos(pitch_rad) * sup_ax + math.sin(pitch_rad) * sup_az)
 
     # 2. the commanded speed (calibrated for the distance lost per step by the caller), slew-limited
     dv = p[P_MAX_ACCEL] * DT_S
@@ -271,13 +271,11 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
     swing_offset = 0.0
     if has_pitch:
         x_over_support = 1e-3 * x_mm if has_x and not switched else s[S_X]
-        # the separation is measured from where the encoders put the support ankle, not from its target, which it
-        # trails while it carries the weight (until 2026-12-24 only with the policy's w: the ankle-only and open
-        # loops' swing foot landed w = x / 16.8 ahead of the CoM at touch-down, Nao-like forward, not x / 1.2)
-        i = leg_idx[support]
-        sup_x = ankle_kernel(p[P_THIGH], p[P_TIBIA], p[P_ROLL_TO_PITCH], enc[i[1]], enc[i[2]], enc[i[3]])[0]
+        # the separation is measured from where the encoders put the support ankle (sup_ax), not from its target,
+        # which it trails while it carries the weight (until 2026-12-24 only with the policy's w: the ankle-only and
+        # open loops' swing foot landed w = x / 16.8 ahead of the CoM at touch-down, Nao-like forward, not x / 1.2)
         swing_in_ground_frame(s, feet, x_over_support + s[S_W], pitch_rad, parabolic_step(s_now), s_prev >= 1.0,
-                              sup_x)
+                              sup_ax)
         swing_offset = -pitch_rad
     for side in range(2):
         for j in range(3):

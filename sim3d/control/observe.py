@@ -72,6 +72,9 @@ T_ROLL, T_PITCH, T_TICKS, T_INITIALISED, T_BAD_TICKS = range(5)
 N_TILT = T_BAD_TICKS + 1
 
 
+ROLL_ACC_GAIN = 0.005  # ImuTiltFilter's pull of the roll toward the accelerometer's, per tick (its docstring)
+
+
 class ImuTiltFilter:
     """Complementary filter for torso roll and pitch (rad) at the control rate.
 
@@ -93,9 +96,9 @@ class ImuTiltFilter:
     bad_ticks = Slot(T_BAD_TICKS, int)
 
     def __init__(self, dt_s: float = 0.01, acc_gain: float = 0.02, startup_gain: float = 0.2,
-                 startup_ticks: int = 20, roll_acc_gain: float | None = None) -> None:
+                 startup_ticks: int = 20, roll_acc_gain: float = ROLL_ACC_GAIN) -> None:
         self.dt_s, self.acc_gain, self.startup_gain, self.startup_ticks = dt_s, acc_gain, startup_gain, startup_ticks
-        self.roll_acc_gain = ROLL_ACC_GAIN if roll_acc_gain is None else roll_acc_gain
+        self.roll_acc_gain = roll_acc_gain
         self.v = np.zeros(N_TILT)
 
     def reset(self) -> None:
@@ -105,9 +108,6 @@ class ImuTiltFilter:
         tilt_update(self.v, self.dt_s, self.acc_gain, self.roll_acc_gain, self.startup_gain, self.startup_ticks,
                     np.ascontiguousarray(acc_m_s2, dtype=float), np.ascontiguousarray(gyro_rad_s, dtype=float))
         return float(self.v[T_ROLL]), float(self.v[T_PITCH])
-
-
-ROLL_ACC_GAIN = 0.005  # ImuTiltFilter's pull of the roll toward the accelerometer's, per tick (its docstring)
 
 
 @njit(cache=True)
@@ -222,11 +222,6 @@ class KinematicObserver:
     def support_foot_tilted(self) -> bool:
         """Whether, at the last tick, the support foot's flat-foot pitch disagreed with the gyro's (pitch_update)."""
         return bool(self._pitch_foot[P_TILTED])
-
-    @property
-    def gyro_pitch_bias_rad_s(self) -> float:
-        """The 'foot' pitch filter's estimate of the gyro's pitch-rate bias (rad/s; pitch_update)."""
-        return float(self._pitch_foot[P_BIAS])
 
     def foot_flat_pitch_rad(self, encoders_rad: np.ndarray, support: str) -> float:
         """Torso pitch (rad, the Ry of rot_rp) that puts the support foot's sole flat, from the encoders alone."""
