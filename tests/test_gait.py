@@ -217,6 +217,29 @@ def test_policy_d_moves_the_swing_target_by_5_mm_per_tick() -> None:
         WalkCommand(placement_d=2)
 
 
+def test_a_d_after_the_move_along_x_is_not_applied_and_the_swing_foot_is_held() -> None:
+    """A d moves the swing foot only while its move along x lasts (GaitParams.sagittal_swing_s): after it the gait
+    applies none (d_applied 0, the target as it was) and reports the foot held, which the estimator's w follows
+    (until 2026-12-25 such a d changed the target, not the foot, and the 'model' estimator still added it)."""
+    g = Gait(ROBOT, PARAMS, first_support="l")
+    start_s, end_s = PARAMS.sagittal_swing_s
+    seen = {"before": False, "during": False, "after": False}
+    while g.state.tp_s + 0.01 < PARAMS.step_s:  # the weight stays on the left foot: no switch (nor timeout)
+        tp_before = g.state.tp_s
+        g.step_with(readings(g, "l"), 0.0, 12.0, 1, w_mm=10.0)  # the policy read w = 5 mm and sends d = +1
+        if tp_before >= end_s - 1e-9:  # the whole tick after the move's end
+            seen["after"] = True
+            assert g.state.d_applied == 0.0 and g.state.swing_held
+            assert g.w_target_mm == pytest.approx(5.0)  # the w the policy read, without the d
+        else:
+            assert g.state.d_applied == 1.0
+            assert g.w_target_mm == pytest.approx(10.0)
+            moving = g.state.tp_s > start_s
+            seen["during" if moving else "before"] = True
+            assert g.state.swing_held == (not moving)
+    assert g.support == "l" and all(seen.values()), seen
+
+
 def test_targets_beyond_the_leg_or_above_the_hip_are_clamped() -> None:
     """The compiled IK clamps, as the servos stop: a target beyond the straight leg onto its reach, one above the hip
     joint (the torso pitch estimate far off, a robot already falling) below it; each counted, neither raises."""

@@ -260,25 +260,31 @@ def test_the_bar_distance_is_measured_from_the_foremost_colliding_point():
 
 
 def test_foot_placement_in_the_loop_moves_the_swing_target_by_the_policys_d():
-    """With --foot-placement the ankle + foot tables' d reaches the gait (w target +-5 mm per tick, eq 4) and the
-    estimator's next prediction; the run makes no MuJoCo warning."""
+    """With --foot-placement the ankle + foot tables' d reaches the gait (the swing target is the policy's w plus
+    d x 5 mm, eq 4) and the estimator's next prediction while the swing foot's move along x lasts, and after it
+    neither; the run makes no MuJoCo warning."""
     from lipctl.params import SWING_STEP_MM
     from sim3d.scenario import ControllerChoice, Walker, episode_streams
 
     w = Walker("nao_like", ControllerChoice("on", foot_placement=True), episode_streams(0))
     w.set_goal("balance")
     torso = w.phys.model.body(w.spec.torso_body).id
-    moved = 0
+    x_end_ms = 1000.0 * w.gait.p.sagittal_swing_s[1]
+    applied = 0
     for k in range(150):  # marking time the table answers d = 0 throughout: a 1.5 N s push backward makes it step
         w.phys.data.xfrc_applied[torso, 0] = -15.0 if 50 <= k < 60 else 0.0
-        before, support = w.gait.w_target_mm, w.gait.support
+        tp_ms, support = 1000.0 * w.gait.state.tp_s, w.gait.support
         w.tick()
         d = w.last.control.d
         if d != 0 and w.gait.support == support:  # no switch this tick (a switch resets the target)
-            assert w.gait.w_target_mm - before == pytest.approx(d * SWING_STEP_MM, abs=1e-9) or \
+            d_applied = w.gait.state.d_applied
+            assert d_applied == (0.0 if tp_ms >= x_end_ms - 1e-6 else d)
+            target = w.last.w_est_mm + d_applied * SWING_STEP_MM
+            assert w.gait.w_target_mm == pytest.approx(target, abs=1e-9) or \
                 abs(w.gait.w_target_mm) == pytest.approx(1000 * w.gait.p.max_x_m)  # or at the placement limit
-            moved += 1
-    assert moved > 0 and w.loop._last_d_mm == w.last.control.d * SWING_STEP_MM
+            assert w.loop._last_d_mm == d_applied * SWING_STEP_MM
+            applied += d_applied != 0.0
+    assert applied > 0
     assert w.phys.warnings() == {}
 
 

@@ -483,7 +483,8 @@ class ControlLoop:
         self.windows = (controller.windows if controller is not None
                         else SupportWindows(estimator.lip.period_ms, MOV_FRAC))
         self.estimator_synced = False
-        self._last_d_mm = 0.0
+        self._last_d_mm = 0.0  # the d (mm) the gait applied last tick: the estimator's eq 4 next tick
+        self._swing_held = False  # whether the gait held the swing foot's place last tick (the estimator's w)
         self.last_readings: SensorReadings | None = None  # what the loop got last tick (after the sensor model)
         # command latency (sim3d.robot.faults --latency-ms): the servo targets reach the physics this many ticks after
         # they were computed; until the first arrives the servos hold the targets they had at the start
@@ -523,7 +524,7 @@ class ControlLoop:
             pivot = -self._centre_x_mm[support]
         else:
             pivot = cops[foot]  # None (no contact): the estimator holds the last pivot
-        est.predict(pivot, self._last_d_mm)
+        est.predict(pivot, self._last_d_mm, self._swing_held)
         est.update(o.x_kin_mm, o.xddot_imu_mm_s2, o.w_kin_mm, o.xdot_kin_mm_s)  # (x, xddot, w, xdot)
         x_e, xd_e, xdd_e, w_e, t_e = est.values()  # this tick's estimate, on `support` (before any exchange)
         degraded = est.degraded_reasons
@@ -532,10 +533,10 @@ class ControlLoop:
             out = self.ctl.step(x_e, xd_e, w_e, t_e, cops["l"], cops["r"], gait_support=support,
                                 speed_mm_s=forward_mm_s)
         placement = None
-        self._last_d_mm = 0.0
+        d_mm = 0.0  # the policy's step of w this tick (eq 4)
         if out is not None and self.ctl.config.foot_placement:
-            placement = out.d  # the gait moves w by d * 5 mm this tick (eq 4); the estimator predicts it next tick
-            self._last_d_mm = out.d * SWING_STEP_MM
+            placement = out.d  # the gait moves w by d * 5 mm this tick, while its move along x lasts
+            d_mm = out.d * SWING_STEP_MM
         x_for_w = x_e if self.w_rule_x == "estimate" else None  # None: the gait's planned x
         per_foot = None if out is None else (out.ankle_offset_l_rad, out.ankle_offset_r_rad)
         if self.gyro is not None:  # Walk2014: the same adjustment on whichever ankle the gait stands on
@@ -546,8 +547,12 @@ class ControlLoop:
         pitch = o.pitch_rad if self.swing_frame == "ground" else None
         # with foot placement and the eq-4 w (w_source 'model'), the swing foot goes where the policy's w says: the
         # w it read plus this tick's d (the estimator's next w), not the gait's own count of the d's from its plan
-        w_cmd = w_e + self._last_d_mm if placement is not None and est.w_source == "model" else None
+        w_cmd = w_e + d_mm if placement is not None and est.w_source == "model" else None
         targets = gait.step_with(r, forward_mm_s, x_for_w, placement, per_foot, pitch, w_cmd)
+        # what the estimator predicts next tick: the d the gait applied (none once the swing foot's move along x has
+        # ended: it would change the target, not the foot) and whether the swing foot kept its place on the floor
+        self._last_d_mm = gait.state.d_applied * SWING_STEP_MM
+        self._swing_held = gait.state.swing_held
         new_support = gait.support
         offset = support_offset_rad(per_foot, new_support)  # what the gait added, to the foot it now stands on
         if new_support != support:

@@ -240,8 +240,12 @@ class LipStateEstimator:
         self._reasons.append(reason)
 
     # ---- filter steps
-    def predict(self, pivot_mm: float | None, d_mm: float = 0.0) -> None:
-        """Eqs 1-5 with the measured CoP pivot (mm from the support-foot centre); starts a new tick."""
+    def predict(self, pivot_mm: float | None, d_mm: float = 0.0, swing_held: bool = False) -> None:
+        """Eqs 1-5 with the measured CoP pivot (mm from the support-foot centre); starts a new tick.
+
+        swing_held: the swing foot did not move along x over the tick being predicted (on the floor, or coming down
+        over its place: the gait's S_SWING_HELD), so it keeps its place while the CoM moves on: w <- w - (x' - x),
+        as lipctl's LIP outside its swing window. False: eq 4 alone (the swing foot in the air goes with the CoM)."""
         if pivot_mm is None or not math.isfinite(pivot_mm):
             self._reasons.append(f"pivot {pivot_mm!r}: held last valid {self._last_pivot_mm:.1f} mm")
             pivot_mm = self._last_pivot_mm
@@ -252,8 +256,11 @@ class LipStateEstimator:
             d_mm = 0.0
         u, kf = self._u, self.kf  # u = (pivot, d, 1): filled in place, filterpy only reads it
         u[0, 0], u[1, 0] = pivot_mm, d_mm
+        x_before_mm = float(kf.x[0, 0])
         x = kf.x = predict_steadystate(kf.x, kf.F, u, kf.B)
         x[4, 0] = x[4, 0] % self._period_ms  # eq 5 wrap: if t >= T then t -= T
+        if swing_held:
+            x[3, 0] -= x[0, 0] - x_before_mm
 
     def update(
         self,

@@ -27,7 +27,9 @@ SWING_STEP_M = SWING_STEP_MM / 1000.0  # |d| of eq 4 per tick (lipctl.params.SWI
 S_BLEND = S_HAVE_FEET + 1  # 6 slots: the blend offsets of the left then the right ankle target (m)
 S_FEET = S_BLEND + 6  # 6 slots: the last ankle targets (m from each hip joint), left then right
 S_SWING_CORR = S_FEET + 6  # 3 slots: the swing target's ground-frame correction at landing (m, torso frame)
-N_STATE = S_SWING_CORR + 3
+S_D_APPLIED = S_SWING_CORR + 3  # the d this tick's swing target took: the command's, or 0 after the move along x
+S_SWING_HELD = S_D_APPLIED + 1  # 1: the swing foot did not move along x this tick (its place held on the floor)
+N_STATE = S_SWING_HELD + 1
 
 # parameter slots (sim3d.control.gait.Gait fills them from GaitParams and GaitRobot)
 (P_STEP_S, P_SWING_Q, P_SWING_SPAN, P_SWITCH_FRAC, P_TIMEOUT_STEPS, P_MAX_ACCEL, P_W_RATIO, P_MAX_X, P_START_RAMP,
@@ -242,6 +244,12 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
     x_prev = sagittal_fraction(p, s[S_TP] - DT_S)
     x_now = sagittal_fraction(p, s[S_TP])
     moving_x = x_prev < 1.0 and x_now > 0.0  # the swing foot moves along x (and a d moves it)
+    if has_d and x_prev >= 1.0 and not switched:  # the move along x has ended: a d can no longer move the foot,
+        if has_w:  # so it is not applied (the policy's w_mm carries it: take it out)
+            w_mm -= d * SWING_STEP_MM
+        d = 0.0
+    s[S_D_APPLIED] = d if has_d else 0.0
+    s[S_SWING_HELD] = 0.0 if moving_x else 1.0
     if has_d and has_w and has_x:  # the policy's own w (the estimator's): one number for where the foot goes
         s[S_W_TARGET] = -1e-3 * x_mm + d * SWING_STEP_M if switched else 1e-3 * w_mm
     elif has_d:
