@@ -99,12 +99,12 @@ def test_w_sources():
 
 
 def test_a_held_swing_foot_keeps_its_place_as_the_com_moves():
-    """'model' w: eq 4 (w + d) while the swing foot moves along x; held on the floor, w falls back by the CoM's
-    move (w <- w - (x' - x), lipctl's LIP outside its swing window)."""
+    """'model' w: eq 4 (w + d) while the swing foot is in the air; on the floor, w falls back by the CoM's move
+    (w <- w - (x' - x), lipctl's LIP outside its swing window)."""
     free = LipStateEstimator(LIP, x0=(10.0, 200.0, 0.0, 30.0, 100.0), w_source="model")
     held = LipStateEstimator(LIP, x0=(10.0, 200.0, 0.0, 30.0, 100.0), w_source="model")
     free.predict(0.0, 5.0)
-    held.predict(0.0, 0.0, swing_held=True)
+    held.predict(0.0, 0.0, swing_on_floor=True)
     assert free.x_mm == pytest.approx(held.x_mm) and free.x_mm - 10.0 > 1.5  # 200 mm/s for 10 ms
     assert free.w_mm == pytest.approx(35.0)
     assert held.w_mm == pytest.approx(30.0 - (held.x_mm - 10.0))

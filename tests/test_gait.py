@@ -217,26 +217,36 @@ def test_policy_d_moves_the_swing_target_by_5_mm_per_tick() -> None:
         WalkCommand(placement_d=2)
 
 
-def test_a_d_after_the_move_along_x_is_not_applied_and_the_swing_foot_is_held() -> None:
+@pytest.mark.parametrize("pitch_rad", [None, 0.0])  # the torso frame; the ground frame of an upright torso
+def test_a_d_after_the_move_along_x_is_not_applied_and_the_gait_says_where_the_swing_foot_went(pitch_rad) -> None:
     """A d moves the swing foot only while its move along x lasts (GaitParams.sagittal_swing_s): after it the gait
-    applies none (d_applied 0, the target as it was) and reports the foot held, which the estimator's w follows
-    (until 2026-12-25 such a d changed the target, not the foot, and the 'model' estimator still added it)."""
+    applies none (d_applied 0, the target as it was; until 2026-12-25 such a d changed the target, not the foot, and
+    the 'model' estimator still added it). It reports where the foot went, for the estimator's w: on the floor
+    before the lift and after it; coming down in the ground frame, placed from the estimated CoM at the plan's w,
+    which moves back at the plan's speed (w_shift_m); in the torso frame on the floor once the move has ended."""
     g = Gait(ROBOT, PARAMS, first_support="l")
     start_s, end_s = PARAMS.sagittal_swing_s
+    lift_end_s = PARAMS.swing_s[1]
     seen = {"before": False, "during": False, "after": False}
     while g.state.tp_s + 0.01 < PARAMS.step_s:  # the weight stays on the left foot: no switch (nor timeout)
         tp_before = g.state.tp_s
-        g.step_with(readings(g, "l"), 0.0, 12.0, 1, w_mm=10.0)  # the policy read w = 5 mm and sends d = +1
+        g.step_with(readings(g, "l"), 100.0, 12.0, 1, w_mm=10.0,  # the policy read w = 5 mm and sends d = +1
+                    torso_pitch_rad=pitch_rad)
+        speed_m_s = g.state.speed_m_s  # slew-limited from 0 (max_accel_m_s2), > 0 after the first tick
         if tp_before >= end_s - 1e-9:  # the whole tick after the move's end
             seen["after"] = True
-            assert g.state.d_applied == 0.0 and g.state.swing_held
+            assert g.state.d_applied == 0.0
             assert g.w_target_mm == pytest.approx(5.0)  # the w the policy read, without the d
+            coming_down = pitch_rad is not None and tp_before < lift_end_s - 1e-9
+            assert g.state.swing_on_floor == (not coming_down)
+            assert g.state.w_shift_m == pytest.approx(-speed_m_s * 0.01 if coming_down else 0.0)
+            assert speed_m_s > 0.0
         else:
             assert g.state.d_applied == 1.0
             assert g.w_target_mm == pytest.approx(10.0)
             moving = g.state.tp_s > start_s
             seen["during" if moving else "before"] = True
-            assert g.state.swing_held == (not moving)
+            assert g.state.swing_on_floor == (not moving) and g.state.w_shift_m == 0.0
     assert g.support == "l" and all(seen.values()), seen
 
 

@@ -483,8 +483,8 @@ class ControlLoop:
         self.windows = (controller.windows if controller is not None
                         else SupportWindows(estimator.lip.period_ms, MOV_FRAC))
         self.estimator_synced = False
-        self._last_d_mm = 0.0  # the d (mm) the gait applied last tick: the estimator's eq 4 next tick
-        self._swing_held = False  # whether the gait held the swing foot's place last tick (the estimator's w)
+        self._last_d_mm = 0.0  # how far the gait moved w (mm) last tick: the estimator's eq 4 next tick
+        self._swing_on_floor = False  # whether the swing foot kept its place on the floor last tick (the same)
         self.last_readings: SensorReadings | None = None  # what the loop got last tick (after the sensor model)
         # command latency (sim3d.robot.faults --latency-ms): the servo targets reach the physics this many ticks after
         # they were computed; until the first arrives the servos hold the targets they had at the start
@@ -524,7 +524,7 @@ class ControlLoop:
             pivot = -self._centre_x_mm[support]
         else:
             pivot = cops[foot]  # None (no contact): the estimator holds the last pivot
-        est.predict(pivot, self._last_d_mm, self._swing_held)
+        est.predict(pivot, self._last_d_mm, self._swing_on_floor)
         est.update(o.x_kin_mm, o.xddot_imu_mm_s2, o.w_kin_mm, o.xdot_kin_mm_s)  # (x, xddot, w, xdot)
         x_e, xd_e, xdd_e, w_e, t_e = est.values()  # this tick's estimate, on `support` (before any exchange)
         degraded = est.degraded_reasons
@@ -549,10 +549,12 @@ class ControlLoop:
         # w it read plus this tick's d (the estimator's next w), not the gait's own count of the d's from its plan
         w_cmd = w_e + d_mm if placement is not None and est.w_source == "model" else None
         targets = gait.step_with(r, forward_mm_s, x_for_w, placement, per_foot, pitch, w_cmd)
-        # what the estimator predicts next tick: the d the gait applied (none once the swing foot's move along x has
-        # ended: it would change the target, not the foot) and whether the swing foot kept its place on the floor
-        self._last_d_mm = gait.state.d_applied * SWING_STEP_MM
-        self._swing_held = gait.state.swing_held
+        # for the estimator's next prediction of w: the d the gait applied (none once the swing foot's move along x
+        # has ended: it would change the target, not the foot) or its plan's own move of the foot coming down, and
+        # whether the foot kept its place on the floor instead (sim3d.control.gait, item 4)
+        gs = gait.state
+        self._last_d_mm = gs.d_applied * SWING_STEP_MM + 1000.0 * gs.w_shift_m
+        self._swing_on_floor = gs.swing_on_floor
         new_support = gait.support
         offset = support_offset_rad(per_foot, new_support)  # what the gait added, to the foot it now stands on
         if new_support != support:

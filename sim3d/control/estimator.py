@@ -240,12 +240,12 @@ class LipStateEstimator:
         self._reasons.append(reason)
 
     # ---- filter steps
-    def predict(self, pivot_mm: float | None, d_mm: float = 0.0, swing_held: bool = False) -> None:
+    def predict(self, pivot_mm: float | None, d_mm: float = 0.0, swing_on_floor: bool = False) -> None:
         """Eqs 1-5 with the measured CoP pivot (mm from the support-foot centre); starts a new tick.
 
-        swing_held: the swing foot did not move along x over the tick being predicted (on the floor, or coming down
-        over its place: the gait's S_SWING_HELD), so it keeps its place while the CoM moves on: w <- w - (x' - x),
-        as lipctl's LIP outside its swing window. False: eq 4 alone (the swing foot in the air goes with the CoM)."""
+        swing_on_floor: the swing foot kept its place on the floor over the tick being predicted (the gait's
+        GaitState.swing_on_floor), so w falls back as the CoM moves on: w <- w - (x' - x), as lipctl's LIP outside
+        its swing window. False: eq 4 alone, w <- w + d (the swing foot in the air goes with the CoM)."""
         if pivot_mm is None or not math.isfinite(pivot_mm):
             self._reasons.append(f"pivot {pivot_mm!r}: held last valid {self._last_pivot_mm:.1f} mm")
             pivot_mm = self._last_pivot_mm
@@ -259,7 +259,7 @@ class LipStateEstimator:
         x_before_mm = float(kf.x[0, 0])
         x = kf.x = predict_steadystate(kf.x, kf.F, u, kf.B)
         x[4, 0] = x[4, 0] % self._period_ms  # eq 5 wrap: if t >= T then t -= T
-        if swing_held:
+        if swing_on_floor:
             x[3, 0] -= x[0, 0] - x_before_mm
 
     def update(

@@ -30,10 +30,11 @@ What it does each control tick (`Gait.step(readings, command) -> joint targets`)
    if the command carries one and otherwise the gait's own plan of it; with foot placement on
    (command.placement_d in {-1, 0, 1}) w moves instead by d * 5 mm per tick (eq 4), starting each step from the
    foot's actual place (eq 7). A d counts until the sagittal move ends (one sent before the lift moves the target
-   the foot then goes to); after it the foot no longer moves, and the gait applies no d (GaitState.d_applied 0,
-   swing_held: the control loop's estimator then adds no d to its w and moves w back by the CoM's progress, as
-   lipctl's LIP does outside its swing window; until 2026-12-25 such a d changed the target, not the foot, and the
-   estimator's w still added it).
+   the foot then goes to); after it the gait applies no d (GaitState.d_applied 0; until 2026-12-25 such a d
+   changed the target, not the foot, and the estimator's w still added it). The gait tells the control loop's
+   estimator where the foot went (GaitState.swing_on_floor, w_shift_m): on the floor, before and after the lift,
+   it keeps its place (w falls back by the CoM's progress, as in lipctl's LIP outside its swing window); coming
+   down after the move along x in the ground frame it is placed from the estimated CoM at the plan's w.
 5. Closed-form IK (sim3d.robot.leg_ik) for both legs, torso upright, feet parallel to the ground, hip yaw 0; the
    ankle-pitch offset of the command (the controller's delta-f, rad) is added to the support foot's ankle pitch. Given
    the estimated torso pitch (the control loop's, issue 20), the swing foot's landing is placed in the ground frame, at
@@ -243,7 +244,8 @@ class GaitState:
     reach_clamps = Slot(gk.S_REACH_CLAMPS, int)  # foot targets moved onto the reachable workspace
     blend_left_s = Slot(gk.S_BLEND_LEFT)
     d_applied = Slot(gk.S_D_APPLIED)  # the foot-placement d the last tick applied (0 after the move along x)
-    swing_held = Slot(gk.S_SWING_HELD, bool)  # the swing foot did not move along x in the last tick
+    swing_on_floor = Slot(gk.S_SWING_FLOOR, bool)  # the swing foot kept its place on the floor in the last tick
+    w_shift_m = Slot(gk.S_W_SHIFT)  # the plan's own move of w in the last tick, as the foot came down (ground frame)
 
     def __init__(self, support: str = "l") -> None:
         self.v = np.zeros(gk.N_STATE)

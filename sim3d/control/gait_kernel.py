@@ -28,8 +28,13 @@ S_BLEND = S_HAVE_FEET + 1  # 6 slots: the blend offsets of the left then the rig
 S_FEET = S_BLEND + 6  # 6 slots: the last ankle targets (m from each hip joint), left then right
 S_SWING_CORR = S_FEET + 6  # 3 slots: the swing target's ground-frame correction at landing (m, torso frame)
 S_D_APPLIED = S_SWING_CORR + 3  # the d this tick's swing target took: the command's, or 0 after the move along x
-S_SWING_HELD = S_D_APPLIED + 1  # 1: the swing foot did not move along x this tick (its place held on the floor)
-N_STATE = S_SWING_HELD + 1
+# where the swing foot went this tick, for the estimator's w (swing foot minus CoM): S_SWING_FLOOR 1 = it kept its
+# place on the floor (before the lift, after it, or in the torso frame); else it moved with the policy's d (along
+# x) or, coming down in the ground frame, was placed from the estimated CoM at the plan's w, which moved by
+# S_W_SHIFT (m)
+S_SWING_FLOOR = S_D_APPLIED + 1
+S_W_SHIFT = S_SWING_FLOOR + 1
+N_STATE = S_W_SHIFT + 1
 
 # parameter slots (sim3d.control.gait.Gait fills them from GaitParams and GaitRobot)
 (P_STEP_S, P_SWING_Q, P_SWING_SPAN, P_SWITCH_FRAC, P_TIMEOUT_STEPS, P_MAX_ACCEL, P_W_RATIO, P_MAX_X, P_START_RAMP,
@@ -249,7 +254,11 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
             w_mm -= d * SWING_STEP_MM
         d = 0.0
     s[S_D_APPLIED] = d if has_d else 0.0
-    s[S_SWING_HELD] = 0.0 if moving_x else 1.0
+    # after the move along x the foot comes down placed in the ground frame from the estimated CoM (until the lift
+    # ends: swing_in_ground_frame), so it keeps the plan's w, not its place on the floor
+    coming_down = (not moving_x) and has_pitch and s_prev < 1.0 and s_now > 0.0
+    s[S_SWING_FLOOR] = 0.0 if moving_x or coming_down else 1.0
+    s[S_W_SHIFT] = -s[S_SPEED] * DT_S if coming_down else 0.0
     if has_d and has_w and has_x:  # the policy's own w (the estimator's): one number for where the foot goes
         s[S_W_TARGET] = -1e-3 * x_mm + d * SWING_STEP_M if switched else 1e-3 * w_mm
     elif has_d:
