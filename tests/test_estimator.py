@@ -108,6 +108,12 @@ def test_a_held_swing_foot_keeps_its_place_as_the_com_moves():
     assert free.x_mm == pytest.approx(held.x_mm) and free.x_mm - 10.0 > 1.5  # 200 mm/s for 10 ms
     assert free.w_mm == pytest.approx(35.0)
     assert held.w_mm == pytest.approx(30.0 - (held.x_mm - 10.0))
+    # with update's correction of x the foot still keeps its place: x + w as before the tick (plus d)
+    for d_mm in (0.0, 5.0):
+        est = LipStateEstimator(LIP, x0=(10.0, 200.0, 0.0, 30.0, 100.0), w_source="model")
+        est.step(0.0, x_kin_mm=14.0, xddot_imu_mm_s2=0.0, d_mm=d_mm, swing_on_floor=True)
+        assert est.x_mm == pytest.approx(13.0)  # the paper gain: half way from the predicted 12 mm to x_kin
+        assert est.x_mm + est.w_mm == pytest.approx(10.0 + 30.0 + d_mm)
 
 
 def test_bad_gain_names_are_listed():

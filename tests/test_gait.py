@@ -222,8 +222,9 @@ def test_a_d_after_the_move_along_x_is_not_applied_and_the_gait_says_where_the_s
     """A d moves the swing foot only while its move along x lasts (GaitParams.sagittal_swing_s): after it the gait
     applies none (d_applied 0, the target as it was; until 2026-12-25 such a d changed the target, not the foot, and
     the 'model' estimator still added it). It reports where the foot went, for the estimator's w: on the floor
-    before the lift and after it; coming down in the ground frame, placed from the estimated CoM at the plan's w,
-    which moves back at the plan's speed (w_shift_m); in the torso frame on the floor once the move has ended."""
+    before the lift and after it; coming down, at the plan's w from the CoM (placed from the estimated x in the
+    ground frame, carried by the hips in the torso frame), which moves back at the plan's speed (w_shift_m);
+    placed from the plan's x (no estimate in the ground frame) it stays on the floor."""
     g = Gait(ROBOT, PARAMS, first_support="l")
     start_s, end_s = PARAMS.sagittal_swing_s
     lift_end_s = PARAMS.swing_s[1]
@@ -237,7 +238,7 @@ def test_a_d_after_the_move_along_x_is_not_applied_and_the_gait_says_where_the_s
             seen["after"] = True
             assert g.state.d_applied == 0.0
             assert g.w_target_mm == pytest.approx(5.0)  # the w the policy read, without the d
-            coming_down = pitch_rad is not None and tp_before < lift_end_s - 1e-9
+            coming_down = tp_before < lift_end_s - 1e-9  # with the hips (torso frame) or the estimated x
             assert g.state.swing_on_floor == (not coming_down)
             assert g.state.w_shift_m == pytest.approx(-speed_m_s * 0.01 if coming_down else 0.0)
             assert speed_m_s > 0.0
@@ -248,6 +249,12 @@ def test_a_d_after_the_move_along_x_is_not_applied_and_the_gait_says_where_the_s
             seen["during" if moving else "before"] = True
             assert g.state.swing_on_floor == (not moving) and g.state.w_shift_m == 0.0
     assert g.support == "l" and all(seen.values()), seen
+    if pitch_rad is not None:  # the ground frame without an estimated x: the foot stays where the plan puts it
+        g = Gait(ROBOT, PARAMS, first_support="l")
+        while g.state.tp_s + 0.01 < lift_end_s:
+            g.step_with(readings(g, "l"), 100.0, torso_pitch_rad=pitch_rad)
+            if g.state.tp_s > end_s + 0.01:
+                assert g.state.swing_on_floor and g.state.w_shift_m == 0.0
 
 
 def test_targets_beyond_the_leg_or_above_the_hip_are_clamped() -> None:

@@ -551,7 +551,8 @@ class ControlLoop:
         targets = gait.step_with(r, forward_mm_s, x_for_w, placement, per_foot, pitch, w_cmd)
         # for the estimator's next prediction of w: the d the gait applied (none once the swing foot's move along x
         # has ended: it would change the target, not the foot) or its plan's own move of the foot coming down, and
-        # whether the foot kept its place on the floor instead (sim3d.control.gait, item 4)
+        # whether the foot kept its place on the floor instead (sim3d.control.gait, item 4). With late commands
+        # (command_delay_ticks) these follow the commands' timeline, as the estimator's support exchange does
         gs = gait.state
         self._last_d_mm = gs.d_applied * SWING_STEP_MM + 1000.0 * gs.w_shift_m
         self._swing_on_floor = gs.swing_on_floor

@@ -154,8 +154,8 @@ class LipStateEstimator:
     predict_steadystate` / `update_steadystate`, the arithmetic of the KalmanFilter methods of those names without
     their bookkeeping copies of x, P and z, which nothing here reads) on them.
 
-    Per control tick: `predict(pivot_mm, d_mm)` then `update(x_kin_mm=..., xddot_imu_mm_s2=...)` (or `step`), and
-    `exchange_support(foot)` whenever the gait switches the support foot.
+    Per control tick: `predict(pivot_mm, d_mm, swing_on_floor)` then `update(x_kin_mm=..., xddot_imu_mm_s2=...)`
+    (or `step`), and `exchange_support(foot)` whenever the gait switches the support foot.
 
     w_source: the paper's gain never corrects w, so where does it come from?
       'kinematic' (default): w = w_kin, the swing-foot centre measured from the encoders + tilt (the same
@@ -229,6 +229,7 @@ class LipStateEstimator:
         self.kf.x = np.asarray(x0, dtype=float).reshape(5, 1)
         self.support: Foot = support
         self._last_pivot_mm = 0.0  # held when a pivot is missing
+        self._swing_on_floor = False  # the last predict's: update moves w with its correction of x then
         self._last_x_kin_mm: float | None = None
         self.degraded = False
         self.degraded_reasons: tuple[str, ...] = ()
@@ -243,9 +244,11 @@ class LipStateEstimator:
     def predict(self, pivot_mm: float | None, d_mm: float = 0.0, swing_on_floor: bool = False) -> None:
         """Eqs 1-5 with the measured CoP pivot (mm from the support-foot centre); starts a new tick.
 
+        d_mm: how far w moves this tick besides the CoM (eq 4's d, or the gait's own move of the swing foot).
         swing_on_floor: the swing foot kept its place on the floor over the tick being predicted (the gait's
-        GaitState.swing_on_floor), so w falls back as the CoM moves on: w <- w - (x' - x), as lipctl's LIP outside
-        its swing window. False: eq 4 alone, w <- w + d (the swing foot in the air goes with the CoM)."""
+        GaitState.swing_on_floor), so w also falls back as the CoM moves on, here and by `update`'s correction of
+        x: w <- w - (x' - x), as lipctl's LIP outside its swing window. False: the swing foot in the air goes with
+        the CoM."""
         if pivot_mm is None or not math.isfinite(pivot_mm):
             self._reasons.append(f"pivot {pivot_mm!r}: held last valid {self._last_pivot_mm:.1f} mm")
             pivot_mm = self._last_pivot_mm
@@ -259,6 +262,7 @@ class LipStateEstimator:
         x_before_mm = float(kf.x[0, 0])
         x = kf.x = predict_steadystate(kf.x, kf.F, u, kf.B)
         x[4, 0] = x[4, 0] % self._period_ms  # eq 5 wrap: if t >= T then t -= T
+        self._swing_on_floor = bool(swing_on_floor)
         if swing_on_floor:
             x[3, 0] -= x[0, 0] - x_before_mm
 
@@ -288,6 +292,8 @@ class LipStateEstimator:
                     # (no xdot right after a (re)start is normal)
                     self._reasons.append(f"{OBSERVATION_NAMES[i]} {'missing' if v is None else v}: skipped")
         kf.x = update_steadystate(x, z, kf.K, kf.H)  # a new array: x stays the prior
+        if self._swing_on_floor:  # the foot on the floor keeps its place under the corrected CoM too
+            kf.x[3, 0] -= kf.x[0, 0] - x[0, 0]
         if not after_update(kf.x, self._period_ms, self._w_mode, _nan_if_none(w_kin_mm), W_RATIO):
             # cannot happen with finite inputs and gain: the last line of defence
             self._reasons.append("non-finite estimate: kept the prior")
@@ -305,9 +311,10 @@ class LipStateEstimator:
         w_kin_mm: float | None = None,
         d_mm: float = 0.0,
         xdot_kin_mm_s: float | None = None,
+        swing_on_floor: bool = False,
     ) -> np.ndarray:
         """predict + update; returns the new state."""
-        self.predict(pivot_mm, d_mm)
+        self.predict(pivot_mm, d_mm, swing_on_floor)
         self.update(x_kin_mm, xddot_imu_mm_s2, w_kin_mm, xdot_kin_mm_s)
         return self.state
 

@@ -18,9 +18,9 @@ What it does each control tick (`Gait.step(readings, command) -> joint targets`)
 3. Swing phases from movFrac = 0.4: per step, D/4 of double support after the switch, the swing, D/4 before the next
    (D = T (1 - 2 movFrac)). The swing foot lifts by `foot_lift_m` along two parabolic steps (constant acceleration,
    Walk2014 5.1) and moves sagittally along a parabolic step towards its target, which it reaches `swing_x_lead_s`
-   before the lift ends (Walk2014: with the lift's end); for the rest of the lift it stays put in the plan's floor
-   frame as it comes down (the leg follows its target 33-53 ms late: with Walk2014's timing the sole met the floor
-   at its swing's speed).
+   before the lift ends (Walk2014: with the lift's end); for the rest of the lift it comes down at the plan's w
+   from the CoM without moving along x in the plan (the leg follows its target 33-53 ms late: with Walk2014's timing
+   the sole met the floor at its swing's speed).
 4. Sagittal: the hips move at the commanded speed over the support foot (Walk2014 5.3.1: constant velocity), times a
    per-robot, per-direction calibration factor (speed_scale_forward / _backward, Walk2014 5.4 item 1.6: the robot
    does not cover the ground the feet are driven for -- measured here on the scenarios' loop, see GAIT_PRESETS --
@@ -34,7 +34,9 @@ What it does each control tick (`Gait.step(readings, command) -> joint targets`)
    changed the target, not the foot, and the estimator's w still added it). The gait tells the control loop's
    estimator where the foot went (GaitState.swing_on_floor, w_shift_m): on the floor, before and after the lift,
    it keeps its place (w falls back by the CoM's progress, as in lipctl's LIP outside its swing window); coming
-   down after the move along x in the ground frame it is placed from the estimated CoM at the plan's w.
+   down after the move along x it goes with the CoM at the plan's w (in the ground frame placed from the
+   estimated x, in the torso frame carried by the hips; placed from the plan's x, as without an estimate, it
+   stays where it is).
 5. Closed-form IK (sim3d.robot.leg_ik) for both legs, torso upright, feet parallel to the ground, hip yaw 0; the
    ankle-pitch offset of the command (the controller's delta-f, rad) is added to the support foot's ankle pitch. Given
    the estimated torso pitch (the control loop's, issue 20), the swing foot's landing is placed in the ground frame, at

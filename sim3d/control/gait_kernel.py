@@ -29,9 +29,8 @@ S_FEET = S_BLEND + 6  # 6 slots: the last ankle targets (m from each hip joint),
 S_SWING_CORR = S_FEET + 6  # 3 slots: the swing target's ground-frame correction at landing (m, torso frame)
 S_D_APPLIED = S_SWING_CORR + 3  # the d this tick's swing target took: the command's, or 0 after the move along x
 # where the swing foot went this tick, for the estimator's w (swing foot minus CoM): S_SWING_FLOOR 1 = it kept its
-# place on the floor (before the lift, after it, or in the torso frame); else it moved with the policy's d (along
-# x) or, coming down in the ground frame, was placed from the estimated CoM at the plan's w, which moved by
-# S_W_SHIFT (m)
+# place on the floor (before the lift and after it); else it moved with the policy's d (along x) or, coming down
+# after that move, went with the CoM at the plan's w, which moved by S_W_SHIFT (m)
 S_SWING_FLOOR = S_D_APPLIED + 1
 S_W_SHIFT = S_SWING_FLOOR + 1
 N_STATE = S_W_SHIFT + 1
@@ -254,9 +253,11 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
             w_mm -= d * SWING_STEP_MM
         d = 0.0
     s[S_D_APPLIED] = d if has_d else 0.0
-    # after the move along x the foot comes down placed in the ground frame from the estimated CoM (until the lift
-    # ends: swing_in_ground_frame), so it keeps the plan's w, not its place on the floor
-    coming_down = (not moving_x) and has_pitch and s_prev < 1.0 and s_now > 0.0
+    # after the move along x, until the lift ends, the foot comes down at the plan's w from the CoM: in the ground
+    # frame placed from the estimated x (swing_in_ground_frame, whose blend is then 0.93-1), in the torso frame
+    # carried by the hips; only in the ground frame without an estimated x is it placed from the plan's x over the
+    # support foot, i.e. kept where it is. Before the lift and after it the foot is on the floor
+    coming_down = (not moving_x) and s_prev < 1.0 and s_now > 0.0 and (has_x or not has_pitch)
     s[S_SWING_FLOOR] = 0.0 if moving_x or coming_down else 1.0
     s[S_W_SHIFT] = -s[S_SPEED] * DT_S if coming_down else 0.0
     if has_d and has_w and has_x:  # the policy's own w (the estimator's): one number for where the foot goes
