@@ -247,7 +247,7 @@ class GaitState:
     blend_left_s = Slot(gk.S_BLEND_LEFT)
     d_applied = Slot(gk.S_D_APPLIED)  # the foot-placement d the last tick applied (0 after the move along x)
     swing_on_floor = Slot(gk.S_SWING_FLOOR, bool)  # the swing foot kept its place on the floor in the last tick
-    w_shift_m = Slot(gk.S_W_SHIFT)  # the plan's own move of w in the last tick, as the foot came down (ground frame)
+    w_shift_m = Slot(gk.S_W_SHIFT)  # the plan's own move of w in the last tick, as the foot came down with the CoM
 
     def __init__(self, support: str = "l") -> None:
         self.v = np.zeros(gk.N_STATE)
