@@ -27,7 +27,8 @@ SWING_STEP_M = SWING_STEP_MM / 1000.0  # |d| of eq 4 per tick (lipctl.params.SWI
 S_BLEND = S_HAVE_FEET + 1  # 6 slots: the blend offsets of the left then the right ankle target (m)
 S_FEET = S_BLEND + 6  # 6 slots: the last ankle targets (m from each hip joint), left then right
 S_SWING_CORR = S_FEET + 6  # 3 slots: the swing target's ground-frame correction at landing (m, torso frame)
-S_D_APPLIED = S_SWING_CORR + 3  # the d this tick's swing target took: the command's, or 0 after the move along x
+S_D_APPLIED = S_SWING_CORR + 3  # the d this tick's swing target took: the command's (also where P_MAX_X clamps
+# the target), or 0 after the move along x
 # where the swing foot went this tick, for the estimator's w (swing foot minus CoM): S_SWING_FLOOR 1 = it kept its
 # place on the floor (before the lift and after it); else it moved with the policy's d (along x) or, coming down
 # after that move, went with the CoM at the plan's w, which moved by S_W_SHIFT (m)
@@ -272,8 +273,9 @@ def gait_tick(s: np.ndarray, p: np.ndarray, enc: np.ndarray, fsr_l: np.ndarray, 
     if moving_x:
         a0, a1 = parabolic_step(x_prev), parabolic_step(x_now)
         s[S_W] += (s[S_W_TARGET] - s[S_W]) * (a1 - a0) / max(1e-9, 1.0 - a0)
-    else:  # foot on the ground, or coming down over its place: it stays put in the plan's floor frame (the plan's
-        # speed, not the CoM's) while the hips move on
+    else:  # foot on the ground, or coming down: its w in the plan falls back at the plan's speed (it keeps its
+        # place in the plan's floor frame while the hips move on); coming down in the ground frame it is then placed
+        # from the estimated x at this w (S_SWING_FLOOR above)
         s[S_W] -= s[S_SPEED] * DT_S
     s[S_X] = min(max_x, max(-max_x, s[S_X]))
     s[S_W] = min(max_x, max(-max_x, s[S_W]))
