@@ -53,7 +53,7 @@ from lipctl.mdp import (
 from lipctl.params import LipParams
 
 # The most trials one training takes: it keeps a reward and a step count per trial (16 bytes), 1.6 GB at this bound,
-# 1000 x the paper's 100,000 (and 100 x the shipped ankle + foot tables' 1,000,000)
+# 1000 x the paper's 100,000 (and 12.5 x the shipped ankle + foot tables' 8,000,000)
 MAX_TRAINING_TRIALS = 100_000_000
 
 
@@ -199,6 +199,8 @@ class TrainResult:
     curve_reward_per_step: np.ndarray  # average reward per step within each block
     config: LearnerConfig = field(default_factory=LearnerConfig)
     total_steps: int = 0  # learner transitions over all trials
+    # train(snapshot_trials=...): the same training as it stood after each of those trials counts (trials -> result)
+    snapshots: dict[int, TrainResult] = field(default_factory=dict)
 
     @property
     def final_reward_per_step(self) -> float:
@@ -225,10 +227,17 @@ def train(
     chunk_trials: int = 5000,
     curve_block: int | None = None,
     progress: Callable[[int], None] | None = None,
+    snapshot_trials: tuple[int, ...] = (),
 ) -> TrainResult:
-    """Train Q(lambda) for `trials` trials; `progress(n)` is called after each chunk of n trials."""
+    """Train Q(lambda) for `trials` trials; `progress(n)` is called after each chunk of n trials.
+
+    snapshot_trials: trial counts (each in [1, trials)) after which a copy of the training as it stood is kept in the
+    result's `snapshots` (its curve the first blocks of this one's): the same as a training of that many trials
+    with this seed, because the random numbers do not depend on the chunks."""
     if not 1 <= trials <= MAX_TRAINING_TRIALS:
         raise ValueError(f"trials must be in [1, {MAX_TRAINING_TRIALS:,}], got {trials}")
+    if any(not 1 <= int(n) < trials for n in snapshot_trials):
+        raise ValueError(f"snapshot trials must be in [1, {trials}), got {snapshot_trials}")
     config = config or LearnerConfig()
     grid = training_grid(ankle_only)
     if curve_block is None:
@@ -240,23 +249,33 @@ def train(
     rewards = np.empty(trials)
     steps = np.empty(trials, dtype=np.int64)
     g_arr, s_arr, l_arr, c_arr = grid.as_array(), spec.as_array(), lip_array(params), config.as_array()
+
+    def result(done: int) -> TrainResult:
+        n_blocks = math.ceil(done / curve_block)
+        ends = np.minimum(np.arange(1, n_blocks + 1) * curve_block, done)
+        starts = np.concatenate([[0], ends[:-1]])
+        r_cum = np.concatenate([[0.0], np.cumsum(rewards[:done])])
+        s_cum = np.concatenate([[0], np.cumsum(steps[:done])])
+        curve = (r_cum[ends] - r_cum[starts]) / np.maximum(1, s_cum[ends] - s_cum[starts])
+        return TrainResult(q.copy() if done < trials else q, grid, bool(ankle_only), int(done), int(seed),
+                           ends.astype(np.int64), curve, config, int(steps[:done].sum()))
+
+    pending = sorted({int(n) for n in snapshot_trials})
+    snapshots = {}
     done = 0
     while done < trials:
-        n = min(chunk_trials, trials - done)
+        n = min(chunk_trials, trials - done, *(m - done for m in pending[:1]))
         rnd = rng.random((n, width), dtype=np.float32)
         train_kernel(q, rnd, l_arr, bool(ankle_only), g_arr, s_arr, act_c, act_d, c_arr,
                      rewards[done:done + n], steps[done:done + n])
         done += n
+        if pending and done == pending[0]:
+            snapshots[pending.pop(0)] = result(done)
         if progress is not None:
             progress(n)
-    n_blocks = math.ceil(trials / curve_block)
-    ends = np.minimum(np.arange(1, n_blocks + 1) * curve_block, trials)
-    starts = np.concatenate([[0], ends[:-1]])
-    r_cum = np.concatenate([[0.0], np.cumsum(rewards)])
-    s_cum = np.concatenate([[0], np.cumsum(steps)])
-    curve = (r_cum[ends] - r_cum[starts]) / np.maximum(1, s_cum[ends] - s_cum[starts])
-    return TrainResult(q, grid, bool(ankle_only), int(trials), int(seed), ends.astype(np.int64), curve, config,
-                       int(steps.sum()))
+    final = result(trials)
+    final.snapshots.update(snapshots)
+    return final
 
 
 # ----------------------------------------------------------------------------------------------------------------

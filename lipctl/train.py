@@ -19,9 +19,10 @@ from lipctl.policy import Policy
 from lipctl.qlearning import MAX_TRAINING_TRIALS, train
 
 PAPER_TRIALS = 100_000  # the paper's trials (section III); the shipped ankle-only tables' meta "trials"
-# the shipped ankle + foot tables' meta "trials": 10x the paper's, until their learning curve settles
-# (tools/train_all.py explains why)
-FOOT_TRIALS = 1_000_000
+# the shipped ankle + foot tables' meta "trials": 80x the paper's, until their learning curve settles: the first
+# doubling that raises the average reward per step (over the last 1,000,000 trials) by less than 5 %, for both
+# robots and both LIPs (balance goal; tools/foot_trials_convergence.py, tools/train_all.py explains why)
+FOOT_TRIALS = 8_000_000
 
 
 class _Parser(argparse.ArgumentParser):

@@ -9,13 +9,14 @@ import numpy as np
 import pytest
 
 from lipctl.evaluate import impulse_table, lookup
+from lipctl.identified import read_lip_file, shipped_lip_path
 from lipctl.mdp import GOALS, RewardSpec
 from lipctl.params import RL_PATH, ROBOT_PRESETS, robot_preset
 from lipctl.policy import Policy, PolicyError, d_window_ms, shipped_policy
 from lipctl.policy_file import load_policy
 from lipctl.qlearning import train
 from lipctl.rl2011 import load_rl
-from lipctl.train import PAPER_TRIALS
+from lipctl.train import FOOT_TRIALS, PAPER_TRIALS
 
 NAO = robot_preset("nao_like")
 RL = RL_PATH  # ../shared/reference/runswift2014-controller.rl beside the checkout (not shipped in the repo)
@@ -183,6 +184,24 @@ def test_shipped_balance_recovers_from_pushes_far_more_often_than_no_control(rob
     # the policy must survive at least as often there, and far more often at 200 mm/s
     assert rate[150.0][0] >= 0.95 and rate[150.0][0] >= rate[150.0][1], rate
     assert rate[200.0][0] >= 0.9 and rate[200.0][1] <= 0.6, rate
+
+
+@pytest.mark.parametrize("lip", ["paper", "identified"])
+@pytest.mark.parametrize("robot", sorted(ROBOT_PRESETS))
+def test_shipped_foot_tables_recover_in_their_own_lip_at_least_as_often_as_the_ankle_only_ones(robot, lip):
+    """The ankle + foot mode can do what the ankle-only one does (bar following the mirror at 5 mm a tick), so a
+    table learnt long enough must not lose to the ankle-only one after a push in the LIP both were trained on; at
+    1,000,000 trials the balance tables did at 300 mm/s (0.36 against 0.64 on the identified Cycloid-like LIP:
+    tools/foot_trials_convergence.py, which this repeats for the shipped tables)."""
+    params = robot_preset(robot) if lip == "paper" else read_lip_file(shipped_lip_path(robot), robot).params
+    foot = shipped_policy(robot, "balance", False, lip=lip)
+    assert foot.meta.trials == FOOT_TRIALS
+    pushes = (200.0, 250.0, 300.0)
+    table = impulse_table({"foot": foot, "ankle": shipped_policy(robot, "balance", True, lip=lip)}, params, pushes,
+                          400, lambda j: np.random.default_rng([0, j, len(robot)]))
+    kept = {k: [table[k][p]["survival"] for p in pushes] for k in table}
+    assert all(f >= a for f, a in zip(kept["foot"], kept["ankle"], strict=True)), kept
+    assert kept["ankle"][-1] < 1.0, kept  # 300 mm/s is hard enough to tell them apart
 
 
 def test_shipped_policy_bad_names():

@@ -3,7 +3,7 @@
     python -m tools.lip_counterfactual --robot nao_like --heights 12:14:2 --trials 50 --workers 2 --out DIR
 
 Trains, like the shipped tables (Watkins Q(lambda), 100,000 trials, seed 0; ankle-only, or ankle + foot with
---foot-placement at 1,000,000), one table per LIP variant for --goal:
+--foot-placement at 8,000,000), one table per LIP variant for --goal:
     identified     the shipped identified LIP (lipctl/policies/identified_lip/<robot>.json)
     identified-h / -pivots / -timing / -w-ratio / -xdot-ratio
                    the same with ONE part set back to the robot's paper preset (lipctl.params.robot_preset):
@@ -28,8 +28,10 @@ import json
 import sys
 from pathlib import Path
 
+from lipctl.train import FOOT_TRIALS, PAPER_TRIALS
+
 PROG = "lip_counterfactual"
-TRIALS = {True: 100_000, False: 1_000_000}  # the shipped tables' (tools.train_all): ankle-only, ankle + foot
+TRIALS = {True: PAPER_TRIALS, False: FOOT_TRIALS}  # the shipped tables' (tools.train_all): ankle-only, ankle + foot
 SEED = 0
 
 

@@ -8,10 +8,10 @@ Table I's range for 3 s. Controllers, all on the same start states per cell:
   none      c = 0 always, swing foot mirrors the support foot (w = x)
   2011      rUNSWift 2014 controller.rl, balance goal (ankle-only, w = x, its own grid, action 0 off it)
   ankle     our balance table, ankle-only   (robot's foot: the shipped table, 100,000 trials; 40 mm: trained here)
-  foot      our balance table, ankle + foot placement (robot's foot: the shipped table, 1,000,000 trials; 40 mm:
+  foot      our balance table, ankle + foot placement (robot's foot: the shipped table, 8,000,000 trials; 40 mm:
             trained here)
   foot-big  ankle + foot trained with --big-trials trials (0 skips it; at the robot's foot the shipped table
-            when --big-trials and --seed are its own, 1,000,000 and 0: training again gives the same table)
+            when --big-trials and --seed are its own, 8,000,000 and 0: training again gives the same table)
 Tables trained here use --trials (default the paper's 100,000) and seed --seed. Also printed: the median time (ms)
 from the push until x, x-dot (and w) are first all in the balance goal's bins, over the trials that survive
 (Fig 5).

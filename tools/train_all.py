@@ -17,8 +17,12 @@ and, for an identified one, the file's name and SHA-256.
 
 Trials: the ankle-only tables use the paper's 100,000. The ankle + foot tables have a 3x larger action space
 (9 actions, not 3) and a 21x larger state space (w); at 100,000 trials their learning curve is still climbing
-steeply and they lose to the 2011 table in the LIP impulse test (tools/lip_impulse_eval.py), so they are trained
-for 1,000,000 trials, i.e. "until the average reward per time-step settles" (paper, section III).
+steeply and they lose to the 2011 table in the LIP impulse test (tools/lip_impulse_eval.py). They are trained "until the
+average reward per time-step settles" (paper, section III): for lipctl.train.FOOT_TRIALS = 8,000,000 trials, the first
+doubling that raises it (over the last 1,000,000 trials) by less than 5 % for both robots and both LIPs
+(`python tools/foot_trials_convergence.py`; at 1,000,000 the balance tables kept their own LIP in range after a
+300 mm/s push less often than the ankle-only ones, which a converged ankle + foot table should not: docs/notebook.md,
+2026-12-25).
 """
 
 from __future__ import annotations

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from lipctl.train import FOOT_TRIALS, PAPER_TRIALS
 from tools.reproduce.common import (
     LIP_ROBOT,
     NOT,
@@ -105,7 +106,8 @@ def run(ctx: Context) -> FigureResult:
                 f"({agree['ankle + foot (w = x slice)']:.0%} ankle+foot, w = x); corr(c, xi) "
                 f"{corr['ankle only']:.2f}: {first_rule} under the first rule",
         measured_md=md, pngs=["fig7.png"],
-        notes=["Tables: the shipped nao_like balance tables (ankle-only 100,000 trials; ankle + foot 1,000,000). "
+        notes=[f"Tables: the shipped nao_like balance tables (ankle-only {PAPER_TRIALS:,} trials; ankle + foot "
+               f"{FOOT_TRIALS:,}). "
                "Lookups through Policy.action (nearest bin; t = 360 ms falls on a bin edge of the 20 ms grid and "
                "maps to the 370 ms bin). Many grid corners are rarely visited in training, so their entries are "
                "noisy."],
