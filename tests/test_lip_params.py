@@ -32,7 +32,8 @@ TRAIN_BEFORE = {  # nao_like, 3000 trials, seed 7: (Q hash, learner steps)
     ("forward", True): ("64ea9090df032e9b", 168442), ("forward", False): ("9c6fc4172000d885", 82902),
 }
 IMPULSE_BEFORE = "ea1c23910e8bae40"
-WALK_BEFORE = (1.0, 82.33829301958724, 3.224806862660386)
+# the shipped 8,000,000-trial nao_like forward foot table (commit d57c696; the 1,000,000-trial one: 82.34 mm/s)
+WALK_BEFORE = (1.0, 75.70595054276843, 3.686365675003864)
 
 
 def test_default_params_advance_as_before():
