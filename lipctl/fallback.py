@@ -9,8 +9,13 @@ robot their d in those states can hold the swing foot behind the CoM (issue 21; 
 
 `lip_falls_within` asks the table's own LIP whether the table's greedy trajectory from a state leaves Table I's
 range within a horizon (a state already outside it, e.g. x-dot beyond 300 mm/s after a push, counts as fallen:
-the table was never trained there); `MirrorFallback.d` then gives the d that moves w toward that LIP's ankle-only
-mirror, 5 mm a tick (eq 4's step), in place of the table's. Units: mm, mm/s, ms.
+the table was never trained there); `MirrorFallback.d` then gives the d that moves w toward the ankle-only mirror
+x / ratio, 5 mm a tick (eq 4's step), in place of the table's. The ratio is the LIP's own (its ankle_w_ratio) unless
+the caller gives one: on the robot (sim3d.control.controller) the fallback stands in for the ankle-only mode, whose
+gait commands the live w = x / 1.2 (section V-B); an identified LIP's ankle_w_ratio (3.69 on the Cycloid-like) is
+where that command ends at the foot's real touch-down (sim3d.identify: MuJoCo's w against x there; the move along x
+stops ~35 ms before it and the leg follows ~37 ms late, while the CoM goes on), so commanded as a live target it
+would count that loss twice. Units: mm, mm/s, ms.
 """
 
 from __future__ import annotations
@@ -56,10 +61,12 @@ def mirror_d(x, w, ankle_w_ratio, swing_step_mm):  # noqa: ANN001, ANN201
 
 
 class MirrorFallback:
-    """For one ankle + foot table: its d, or the mirror's where its own LIP falls within `horizon_ms` (module
-    docstring). Only inside the table's d window (lipctl.policy.lookup's): outside it the foot is on the floor."""
+    """For one ankle + foot table: its d, or the mirror's (w toward x / mirror_ratio; None: the table's LIP's
+    ankle_w_ratio) where its own LIP falls within `horizon_ms` (module docstring). Only inside the table's d window
+    (lipctl.policy.lookup's): outside it the foot is on the floor."""
 
-    def __init__(self, policy: Policy, horizon_ms: float = FALLBACK_HORIZON_MS) -> None:
+    def __init__(self, policy: Policy, horizon_ms: float = FALLBACK_HORIZON_MS,
+                 mirror_ratio: float | None = None) -> None:
         if policy.ankle_only:
             raise ValueError("an ankle-only table has no d: its swing foot already follows the mirror")
         lip = policy.meta.lip_params
@@ -67,7 +74,10 @@ class MirrorFallback:
             raise ValueError("the table does not say which LIP it was trained on (foot length unknown)")
         if not (math.isfinite(horizon_ms) and horizon_ms > 0):
             raise ValueError(f"horizon_ms must be positive, got {horizon_ms}")
+        if mirror_ratio is not None and not (math.isfinite(mirror_ratio) and mirror_ratio > 0):
+            raise ValueError(f"mirror_ratio must be positive, got {mirror_ratio}")
         self.lip = lip
+        self.mirror_ratio = float(lip.ankle_w_ratio if mirror_ratio is None else mirror_ratio)
         self._table = policy.kernel_table[:6]  # (c, d, grid, zero outside, period ms, d window ms): lookup's
         self._lip = lip_array(lip)
         self._range = TABLE_I_GRID.as_array()
@@ -84,4 +94,4 @@ class MirrorFallback:
         period_ms, window_ms = self._table[4], self._table[5]  # as lookup wraps t and gates d
         if not in_d_window(float(t_ms) % period_ms, period_ms, window_ms):
             return 0
-        return int(mirror_d(float(x_mm), float(w_mm), self.lip.ankle_w_ratio, self.lip.swing_step_mm))
+        return int(mirror_d(float(x_mm), float(w_mm), self.mirror_ratio, self.lip.swing_step_mm))

@@ -88,6 +88,27 @@ def test_a_falling_state_inside_the_range_gets_the_mirror_and_outside_it_counts_
     assert fb.last_replaced
 
 
+def test_the_robots_fallback_heads_for_the_gaits_own_mirror_not_the_lips_touch_down_ratio(foot_table):
+    """On the robot the fallback stands in for the ankle-only mode, which commands w = x / 1.2 (section V-B); the
+    identified LIP's ankle_w_ratio (3.69 here) is where that command ends at touch-down, not a command."""
+    lip = foot_table.meta.lip_params
+    assert lip.ankle_w_ratio > 3.0
+    t = 0.5 * sum(lip.d_window_ms)  # in the air
+    own = MirrorFallback(foot_table)
+    robot = MirrorFallback(foot_table, mirror_ratio=1.2)
+    # x = -48 mm after a backward push, the swing foot 20 mm behind the CoM: the LIP's mirror (-13 mm) is ahead of
+    # it, the gait's (-40 mm) behind it
+    assert own.d(-48.0, -400.0, -20.0, t, 0) == 1 and own.last_replaced
+    assert robot.d(-48.0, -400.0, -20.0, t, 0) == -1 and robot.last_replaced
+    ctl = SagittalController(foot_table, lip, ControllerConfig(foot_placement=True))
+    assert ctl.config.fallback_mirror_ratio == 1.2
+    assert ctl.step(-48.0, -400.0, -20.0, t, 0.0, None, gait_support="l").d == -1
+    with pytest.raises(ValueError, match="mirror_ratio must be positive"):
+        MirrorFallback(foot_table, mirror_ratio=0.0)
+    with pytest.raises(ValueError, match="fallback_mirror_ratio must be positive"):
+        ControllerConfig(fallback_mirror_ratio=float("nan"))
+
+
 def test_a_paper_lip_table_mirrors_w_equals_x_at_any_phase():
     paper = shipped_policy("nao_like", "balance", ankle_only=False, lip="paper")
     fb = MirrorFallback(paper)

@@ -127,7 +127,9 @@ def main(argv: list[str] | None = None) -> int:
     from lipctl.fallback import MirrorFallback
     from lipctl.policy import lookup
 
-    fallback = MirrorFallback(policy) if choice.mirror_fallback else None  # the rule the robot's controller runs
+    # the rule the robot's controller runs (its mirror the gait's x / 1.2)
+    fallback = (MirrorFallback(policy, mirror_ratio=walker.controller.config.fallback_mirror_ratio)
+                if choice.mirror_fallback else None)
 
     def lip_step(x: float, xd: float, w: float, t: float) -> tuple[float, float, float]:
         """The LIP from (x, x-dot, w, t) to its next exchange: (landing w, x and x-dot after it)."""

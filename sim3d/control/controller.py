@@ -12,7 +12,7 @@ Per control tick (100 Hz):
 5. with foot placement on, the policy's d goes to the gait, which moves the swing-foot target by d x 5 mm (eq 4);
    otherwise the gait keeps its own rule w = x / 1.2 (section V-B, sim3d.control.gait). In states from which the
    table's own LIP falls (Table I's range left within 1 s), the table's d was never learnt and the d that moves w
-   toward that LIP's ankle-only mirror is used instead (lipctl.fallback; ControllerConfig.mirror_fallback).
+   toward the ankle-only mode's mirror x / 1.2 is used instead (lipctl.fallback; ControllerConfig.mirror_fallback).
 
 Sign convention. The paper's table gives a in units of delta_f with a > 0 moving the CoP toward the heel (c = -1,
 p = 0 -> a = +delta_f). The models' ankle pitch rotates about +y (y left), so a positive angle turns the foot's +x
@@ -73,7 +73,7 @@ from numba import njit
 
 from lipctl.fallback import MirrorFallback
 from lipctl.mdp import GOALS
-from lipctl.params import SWING_STEP_MM, LipParams
+from lipctl.params import SWING_STEP_MM, W_RATIO, LipParams
 from lipctl.policy import Policy, lookup
 from sim3d.control.estimator import LipStateEstimator
 from sim3d.control.gait import support_offset_rad
@@ -124,9 +124,13 @@ class ControllerConfig:
     mov_frac: float = MOV_FRAC  # eq 9 windows (sim3d.robot.sensors.MOV_FRAC)
     foot_placement: bool = False  # True: the gait moves w by the policy's d (SWING_STEP_MM per tick, eq 4), else x/1.2
     # ankle + foot tables: where the table's own LIP falls from the estimated state (Table I's range left within
-    # lipctl.fallback.FALLBACK_HORIZON_MS), the table's d was never learnt; the swing foot heads for that LIP's
-    # ankle-only mirror instead (lipctl.fallback.MirrorFallback). False: the table's d everywhere
+    # lipctl.fallback.FALLBACK_HORIZON_MS), the table's d was never learnt; the swing foot heads for the ankle-only
+    # mode's mirror instead (lipctl.fallback.MirrorFallback). False: the table's d everywhere
     mirror_fallback: bool = True
+    # ... the mirror it heads for, w = x / this: the ankle-only mode's live command, the gait's own rule
+    # (GaitParams.w_ratio's default, section V-B), not the table's LIP's ankle_w_ratio (where that command ends at
+    # touch-down: lipctl.fallback's docstring)
+    fallback_mirror_ratio: float = W_RATIO
 
     def __post_init__(self) -> None:
         if self.ankle_mode not in ANKLE_MODES:
@@ -137,6 +141,8 @@ class ControllerConfig:
             raise ValueError(f"max_offset_rad must be positive, got {self.max_offset_rad}")
         if not 0 < self.cop_threshold_frac < 0.5:
             raise ValueError(f"cop_threshold_frac must be in (0, 0.5), got {self.cop_threshold_frac}")
+        if not (math.isfinite(self.fallback_mirror_ratio) and self.fallback_mirror_ratio > 0):
+            raise ValueError(f"fallback_mirror_ratio must be positive, got {self.fallback_mirror_ratio}")
 
     @property
     def delta_f(self) -> float:
@@ -296,7 +302,7 @@ class SagittalController:
         if not self.config.mirror_fallback or pol.ankle_only or pol.meta.lip_params is None:
             return None
         if pol not in self._fallbacks:
-            self._fallbacks[pol] = MirrorFallback(pol)
+            self._fallbacks[pol] = MirrorFallback(pol, mirror_ratio=self.config.fallback_mirror_ratio)
         return self._fallbacks[pol]
 
     @property
