@@ -232,10 +232,12 @@ def train(
     """Train Q(lambda) for `trials` trials; `progress(n)` is called after each chunk of n trials.
 
     snapshot_trials: trial counts (each in [1, trials)) after which a copy of the training as it stood is kept in the
-    result's `snapshots` (its curve the first blocks of this one's): the same as a training of that many trials
-    with this seed, because the random numbers do not depend on the chunks."""
+    result's `snapshots`: its Q, trials and learner steps those of a training of that many trials with this seed
+    (the random numbers do not depend on the chunks); its curve is this training's blocks up to it (curve_block
+    as here, a last block cut short if it does not divide the count), so its final_reward_per_step may differ."""
     if not 1 <= trials <= MAX_TRAINING_TRIALS:
         raise ValueError(f"trials must be in [1, {MAX_TRAINING_TRIALS:,}], got {trials}")
+    snapshot_trials = tuple(snapshot_trials)
     if any(not 1 <= int(n) < trials for n in snapshot_trials):
         raise ValueError(f"snapshot trials must be in [1, {trials}), got {snapshot_trials}")
     config = config or LearnerConfig()

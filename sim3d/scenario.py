@@ -304,8 +304,10 @@ class Walker:
         self.policy_goals: dict[str, str] = {}  # goal -> the goal of the table that drove it, if another (allowed)
         span_mm = 1000.0 * self.spec.foot_length_m  # the sensing span: the CoP thresholds' length
         if controller.kind != "off":
+            # the fallback's mirror is this gait's own rule (GaitParams.w_ratio), whatever it was set to
             cfg = ControllerConfig(foot_placement=controller.foot_placement,
-                                   mirror_fallback=controller.mirror_fallback)
+                                   mirror_fallback=controller.mirror_fallback,
+                                   fallback_mirror_ratio=self.gait.p.w_ratio)
             if controller.kind == "cp":
                 policies = capture_point_policies(self.gait, self.lip, span_mm, controller.foot_placement)
             else:

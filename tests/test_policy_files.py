@@ -201,7 +201,7 @@ def test_shipped_foot_tables_recover_in_their_own_lip_at_least_as_often_as_the_a
                           400, lambda j: np.random.default_rng([0, j, len(robot)]))
     kept = {k: [table[k][p]["survival"] for p in pushes] for k in table}
     assert all(f >= a for f, a in zip(kept["foot"], kept["ankle"], strict=True)), kept
-    assert kept["ankle"][-1] < 1.0, kept  # 300 mm/s is hard enough to tell them apart
+    assert 0.0 < kept["ankle"][-1] < 1.0, kept  # 300 mm/s is hard enough to tell them apart, not beyond both
 
 
 def test_shipped_policy_bad_names():

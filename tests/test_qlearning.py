@@ -45,3 +45,21 @@ def test_q_changes_only_through_visits_and_config_defaults():
     assert 1 <= np.count_nonzero(res.q) <= 100  # one trial touches at most 100 (s, a) pairs
     with pytest.raises(ValueError):
         train(NAO, BAL, True, 0, seed=3)
+
+
+@pytest.mark.parametrize("ankle_only", [True, False])
+def test_a_snapshot_is_the_training_of_that_many_trials(ankle_only):
+    """train(snapshot_trials=...) keeps the training as it stood: the same Q and learner steps as a training of that
+    many trials with the seed (chunks cut at the snapshot, the random numbers not), and the full run unchanged."""
+    p, spec = robot_preset("nao_like"), RewardSpec.for_goal("balance")
+    full = train(p, spec, ankle_only, 700, 3, snapshot_trials=(123, 500), chunk_trials=97)
+    for n in (123, 500):
+        alone = train(p, spec, ankle_only, n, 3)
+        snap = full.snapshots[n]
+        assert snap.trials == n and snap.total_steps == alone.total_steps
+        assert np.array_equal(snap.q, alone.q) and snap.q is not full.q
+    assert np.array_equal(full.q, train(p, spec, ankle_only, 700, 3).q)
+    for bad in ((0,), (700,)):
+        with pytest.raises(ValueError, match="snapshot trials must be in"):
+            train(p, spec, ankle_only, 700, 3, snapshot_trials=bad)
+

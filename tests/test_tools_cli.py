@@ -21,7 +21,7 @@ CASES = [
     ("train_all", ["--out-dir", "o", "--foot-trials", str(2 * MAX_TRAINING_TRIALS)],
      f"--foot-trials: must be at most {MAX_TRIALS_TEXT}"),
     ("lip_walk_eval", ["--n", "0"], "--n: must be >= 1"),
-    ("foot_trials_convergence", ["--max-trials", "1500000"], "--max-trials must be a multiple of 1,000,000"),
+    ("foot_trials_convergence", ["--max-trials", "3000000"], "--max-trials must be 1,000,000 times a power of two"),
     ("foot_trials_convergence", ["--robots", "asimo"], "--robots: unknown asimo"),
     ("foot_trials_convergence", ["--lip", "both2"], "invalid choice: 'both2'"),
     ("lip_walk_eval", ["--seed", "x"], "expected a whole number"),

@@ -12,9 +12,11 @@ each is what a training of that many trials gives). Per snapshot:
   kept in range  the fraction of --n impulse trials per push (lipctl.evaluate: upright, x-dot +-dv, a random phase;
                200 / 250 / 300 mm/s) the greedy table keeps in Table I's range for 3 s in its own LIP, beside the
                shipped ankle-only table's on the same start states. The ankle + foot mode can do what the ankle-only
-               one does but follow the mirror at eq 4's 5 mm a tick, so a converged foot table should not lose
+               one does but follow the mirror at eq 4's 5 mm a tick, so a converged foot table should not lose to it
+
 lipctl.train.FOOT_TRIALS, the shipped ankle + foot tables' trials, is the first doubling whose rise is under 5 % for
-every robot and LIP (docs/notebook.md, 2026-12-25). Takes ~2 min per robot and LIP at 8,000,000 trials (one core).
+every robot and LIP (docs/notebook.md, 2026-12-25, eighth session). Takes ~2 min per robot and LIP at 8,000,000
+trials (one core).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from lipctl.mdp import RewardSpec
 from lipctl.params import ROBOT_PRESETS, robot_preset
 from lipctl.policy import LIP_VARIANTS, Policy, shipped_policy
 from lipctl.qlearning import train
+from lipctl.train import FOOT_TRIALS
 
 PUSHES_MM_S = (200.0, 250.0, 300.0)
 BLOCK_TRIALS = 1_000_000  # the reward per step is averaged over this many trials before each snapshot
@@ -38,7 +41,7 @@ RISE_SETTLED = 0.05  # the stopping rule: a doubling that raises the reward per 
 
 
 def snapshot_counts(max_trials: int) -> list[int]:
-    """1, 2, 4, ... million trials up to max_trials (a multiple of 1,000,000)."""
+    """1, 2, 4, ... million trials up to max_trials (1,000,000 times a power of two)."""
     out, n = [], BLOCK_TRIALS
     while n <= max_trials:
         out.append(n)
@@ -52,8 +55,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = OneLineErrorParser(prog="foot_trials_convergence", description=__doc__.split("\n")[0])
     ap.add_argument("--lip", choices=(*LIP_VARIANTS, "both"), default="both", help="which LIPs (default both)")
     ap.add_argument("--robots", default=",".join(sorted(ROBOT_PRESETS)), help="comma list (default both robots)")
-    ap.add_argument("--max-trials", type=training_trials, default=8_000_000,
-                    help="the last snapshot, a multiple of 1,000,000 (default 8,000,000)")
+    ap.add_argument("--max-trials", type=training_trials, default=FOOT_TRIALS,
+                    help=f"the last snapshot: 1,000,000 times a power of two (default {FOOT_TRIALS:,})")
     ap.add_argument("--n", type=positive_int, default=400, help="impulse trials per push (default 400)")
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="training seed (default 0, the shipped tables')")
     args = ap.parse_args(argv)
@@ -61,8 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     bad = [r for r in robots if r not in ROBOT_PRESETS]
     if bad or not robots:
         ap.error(f"--robots: unknown {', '.join(bad) or '(none)'}; valid: {', '.join(sorted(ROBOT_PRESETS))}")
-    if args.max_trials % BLOCK_TRIALS:
-        ap.error(f"--max-trials must be a multiple of {BLOCK_TRIALS:,}, got {args.max_trials:,}")
+    if args.max_trials not in snapshot_counts(args.max_trials):
+        ap.error(f"--max-trials must be {BLOCK_TRIALS:,} times a power of two (1, 2, 4, 8, ... million), got "
+                 f"{args.max_trials:,}")
     lips = LIP_VARIANTS if args.lip == "both" else (args.lip,)
     counts = snapshot_counts(args.max_trials)
     t0 = time.perf_counter()
@@ -87,8 +91,8 @@ def main(argv: list[str] | None = None) -> int:
                 table = impulse_table({"foot": pol, "ankle": ankle}, params, PUSHES_MM_S, args.n,
                                       lambda j, r=robot: np.random.default_rng([args.seed, j, len(r)]))
                 kept = {k: " / ".join(f"{table[k][p]['survival']:.2f}" for p in PUSHES_MM_S) for k in table}
-                rise = "" if prev is None else f"{100 * (rps / prev - 1):+.1f}"
-                mark = " (settled)" if prev is not None and rps / prev - 1 < RISE_SETTLED else ""
+                rise = "" if prev is None or prev <= 0 else f"{100 * (rps / prev - 1):+.1f}"
+                mark = " (settled)" if prev is not None and prev > 0 and 0 <= rps / prev - 1 < RISE_SETTLED else ""
                 print(f"| {n:,} | {rps:.1f} | {rise}{mark} | {kept['foot']} | {kept['ankle']} |")
                 prev = rps
             sys.stdout.flush()

@@ -1,6 +1,6 @@
 """Impulse recovery in the LIP (section IV, Figs 4-5): which controllers keep the pendulum up after a push.
 
-    python tools/lip_impulse_eval.py [--n 200] [--seed 0] [--big-trials 1000000]
+    python tools/lip_impulse_eval.py [--n 200] [--seed 0] [--big-trials 8000000]
 
 For each robot's LIP (its h) at foot 40 mm and at the robot's own foot, each push dv in 100, 150, 200, 250 mm/s,
 `--n` trials start upright at a random phase with x-dot = +-dv (lipctl.evaluate) and count those that stay in

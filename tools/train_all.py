@@ -1,6 +1,6 @@
 """Make the shipped policy tables: both robots x balance/forward/backward x ankle-only/ankle+foot (12 files per LIP).
 
-    python tools/train_all.py --out-dir DIR [--trials 100000] [--foot-trials 1000000] [--seed 0]
+    python tools/train_all.py --out-dir DIR [--trials 100000] [--foot-trials 8000000] [--seed 0]
     python tools/train_all.py --replace-shipped          # re-make the shipped tables in lipctl/policies
     python tools/train_all.py --lip identified --out-dir DIR [--lip-params-dir DIR2]   # DIR2/<robot>.json: identify's
     python tools/train_all.py --lip both --lip-params-dir DIR2 --out-dir DIR [--robots nao_like]

@@ -53,7 +53,7 @@ def _cases(rl_path: Path | None = None) -> dict[str, tuple]:
         "flat, nao, dropouts and a dead FSR": (StepObstacle(height_mm=0.0, duration_s=4), "nao_like", on, 6,
                                                SensorRealism(fsr_noise_n=0.5, dead_fsr="l_rl", dropout_prob=0.05)),
         "push, nao": (Push(duration_s=4), "nao_like", on, 2, None),
-        # a hard push: the foot table's mirror fallback (lipctl.fallback) acts on 21 of its ticks
+        # a hard push: the foot table's mirror fallback (lipctl.fallback) acts on some of its ticks
         "push forward 1.5 N s, cycloid, foot placement": (PushForward(impulse_ns=1.5, duration_s=3), "cycloid_like",
                                                            ControllerChoice("on", foot_placement=True), 50014, None),
         "reverse, cycloid": (Reverse(duration_s=6), "cycloid_like", on, 2, None),
