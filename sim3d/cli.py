@@ -59,6 +59,17 @@ def worker_count(text: str) -> int:
     return v
 
 
+def name_list(valid: tuple[str, ...], what: str) -> Callable[[str], list[str]]:
+    """An argparse type: a comma list of names, each one of `valid` (what: 'robot', 'goal', ... for the error)."""
+    def parse(text: str) -> list[str]:
+        names = [v.strip() for v in text.split(",") if v.strip()]
+        bad = [n for n in names if n not in valid]
+        if not names or bad:
+            raise argparse.ArgumentTypeError(f"unknown {what} {bad or text!r}; valid: {', '.join(valid)}")
+        return names
+    return parse
+
+
 def training_trials(text: str) -> int:
     """argparse type: a learner's trial count, 1 .. lipctl.qlearning.MAX_TRAINING_TRIALS."""
     from lipctl.qlearning import MAX_TRAINING_TRIALS

@@ -9,6 +9,7 @@ import pytest
 from lipctl.evaluate import survival_steps
 from lipctl.fallback import FALLBACK_HORIZON_MS, MirrorFallback, mirror_d
 from lipctl.lip import time_in_step_ms
+from lipctl.params import W_RATIO
 from lipctl.policy import shipped_policy
 from sim3d.control.controller import ControllerConfig, SagittalController
 
@@ -95,13 +96,13 @@ def test_the_robots_fallback_heads_for_the_gaits_own_mirror_not_the_lips_touch_d
     assert lip.ankle_w_ratio > 3.0
     t = 0.5 * sum(lip.d_window_ms)  # in the air
     own = MirrorFallback(foot_table)
-    robot = MirrorFallback(foot_table, mirror_ratio=1.2)
+    robot = MirrorFallback(foot_table, mirror_ratio=W_RATIO)
     # x = -48 mm after a backward push, the swing foot 20 mm behind the CoM: the LIP's mirror (-13 mm) is ahead of
     # it, the gait's (-40 mm) behind it
     assert own.d(-48.0, -400.0, -20.0, t, 0) == 1 and own.last_replaced
     assert robot.d(-48.0, -400.0, -20.0, t, 0) == -1 and robot.last_replaced
     ctl = SagittalController(foot_table, lip, ControllerConfig(foot_placement=True))
-    assert ctl.config.fallback_mirror_ratio == 1.2
+    assert ctl.config.fallback_mirror_ratio == W_RATIO == 1.2
     assert ctl.step(-48.0, -400.0, -20.0, t, 0.0, None, gait_support="l").d == -1
     with pytest.raises(ValueError, match="mirror_ratio must be positive"):
         MirrorFallback(foot_table, mirror_ratio=0.0)

@@ -251,10 +251,13 @@ def test_a_d_after_the_move_along_x_is_not_applied_and_the_gait_says_where_the_s
     assert g.support == "l" and all(seen.values()), seen
     if pitch_rad is not None:  # the ground frame without an estimated x: the foot stays where the plan puts it
         g = Gait(ROBOT, PARAMS, first_support="l")
+        checked = 0
         while g.state.tp_s + 0.01 < lift_end_s:
             g.step_with(readings(g, "l"), 100.0, torso_pitch_rad=pitch_rad)
             if g.state.tp_s > end_s + 0.01:
                 assert g.state.swing_on_floor and g.state.w_shift_m == 0.0
+                checked += 1
+        assert checked > 0  # ticks between the move's end and the lift's
 
 
 def test_targets_beyond_the_leg_or_above_the_hip_are_clamped() -> None:

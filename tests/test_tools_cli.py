@@ -22,7 +22,7 @@ CASES = [
      f"--foot-trials: must be at most {MAX_TRIALS_TEXT}"),
     ("lip_walk_eval", ["--n", "0"], "--n: must be >= 1"),
     ("foot_trials_convergence", ["--max-trials", "3000000"], "--max-trials must be 1,000,000 times a power of two"),
-    ("foot_trials_convergence", ["--robots", "asimo"], "--robots: unknown asimo"),
+    ("foot_trials_convergence", ["--robots", "asimo"], "unknown robot ['asimo']"),
     ("foot_trials_convergence", ["--lip", "both2"], "invalid choice: 'both2'"),
     ("lip_walk_eval", ["--seed", "x"], "expected a whole number"),
     ("bench_learner", ["--robot", "asimo"], "invalid choice: 'asimo'"),

@@ -19,7 +19,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from lipctl.mdp import DEFAULT_WALK_SPEED_MM_S, GOALS
-from sim3d.cli import OneLineErrorParser, positive_float, worker_count
+from sim3d.cli import OneLineErrorParser, name_list, positive_float, worker_count
 from sim3d.robot.specs import ROBOTS
 
 GOAL_SIGN = {"balance": 0.0, "forward": 1.0, "backward": -1.0}
@@ -39,16 +39,6 @@ def _seeds(text: str) -> list[int]:
     return seeds
 
 
-def _names(valid: tuple[str, ...], what: str):  # noqa: ANN202
-    def parse(text: str) -> list[str]:
-        names = [v.strip() for v in text.split(",") if v.strip()]
-        bad = [n for n in names if n not in valid]
-        if not names or bad:
-            raise argparse.ArgumentTypeError(f"unknown {what} {bad or text!r}; valid: {', '.join(valid)}")
-        return names
-    return parse
-
-
 def _one(job: tuple) -> dict:
     robot, goal, seed, controller, seconds, speed, allow = job
     from sim3d.scenario import ControllerChoice, Scenario, run_episode
@@ -65,8 +55,8 @@ def main(argv: list[str] | None = None) -> int:
                             formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--controller", default="on+foot", help="as the scenario CLIs' --controller (default on+foot)")
     ap.add_argument("--allow-mismatch", action="store_true")
-    ap.add_argument("--robots", type=_names(tuple(ROBOTS), "robot"), default=list(ROBOTS))
-    ap.add_argument("--goals", type=_names(GOALS, "goal"), default=list(GOALS))
+    ap.add_argument("--robots", type=name_list(tuple(ROBOTS), "robot"), default=list(ROBOTS))
+    ap.add_argument("--goals", type=name_list(GOALS, "goal"), default=list(GOALS))
     ap.add_argument("--seeds", type=_seeds, default=list(range(20)), help="A:B or a,b,c (default 0:20)")
     ap.add_argument("--seconds", type=positive_float, default=60.0, help="walk length, simulated s (default 60)")
     ap.add_argument("--speed", type=positive_float, default=DEFAULT_WALK_SPEED_MM_S,

@@ -28,9 +28,9 @@ import numpy as np
 from tqdm import tqdm
 
 from lipctl.evaluate import impulse_table
-from lipctl.identified import read_lip_file, shipped_lip_path
+from lipctl.identified import PAPER_SOURCE
 from lipctl.mdp import RewardSpec
-from lipctl.params import ROBOT_PRESETS, robot_preset
+from lipctl.params import ROBOT_PRESETS
 from lipctl.policy import LIP_VARIANTS, Policy, shipped_policy
 from lipctl.qlearning import train
 from lipctl.train import FOOT_TRIALS
@@ -50,20 +50,17 @@ def snapshot_counts(max_trials: int) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sim3d.cli import OneLineErrorParser, nonnegative_int, positive_int, training_trials
+    from sim3d.cli import OneLineErrorParser, name_list, nonnegative_int, positive_int, training_trials
 
     ap = OneLineErrorParser(prog="foot_trials_convergence", description=__doc__.split("\n")[0])
     ap.add_argument("--lip", choices=(*LIP_VARIANTS, "both"), default="both", help="which LIPs (default both)")
-    ap.add_argument("--robots", default=",".join(sorted(ROBOT_PRESETS)), help="comma list (default both robots)")
+    ap.add_argument("--robots", type=name_list(tuple(sorted(ROBOT_PRESETS)), "robot"),
+                    default=sorted(ROBOT_PRESETS), help="comma list (default both robots)")
     ap.add_argument("--max-trials", type=training_trials, default=FOOT_TRIALS,
                     help=f"the last snapshot: 1,000,000 times a power of two (default {FOOT_TRIALS:,})")
     ap.add_argument("--n", type=positive_int, default=400, help="impulse trials per push (default 400)")
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="training seed (default 0, the shipped tables')")
     args = ap.parse_args(argv)
-    robots = [r.strip() for r in args.robots.split(",") if r.strip()]
-    bad = [r for r in robots if r not in ROBOT_PRESETS]
-    if bad or not robots:
-        ap.error(f"--robots: unknown {', '.join(bad) or '(none)'}; valid: {', '.join(sorted(ROBOT_PRESETS))}")
     if args.max_trials not in snapshot_counts(args.max_trials):
         ap.error(f"--max-trials must be {BLOCK_TRIALS:,} times a power of two (1, 2, 4, 8, ... million), got "
                  f"{args.max_trials:,}")
@@ -74,20 +71,20 @@ def main(argv: list[str] | None = None) -> int:
           f"kept in range for 3 s after a push in their own LIP ({args.n} trials, pushes "
           + " / ".join(f"{p:g}" for p in PUSHES_MM_S) + " mm/s)")
     for lip in lips:
-        for robot in robots:
-            params = robot_preset(robot) if lip == "paper" else read_lip_file(shipped_lip_path(robot), robot).params
+        for robot in args.robots:
+            ankle = shipped_policy(robot, "balance", True, lip=lip)  # the foot tables' rival, on its own LIP
+            params, source = ankle.meta.lip_params, ankle.meta.lip_source or PAPER_SOURCE  # older files: paper
             spec = RewardSpec.for_lip("balance", params)
             with tqdm(total=counts[-1], unit="trial", file=sys.stderr, desc=f"{robot} {lip}") as bar:
                 res = train(params, spec, False, counts[-1], args.seed, curve_block=BLOCK_TRIALS,
                             snapshot_trials=tuple(counts[:-1]), progress=bar.update)
-            ankle = shipped_policy(robot, "balance", True, lip=lip)
             print(f"\n## {robot}, {lip} LIP\n| trials | reward/step | rise % | kept in range, foot | ankle-only |")
             print("|---|---|---|---|---|")
             prev = None
             for n in counts:
                 snap = res if n == counts[-1] else res.snapshots[n]
                 rps = float(snap.curve_reward_per_step[-1])  # its last block's
-                pol = Policy.from_training(snap, robot, spec, params)
+                pol = Policy.from_training(snap, robot, spec, params, source)
                 table = impulse_table({"foot": pol, "ankle": ankle}, params, PUSHES_MM_S, args.n,
                                       lambda j, r=robot: np.random.default_rng([args.seed, j, len(r)]))
                 kept = {k: " / ".join(f"{table[k][p]['survival']:.2f}" for p in PUSHES_MM_S) for k in table}
